@@ -1,0 +1,79 @@
+/*
+ * ur.h - Understory renderer: draws a scene into the caller's current
+ * OpenGL ES 3.0 context. Owns no window and no context: the server makes an
+ * EGL (or OSMesa) one, the viewer a GLFW one, then both call this.
+ *
+ * GL entry points are loaded through the caller's getproc (eglGetProcAddress,
+ * glfwGetProcAddress, OSMesaGetProcAddress), so the same code runs on any of
+ * them. Shaders are the files in shaders/ (GLSL ES 3.00), the same ones the
+ * web page uses; they are embedded at build time and may be overridden from a
+ * directory.
+ *
+ * Threading: a ur_renderer is used only on the thread whose context was
+ * current at ur_renderer_create, with that context current.
+ */
+#ifndef UR_H
+#define UR_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "ug.h"
+#include "ur_assets.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef void *(*ur_getproc_fn)(const char *name);
+
+/* A scene exactly as the API serves it (see docs/formats.md): the three
+ * float32 grids and the per-kind instance buffers of column-major 4x4
+ * matrices. Pointers are borrowed for the duration of ur_renderer_set_scene. */
+typedef struct ur_scene_data {
+    int width, height;          /* grid size */
+    float extent[2];            /* metres */
+    const float *height_map, *variant_map, *leaf_layer_map;
+    struct { int count; const float *matrices; } foliage[UG_KIND_COUNT];
+} ur_scene_data;
+
+/* View the same grids and buffers from a generated scene (no copy). */
+void ur_scene_data_from_ug(ur_scene_data *d, const ug_scene *s);
+
+typedef struct ur_camera {
+    float eye[3], target[3], up[3];
+    float fov_y_deg, near_z, far_z;
+} ur_camera;
+
+/* The reference camera at bob time t (seconds): eye (1,1,2) plus
+ * (0.1 sin(0.32t+1), 0.03 sin(0.33t+2), 0.05 sin(0.34t+3)), target
+ * (3.5,3.5,0.3), up +z, fov 65, near 0.1, far 50. */
+void ur_camera_reference(ur_camera *c, float t);
+
+typedef struct ur_desc {
+    ur_getproc_fn getproc;      /* required */
+    const ur_assets *assets;    /* required: textures, models, shader sources (ur_assets.h) */
+    int msaa_samples;           /* 0 = 4 */
+} ur_desc;
+
+typedef struct ur_renderer ur_renderer;
+
+ur_renderer *ur_renderer_create(const ur_desc *desc, char *err);
+void ur_renderer_destroy(ur_renderer *r);  /* NULL ok; needs the context current */
+
+/* Upload a scene (grids to textures, instances to buffers). */
+int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *scene, char *err);
+
+/* Draw one frame of width x height into framebuffer `fbo` (0 = default),
+ * resolving MSAA internally. */
+int ur_renderer_draw(ur_renderer *r, const ur_camera *cam, int width, int height,
+                     unsigned fbo, char *err);
+
+/* Draw off-screen and read back RGBA8, top row first (width*height*4 bytes,
+ * caller-provided). */
+int ur_renderer_draw_rgba(ur_renderer *r, const ur_camera *cam, int width, int height,
+                          uint8_t *rgba, char *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* UR_H */

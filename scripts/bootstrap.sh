@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Understory set-up on a fresh Debian 12 machine, then one of:
+#   scripts/bootstrap.sh serve [serve options]   install, build, start the server (127.0.0.1:8080)
+#   scripts/bootstrap.sh test                    install, build, run every test (ctest),
+#                                                then the ASan+UBSan build's tests
+#   scripts/bootstrap.sh build                   install and build only
+# Needs root (or sudo) only to install missing Debian packages.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+cd "$here"
+mode=${1:-build}
+[ $# -gt 0 ] && shift
+
+log() { printf '\n==> %s\n' "$*"; }
+
+install_packages() {
+    local missing=()
+    while read -r p; do
+        [ -n "$p" ] || continue
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+    done < scripts/packages.txt
+    if ! command -v node >/dev/null 2>&1; then missing+=(nodejs npm); fi
+    if [ ${#missing[@]} -gt 0 ]; then
+        log "installing Debian packages: ${missing[*]}"
+        local sudo=""
+        [ "$(id -u)" -eq 0 ] || sudo=sudo
+        $sudo apt-get update -q
+        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+    fi
+    if [ -f package.json ]; then
+        if [ ! -d node_modules ] || [ package.json -nt node_modules ] || [ package-lock.json -nt node_modules ]; then
+            log "installing npm packages"
+            if [ -f package-lock.json ]; then npm ci --no-audit --no-fund; else npm install --no-audit --no-fund; fi
+            touch node_modules
+        fi
+    fi
+}
+
+build() {
+    local dir=$1; shift
+    log "building in $dir"
+    cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+    cmake --build "$dir" -j"$(nproc)"
+}
+
+case "$mode" in
+    build)
+        install_packages
+        build build
+        ;;
+    serve)
+        install_packages
+        build build
+        log "starting the server"
+        exec build/bin/understory serve "$@"
+        ;;
+    test)
+        install_packages
+        werror=OFF
+        [ "${CI:-}" = "true" ] && werror=ON
+        build build -DUNDERSTORY_WERROR=$werror -DUNDERSTORY_FUZZ=ON -DCMAKE_C_COMPILER=clang
+        log "running the test suite"
+        (cd build && ctest --output-on-failure -j2 --timeout 600)
+        build build-asan -DUNDERSTORY_WERROR=$werror -DUNDERSTORY_SANITIZE=ON -DCMAKE_C_COMPILER=clang \
+            -DCMAKE_BUILD_TYPE=Debug
+        log "running the test suite under ASan + UBSan"
+        (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+            UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+            ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench')
+        ;;
+    *)
+        echo "usage: scripts/bootstrap.sh build|serve|test [options]" >&2
+        exit 2
+        ;;
+esac

@@ -1,0 +1,30 @@
+/*
+ * headless.h - an off-screen GL context plus renderer, for the server's render
+ * threads and `understory render` (the same code, so the same bytes).
+ *
+ * Tries, in order: EGL device platform (a GPU's EGL device), EGL surfaceless
+ * Mesa (llvmpipe on a CPU-only machine), OSMesa. Each srv_headless lives on the
+ * thread that created it and is used only there.
+ */
+#ifndef SRV_HEADLESS_H
+#define SRV_HEADLESS_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "ug.h"
+#include "ur.h"
+
+typedef struct srv_headless srv_headless;
+
+/* Creates the context and the renderer. `backend` (may be NULL) receives a
+ * short description such as "EGL surfaceless (llvmpipe)" for logs and
+ * /readyz. NULL with err filled when no backend works. */
+srv_headless *srv_headless_create(const ur_assets *assets, char *backend, size_t backend_size,
+                                  char *err);
+void srv_headless_destroy(srv_headless *h);   /* NULL ok */
+
+/* Render a scene and encode it as PNG (malloc'd, caller frees). */
+int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_camera *cam,
+                            int width, int height, uint8_t **png, size_t *png_len, char *err);
+
+#endif
