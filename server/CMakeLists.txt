@@ -5,6 +5,9 @@ add_executable(understory ${US_SOURCES})
 target_include_directories(understory PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(understory PRIVATE understory_gen PkgConfig::MHD PkgConfig::CJSON
                       OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)
-if(TARGET understory_render)
-  target_link_libraries(understory PRIVATE understory_render)
+target_link_libraries(understory PRIVATE understory_render PkgConfig::EGL)
+if(HIREDIS_FOUND)
+  target_link_libraries(understory PRIVATE PkgConfig::HIREDIS)
 endif()
+# Paths the server falls back to when not given --web-root / --vendor-root.
+target_compile_definitions(understory PRIVATE UNDERSTORY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

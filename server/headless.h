@@ -16,11 +16,14 @@
 
 typedef struct srv_headless srv_headless;
 
-/* Creates the context and the renderer. `backend` (may be NULL) receives a
- * short description such as "EGL surfaceless (llvmpipe)" for logs and
- * /readyz. NULL with err filled when no backend works. */
-srv_headless *srv_headless_create(const ur_assets *assets, char *backend, size_t backend_size,
-                                  char *err);
+/* Creates the context and the renderer. `want` selects the backend: "auto"
+ * (or NULL: device, then surfaceless, then OSMesa), "egl-device",
+ * "egl-surfaceless", "osmesa" or "none" (always fails: for tests and for
+ * servers that must not render). `backend` (may be NULL) receives a short
+ * description such as "EGL surfaceless (llvmpipe)" for logs and /readyz.
+ * Returns NULL with err filled when no backend works. */
+srv_headless *srv_headless_create(const char *want, const ur_assets *assets, char *backend,
+                                  size_t backend_size, char *err);
 void srv_headless_destroy(srv_headless *h);   /* NULL ok */
 
 /* Render a scene and encode it as PNG (malloc'd, caller frees). */
