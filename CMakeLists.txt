@@ -59,7 +59,7 @@ add_subdirectory(server)   # the `understory` program: serve, generate, render, 
 if(GLFW3_FOUND AND EXISTS ${CMAKE_SOURCE_DIR}/viewer/CMakeLists.txt)
   add_subdirectory(viewer) # `understory-viewer` (GLFW)
 else()
-  message(WARNING "glfw3 not found: understory-viewer is not built")
+  message(WARNING "glfw3 (or viewer/) not found: understory-viewer is not built")
 endif()
 
 enable_testing()
