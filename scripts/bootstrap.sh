@@ -3,6 +3,7 @@
 #   scripts/bootstrap.sh serve [serve options]   install, build, start the server (127.0.0.1:8080)
 #   scripts/bootstrap.sh test                    install, build, run every test (ctest),
 #                                                then the ASan+UBSan build's tests
+#   scripts/bootstrap.sh bench                   install, build, run the benchmarks (prints figures)
 #   scripts/bootstrap.sh build                   install and build only
 # Needs root (or sudo) only to install missing Debian packages.
 set -euo pipefail
@@ -58,18 +59,27 @@ case "$mode" in
         install_packages
         werror=OFF
         [ "${CI:-}" = "true" ] && werror=ON
-        build build -DUNDERSTORY_WERROR=$werror -DUNDERSTORY_FUZZ=ON -DCMAKE_C_COMPILER=clang
-        log "running the test suite"
-        (cd build && ctest --output-on-failure -j2 --timeout 600)
+        rc=0
+        build build-test -DUNDERSTORY_WERROR=$werror -DUNDERSTORY_FUZZ=ON -DCMAKE_C_COMPILER=clang
+        log "running the test suite (clang, -O2)"
+        (cd build-test && ctest --output-on-failure -j2 --timeout 600 -LE bench) || rc=1
         build build-asan -DUNDERSTORY_WERROR=$werror -DUNDERSTORY_SANITIZE=ON -DCMAKE_C_COMPILER=clang \
             -DCMAKE_BUILD_TYPE=Debug
         log "running the test suite under ASan + UBSan"
         (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
             UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-            ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench')
+            ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench') || rc=1
+        [ $rc -eq 0 ] && log "all tests passed" || log "some tests FAILED"
+        exit $rc
+        ;;
+    bench)
+        install_packages
+        build build
+        log "running the benchmarks"
+        (cd build && ctest --output-on-failure -L bench -V)
         ;;
     *)
-        echo "usage: scripts/bootstrap.sh build|serve|test [options]" >&2
+        echo "usage: scripts/bootstrap.sh build|serve|test|bench [options]" >&2
         exit 2
         ;;
 esac
