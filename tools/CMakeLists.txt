@@ -1,3 +1,9 @@
 # Build-time helpers; never installed.
 add_executable(bin2c bin2c.c)
 set_target_properties(bin2c PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
+# mkmap: the project's deterministic default scene-map generator
+# (assets/default-map.png; docs/default-map.md). Run by hand:
+#   build/tools/mkmap assets/default-map.png
+add_executable(mkmap mkmap.c)
+target_link_libraries(mkmap PRIVATE PNG::PNG)
+set_target_properties(mkmap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
