@@ -1,0 +1,540 @@
+/* png.c - PNG decoding (scene maps: outside input) and encoding (height.png,
+ * renders) with libpng.
+ *
+ * Decoding is defensive: the size limit is checked before anything else, the
+ * IHDR dimensions are checked against UG_MAP_MAX_DIM before libpng allocates
+ * (and again through png_set_user_limits), ancillary chunk buffers and the
+ * number of cached chunks are capped (chunk bombs), every CRC error is fatal,
+ * "benign" errors (extra compressed data, ...) are errors, and reading past
+ * the end of the buffer is an error (truncation). libpng errors longjmp back
+ * into ug_png_decode, whose message is copied into `err`. The only
+ * allocation sized by the input is the output image, at most
+ * UG_MAP_MAX_DIM^2 * 4 bytes.
+ */
+#include <errno.h>
+#include <inttypes.h>
+#include <png.h>
+#include <setjmp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <zlib.h>
+
+#include "ug.h"
+
+/* Ancillary chunks (zTXt, iCCP, ...) may not decompress to more than this. */
+#define UG_PNG_CHUNK_MALLOC_MAX (1u << 20)
+/* At most this many ancillary chunks are kept (sPLT/text flooding). */
+#define UG_PNG_CHUNK_CACHE_MAX 64u
+
+static void set_err(char *err, const char *fmt, const char *arg)
+{
+    if (err)
+        snprintf(err, UG_ERR_SIZE, fmt, arg);
+}
+
+/* ---------------------------------------------------------------- decode */
+
+typedef struct png_reader {
+    const uint8_t *data;
+    size_t len, pos;
+    int truncated;             /* the read callback ran past the end */
+    char msg[UG_ERR_SIZE];     /* libpng's error message */
+    uint8_t *pixels;           /* output, owned until handed over */
+    png_bytep *rows;
+    png_uint_32 width, height;
+} png_reader;
+
+static void reader_error(png_structp png, png_const_charp msg)
+{
+    png_reader *r = png_get_error_ptr(png);
+    snprintf(r->msg, sizeof r->msg, "%s", msg ? msg : "libpng error");
+    png_longjmp(png, 1);
+}
+
+static void reader_warning(png_structp png, png_const_charp msg)
+{
+    (void)png;
+    (void)msg; /* warnings are about ancillary data we do not use */
+}
+
+static void reader_read(png_structp png, png_bytep out, png_size_t n)
+{
+    png_reader *r = png_get_io_ptr(png);
+    if (n > r->len - r->pos) {
+        r->truncated = 1;
+        png_error(png, "file is truncated");
+    }
+    memcpy(out, r->data + r->pos, n);
+    r->pos += n;
+}
+
+static uint32_t be32(const uint8_t *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | (uint32_t)p[3];
+}
+
+static int is_alpha(uint8_t c)
+{
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z');
+}
+
+/* Walk the chunk list up to IEND before libpng sees anything: every chunk
+ * must fit in the buffer, have a valid type and a correct CRC. This gives
+ * clear messages for truncation and CRC damage (libpng would often report a
+ * zlib error first, as it inflates IDAT before checking its CRC). */
+static ug_status scan_chunks(const uint8_t *p, size_t len, char *err)
+{
+    size_t at = 8;
+    while (at < len) {
+        if (len - at < 12) {
+            if (err)
+                snprintf(err, UG_ERR_SIZE, "png: file is truncated (chunk at offset %zu)", at);
+            return UG_ERR_CORRUPT;
+        }
+        uint32_t n = be32(p + at);
+        const uint8_t *type = p + at + 4;
+        if (!is_alpha(type[0]) || !is_alpha(type[1]) || !is_alpha(type[2]) ||
+            !is_alpha(type[3])) {
+            if (err)
+                snprintf(err, UG_ERR_SIZE, "png: invalid chunk type at offset %zu", at);
+            return UG_ERR_CORRUPT;
+        }
+        if (n > 0x7fffffffu || n > len - at - 12) {
+            if (err)
+                snprintf(err, UG_ERR_SIZE,
+                         "png: file is truncated (%.4s chunk at offset %zu needs %" PRIu32
+                         " bytes)", (const char *)type, at, n);
+            return UG_ERR_CORRUPT;
+        }
+        uint32_t crc = (uint32_t)crc32(0L, type, (uInt)n + 4u);
+        if (crc != be32(p + at + 8 + n)) {
+            if (err)
+                snprintf(err, UG_ERR_SIZE, "png: CRC error in the %.4s chunk at offset %zu",
+                         (const char *)type, at);
+            return UG_ERR_CORRUPT;
+        }
+        if (!memcmp(type, "IEND", 4))
+            return UG_OK;
+        at += 12 + (size_t)n;
+    }
+    if (err)
+        snprintf(err, UG_ERR_SIZE, "png: file is truncated (no IEND chunk)");
+    return UG_ERR_CORRUPT;
+}
+
+/* The libpng part; all state lives in *r so nothing local changes between
+ * setjmp and longjmp. Returns 0 on success, -1 with r->msg on failure. */
+static int decode_libpng(png_reader *r)
+{
+    png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, r, reader_error,
+                                             reader_warning);
+    if (!png) {
+        snprintf(r->msg, sizeof r->msg, "out of memory");
+        return -2;
+    }
+    png_infop info = png_create_info_struct(png);
+    if (!info) {
+        png_destroy_read_struct(&png, NULL, NULL);
+        snprintf(r->msg, sizeof r->msg, "out of memory");
+        return -2;
+    }
+    if (setjmp(png_jmpbuf(png))) {
+        png_destroy_read_struct(&png, &info, NULL);
+        return -1;
+    }
+    png_set_read_fn(png, r, reader_read);
+    png_set_user_limits(png, UG_MAP_MAX_DIM, UG_MAP_MAX_DIM);
+    png_set_chunk_malloc_max(png, UG_PNG_CHUNK_MALLOC_MAX);
+    png_set_chunk_cache_max(png, UG_PNG_CHUNK_CACHE_MAX);
+    png_set_crc_action(png, PNG_CRC_ERROR_QUIT, PNG_CRC_ERROR_QUIT);
+    png_set_benign_errors(png, 0);
+#ifdef PNG_SKIP_sRGB_CHECK_PROFILE
+    png_set_option(png, PNG_SKIP_sRGB_CHECK_PROFILE, PNG_OPTION_ON);
+#endif
+    /* Every chunk but IHDR, PLTE, tRNS, IDAT and IEND is skipped unread
+     * (text, ICC profiles, ...: nothing to decompress, nothing to cache);
+     * its CRC was checked by scan_chunks() and is checked again by libpng. */
+    png_set_keep_unknown_chunks(png, PNG_HANDLE_CHUNK_NEVER, NULL, -1);
+
+    png_read_info(png, info);
+    int bit_depth = 0, color_type = 0, interlace = 0;
+    png_get_IHDR(png, info, &r->width, &r->height, &bit_depth, &color_type, &interlace, NULL,
+                 NULL);
+    if (r->width == 0 || r->height == 0 || r->width > UG_MAP_MAX_DIM ||
+        r->height > UG_MAP_MAX_DIM)
+        png_error(png, "image dimensions out of range");
+
+    png_set_expand(png);          /* palette -> RGB, gray < 8 -> 8, tRNS -> alpha */
+    if (bit_depth == 16)
+        png_set_scale_16(png);    /* v * 255 / 65535, rounded */
+    if (!(color_type & PNG_COLOR_MASK_COLOR))
+        png_set_gray_to_rgb(png);
+    if (!(color_type & PNG_COLOR_MASK_ALPHA) && !png_get_valid(png, info, PNG_INFO_tRNS))
+        png_set_add_alpha(png, 0xff, PNG_FILLER_AFTER);
+    (void)png_set_interlace_handling(png);
+    png_read_update_info(png, info);
+    if (png_get_rowbytes(png, info) != (size_t)r->width * 4 || png_get_channels(png, info) != 4 ||
+        png_get_bit_depth(png, info) != 8)
+        png_error(png, "unsupported pixel layout after conversion");
+
+    size_t row = (size_t)r->width * 4;
+    r->pixels = malloc(row * r->height);
+    r->rows = malloc(sizeof *r->rows * r->height);
+    if (!r->pixels || !r->rows)
+        png_error(png, "out of memory");
+    for (png_uint_32 y = 0; y < r->height; y++)
+        r->rows[y] = r->pixels + row * y;
+    png_read_image(png, r->rows);
+    png_read_end(png, NULL);      /* checks the CRCs and data up to IEND */
+    png_destroy_read_struct(&png, &info, NULL);
+    return 0;
+}
+
+ug_status ug_png_decode(const void *data, size_t len, ug_image *out, char *err)
+{
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (!out) {
+        set_err(err, "png: %s", "no output image");
+        return UG_ERR_INVALID;
+    }
+    memset(out, 0, sizeof *out);
+    if (!data && len) {
+        set_err(err, "png: %s", "no input");
+        return UG_ERR_INVALID;
+    }
+    if (len > UG_MAP_MAX_BYTES) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: file is %zu bytes, the limit is %u bytes", len,
+                     (unsigned)UG_MAP_MAX_BYTES);
+        return UG_ERR_LIMIT;
+    }
+    const uint8_t *p = data;
+    if (len < 8 || memcmp(p, sig, 8) != 0) {
+        set_err(err, "png: %s", "not a PNG file (bad signature)");
+        return UG_ERR_FORMAT;
+    }
+    /* IHDR must come first: length 13, type, width, height, ... */
+    if (len < 8 + 8 + 13 + 4) {
+        set_err(err, "png: %s", "file is truncated (no complete IHDR chunk)");
+        return UG_ERR_CORRUPT;
+    }
+    if (be32(p + 8) != 13 || memcmp(p + 12, "IHDR", 4) != 0) {
+        set_err(err, "png: %s", "first chunk is not a valid IHDR");
+        return UG_ERR_CORRUPT;
+    }
+    uint32_t w = be32(p + 16), h = be32(p + 20);
+    if (w == 0 || h == 0) {
+        set_err(err, "png: %s", "image has zero width or height");
+        return UG_ERR_CORRUPT;
+    }
+    if (w > UG_MAP_MAX_DIM || h > UG_MAP_MAX_DIM) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: image is %" PRIu32 "x%" PRIu32
+                     ", the limit is %dx%d pixels", w, h, UG_MAP_MAX_DIM, UG_MAP_MAX_DIM);
+        return UG_ERR_LIMIT;
+    }
+
+    ug_status scanned = scan_chunks(p, len, err);
+    if (scanned != UG_OK)
+        return scanned;
+
+    png_reader *r = calloc(1, sizeof *r);
+    if (!r) {
+        set_err(err, "png: %s", "out of memory");
+        return UG_ERR_NOMEM;
+    }
+    r->data = p;
+    r->len = len;
+    int rc = decode_libpng(r);
+    free(r->rows);
+    if (rc != 0) {
+        free(r->pixels);
+        ug_status st = UG_ERR_CORRUPT;
+        if (rc == -2 || strstr(r->msg, "out of memory"))
+            st = UG_ERR_NOMEM;
+        else if (strstr(r->msg, "limit") || strstr(r->msg, "too large"))
+            st = UG_ERR_LIMIT;
+        set_err(err, "png: %s", r->msg);
+        free(r);
+        return st;
+    }
+    out->width = (int)r->width;
+    out->height = (int)r->height;
+    out->rgba = r->pixels;
+    free(r);
+    return UG_OK;
+}
+
+ug_status ug_png_load(const char *path, ug_image *out, char *err)
+{
+    if (out)
+        memset(out, 0, sizeof *out);
+    if (!path || !out) {
+        set_err(err, "png: %s", "no path or output image");
+        return UG_ERR_INVALID;
+    }
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: cannot open %s: %s", path, strerror(errno));
+        return UG_ERR_IO;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
+        fclose(f);
+        set_err(err, "png: %s is not a regular file", path);
+        return UG_ERR_IO;
+    }
+    if ((unsigned long long)st.st_size > UG_MAP_MAX_BYTES) {
+        fclose(f);
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: %s is %lld bytes, the limit is %u bytes", path,
+                     (long long)st.st_size, (unsigned)UG_MAP_MAX_BYTES);
+        return UG_ERR_LIMIT;
+    }
+    size_t n = (size_t)st.st_size;
+    uint8_t *buf = malloc(n + 1);
+    if (!buf) {
+        fclose(f);
+        set_err(err, "png: %s", "out of memory");
+        return UG_ERR_NOMEM;
+    }
+    /* Read one byte more than expected to catch a file that grew. */
+    size_t got = fread(buf, 1, n + 1, f);
+    int bad = ferror(f);
+    fclose(f);
+    if (bad) {
+        free(buf);
+        set_err(err, "png: read error on %s", path);
+        return UG_ERR_IO;
+    }
+    ug_status s = ug_png_decode(buf, got, out, err);
+    free(buf);
+    return s;
+}
+
+void ug_image_free(ug_image *img)
+{
+    if (!img)
+        return;
+    free(img->rgba);
+    memset(img, 0, sizeof *img);
+}
+
+/* ---------------------------------------------------------------- encode */
+
+typedef struct png_writer {
+    uint8_t *data;
+    size_t len, cap;
+    int nomem;
+    char msg[UG_ERR_SIZE];
+} png_writer;
+
+static void writer_error(png_structp png, png_const_charp msg)
+{
+    png_writer *w = png_get_error_ptr(png);
+    snprintf(w->msg, sizeof w->msg, "%s", msg ? msg : "libpng error");
+    png_longjmp(png, 1);
+}
+
+static void writer_write(png_structp png, png_bytep data, png_size_t n)
+{
+    png_writer *w = png_get_io_ptr(png);
+    if (n > w->cap - w->len) {
+        size_t cap = w->cap ? w->cap : 4096;
+        while (cap - w->len < n) {
+            if (cap > ((size_t)-1) / 2) {
+                w->nomem = 1;
+                png_error(png, "out of memory");
+            }
+            cap *= 2;
+        }
+        uint8_t *nd = realloc(w->data, cap);
+        if (!nd) {
+            w->nomem = 1;
+            png_error(png, "out of memory");
+        }
+        w->data = nd;
+        w->cap = cap;
+    }
+    memcpy(w->data + w->len, data, n);
+    w->len += n;
+}
+
+static void writer_flush(png_structp png)
+{
+    (void)png;
+}
+
+typedef struct png_job {
+    const uint8_t *pixels;      /* first row */
+    size_t stride;              /* bytes between rows */
+    int width, height;
+    int color_type, bit_depth;
+    int level, filter;
+    const char *const *text_kv;
+    const uint16_t *gray16;     /* when set: convert rows to big-endian bytes */
+    uint8_t *rowbuf;
+} png_job;
+
+/* All mutable state lives in *w / *job (see decode_libpng). */
+static int encode_libpng(png_writer *w, png_job *job)
+{
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, w, writer_error, NULL);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    if (!info) {
+        png_destroy_write_struct(&png, NULL);
+        snprintf(w->msg, sizeof w->msg, "out of memory");
+        return -2;
+    }
+    if (setjmp(png_jmpbuf(png))) {
+        png_destroy_write_struct(&png, &info);
+        return -1;
+    }
+    png_set_write_fn(png, w, writer_write, writer_flush);
+    png_set_compression_level(png, job->level);
+    if (job->filter >= 0)
+        png_set_filter(png, PNG_FILTER_TYPE_BASE, job->filter);
+    png_set_IHDR(png, info, (png_uint_32)job->width, (png_uint_32)job->height, job->bit_depth,
+                 job->color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE,
+                 PNG_FILTER_TYPE_BASE);
+    if (job->text_kv) {
+        png_text text[16];
+        int n = 0;
+        for (; job->text_kv[2 * n] && job->text_kv[2 * n + 1]; n++) {
+            if (n == 16)
+                png_error(png, "too many text chunks (at most 16)");
+            size_t kl = strlen(job->text_kv[2 * n]);
+            if (kl < 1 || kl > 79)
+                png_error(png, "text key must be 1 to 79 characters");
+            memset(&text[n], 0, sizeof text[n]);
+            text[n].compression = PNG_TEXT_COMPRESSION_NONE;
+            text[n].key = (png_charp)(uintptr_t)job->text_kv[2 * n];
+            text[n].text = (png_charp)(uintptr_t)job->text_kv[2 * n + 1];
+            text[n].text_length = strlen(job->text_kv[2 * n + 1]);
+        }
+        if (n)
+            png_set_text(png, info, text, n);
+    }
+    png_write_info(png, info);
+    for (int y = 0; y < job->height; y++) {
+        if (job->gray16) {
+            const uint16_t *src = job->gray16 + (size_t)y * (size_t)job->width;
+            for (int x = 0; x < job->width; x++) {
+                job->rowbuf[2 * x] = (uint8_t)(src[x] >> 8);
+                job->rowbuf[2 * x + 1] = (uint8_t)(src[x] & 0xff);
+            }
+            png_write_row(png, job->rowbuf);
+        } else {
+            png_write_row(png, (png_const_bytep)(job->pixels + (size_t)y * job->stride));
+        }
+    }
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
+    return 0;
+}
+
+/* Largest side an encoder accepts (PNG allows 2^31 - 1; we keep buffers sane). */
+#define UG_PNG_ENCODE_MAX_DIM 16384
+
+static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
+{
+    if (out)
+        *out = NULL;
+    if (out_len)
+        *out_len = 0;
+    if (!out || !out_len || (!job->pixels && !job->gray16)) {
+        set_err(err, "png: %s", "missing pixels or output");
+        return UG_ERR_INVALID;
+    }
+    if (job->width <= 0 || job->height <= 0 || job->width > UG_PNG_ENCODE_MAX_DIM ||
+        job->height > UG_PNG_ENCODE_MAX_DIM) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: cannot encode a %dx%d image (1..%d per side)",
+                     job->width, job->height, UG_PNG_ENCODE_MAX_DIM);
+        return UG_ERR_INVALID;
+    }
+    if (job->level < 0 || job->level > 9) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: compression level %d is not in [0, 9]", job->level);
+        return UG_ERR_INVALID;
+    }
+    if (job->filter != -1 && (job->filter & ~PNG_ALL_FILTERS)) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: filter mask 0x%x is not a PNG_FILTER_* mask",
+                     (unsigned)job->filter);
+        return UG_ERR_INVALID;
+    }
+    png_writer *w = calloc(1, sizeof *w);
+    if (!w) {
+        set_err(err, "png: %s", "out of memory");
+        return UG_ERR_NOMEM;
+    }
+    if (job->gray16) {
+        job->rowbuf = malloc((size_t)job->width * 2);
+        if (!job->rowbuf) {
+            free(w);
+            set_err(err, "png: %s", "out of memory");
+            return UG_ERR_NOMEM;
+        }
+    }
+    int rc = encode_libpng(w, job);
+    free(job->rowbuf);
+    job->rowbuf = NULL;
+    if (rc != 0) {
+        ug_status st = (rc == -2 || w->nomem) ? UG_ERR_NOMEM : UG_ERR_INVALID;
+        set_err(err, "png: %s", w->msg);
+        free(w->data);
+        free(w);
+        return st;
+    }
+    *out = w->data;
+    *out_len = w->len;
+    free(w);
+    return UG_OK;
+}
+
+ug_status ug_png_encode_rgba8(const uint8_t *rgba, int width, int height, int stride_bytes,
+                              int level, int filter, uint8_t **out, size_t *out_len, char *err)
+{
+    if (width > 0 && stride_bytes < width * 4) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: row stride %d is less than width * 4 = %d",
+                     stride_bytes, width * 4);
+        if (out)
+            *out = NULL;
+        if (out_len)
+            *out_len = 0;
+        return UG_ERR_INVALID;
+    }
+    png_job job = {
+        .pixels = rgba,
+        .stride = stride_bytes > 0 ? (size_t)stride_bytes : 0,
+        .width = width,
+        .height = height,
+        .color_type = PNG_COLOR_TYPE_RGBA,
+        .bit_depth = 8,
+        .level = level,
+        .filter = filter,
+    };
+    return encode(&job, out, out_len, err);
+}
+
+ug_status ug_png_encode_gray16(const uint16_t *px, int width, int height,
+                               const char *const *text_kv, uint8_t **out, size_t *out_len,
+                               char *err)
+{
+    png_job job = {
+        .gray16 = px,
+        .width = width,
+        .height = height,
+        .color_type = PNG_COLOR_TYPE_GRAY,
+        .bit_depth = 16,
+        .level = 6,
+        .filter = -1,
+        .text_kv = text_kv,
+    };
+    return encode(&job, out, out_len, err);
+}
