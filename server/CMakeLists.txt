@@ -6,8 +6,11 @@ target_include_directories(understory PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(understory PRIVATE understory_gen PkgConfig::MHD PkgConfig::CJSON
                       OpenSSL::Crypto ZLIB::ZLIB Threads::Threads)
 target_link_libraries(understory PRIVATE understory_render PkgConfig::EGL)
+# Redis store backend (srv_store_redis.c): compiled in when hiredis is found;
+# without it `--store redis://...` reports that the build lacks Redis support.
 if(HIREDIS_FOUND)
   target_link_libraries(understory PRIVATE PkgConfig::HIREDIS)
+  target_compile_definitions(understory PRIVATE UNDERSTORY_HAVE_HIREDIS=1)
 endif()
 # Paths the server falls back to when not given --web-root / --vendor-root.
 target_compile_definitions(understory PRIVATE UNDERSTORY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

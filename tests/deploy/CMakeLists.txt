@@ -1,0 +1,16 @@
+# Deploy tier (label `deploy`): the Redis store backend against a real
+# redis-server, and the scale-out test (redis + three replicas + nginx from
+# deploy/nginx.conf). The scripts skip (exit 77) when a tool is missing.
+find_program(BASH_PROGRAM bash REQUIRED)
+
+if(HIREDIS_FOUND)
+  # The backend alone, linked straight into its test (no HTTP server).
+  add_executable(test_store_redis test_store_redis.c ${CMAKE_SOURCE_DIR}/server/srv_store_redis.c)
+  target_include_directories(test_store_redis PRIVATE ${CMAKE_SOURCE_DIR}/server ${CMAKE_SOURCE_DIR}/gen)
+  target_compile_definitions(test_store_redis PRIVATE UNDERSTORY_HAVE_HIREDIS=1)
+  target_link_libraries(test_store_redis PRIVATE PkgConfig::HIREDIS Threads::Threads m)
+  set_target_properties(test_store_redis PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME deploy.store_redis
+           COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/store_redis.sh $<TARGET_FILE:test_store_redis>)
+  set_tests_properties(deploy.store_redis PROPERTIES LABELS deploy TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()
