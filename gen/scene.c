@@ -1,0 +1,337 @@
+/* scene.c - ug_scene_generate: the stages, their threads, and the ground
+ * surface (ug.h).
+ *
+ * Stages, in order: height, variant, leaf layer (needs height), then the four
+ * foliage kinds (need height). Grid stages split rows between workers (worker
+ * t takes rows t, t + n, ...); foliage splits chunk rows the same way. Every
+ * row and chunk is a pure function of its inputs, so the output does not
+ * depend on the number of threads.
+ */
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmath.h"
+#include "foliage.h"
+#include "noise.h"
+#include "terrain.h"
+#include "ug.h"
+
+#define UG_MAX_THREADS 64
+#define UG_MAX_EXTENT 10000.0f /* metres, any coordinate or size */
+#define UG_MAX_CHUNKS_AXIS 1024
+
+/* ------------------------------------------------------------ ground */
+
+float ug_ground_height(const float *hm, int w, int h, const float extent[2], float x, float y)
+{
+    if (!hm || w < 1 || h < 1)
+        return 0.0f;
+    /* texel-centre index space; the border ring carries the edge heights, so
+     * clamping to [0, n-1] gives the same surface outside the centres */
+    float gx = x * (float)w / extent[0] - 0.5f;
+    float gy = y * (float)h / extent[1] - 0.5f;
+    gx = (gx >= 0.0f) ? (gx <= (float)(w - 1) ? gx : (float)(w - 1)) : 0.0f; /* NaN -> 0 */
+    gy = (gy >= 0.0f) ? (gy <= (float)(h - 1) ? gy : (float)(h - 1)) : 0.0f;
+    int i = (int)gx, j = (int)gy;
+    if (i > w - 2)
+        i = w > 1 ? w - 2 : 0;
+    if (j > h - 2)
+        j = h > 1 ? h - 2 : 0;
+    float fx = gx - (float)i, fy = gy - (float)j;
+    int i1 = i + 1 < w ? i + 1 : i, j1 = j + 1 < h ? j + 1 : j;
+    float h00 = hm[(size_t)j * (size_t)w + (size_t)i], h10 = hm[(size_t)j * (size_t)w + (size_t)i1];
+    float h01 = hm[(size_t)j1 * (size_t)w + (size_t)i], h11 = hm[(size_t)j1 * (size_t)w + (size_t)i1];
+    if (fx >= fy) /* triangle (i,j) (i+1,j) (i+1,j+1) */
+        return h00 + (h10 - h00) * fx + (h11 - h10) * fy;
+    return h00 + (h11 - h01) * fx + (h01 - h00) * fy; /* (i,j) (i+1,j+1) (i,j+1) */
+}
+
+/* ------------------------------------------------------- validation */
+
+static int bad_float(float v, float lo, float hi) { return !(v >= lo && v <= hi); }
+
+#define FAIL(...) do { if (err) snprintf(err, UG_ERR_SIZE, __VA_ARGS__); return UG_ERR_INVALID; } while (0)
+
+static ug_status check_fbm(const ug_fbm *f, const char *name, char *err)
+{
+    if (f->octaves < 1 || f->octaves > UG_FBM_MAX_OCTAVES)
+        FAIL("%s.octaves: expected an integer in [1, %d]", name, UG_FBM_MAX_OCTAVES);
+    if (bad_float(f->frequency, 1e-6f, 1000.0f))
+        FAIL("%s.frequency: expected a number in [1e-06, 1000]", name);
+    if (bad_float(f->lacunarity, 1e-3f, 16.0f))
+        FAIL("%s.lacunarity: expected a number in [0.001, 16]", name);
+    if (bad_float(f->persistence, 0.0f, 4.0f))
+        FAIL("%s.persistence: expected a number in [0, 4]", name);
+    return UG_OK;
+}
+
+static ug_status check_recipe(const ug_recipe *r, char *err)
+{
+    ug_status st;
+    for (int a = 0; a < 2; a++) {
+        if (bad_float(r->extent[a], 1e-3f, UG_MAX_EXTENT))
+            FAIL("extent[%d]: expected a number in [0.001, %g]", a, (double)UG_MAX_EXTENT);
+        if (r->grid[a] < 1 || r->grid[a] > UG_MAX_GRID)
+            FAIL("grid[%d]: expected an integer in [1, %d]", a, UG_MAX_GRID);
+    }
+    const float big = 1e6f;
+    if ((unsigned)r->base.channel > UG_CH_ALPHA) FAIL("base.channel: unknown channel");
+    if ((unsigned)r->variant.channel > UG_CH_ALPHA) FAIL("variant.channel: unknown channel");
+    if (bad_float(r->base.amplitude, -big, big)) FAIL("base.amplitude: expected a finite number");
+    if (bad_float(r->detail.amplitude, -big, big) || bad_float(r->detail.offset, -big, big))
+        FAIL("detail.amplitude/offset: expected finite numbers");
+    if ((st = check_fbm(&r->detail.noise, "detail.noise", err))) return st;
+    if (bad_float(r->rocks.amplitude, -big, big) || bad_float(r->rocks.rock_gain, -big, big) ||
+        bad_float(r->rocks.mask_threshold, -big, big) || bad_float(r->rocks.mask_gain, 0.0f, big))
+        FAIL("rocks: amplitude, rock_gain, mask_threshold finite, mask_gain in [0, 1e6]");
+    if ((st = check_fbm(&r->rocks.octaves, "rocks.octaves", err))) return st;
+    if ((st = check_fbm(&r->rocks.mask, "rocks.mask", err))) return st;
+    if (bad_float(r->variant.channel_gain, -big, big) || bad_float(r->variant.noise_amp, -big, big) ||
+        bad_float(r->variant.offset, -big, big))
+        FAIL("variant: channel_gain, noise_amp, offset: expected finite numbers");
+    if ((st = check_fbm(&r->variant.noise, "variant.noise", err))) return st;
+    if (bad_float(r->leaf_layer.min, -big, big) || bad_float(r->leaf_layer.range, -big, big))
+        FAIL("leaf_layer.min/range: expected finite numbers");
+    if ((st = check_fbm(&r->leaf_layer.noise, "leaf_layer.noise", err))) return st;
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        const ug_foliage_recipe *f = &r->foliage[k];
+        const char *n = ug_kind_name((ug_kind)k);
+        char fname[64];
+        snprintf(fname, sizeof fname, "foliage.%s.noise", n);
+        if (bad_float(f->density, 0.0f, 1e5f)) FAIL("foliage.%s.density: expected a number in [0, 100000]", n);
+        if ((st = check_fbm(&f->noise, fname, err))) return st;
+        if ((unsigned)f->channel > UG_CH_ALPHA) FAIL("foliage.%s.channel: unknown channel", n);
+        if (bad_float(f->channel_gain, 0.0f, big) || bad_float(f->channel_bias, 0.0f, big))
+            FAIL("foliage.%s.channel_gain/bias: expected numbers in [0, 1e6]", n);
+        for (int a = 0; a < 2; a++)
+            if (bad_float(f->scale[a], 0.0f, 1000.0f) || bad_float(f->stretch[a], 0.0f, 1000.0f))
+                FAIL("foliage.%s.scale/stretch: expected numbers in [0, 1000]", n);
+        if (f->limit < 0 || f->limit > UG_MAX_INSTANCES)
+            FAIL("foliage.%s.limit: expected an integer in [0, %d]", n, UG_MAX_INSTANCES);
+        for (int a = 0; a < 4; a++)
+            if (bad_float(f->bounds[a], -UG_MAX_EXTENT, UG_MAX_EXTENT))
+                FAIL("foliage.%s.bounds[%d]: expected a number in [-%g, %g]", n, a,
+                     (double)UG_MAX_EXTENT, (double)UG_MAX_EXTENT);
+        if (!(f->bounds[2] > f->bounds[0]) || !(f->bounds[3] > f->bounds[1]))
+            FAIL("foliage.%s.bounds: expected x0 < x1 and y0 < y1", n);
+        if (f->chunks[0] < 1 || f->chunks[0] > UG_MAX_CHUNKS_AXIS || f->chunks[1] < 1 ||
+            f->chunks[1] > UG_MAX_CHUNKS_AXIS)
+            FAIL("foliage.%s.chunks: expected integers in [1, %d]", n, UG_MAX_CHUNKS_AXIS);
+    }
+    return UG_OK;
+}
+
+/* ---------------------------------------------------------- threads */
+
+typedef void (*job_fn)(void *ctx, int worker, int nworkers);
+
+typedef struct worker_arg {
+    job_fn fn;
+    void *ctx;
+    int worker, nworkers;
+} worker_arg;
+
+static void *worker_main(void *p)
+{
+    worker_arg *a = p;
+    a->fn(a->ctx, a->worker, a->nworkers);
+    return NULL;
+}
+
+/* Run fn for workers 0..n-1, worker 0 on this thread. A thread that cannot
+ * start runs inline: the result is the same either way. */
+static void run_parallel(int n, job_fn fn, void *ctx)
+{
+    if (n <= 1) {
+        fn(ctx, 0, 1);
+        return;
+    }
+    pthread_t tid[UG_MAX_THREADS];
+    worker_arg args[UG_MAX_THREADS];
+    int started[UG_MAX_THREADS];
+    for (int t = 1; t < n; t++) {
+        args[t] = (worker_arg){fn, ctx, t, n};
+        started[t] = pthread_create(&tid[t], NULL, worker_main, &args[t]) == 0;
+    }
+    fn(ctx, 0, n);
+    for (int t = 1; t < n; t++) {
+        if (started[t])
+            pthread_join(tid[t], NULL);
+        else
+            fn(ctx, t, n);
+    }
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+/* ------------------------------------------------------------ stages */
+
+typedef struct grid_job {
+    const ug_terrain *t;
+    ug_scene *s;
+    int stage; /* 0 height, 1 variant, 2 leaf */
+    int failed[UG_MAX_THREADS];
+} grid_job;
+
+static void grid_worker(void *p, int worker, int nworkers)
+{
+    grid_job *g = p;
+    ug_terrain_scratch sc;
+    if (ug_terrain_scratch_init(&sc, g->t) != 0) {
+        g->failed[worker] = 1;
+        return;
+    }
+    const int w = g->t->w;
+    for (int j = worker; j < g->t->h; j += nworkers) {
+        size_t off = (size_t)j * (size_t)w;
+        if (g->stage == 0)
+            ug_terrain_height_row(g->t, j, g->s->height_map + off, &sc);
+        else if (g->stage == 1)
+            ug_terrain_variant_row(g->t, j, g->s->variant_map + off, &sc);
+        else
+            ug_terrain_leaf_row(g->t, j, g->s->height_map + off, g->s->leaf_layer_map + off, &sc);
+    }
+    ug_terrain_scratch_free(&sc);
+}
+
+static void count_worker(void *p, int worker, int nworkers) { ug_foliage_count(p, worker, nworkers); }
+static void emit_worker(void *p, int worker, int nworkers) { ug_foliage_emit(p, worker, nworkers); }
+
+void ug_scene_destroy(ug_scene *s)
+{
+    if (!s)
+        return;
+    free(s->height_map);
+    free(s->variant_map);
+    free(s->leaf_layer_map);
+    for (int k = 0; k < UG_KIND_COUNT; k++)
+        free(s->foliage[k].matrices);
+    free(s);
+}
+
+ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *err)
+{
+    if (err)
+        err[0] = '\0';
+    if (!out)
+        FAIL("ug_scene_generate: out is NULL");
+    *out = NULL;
+    if (!desc)
+        FAIL("ug_scene_generate: desc is NULL");
+    double t0 = now_ms();
+    ug_recipe defaults;
+    const ug_recipe *r = desc->recipe;
+    if (!r) {
+        ug_recipe_default(&defaults);
+        r = &defaults;
+    }
+    ug_status st = check_recipe(r, err);
+    if (st != UG_OK)
+        return st;
+    const ug_image *map = desc->map;
+    if (map && (map->width < 1 || map->height < 1 || map->width > UG_MAP_MAX_DIM ||
+                map->height > UG_MAP_MAX_DIM || !map->rgba))
+        FAIL("map: expected an RGBA8 image of 1..%d x 1..%d pixels", UG_MAP_MAX_DIM, UG_MAP_MAX_DIM);
+    if (desc->threads < 0)
+        FAIL("threads: expected 0 (one) or more");
+    int threads = desc->threads < 1 ? 1 : (desc->threads > UG_MAX_THREADS ? UG_MAX_THREADS : desc->threads);
+
+    ug_scene *s = calloc(1, sizeof *s);
+    if (!s) {
+        if (err) snprintf(err, UG_ERR_SIZE, "out of memory");
+        return UG_ERR_NOMEM;
+    }
+    s->seed = desc->seed;
+    s->extent[0] = r->extent[0];
+    s->extent[1] = r->extent[1];
+    s->width = r->grid[0];
+    s->height = r->grid[1];
+    size_t cells = (size_t)s->width * (size_t)s->height;
+    s->height_map = malloc(cells * sizeof(float));
+    s->variant_map = malloc(cells * sizeof(float));
+    s->leaf_layer_map = malloc(cells * sizeof(float));
+    ug_terrain t;
+    int terr_ok = ug_terrain_init(&t, r, map, desc->seed) == 0;
+    if (!s->height_map || !s->variant_map || !s->leaf_layer_map || !terr_ok) {
+        if (terr_ok)
+            ug_terrain_free(&t);
+        ug_scene_destroy(s);
+        if (err) snprintf(err, UG_ERR_SIZE, "out of memory for %dx%d grids", r->grid[0], r->grid[1]);
+        return UG_ERR_NOMEM;
+    }
+
+    double stage_ms[3 + UG_KIND_COUNT];
+    grid_job g;
+    for (int stage = 0; stage < 3; stage++) {
+        double ts = now_ms();
+        memset(&g, 0, sizeof g);
+        g.t = &t;
+        g.s = s;
+        g.stage = stage;
+        run_parallel(threads, grid_worker, &g);
+        for (int i = 0; i < threads; i++)
+            if (g.failed[i]) {
+                ug_terrain_free(&t);
+                ug_scene_destroy(s);
+                if (err) snprintf(err, UG_ERR_SIZE, "out of memory for row scratch");
+                return UG_ERR_NOMEM;
+            }
+        stage_ms[stage] = now_ms() - ts;
+        if (stage == 0) {
+            float lo = s->height_map[0], hi = s->height_map[0];
+            for (size_t i = 1; i < cells; i++) {
+                float v = s->height_map[i];
+                lo = v < lo ? v : lo;
+                hi = v > hi ? v : hi;
+            }
+            s->height_min = lo;
+            s->height_max = hi;
+        }
+    }
+    ug_terrain_free(&t);
+
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        double ts = now_ms();
+        ug_foliage_job fj;
+        st = ug_foliage_begin(&fj, (ug_kind)k, &r->foliage[k], desc->seed, map, r->extent, s->height_map,
+                              s->width, s->height, err);
+        if (st == UG_OK) {
+            run_parallel(threads < fj.cy ? threads : fj.cy, count_worker, &fj);
+            st = ug_foliage_plan(&fj, err);
+        }
+        if (st == UG_OK) {
+            run_parallel(threads < fj.cy ? threads : fj.cy, emit_worker, &fj);
+            s->foliage[k].count = fj.total;
+            s->foliage[k].matrices = fj.out;
+            fj.out = NULL;
+        }
+        free(fj.out);
+        ug_foliage_end(&fj);
+        if (st != UG_OK) {
+            ug_scene_destroy(s);
+            return st;
+        }
+        stage_ms[3 + k] = now_ms() - ts;
+    }
+
+    if (desc->timings) {
+        ug_timings *tm = desc->timings;
+        tm->height_ms = stage_ms[0];
+        tm->variant_ms = stage_ms[1];
+        tm->leaf_layer_ms = stage_ms[2];
+        for (int k = 0; k < UG_KIND_COUNT; k++)
+            tm->foliage_ms[k] = stage_ms[3 + k];
+        tm->total_ms = now_ms() - t0;
+    }
+    *out = s;
+    return UG_OK;
+}

@@ -1,0 +1,229 @@
+/* terrain.c - scene-map sampling and the grids (terrain.h). */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "fmath.h"
+#include "rng.h"
+#include "terrain.h"
+
+static void axis(int n, float f, ug_map_axis *a)
+{
+    if (!(f >= 0.0f)) /* also NaN */
+        f = 0.0f;
+    if (f > (float)(n - 1))
+        f = (float)(n - 1);
+    int32_t i0 = (int32_t)f;
+    a->i0 = i0;
+    a->i1 = i0 + 1 < n ? i0 + 1 : n - 1;
+    a->w = f - (float)i0;
+}
+
+void ug_map_axis_x(const ug_image *map, float extent_x, float x, ug_map_axis *a)
+{
+    int n = map ? map->width : 1;
+    axis(n, x * (float)n / extent_x - 0.5f, a);
+}
+
+void ug_map_axis_y(const ug_image *map, float extent_y, float y, ug_map_axis *a)
+{
+    int n = map ? map->height : 1;
+    axis(n, (extent_y - y) * (float)n / extent_y - 0.5f, a); /* top row = far edge */
+}
+
+float ug_map_value(const ug_image *map, ug_channel ch, const ug_map_axis *ax, const ug_map_axis *ay)
+{
+    if (!map || ch <= UG_CH_NONE || ch > UG_CH_ALPHA)
+        return 0.0f;
+    const size_t c = (size_t)(ch - UG_CH_RED), w = (size_t)map->width;
+    const uint8_t *p = map->rgba;
+    float t00 = p[((size_t)ay->i0 * w + (size_t)ax->i0) * 4 + c];
+    float t01 = p[((size_t)ay->i0 * w + (size_t)ax->i1) * 4 + c];
+    float t10 = p[((size_t)ay->i1 * w + (size_t)ax->i0) * 4 + c];
+    float t11 = p[((size_t)ay->i1 * w + (size_t)ax->i1) * 4 + c];
+    return ug_lerp(ug_lerp(t00, t01, ax->w), ug_lerp(t10, t11, ax->w), ay->w) / 255.0f;
+}
+
+float ug_map_sample(const ug_image *map, ug_channel ch, const float extent[2], float x, float y)
+{
+    ug_map_axis ax, ay;
+    ug_map_axis_x(map, extent[0], x, &ax);
+    ug_map_axis_y(map, extent[1], y, &ay);
+    return ug_map_value(map, ch, &ax, &ay);
+}
+
+int ug_terrain_init(ug_terrain *t, const ug_recipe *r, const ug_image *map, uint32_t seed)
+{
+    t->r = r;
+    t->map = map;
+    t->w = r->grid[0];
+    t->h = r->grid[1];
+    t->ex = r->extent[0];
+    t->ey = r->extent[1];
+    t->xs = malloc((size_t)t->w * sizeof *t->xs);
+    t->cols = malloc((size_t)t->w * sizeof *t->cols);
+    if (!t->xs || !t->cols) {
+        ug_terrain_free(t);
+        return -1;
+    }
+    for (int i = 0; i < t->w; i++) {
+        t->xs[i] = ((float)i + 0.5f) * t->ex / (float)t->w;
+        ug_map_axis_x(map, t->ex, t->xs[i], &t->cols[i]);
+    }
+    ug_octaves_init(&t->detail, &r->detail.noise, ug_subseed(seed, "height.detail"));
+    ug_octaves_init(&t->variant, &r->variant.noise, ug_subseed(seed, "variant"));
+    ug_octaves_init(&t->leaf, &r->leaf_layer.noise, ug_subseed(seed, "leaf_layer"));
+    ug_octaves rocks;
+    ug_octaves_init(&rocks, &r->rocks.octaves, 0);
+    t->rock_count = rocks.count;
+    uint32_t mask_seed = ug_subseed(seed, "height.rocks.mask");
+    for (int o = 0; o < rocks.count; o++) {
+        char name[40];
+        snprintf(name, sizeof name, "height.rocks.octave%d", o);
+        t->rock_freq[o] = rocks.freq[o];
+        t->rock_amp[o] = rocks.amp[o];
+        t->rock_seed[o] = ug_subseed(seed, name);
+        ug_fbm m = r->rocks.mask;
+        m.frequency = m.frequency * rocks.freq[o]; /* the mask lives in rock space */
+        ug_octaves_init(&t->mask[o], &m, ug_seed_index(mask_seed, (uint32_t)o));
+    }
+    return 0;
+}
+
+void ug_terrain_free(ug_terrain *t)
+{
+    free(t->xs);
+    free(t->cols);
+    t->xs = NULL;
+    t->cols = NULL;
+}
+
+int ug_terrain_scratch_init(ug_terrain_scratch *s, const ug_terrain *t)
+{
+    s->a = malloc((size_t)t->w * sizeof *s->a);
+    s->b = malloc((size_t)t->w * sizeof *s->b);
+    if (!s->a || !s->b || ug_noise_row_init(&s->row, t->w) != 0) {
+        free(s->a);
+        free(s->b);
+        s->a = s->b = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+void ug_terrain_scratch_free(ug_terrain_scratch *s)
+{
+    ug_noise_row_free(&s->row);
+    free(s->a);
+    free(s->b);
+    s->a = s->b = NULL;
+}
+
+float ug_terrain_row_y(const ug_terrain *t, int j)
+{
+    return ((float)j + 0.5f) * t->ey / (float)t->h;
+}
+
+/* One rock octave's contribution at one point, given its mask value. */
+static inline float rock_term(const ug_terrain *t, int o, float mask, float x, float y)
+{
+    const ug_recipe *r = t->r;
+    float rk = r->rocks.mask_gain * (mask - r->rocks.mask_threshold);
+    if (!(rk > 0.0f))
+        return 0.0f;
+    rk = rk < 1.0f ? rk : 1.0f;
+    float d = ug_noise_worley(t->rock_seed[o], x * t->rock_freq[o], y * t->rock_freq[o]);
+    return t->rock_amp[o] * (r->rocks.rock_gain * rk * d);
+}
+
+static inline float height_of(const ug_terrain *t, float c, float rocks, float detail)
+{
+    const ug_recipe *r = t->r;
+    float base = r->base.amplitude * (c * c);
+    return base + r->rocks.amplitude * rocks + (r->detail.amplitude * detail + r->detail.offset);
+}
+
+void ug_terrain_height_row(const ug_terrain *t, int j, float *out, ug_terrain_scratch *s)
+{
+    const int w = t->w;
+    const float y = ug_terrain_row_y(t, j);
+    float *restrict rocks = s->a, *restrict mask = s->b;
+    for (int i = 0; i < w; i++)
+        rocks[i] = 0.0f;
+    for (int o = 0; o < t->rock_count; o++) {
+        ug_noise_value_fbm_row(&t->mask[o], t->xs, w, y, mask, &s->row);
+        for (int i = 0; i < w; i++) {
+            float m = mask[i];
+            if (t->r->rocks.mask_gain * (m - t->r->rocks.mask_threshold) > 0.0f)
+                rocks[i] += rock_term(t, o, m, t->xs[i], y);
+        }
+    }
+    ug_noise_value_fbm_row(&t->detail, t->xs, w, y, out, &s->row); /* detail fbm */
+    ug_map_axis ay;
+    ug_map_axis_y(t->map, t->ey, y, &ay);
+    for (int i = 0; i < w; i++) {
+        float c = ug_map_value(t->map, t->r->base.channel, &t->cols[i], &ay);
+        out[i] = height_of(t, c, rocks[i], out[i]);
+    }
+}
+
+float ug_terrain_rocks_at(const ug_terrain *t, float x, float y)
+{
+    float rocks = 0.0f;
+    for (int o = 0; o < t->rock_count; o++) {
+        float m = ug_noise_value_fbm(&t->mask[o], x, y);
+        if (t->r->rocks.mask_gain * (m - t->r->rocks.mask_threshold) > 0.0f)
+            rocks += rock_term(t, o, m, x, y);
+    }
+    return rocks;
+}
+
+float ug_terrain_height_at(const ug_terrain *t, float x, float y)
+{
+    float rocks = ug_terrain_rocks_at(t, x, y);
+    float detail = ug_noise_value_fbm(&t->detail, x, y);
+    float c = ug_map_sample(t->map, t->r->base.channel, (const float[2]){t->ex, t->ey}, x, y);
+    return height_of(t, c, rocks, detail);
+}
+
+static inline float variant_of(const ug_terrain *t, float g, float n)
+{
+    const ug_recipe *r = t->r;
+    float v = r->variant.channel_gain * (g * g) + r->variant.noise_amp * n + r->variant.offset;
+    v = ug_clampf(v, 0.0f, 1.0f);
+    return v * v;
+}
+
+void ug_terrain_variant_row(const ug_terrain *t, int j, float *out, ug_terrain_scratch *s)
+{
+    const float y = ug_terrain_row_y(t, j);
+    ug_noise_value_fbm_row(&t->variant, t->xs, t->w, y, out, &s->row);
+    ug_map_axis ay;
+    ug_map_axis_y(t->map, t->ey, y, &ay);
+    for (int i = 0; i < t->w; i++)
+        out[i] = variant_of(t, ug_map_value(t->map, t->r->variant.channel, &t->cols[i], &ay), out[i]);
+}
+
+float ug_terrain_variant_at(const ug_terrain *t, float x, float y)
+{
+    float g = ug_map_sample(t->map, t->r->variant.channel, (const float[2]){t->ex, t->ey}, x, y);
+    return variant_of(t, g, ug_noise_value_fbm(&t->variant, x, y));
+}
+
+static inline float leaf_of(const ug_terrain *t, float h, float n)
+{
+    return h + (t->r->leaf_layer.min + t->r->leaf_layer.range * (0.5f * n + 0.5f));
+}
+
+void ug_terrain_leaf_row(const ug_terrain *t, int j, const float *height_row, float *out,
+                         ug_terrain_scratch *s)
+{
+    const float y = ug_terrain_row_y(t, j);
+    ug_noise_value_fbm_row(&t->leaf, t->xs, t->w, y, out, &s->row);
+    for (int i = 0; i < t->w; i++)
+        out[i] = leaf_of(t, height_row[i], out[i]);
+}
+
+float ug_terrain_leaf_at(const ug_terrain *t, float x, float y)
+{
+    return leaf_of(t, ug_terrain_height_at(t, x, y), ug_noise_value_fbm(&t->leaf, x, y));
+}
