@@ -1,0 +1,36 @@
+# Browser tests of the web page (web/) in Debian's Chromium, headless with
+# SwiftShader WebGL2, driven by playwright-core against the real server.
+# Label `browser` (the sanitizer CI run excludes it); the benchmark has label
+# `bench`. Needs node and `npm ci` (scripts/bootstrap.sh runs it); a test
+# exits 77 (skipped) when Chromium or node_modules are missing.
+find_program(NODE_EXECUTABLE NAMES node nodejs)
+if(NOT NODE_EXECUTABLE)
+  message(WARNING "node not found: browser tests (tests/web) are not registered")
+  return()
+endif()
+
+set(web_cases load seed view upload recipe errors)
+foreach(c ${web_cases})
+  add_test(NAME web_${c}
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_page.mjs ${c})
+  set_tests_properties(web_${c} PROPERTIES
+    LABELS browser
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 150)
+endforeach()
+
+add_test(NAME web_compare COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.mjs)
+set_tests_properties(web_compare PROPERTIES
+  LABELS browser
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_WEB_OUT=${CMAKE_CURRENT_BINARY_DIR}/compare"
+  SKIP_RETURN_CODE 77
+  TIMEOUT 180)
+
+add_test(NAME web_bench COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench.mjs)
+set_tests_properties(web_bench PROPERTIES
+  LABELS "bench;browser"
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+  SKIP_RETURN_CODE 77
+  RUN_SERIAL TRUE
+  TIMEOUT 300)

@@ -1,0 +1,104 @@
+// bench.mjs - web page figures (label bench; reported, never asserted):
+//  - navigation -> first complete frame (new browser context each run, so no
+//    HTTP cache; the first run also makes the server generate the scene),
+//  - seed switch: ArrowRight -> first complete frame of the next seed
+//    (new, uncached scenes on the server),
+//  - bytes on the wire per scene (manifest + blobs the page fetches), with
+//    and without gzip, from raw HTTP requests and from the browser's
+//    Resource Timing (encodedBodySize vs decodedBodySize).
+// Median of RUNS runs (UNDERSTORY_BENCH_RUNS, default 5). Chromium with
+// SwiftShader (CPU) WebGL2 at 1280x720 unless UNDERSTORY_BENCH_SIZE=WxH.
+
+import http from 'node:http';
+import { newPage, runCase, waitScene } from './lib.mjs';
+
+const RUNS = Number(process.env.UNDERSTORY_BENCH_RUNS || 5);
+const [W, H] = (process.env.UNDERSTORY_BENCH_SIZE || '1280x720').split('x').map(Number);
+
+const median = (a) => { const s = [...a].sort((x, y) => x - y); const m = s.length >> 1; return s.length % 2 ? s[m] : (s[m - 1] + s[m]) / 2; };
+const fmt = (a) => `median ${median(a).toFixed(0)} ms (min ${Math.min(...a).toFixed(0)}, max ${Math.max(...a).toFixed(0)}, n=${a.length})`;
+
+function rawGet(url, encoding) {
+  return new Promise((resolve, reject) => {
+    http.get(url, { headers: { 'Accept-Encoding': encoding } }, (res) => {
+      let body = 0;
+      res.on('data', (d) => { body += d.length; });
+      res.on('end', () => {
+        const headerBytes = res.rawHeaders.reduce((a, h, i) => a + h.length + (i % 2 ? 2 : 2), 0) + 20;
+        resolve({ status: res.statusCode, body, headers: headerBytes, encoding: res.headers['content-encoding'] || 'identity' });
+      });
+    }).on('error', reject);
+  });
+}
+
+async function sceneUrls(server, seed) {
+  const mu = `${server.url}/v1/scenes/${seed}`;
+  const m = await (await fetch(mu)).json();
+  const blobs = m.blobs || m.files;
+  const names = ['height.f32', 'variant.f32', 'leaf_layer.f32', ...['sapling', 'bush', 'shrub', 'tree'].map((k) => `instances/${k}.bin`)];
+  return [mu, ...names.map((n) => {
+    const b = Array.isArray(blobs) ? blobs.find((x) => x.name === n) : blobs[n];
+    return new URL(typeof b === 'string' ? b : b.url, mu).href;
+  })];
+}
+
+await runCase('web_bench', async ({ server, browser }) => {
+  console.log(`web bench: Chromium SwiftShader WebGL2, ${W}x${H}, ${RUNS} runs`);
+
+  // 1. navigation -> first complete frame
+  const nav = [];
+  for (let i = 0; i < RUNS; i++) {
+    const { context, page } = await newPage(browser, { width: W, height: H });
+    const t0 = Date.now();
+    await page.goto(`${server.url}/?seed=13`);
+    const inPage = await page.evaluate(() => window.understory.ready);
+    const outside = Date.now() - t0;
+    nav.push(inPage);
+    console.log(`  run ${i + 1}: first complete frame ${inPage.toFixed(0)} ms after navigation start (${outside} ms seen from node)${i === 0 ? ' [server generated the scene]' : ''}`);
+    await context.close();
+  }
+  console.log(`BENCH web first_frame_ms ${fmt(nav)}`);
+  console.log(`BENCH web first_frame_warm_ms ${fmt(nav.slice(1))}`);
+
+  // 2. seed switch
+  const { context, page } = await newPage(browser, { width: W, height: H });
+  await page.goto(`${server.url}/?seed=1000`);
+  await waitScene(page, 90000);
+  await page.evaluate(() => window.understory.setTime(0));
+  const sw = [];
+  for (let i = 1; i <= RUNS; i++) {
+    await page.focus('#view');
+    await page.keyboard.press('ArrowRight');
+    await page.waitForFunction((s) => window.understory.state.sceneKey.startsWith(`${s}|`)
+      && window.understory.state.timings.lastSwitchMs !== null, 1000 + i, { timeout: 90000 });
+    await waitScene(page, 90000);
+    const ms = await page.evaluate(() => window.understory.state.timings.lastSwitchMs);
+    sw.push(ms);
+  }
+  console.log(`BENCH web seed_switch_ms ${fmt(sw)}`);
+  const frame = await page.evaluate(async () => {
+    const t = []; for (let i = 0; i < 5; i++) { const a = performance.now(); window.understory.capture(); t.push(performance.now() - a); }
+    return t;
+  });
+  console.log(`BENCH web frame_ms ${fmt(frame)} (draw + readback at ${W}x${H})`);
+
+  // 3. bytes per scene, browser view
+  const rt = await page.evaluate(() => performance.getEntriesByType('resource')
+    .filter((e) => /\/v1\/scenes\/1005(\/|\?|$)/.test(e.name))
+    .map((e) => ({ name: e.name, transfer: e.transferSize, encoded: e.encodedBodySize, decoded: e.decodedBodySize })));
+  const sum = (k) => rt.reduce((a, e) => a + e[k], 0);
+  console.log(`BENCH web scene_bytes_browser seed 1005: ${rt.length} responses, body on the wire ${sum('encoded')} B (gzip), decoded ${sum('decoded')} B, transfer incl. headers ${sum('transfer')} B`);
+  await context.close();
+
+  // 4. bytes per scene, raw HTTP with and without gzip
+  for (const seed of [13, 1005]) {
+    const urls = await sceneUrls(server, seed);
+    let gz = 0, id = 0, gzH = 0, idH = 0;
+    for (const u of urls) {
+      const a = await rawGet(u, 'gzip');
+      const b = await rawGet(u, 'identity');
+      gz += a.body; gzH += a.headers; id += b.body; idH += b.headers;
+    }
+    console.log(`BENCH web scene_bytes seed ${seed}: ${urls.length} requests, gzip ${gz} B body (+~${gzH} B headers), identity ${id} B body (+~${idH} B headers), ratio ${(gz / id).toFixed(3)}`);
+  }
+});

@@ -1,0 +1,69 @@
+// test_compare.mjs - the browser's picture of a seed against the server's
+// render.png for the same inputs: default camera, 1280x720, bob at t = 0.
+//
+// Both pictures come from the same shaders, textures, models and grids, but
+// from different rasterisers (SwiftShader in Chromium, Mesa llvmpipe in the
+// server), so they are compared with tolerances, not bytes:
+//   SSIM (ssim.js, default options, on RGBA) >= SSIM_MIN
+//   pixelmatch (threshold 0.1, anti-aliasing detection on) mismatched pixels <= PIXEL_MAX_FRACTION
+//   mean absolute difference per channel <= MEAN_MAX
+// The figures measured are printed; docs/web.md states them and the margins.
+
+import fs from 'node:fs';
+import path from 'node:path';
+import os from 'node:os';
+import { capture, check, meanAbsDiff, newPage, runCase, waitScene } from './lib.mjs';
+
+export const SSIM_MIN = Number(process.env.UNDERSTORY_SSIM_MIN || 0.80);
+export const PIXEL_MAX_FRACTION = Number(process.env.UNDERSTORY_PIXEL_MAX || 0.20);
+export const MEAN_MAX = Number(process.env.UNDERSTORY_MEAN_MAX || 8);
+
+const W = 1280, H = 720;
+
+async function compareSeed({ server, browser }, seed, query = '') {
+  const { PNG } = await import('pngjs');
+  const { default: pixelmatch } = await import('pixelmatch');
+  const ssimMod = await import('ssim.js');
+  const ssim = ssimMod.ssim || (ssimMod.default && ssimMod.default.ssim) || ssimMod.default;
+
+  const res = await fetch(`${server.url}/v1/scenes/${seed}/render.png?width=${W}&height=${H}&t=0${query ? '&' + query : ''}`);
+  if (res.status === 503) {
+    const body = await res.text();
+    throw new Error(`the server cannot render (503): ${body}`);
+  }
+  check(res.ok, `render.png for seed ${seed}: HTTP ${res.status}`);
+  const server_img = PNG.sync.read(Buffer.from(await res.arrayBuffer()));
+  check(server_img.width === W && server_img.height === H, `server render is ${W}x${H}`);
+
+  const { page, errors } = await newPage(browser, { width: W, height: H });
+  await page.goto(`${server.url}/?seed=${seed}${query ? '&' + query : ''}`);
+  await waitScene(page, 90000);
+  await page.evaluate(() => { window.understory.setTime(0); window.understory.resetCamera(); });
+  const web_img = await capture(page);
+  check(web_img.width === W && web_img.height === H, `browser canvas is ${W}x${H}`);
+
+  const diff = new PNG({ width: W, height: H });
+  const mismatched = pixelmatch(server_img.data, web_img.data, diff.data, W, H, { threshold: 0.1 });
+  const frac = mismatched / (W * H);
+  const { mssim } = ssim({ data: server_img.data, width: W, height: H }, { data: web_img.data, width: W, height: H });
+  const mad = meanAbsDiff(server_img, web_img);
+  console.log(`FIGURES seed ${seed}: SSIM ${mssim.toFixed(4)}, pixelmatch(0.1) ${mismatched} px = ${(100 * frac).toFixed(2)}%, mean abs diff ${mad.toFixed(2)}/255`);
+
+  const outDir = process.env.UNDERSTORY_WEB_OUT || path.join(os.tmpdir(), 'understory-web-compare');
+  fs.mkdirSync(outDir, { recursive: true });
+  fs.writeFileSync(path.join(outDir, `server-${seed}.png`), PNG.sync.write(server_img));
+  fs.writeFileSync(path.join(outDir, `web-${seed}.png`), PNG.sync.write(web_img));
+  fs.writeFileSync(path.join(outDir, `diff-${seed}.png`), PNG.sync.write(diff));
+  console.log(`pictures in ${outDir}`);
+
+  check(mssim >= SSIM_MIN, `SSIM ${mssim.toFixed(4)} >= ${SSIM_MIN}`);
+  check(frac <= PIXEL_MAX_FRACTION, `mismatched pixels ${(100 * frac).toFixed(2)}% <= ${100 * PIXEL_MAX_FRACTION}%`);
+  check(mad <= MEAN_MAX, `mean abs diff ${mad.toFixed(2)} <= ${MEAN_MAX}`);
+  check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
+  await page.context().close();
+  return { mssim, frac, mad };
+}
+
+await runCase('web_compare', async (env) => {
+  await compareSeed(env, 13);
+});

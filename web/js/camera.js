@@ -1,0 +1,126 @@
+// camera.js - the reference camera (ur_camera_reference in render/ur.h) and a
+// free orbit camera.
+//
+// Reference: eye (1, 1, 2) + bob(t), target (3.5, 3.5, 0.3), up +z,
+// vertical fov 65 degrees, near 0.1, far 50, with
+//   bob(t) = (0.1 sin(0.32 t + 1), 0.03 sin(0.33 t + 2), 0.05 sin(0.34 t + 3)).
+// A manifest may carry its own `camera` object (same field names as
+// ur_camera: eye, target, up, fov_y_deg, near_z, far_z, plus optional bob);
+// fields it gives replace these defaults.
+
+import { mat4, vec3 } from 'gl-matrix';
+
+export const REFERENCE_CAMERA = Object.freeze({
+  eye: [1, 1, 2],
+  target: [3.5, 3.5, 0.3],
+  up: [0, 0, 1],
+  fov_y_deg: 65,
+  near_z: 0.1,
+  far_z: 50,
+  bob: true,
+});
+
+function vec3Field(v, fallback) {
+  return Array.isArray(v) && v.length === 3 && v.every(Number.isFinite) ? v.slice() : fallback.slice();
+}
+
+function numField(v, fallback) {
+  return Number.isFinite(v) ? v : fallback;
+}
+
+/** Reference camera description, optionally overridden by a manifest's `camera`. */
+export function cameraFromManifest(m) {
+  const c = (m && typeof m.camera === 'object' && m.camera) || {};
+  return {
+    eye: vec3Field(c.eye, REFERENCE_CAMERA.eye),
+    target: vec3Field(c.target, REFERENCE_CAMERA.target),
+    up: vec3Field(c.up, REFERENCE_CAMERA.up),
+    fov_y_deg: numField(c.fov_y_deg ?? c.fov, REFERENCE_CAMERA.fov_y_deg),
+    near_z: numField(c.near_z ?? c.near, REFERENCE_CAMERA.near_z),
+    far_z: numField(c.far_z ?? c.far, REFERENCE_CAMERA.far_z),
+    bob: c.bob === undefined ? true : !!c.bob,
+  };
+}
+
+/**
+ * The eye offset at bob time t. Computed in float32 steps like the C code
+ * (sinf of a float argument) so the page and the server agree to the bit as
+ * far as Math.sin allows; at t = 0 the offsets are the constants sin(1),
+ * sin(2), sin(3) scaled.
+ */
+export function bobOffset(t) {
+  const f = Math.fround;
+  const s = (a, b) => f(Math.sin(f(f(a * t) + b)));
+  return [f(0.1 * s(0.32, 1)), f(0.03 * s(0.33, 2)), f(0.05 * s(0.34, 3))];
+}
+
+/** {eye, target, up, fov_y_deg, near_z, far_z} of the reference camera at time t. */
+export function referenceAt(base, t, bobOn = true) {
+  const eye = base.eye.slice();
+  if (bobOn && base.bob) {
+    const o = bobOffset(t);
+    for (let k = 0; k < 3; k++) eye[k] = Math.fround(eye[k] + o[k]);
+  }
+  return { eye, target: base.target.slice(), up: base.up.slice(), fov_y_deg: base.fov_y_deg, near_z: base.near_z, far_z: base.far_z };
+}
+
+/** View and projection matrices (Float32Array) of a camera for a width x height target. */
+export function matrices(cam, width, height) {
+  const view = mat4.create();
+  const proj = mat4.create();
+  mat4.lookAt(view, cam.eye, cam.target, cam.up);
+  mat4.perspectiveNO(proj, (cam.fov_y_deg * Math.PI) / 180, width / Math.max(1, height), cam.near_z, cam.far_z);
+  const viewProj = mat4.create();
+  mat4.multiply(viewProj, proj, view);
+  return { view, proj, viewProj };
+}
+
+/**
+ * Orbit camera around a target point: drag to turn, shift-drag or right-drag
+ * to pan in the ground plane, wheel to move closer or further. z is up.
+ */
+export class OrbitCamera {
+  constructor(from) {
+    this.setFrom(from);
+  }
+
+  setFrom(cam) {
+    this.target = cam.target.slice();
+    const d = vec3.sub(vec3.create(), cam.eye, cam.target);
+    this.distance = Math.max(0.2, vec3.length(d));
+    this.yaw = Math.atan2(d[1], d[0]);
+    this.pitch = Math.asin(Math.max(-1, Math.min(1, d[2] / this.distance)));
+    this.fov_y_deg = cam.fov_y_deg;
+    this.near_z = cam.near_z;
+    this.far_z = cam.far_z;
+  }
+
+  rotate(dx, dy) {
+    this.yaw -= dx * 0.005;
+    this.pitch = Math.max(-1.2, Math.min(1.5, this.pitch + dy * 0.005));
+  }
+
+  zoom(factor) {
+    this.distance = Math.max(0.2, Math.min(60, this.distance * factor));
+  }
+
+  pan(dx, dy) {
+    // Drag the ground: the point under the cursor follows it.
+    const s = this.distance * 0.0015;
+    const cy = Math.cos(this.yaw), sy = Math.sin(this.yaw);
+    const right = [-sy, cy];          // screen right, in the ground plane
+    const forward = [-cy, -sy];       // from the eye towards the target
+    this.target[0] += (-right[0] * dx + forward[0] * dy) * s;
+    this.target[1] += (-right[1] * dx + forward[1] * dy) * s;
+  }
+
+  camera() {
+    const cp = Math.cos(this.pitch);
+    const eye = [
+      this.target[0] + this.distance * cp * Math.cos(this.yaw),
+      this.target[1] + this.distance * cp * Math.sin(this.yaw),
+      this.target[2] + this.distance * Math.sin(this.pitch),
+    ];
+    return { eye, target: this.target.slice(), up: [0, 0, 1], fov_y_deg: this.fov_y_deg, near_z: this.near_z, far_z: this.far_z };
+  }
+}

@@ -1,0 +1,96 @@
+// gl.js - small WebGL2 helpers: shader programs with readable errors,
+// textures from PNG bytes decoded exactly (no colour conversion, straight alpha).
+
+export class GLError extends Error {}
+
+function compile(gl, type, src, name) {
+  const sh = gl.createShader(type);
+  gl.shaderSource(sh, src);
+  gl.compileShader(sh);
+  if (!gl.getShaderParameter(sh, gl.COMPILE_STATUS) && !gl.isContextLost()) {
+    const log = gl.getShaderInfoLog(sh);
+    gl.deleteShader(sh);
+    throw new GLError(`shader ${name} does not compile: ${log}`);
+  }
+  return sh;
+}
+
+/**
+ * Link a program from vertex and fragment source. `attribs` (name -> location)
+ * are bound before linking when given, for shaders without layout qualifiers.
+ * Returns {program, uniforms: {name: location}, attribs: {name: location}, name}.
+ */
+export function makeProgram(gl, vsSrc, fsSrc, name, attribs = {}) {
+  const vs = compile(gl, gl.VERTEX_SHADER, vsSrc, `${name} (vertex)`);
+  const fs = compile(gl, gl.FRAGMENT_SHADER, fsSrc, `${name} (fragment)`);
+  const p = gl.createProgram();
+  gl.attachShader(p, vs);
+  gl.attachShader(p, fs);
+  for (const [a, loc] of Object.entries(attribs)) gl.bindAttribLocation(p, loc, a);
+  gl.linkProgram(p);
+  gl.deleteShader(vs);
+  gl.deleteShader(fs);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS) && !gl.isContextLost()) {
+    throw new GLError(`program ${name} does not link: ${gl.getProgramInfoLog(p)}`);
+  }
+  const uniforms = {};
+  const nu = gl.getProgramParameter(p, gl.ACTIVE_UNIFORMS);
+  for (let i = 0; i < nu; i++) {
+    const info = gl.getActiveUniform(p, i);
+    const base = info.name.replace(/\[0\]$/, '');
+    uniforms[base] = gl.getUniformLocation(p, info.name);
+  }
+  const active = {};
+  const na = gl.getProgramParameter(p, gl.ACTIVE_ATTRIBUTES);
+  for (let i = 0; i < na; i++) {
+    const info = gl.getActiveAttrib(p, i);
+    active[info.name] = gl.getAttribLocation(p, info.name);
+  }
+  return { program: p, uniforms, attribs: active, name };
+}
+
+/** Decode PNG bytes into an ImageBitmap with no premultiplication and no colour-space conversion. */
+export async function decodePng(bytes, name) {
+  const blob = new Blob([bytes], { type: 'image/png' });
+  try {
+    return await createImageBitmap(blob, { premultiplyAlpha: 'none', colorSpaceConversion: 'none', imageOrientation: 'none' });
+  } catch (e) {
+    throw new GLError(`texture ${name} is not a readable PNG (${e.message})`);
+  }
+}
+
+/**
+ * Upload an ImageBitmap as an RGBA8 2D texture, first image row in texture
+ * row 0 (as the C renderer uploads decoded PNG rows), with mipmaps.
+ */
+export function textureFromBitmap(gl, bmp, { wrap, minFilter, magFilter, mipmaps = true } = {}) {
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
+  gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
+  gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, gl.RGBA, gl.UNSIGNED_BYTE, bmp);
+  if (mipmaps) gl.generateMipmap(gl.TEXTURE_2D);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, wrap ?? gl.MIRRORED_REPEAT);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, wrap ?? gl.MIRRORED_REPEAT);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, minFilter ?? (mipmaps ? gl.LINEAR_MIPMAP_LINEAR : gl.LINEAR));
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, magFilter ?? gl.LINEAR);
+  gl.bindTexture(gl.TEXTURE_2D, null);
+  return tex;
+}
+
+/** A single-channel float32 texture (R32F, not filterable: NEAREST, clamped). */
+export function floatTexture(gl, data, width, height, tex) {
+  tex = tex || gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 4);
+  gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl.R32F, width, height, 0, gl.RED, gl.FLOAT, data);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+  gl.bindTexture(gl.TEXTURE_2D, null);
+  return tex;
+}

@@ -1,0 +1,429 @@
+// main.js - the Understory page: state, URL, interaction, frame loop, and the
+// test hook `window.understory` (docs/web.md).
+
+import { ApiError, getRecipe, postRecipe, uploadMap } from './api.js';
+import { OrbitCamera, cameraFromManifest, referenceAt } from './camera.js';
+import { Renderer } from './renderer.js';
+import { KINDS, loadScene } from './scene.js';
+
+const BASE = '';                         // same origin as the page
+const DEFAULT_SEED = 13;                 // the reference demo starts at seed 13
+const MAP_MAX_BYTES = 16 << 20;          // UG_MAP_MAX_BYTES: checked before uploading
+const $ = (id) => document.getElementById(id);
+
+const navStart = performance.now();      // ~ navigation start (performance.timeOrigin = 0 here)
+
+// ------------------------------------------------------------------ state
+const params = new URLSearchParams(location.search);
+const parseSeed = (s) => {
+  if (s === null || !/^\d{1,10}$/.test(s)) return null;
+  const n = Number(s);
+  return n <= 0xffffffff ? n : null;
+};
+const parseId = (s) => (s && /^(default|[0-9a-f]{64})$/.test(s) ? s : 'default');
+
+const state = {
+  seed: parseSeed(params.get('seed')) ?? DEFAULT_SEED,
+  map: parseId(params.get('map')),
+  recipe: parseId(params.get('recipe')),
+  token: params.get('token') || '',
+  bob: params.get('bob') !== '0',
+  freeCamera: false,
+  status: 'loading',             // loading | ready | error
+  error: '',
+  counts: null,                  // {sapling, bush, shrub, tree, total} of the scene on screen
+  sceneKey: '',                  // "seed|map|recipe" of the scene on screen
+  frameCount: 0,                 // complete frames drawn (scene + assets present)
+  fps: 0,
+  timings: { firstFrameMs: null, lastSwitchMs: null, lastLoadMs: null },
+};
+
+let renderer = null;
+let referenceBase = cameraFromManifest(null);
+let orbit = null;
+let frozenTime = null;           // seconds, or null for the live clock
+const clockStart = performance.now();
+let dirty = true;
+let loadSeq = 0;
+let loadAbort = null;
+let switchStart = null;
+const frameWaiters = [];
+
+let resolveReady, rejectReady;
+const ready = new Promise((res, rej) => { resolveReady = res; rejectReady = rej; });
+ready.catch(() => {});           // a failed start is reported on the page, not as an unhandled rejection
+
+// ------------------------------------------------------------------ UI helpers
+function showStatus(text, fraction) {
+  $('status').hidden = false;
+  $('status-text').textContent = text;
+  if (fraction === undefined) $('progress').removeAttribute('value');
+  else $('progress').value = fraction;
+}
+function hideStatus() { $('status').hidden = true; }
+
+function showError(err) {
+  const msg = err instanceof Error ? err.message : String(err);
+  state.status = 'error';
+  state.error = msg;
+  $('error-text').textContent = msg;
+  $('error').hidden = false;
+  hideStatus();
+  console.warn(`understory: ${msg}`);   // a warning, not an error: the page handled it
+}
+function clearError() {
+  state.error = '';
+  $('error').hidden = true;
+}
+
+function shortId(id) { return id === 'default' ? 'default' : id.slice(0, 10) + '…'; }
+
+function updateUrl() {
+  const q = new URLSearchParams();
+  q.set('seed', String(state.seed));
+  if (state.map !== 'default') q.set('map', state.map);
+  if (state.recipe !== 'default') q.set('recipe', state.recipe);
+  if (!state.bob) q.set('bob', '0');
+  if (state.token) q.set('token', state.token);
+  history.replaceState(null, '', `${location.pathname}?${q}`);
+}
+
+function updateOverlay() {
+  $('ov-seed').textContent = String(state.seed);
+  $('ov-map').textContent = shortId(state.map);
+  $('ov-recipe').textContent = shortId(state.recipe);
+  const c = state.counts;
+  $('ov-counts').textContent = c
+    ? KINDS.map((k) => `${k} ${c[k]}`).join(' · ') + ` · total ${c.total}`
+    : '-';
+  const t = state.timings;
+  $('ov-load').textContent = t.lastLoadMs !== null ? `scene loaded in ${t.lastLoadMs.toFixed(0)} ms` : '';
+}
+
+// ------------------------------------------------------------------ loading
+async function loadCurrent() {
+  const seq = ++loadSeq;
+  if (loadAbort) loadAbort.abort();
+  const abort = new AbortController();
+  loadAbort = abort;
+  const t0 = performance.now();
+  state.status = 'loading';
+  clearError();
+  updateUrl();
+  updateOverlay();
+  $('seed').value = String(state.seed);
+  showStatus(`Loading seed ${state.seed}…`);
+  try {
+    await assetsReady;
+    const scene = await loadScene(BASE, state.seed, state.map, state.recipe, {
+      signal: abort.signal,
+      onProgress: ({ loaded, total, step }) => {
+        if (seq !== loadSeq) return;
+        if (step === 'manifest') showStatus(`Loading seed ${state.seed}: manifest…`);
+        else showStatus(`Loading seed ${state.seed}: ${(loaded / 1024).toFixed(0)} / ${(total / 1024).toFixed(0)} KiB`,
+          total ? loaded / total : undefined);
+      },
+    });
+    if (seq !== loadSeq) return;
+    renderer.setScene(scene);
+    referenceBase = cameraFromManifest(scene.manifest);
+    if (!state.freeCamera) orbit = new OrbitCamera(referenceAt(referenceBase, 0, false));
+    const counts = { total: 0 };
+    for (const k of KINDS) { counts[k] = scene.foliage[k].count; counts.total += counts[k]; }
+    state.counts = counts;
+    state.sceneKey = `${state.seed}|${state.map}|${state.recipe}`;
+    state.status = 'ready';
+    state.timings.lastLoadMs = performance.now() - t0;
+    hideStatus();
+    updateOverlay();
+    dirty = true;
+  } catch (e) {
+    if (seq !== loadSeq || (e && e.name === 'AbortError')) return;
+    showError(e);
+    if (state.frameCount === 0) rejectReady(e);
+  }
+}
+
+async function loadRecipePanel() {
+  try {
+    const r = await getRecipe(BASE, state.recipe);
+    const fol = r.foliage || {};
+    for (const k of KINDS) {
+      const d = fol[k] && fol[k].density;
+      if (Number.isFinite(d)) $(`d-${k}`).value = String(d);
+    }
+    const lim = fol.tree && fol.tree.limit;
+    if (Number.isInteger(lim)) $('tree-limit').value = String(lim);
+    return r;
+  } catch (e) {
+    showError(e);
+    return null;
+  }
+}
+
+// ------------------------------------------------------------------ actions
+function setSeed(n) {
+  state.seed = ((n % 0x100000000) + 0x100000000) % 0x100000000;
+  switchStart = performance.now();
+  return loadCurrent();
+}
+
+async function uploadFile(file) {
+  if (!file) return;
+  if (file.size > MAP_MAX_BYTES) { showError(`${file.name} is ${file.size} bytes; scene maps are limited to ${MAP_MAX_BYTES}.`); return; }
+  if (file.type && file.type !== 'image/png') { showError(`${file.name} is ${file.type}; scene maps are PNG files.`); return; }
+  showStatus(`Uploading ${file.name}…`);
+  try {
+    const j = await uploadMap(BASE, file, state.token);
+    state.map = j.id;
+    switchStart = performance.now();
+    await loadCurrent();
+  } catch (e) {
+    showError(e);
+  }
+}
+
+async function applyRecipe() {
+  showStatus('Posting recipe…');
+  try {
+    const current = await getRecipe(BASE, state.recipe);
+    current.foliage = current.foliage || {};
+    for (const k of KINDS) {
+      const v = $(`d-${k}`).value;
+      if (v === '') continue;
+      const d = Number(v);
+      if (!Number.isFinite(d) || d < 0) throw new ApiError(`${k} density must be a number >= 0`);
+      current.foliage[k] = { ...(current.foliage[k] || {}), density: d };
+    }
+    const lv = $('tree-limit').value;
+    if (lv !== '') {
+      const lim = Number(lv);
+      if (!Number.isInteger(lim) || lim < 0) throw new ApiError('tree limit must be an integer >= 0');
+      current.foliage.tree = { ...(current.foliage.tree || {}), limit: lim };
+    }
+    const j = await postRecipe(BASE, current, state.token);
+    state.recipe = j.id;
+    switchStart = performance.now();
+    await loadCurrent();
+  } catch (e) {
+    showError(e);
+  }
+}
+
+function screenshot() {
+  if (!renderer) return;
+  drawFrame(performance.now());              // draw and read back in the same task
+  renderer.canvas.toBlob((b) => {
+    if (!b) { showError('The browser could not encode the screenshot'); return; }
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(b);
+    a.download = `understory-seed${state.seed}.png`;
+    document.body.appendChild(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+  }, 'image/png');
+}
+
+// ------------------------------------------------------------------ frame loop
+function currentTime(now) {
+  return frozenTime !== null ? frozenTime : (now - clockStart) / 1000;
+}
+
+function currentCamera(now) {
+  if (state.freeCamera && orbit) return orbit.camera();
+  return referenceAt(referenceBase, currentTime(now), state.bob);
+}
+
+let fpsFrames = 0, fpsT0 = performance.now(), frameMsAvg = 0;
+function drawFrame(now) {
+  const canvas = renderer.canvas;
+  const dpr = window.devicePixelRatio || 1;
+  const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
+  const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  const t0 = performance.now();
+  const complete = renderer.draw(currentCamera(now), w, h);
+  const dt = performance.now() - t0;
+  frameMsAvg = frameMsAvg ? frameMsAvg * 0.9 + dt * 0.1 : dt;
+  if (complete && state.status === 'ready') {
+    state.frameCount++;
+    if (state.timings.firstFrameMs === null) {
+      renderer.finish();
+      state.timings.firstFrameMs = performance.now() - navStart;
+      resolveReady(state.timings.firstFrameMs);
+    }
+    if (switchStart !== null) {
+      renderer.finish();
+      state.timings.lastSwitchMs = performance.now() - switchStart;
+      switchStart = null;
+    }
+    while (frameWaiters.length) frameWaiters.shift()(state.frameCount);
+  }
+  return complete;
+}
+
+function tick(now) {
+  requestAnimationFrame(tick);
+  const animating = state.status === 'ready' && !state.freeCamera && state.bob && frozenTime === null;
+  if (dirty || animating || frameWaiters.length) {
+    dirty = false;
+    drawFrame(now);
+    fpsFrames++;
+  }
+  if (now - fpsT0 >= 1000) {
+    state.fps = (fpsFrames * 1000) / (now - fpsT0);
+    $('ov-fps').textContent = state.fps.toFixed(1);
+    $('ov-frame').textContent = frameMsAvg.toFixed(1);
+    fpsFrames = 0;
+    fpsT0 = now;
+  }
+}
+
+// ------------------------------------------------------------------ input
+function bindInput() {
+  const canvas = $('view');
+  window.addEventListener('keydown', (e) => {
+    const tag = e.target && e.target.tagName;
+    if ((tag === 'INPUT' && e.target.type !== 'checkbox') || tag === 'TEXTAREA' || tag === 'SELECT') return;
+    if (e.key === 'ArrowLeft') { e.preventDefault(); setSeed(state.seed - 1); }
+    else if (e.key === 'ArrowRight') { e.preventDefault(); setSeed(state.seed + 1); }
+  });
+  $('seed-prev').addEventListener('click', () => setSeed(state.seed - 1));
+  $('seed-next').addEventListener('click', () => setSeed(state.seed + 1));
+  $('seed').addEventListener('change', () => {
+    const n = parseSeed($('seed').value.trim());
+    if (n === null) { showError(`"${$('seed').value}" is not a seed: use a whole number from 0 to 4294967295`); return; }
+    setSeed(n);
+  });
+  $('map-file').addEventListener('change', (e) => { uploadFile(e.target.files[0]); e.target.value = ''; });
+  $('map-default').addEventListener('click', () => { state.map = 'default'; switchStart = performance.now(); loadCurrent(); });
+  $('recipe-apply').addEventListener('click', applyRecipe);
+  $('recipe-default').addEventListener('click', async () => {
+    state.recipe = 'default';
+    switchStart = performance.now();
+    await loadRecipePanel();
+    await loadCurrent();
+  });
+  $('bob').checked = state.bob;
+  $('bob').addEventListener('change', (e) => { state.bob = e.target.checked; updateUrl(); dirty = true; });
+  $('free-cam').addEventListener('change', (e) => {
+    state.freeCamera = e.target.checked;
+    if (state.freeCamera) orbit = new OrbitCamera(currentCameraReference());
+    dirty = true;
+  });
+  $('cam-reset').addEventListener('click', () => {
+    state.freeCamera = false;
+    $('free-cam').checked = false;
+    orbit = new OrbitCamera(currentCameraReference());
+    dirty = true;
+  });
+  $('screenshot').addEventListener('click', screenshot);
+  $('error-close').addEventListener('click', clearError);
+
+  // free camera: pointer drag / wheel on the canvas
+  let drag = null;
+  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+  canvas.addEventListener('pointerdown', (e) => {
+    canvas.focus();
+    drag = { x: e.clientX, y: e.clientY, pan: e.shiftKey || e.button === 2 };
+    canvas.setPointerCapture(e.pointerId);
+  });
+  canvas.addEventListener('pointermove', (e) => {
+    if (!drag) return;
+    const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+    drag.x = e.clientX; drag.y = e.clientY;
+    if (!state.freeCamera) {
+      state.freeCamera = true;
+      $('free-cam').checked = true;
+      orbit = new OrbitCamera(currentCameraReference());
+    }
+    if (drag.pan) orbit.pan(dx, dy); else orbit.rotate(dx, dy);
+    dirty = true;
+  });
+  const endDrag = () => { drag = null; };
+  canvas.addEventListener('pointerup', endDrag);
+  canvas.addEventListener('pointercancel', endDrag);
+  canvas.addEventListener('wheel', (e) => {
+    e.preventDefault();
+    if (!state.freeCamera) {
+      state.freeCamera = true;
+      $('free-cam').checked = true;
+      orbit = new OrbitCamera(currentCameraReference());
+    }
+    orbit.zoom(Math.exp(e.deltaY * 0.001));
+    dirty = true;
+  }, { passive: false });
+
+  // drag and drop of a scene map anywhere on the page
+  let depth = 0;
+  window.addEventListener('dragenter', (e) => { e.preventDefault(); depth++; $('dropzone').hidden = false; });
+  window.addEventListener('dragover', (e) => { e.preventDefault(); });
+  window.addEventListener('dragleave', () => { if (--depth <= 0) { depth = 0; $('dropzone').hidden = true; } });
+  window.addEventListener('drop', (e) => {
+    e.preventDefault();
+    depth = 0;
+    $('dropzone').hidden = true;
+    const f = e.dataTransfer && e.dataTransfer.files && e.dataTransfer.files[0];
+    if (f) uploadFile(f); else showError('Drop a PNG file to use it as the scene map.');
+  });
+  window.addEventListener('resize', () => { dirty = true; });
+}
+
+function currentCameraReference() {
+  return referenceAt(referenceBase, currentTime(performance.now()), state.bob);
+}
+
+// ------------------------------------------------------------------ test hook
+window.understory = {
+  state,
+  ready,                                   // resolves with ms from navigation to the first complete frame
+  get frameCount() { return state.frameCount; },
+  /** Freeze the bob clock at t seconds (null: live clock again). */
+  setTime(t) { frozenTime = t === null || t === undefined ? null : Number(t); dirty = true; },
+  setSeed,
+  setBob(on) { state.bob = !!on; $('bob').checked = state.bob; updateUrl(); dirty = true; },
+  resetCamera() { $('cam-reset').click(); },
+  /** Resolves after the next complete frame (scene and assets on screen). */
+  nextFrame() { dirty = true; return new Promise((res) => frameWaiters.push(res)); },
+  /** Resolves once the scene `seed|map|recipe` is loaded and drawn (or rejects on a load error). */
+  async waitScene(key) {
+    for (;;) {
+      if (state.status === 'error') throw new Error(state.error);
+      if (state.status === 'ready' && (!key || state.sceneKey === key) && state.frameCount > 0) {
+        await this.nextFrame();
+        return state.sceneKey;
+      }
+      await new Promise((r) => setTimeout(r, 20));
+    }
+  },
+  /** Draw a frame now and return the canvas as a PNG data URL (same task, so the buffer is intact). */
+  capture() {
+    drawFrame(performance.now());
+    return renderer.canvas.toDataURL('image/png');
+  },
+  get renderer() { return renderer; },
+};
+
+// ------------------------------------------------------------------ start
+let assetsReady;
+function start() {
+  bindInput();
+  try {
+    renderer = new Renderer($('view'));
+  } catch (e) {
+    showError(e);
+    rejectReady(e);
+    assetsReady = Promise.reject(e);
+    assetsReady.catch(() => {});
+    return;
+  }
+  showStatus('Loading assets…');
+  assetsReady = renderer.loadAssets(BASE, (done, total) => showStatus(`Loading assets: ${done} / ${total}`, done / total));
+  assetsReady.catch((e) => { showError(e); rejectReady(e); });
+  loadRecipePanel();
+  loadCurrent();
+  requestAnimationFrame(tick);
+}
+
+start();

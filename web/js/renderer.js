@@ -1,0 +1,239 @@
+// renderer.js - the WebGL2 twin of render/ (the C renderer): same shader
+// files (fetched from /assets/shaders/), same textures and models (from
+// /assets/), same passes, uniforms, attribute layouts and GL state as
+// docs/rendering.md describes. MSAA comes from the context (antialias: true).
+
+import { matrices } from './camera.js';
+import { fetchArrayBuffer, fetchJSON, fetchText } from './api.js';
+import { GLError, decodePng, floatTexture, makeProgram, textureFromBitmap } from './gl.js';
+import { OBJ_FLOATS_PER_VERTEX, parseObj } from './obj.js';
+import { KINDS } from './scene.js';
+
+export const SKY = [186 / 255, 219 / 255, 222 / 255];
+
+const TEXTURES = ['moss', 'soil', 'rock', 'bark', 'leaf_bush', 'leaf_shrub'];
+const SHADERS = ['terrain.vert', 'terrain.frag', 'foliage.vert', 'foliage.frag'];
+
+// Per kind: model file and albedo texture (null = flat colour).
+const KIND_LOOK = {
+  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255], alphaTest: false },
+  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1], alphaTest: true },
+  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1], alphaTest: true },
+  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1], alphaTest: false },
+};
+
+// Attribute locations (docs/rendering.md).
+const LOC = { position: 0, normal: 1, uv: 2, model: 3 /* 3..6: mat4 columns */ };
+
+export class Renderer {
+  constructor(canvas) {
+    this.canvas = canvas;
+    const gl = canvas.getContext('webgl2', {
+      antialias: true, alpha: false, depth: true, stencil: false,
+      premultipliedAlpha: false, preserveDrawingBuffer: false, powerPreference: 'high-performance',
+    });
+    if (!gl) throw new GLError('This browser has no WebGL2: Understory needs it to draw the scene.');
+    this.gl = gl;
+    this.assets = null;
+    this.scene = null;
+    canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); this.lost = true; });
+  }
+
+  /** Fetch shaders, textures and models once. onProgress(done, total). */
+  async loadAssets(base, onProgress) {
+    const gl = this.gl;
+    const total = SHADERS.length + TEXTURES.length + KINDS.length;
+    let done = 0;
+    const step = (x) => { done++; onProgress && onProgress(done, total); return x; };
+    const shaderSrc = {};
+    const texBytes = {};
+    const objText = {};
+    await Promise.all([
+      ...SHADERS.map(async (s) => { shaderSrc[s] = step(await fetchText(`${base}/assets/shaders/${s}`)); }),
+      ...TEXTURES.map(async (t) => { texBytes[t] = step(await decodePng(await fetchArrayBuffer(`${base}/assets/textures/${t}.png`), t)); }),
+      ...KINDS.map(async (k) => { objText[k] = step(await fetchText(`${base}/assets/models/${KIND_LOOK[k].model}.obj`)); }),
+    ]);
+    const progs = {
+      terrain: makeProgram(gl, shaderSrc['terrain.vert'], shaderSrc['terrain.frag'], 'terrain'),
+      foliage: makeProgram(gl, shaderSrc['foliage.vert'], shaderSrc['foliage.frag'], 'foliage'),
+    };
+    const textures = {};
+    for (const t of TEXTURES) { textures[t] = textureFromBitmap(gl, texBytes[t]); texBytes[t].close(); }
+    const models = {};
+    for (const k of KINDS) {
+      const m = parseObj(objText[k]);
+      const vbo = gl.createBuffer();
+      gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
+      gl.bufferData(gl.ARRAY_BUFFER, m.vertices, gl.STATIC_DRAW);
+      models[k] = { vbo, vertexCount: m.vertexCount, bounds: m.bounds };
+    }
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
+    this.assets = { progs, textures, models };
+    this.foliageVaos = {};
+    for (const k of KINDS) this.foliageVaos[k] = this._foliageVao(k);
+  }
+
+  _foliageVao(kind) {
+    const gl = this.gl;
+    const vao = gl.createVertexArray();
+    const inst = gl.createBuffer();
+    gl.bindVertexArray(vao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.assets.models[kind].vbo);
+    const stride = OBJ_FLOATS_PER_VERTEX * 4;
+    gl.enableVertexAttribArray(LOC.position);
+    gl.vertexAttribPointer(LOC.position, 3, gl.FLOAT, false, stride, 0);
+    gl.enableVertexAttribArray(LOC.normal);
+    gl.vertexAttribPointer(LOC.normal, 3, gl.FLOAT, false, stride, 12);
+    gl.enableVertexAttribArray(LOC.uv);
+    gl.vertexAttribPointer(LOC.uv, 2, gl.FLOAT, false, stride, 24);
+    gl.bindBuffer(gl.ARRAY_BUFFER, inst);
+    for (let c = 0; c < 4; c++) {
+      gl.enableVertexAttribArray(LOC.model + c);
+      gl.vertexAttribPointer(LOC.model + c, 4, gl.FLOAT, false, 64, c * 16);
+      gl.vertexAttribDivisor(LOC.model + c, 1);
+    }
+    gl.bindVertexArray(null);
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
+    return { vao, inst, count: 0 };
+  }
+
+  /**
+   * The terrain mesh of the contract (ug_ground_height in gen/ug.h): a vertex
+   * at every texel centre plus a border ring at 0 and extent, each cell split
+   * along the diagonal (i, j)-(i+1, j+1). Vertex attribute: world (x, y).
+   */
+  _terrainMesh(w, h, ex, ey) {
+    const gl = this.gl;
+    const nx = w + 2, ny = h + 2;
+    const xs = new Float32Array(nx), ys = new Float32Array(ny);
+    xs[0] = 0; xs[nx - 1] = ex;
+    for (let i = 0; i < w; i++) xs[i + 1] = ((i + 0.5) * ex) / w;
+    ys[0] = 0; ys[ny - 1] = ey;
+    for (let j = 0; j < h; j++) ys[j + 1] = ((j + 0.5) * ey) / h;
+    const pos = new Float32Array(nx * ny * 2);
+    for (let j = 0; j < ny; j++) for (let i = 0; i < nx; i++) { pos[(j * nx + i) * 2] = xs[i]; pos[(j * nx + i) * 2 + 1] = ys[j]; }
+    const idx = new Uint32Array((nx - 1) * (ny - 1) * 6);
+    let k = 0;
+    for (let j = 0; j + 1 < ny; j++) {
+      for (let i = 0; i + 1 < nx; i++) {
+        const a = j * nx + i, b = a + 1, c = a + nx + 1, d = a + nx;
+        idx[k++] = a; idx[k++] = b; idx[k++] = c;   // below the diagonal a-c
+        idx[k++] = a; idx[k++] = c; idx[k++] = d;   // above it
+      }
+    }
+    const vao = gl.createVertexArray();
+    gl.bindVertexArray(vao);
+    const vbo = gl.createBuffer();
+    gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
+    gl.bufferData(gl.ARRAY_BUFFER, pos, gl.STATIC_DRAW);
+    gl.enableVertexAttribArray(LOC.position);
+    gl.vertexAttribPointer(LOC.position, 2, gl.FLOAT, false, 8, 0);
+    const ibo = gl.createBuffer();
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ibo);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, idx, gl.STATIC_DRAW);
+    gl.bindVertexArray(null);
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
+    return { vao, vbo, ibo, indexCount: idx.length, w, h, ex, ey };
+  }
+
+  /** Upload a scene (grids to R32F textures, instances to buffers). */
+  setScene(s) {
+    const gl = this.gl;
+    const old = this.scene;
+    let mesh = old && old.mesh;
+    if (!mesh || mesh.w !== s.width || mesh.h !== s.height || mesh.ex !== s.extent[0] || mesh.ey !== s.extent[1]) {
+      if (mesh) { gl.deleteVertexArray(mesh.vao); gl.deleteBuffer(mesh.vbo); gl.deleteBuffer(mesh.ibo); }
+      mesh = this._terrainMesh(s.width, s.height, s.extent[0], s.extent[1]);
+    }
+    const tex = old ? old.tex : {};
+    tex.height = floatTexture(gl, s.height_map, s.width, s.height, tex.height);
+    tex.variant = floatTexture(gl, s.variant_map, s.width, s.height, tex.variant);
+    tex.leaf = floatTexture(gl, s.leaf_layer_map, s.width, s.height, tex.leaf);
+    for (const k of KINDS) {
+      const f = this.foliageVaos[k];
+      gl.bindBuffer(gl.ARRAY_BUFFER, f.inst);
+      gl.bufferData(gl.ARRAY_BUFFER, s.foliage[k].matrices, gl.STATIC_DRAW);
+      f.count = s.foliage[k].count;
+    }
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
+    this.scene = { mesh, tex, width: s.width, height: s.height, extent: s.extent.slice() };
+  }
+
+  _bindTex(unit, tex) {
+    const gl = this.gl;
+    gl.activeTexture(gl.TEXTURE0 + unit);
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+  }
+
+  /** Draw one frame. Returns true when it was a complete frame (assets and scene present). */
+  draw(cam, width, height) {
+    const gl = this.gl;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    gl.viewport(0, 0, width, height);
+    gl.clearColor(SKY[0], SKY[1], SKY[2], 1);
+    gl.clearDepth(1);
+    gl.depthMask(true);
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    if (!this.assets || !this.scene || this.lost) return false;
+    const { viewProj } = matrices(cam, width, height);
+    const { progs, textures, models } = this.assets;
+    const sc = this.scene;
+    gl.enable(gl.DEPTH_TEST);
+    gl.depthFunc(gl.LESS);
+    gl.disable(gl.BLEND);
+    gl.disable(gl.CULL_FACE);
+
+    // Pass 1 and 2: ground, then the leaf layer over it (same mesh and shader).
+    const tp = progs.terrain;
+    const u = tp.uniforms;
+    gl.useProgram(tp.program);
+    gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
+    if (u.u_extent) gl.uniform2f(u.u_extent, sc.extent[0], sc.extent[1]);
+    if (u.u_grid) gl.uniform2i(u.u_grid, sc.width, sc.height);
+    this._bindTex(0, sc.tex.height); if (u.u_height) gl.uniform1i(u.u_height, 0);
+    this._bindTex(1, sc.tex.variant); if (u.u_variant) gl.uniform1i(u.u_variant, 1);
+    this._bindTex(2, textures.moss); if (u.u_moss) gl.uniform1i(u.u_moss, 2);
+    this._bindTex(3, textures.soil); if (u.u_soil) gl.uniform1i(u.u_soil, 3);
+    this._bindTex(4, textures.rock); if (u.u_rock) gl.uniform1i(u.u_rock, 4);
+    this._bindTex(5, textures.leaf_bush); if (u.u_leaf) gl.uniform1i(u.u_leaf, 5);
+    this._bindTex(6, sc.tex.leaf); if (u.u_leaf_height) gl.uniform1i(u.u_leaf_height, 6);
+    gl.bindVertexArray(sc.mesh.vao);
+    if (u.u_layer !== undefined) gl.uniform1i(u.u_layer, 0);
+    gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
+    if (u.u_layer !== undefined) {
+      gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+      gl.uniform1i(u.u_layer, 1);
+      gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
+      gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+    }
+
+    // Pass 3: foliage, one instanced draw per kind.
+    const fp = progs.foliage;
+    const fu = fp.uniforms;
+    gl.useProgram(fp.program);
+    gl.uniformMatrix4fv(fu.u_view_proj, false, viewProj);
+    for (const k of KINDS) {
+      const f = this.foliageVaos[k];
+      if (f.count === 0) continue;
+      const look = KIND_LOOK[k];
+      if (fu.u_color) gl.uniform3fv(fu.u_color, look.color);
+      if (fu.u_use_texture) gl.uniform1i(fu.u_use_texture, look.texture ? 1 : 0);
+      this._bindTex(0, look.texture ? textures[look.texture] : textures.bark);
+      if (fu.u_albedo) gl.uniform1i(fu.u_albedo, 0);
+      if (look.alphaTest) gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE); else gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+      gl.bindVertexArray(f.vao);
+      gl.drawArraysInstanced(gl.TRIANGLES, 0, models[k].vertexCount, f.count);
+    }
+    gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+    gl.bindVertexArray(null);
+    return true;
+  }
+
+  /** Wait for the GPU to finish (for timings). */
+  finish() {
+    const px = new Uint8Array(4);
+    this.gl.readPixels(0, 0, 1, 1, this.gl.RGBA, this.gl.UNSIGNED_BYTE, px);
+  }
+}
+
+export { fetchJSON };
