@@ -1,0 +1,328 @@
+/*
+ * ur_models.c - the four foliage models, generated as OBJ text (triangles
+ * only; `v`, `vt`, `vn`, `f a/b/c`), deterministic (ur_math.h sin/cos, fixed
+ * "random" tables). Sizes follow the reference (docs/assets.md):
+ *   tree    24 tris, 6.7 m tall, trunk radius 0.3 m at the foot, bark UVs
+ *   sapling 27 tris, 0.7 m, thin stem and six twigs, flat colour
+ *   bush     6 tris, a low tent 0.2 m wide and 0.09 m high, top-down UVs
+ *   shrub    6 tris, three vertical quads 0.3 m wide, 0.2 m tall, sprig UVs
+ * Model space: z up, the base at z = 0 (the tree sinks 0.4 m below to hide
+ * the gap on slopes). OBJ vt v = 0 is the image's bottom row.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ur_math.h"
+#include "ur_models.h"
+
+#define MAXV 128
+#define MAXT 64
+
+typedef struct mesh {
+    int nv, nt;
+    float p[MAXV][3], n[MAXV][3], t[MAXV][2];
+    int tri[MAXT][3];
+} mesh;
+
+static float len3(const float v[3])
+{
+    return __builtin_sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+static int vert(mesh *m, float x, float y, float z, float nx, float ny, float nz, float u, float v)
+{
+    float n[3] = {nx, ny, nz};
+    float l = len3(n);
+    if (l <= 0.0f) l = 1.0f;
+    int i = m->nv++;
+    m->p[i][0] = x;
+    m->p[i][1] = y;
+    m->p[i][2] = z;
+    m->n[i][0] = nx / l;
+    m->n[i][1] = ny / l;
+    m->n[i][2] = nz / l;
+    m->t[i][0] = u;
+    m->t[i][1] = v;
+    return i;
+}
+
+static void tri(mesh *m, int a, int b, int c)
+{
+    int i = m->nt++;
+    m->tri[i][0] = a;
+    m->tri[i][1] = b;
+    m->tri[i][2] = c;
+}
+
+/* Tapered prism from ring (z0, r0) to ring (z1, r1) around axis point
+ * base + dir * s, `sides` sides; returns first vertex of ring pair. */
+static void tree(mesh *m)
+{
+    const int sides = 6;
+    const float rz[3] = {-0.4f, 0.5f, 6.7f}, rr[3] = {0.36f, 0.27f, 0.10f};
+    int ring[3];
+    for (int k = 0; k < 3; k++) {
+        ring[k] = m->nv;
+        float slope = k == 0 ? (rr[0] - rr[1]) / (rz[1] - rz[0]) : (rr[1] - rr[2]) / (rz[2] - rz[1]);
+        for (int s = 0; s <= sides; s++) {
+            float a = 2.0f * UR_PI * (float)s / (float)sides;
+            float c = ur_cosf(a), sn = ur_sinf(a);
+            /* u: three bark repeats around the trunk; v: one per 0.8 m */
+            vert(m, rr[k] * c, rr[k] * sn, rz[k], c, sn, slope, 3.0f * (float)s / (float)sides,
+                 rz[k] / 0.8f);
+        }
+    }
+    for (int k = 0; k < 2; k++)
+        for (int s = 0; s < sides; s++) {
+            int a = ring[k] + s, b = ring[k] + s + 1, c = ring[k + 1] + s + 1, d = ring[k + 1] + s;
+            tri(m, a, b, c);
+            tri(m, a, c, d);
+        }
+}
+
+/* Cone (3 sides) from a ring of radius r around point b along unit dir d to
+ * the tip b + d * len. The ring is perpendicular to d. */
+static void cone(mesh *m, const float b[3], const float d[3], float r, float len)
+{
+    float ref[3] = {0.0f, 0.0f, 1.0f};
+    if (d[2] > 0.9f) {
+        ref[0] = 1.0f;
+        ref[2] = 0.0f;
+    }
+    /* e1 = normalize(ref x d), e2 = d x e1 */
+    float e1[3] = {ref[1] * d[2] - ref[2] * d[1], ref[2] * d[0] - ref[0] * d[2], ref[0] * d[1] - ref[1] * d[0]};
+    float l = len3(e1);
+    for (int i = 0; i < 3; i++) e1[i] /= l;
+    float e2[3] = {d[1] * e1[2] - d[2] * e1[1], d[2] * e1[0] - d[0] * e1[2], d[0] * e1[1] - d[1] * e1[0]};
+    int first = m->nv;
+    for (int s = 0; s < 3; s++) {
+        float a = 2.0f * UR_PI * (float)s / 3.0f;
+        float c = ur_cosf(a), sn = ur_sinf(a);
+        float o[3];
+        for (int i = 0; i < 3; i++) o[i] = c * e1[i] + sn * e2[i];
+        vert(m, b[0] + r * o[0], b[1] + r * o[1], b[2] + r * o[2], o[0], o[1], o[2], 0.5f, 0.5f);
+    }
+    int tip = vert(m, b[0] + d[0] * len, b[1] + d[1] * len, b[2] + d[2] * len, d[0], d[1], d[2], 0.5f, 0.5f);
+    for (int s = 0; s < 3; s++) tri(m, first + s, first + (s + 1) % 3, tip);
+}
+
+static void sapling(mesh *m)
+{
+    /* stem: 3-sided prism 0 -> 0.35 m, then a cone to the tip at 0.7 m */
+    const float r0 = 0.011f, r1 = 0.007f;
+    int ring0 = m->nv;
+    for (int k = 0; k < 2; k++)
+        for (int s = 0; s < 3; s++) {
+            float a = 2.0f * UR_PI * (float)s / 3.0f;
+            float r = k ? r1 : r0;
+            vert(m, r * ur_cosf(a), r * ur_sinf(a), k ? 0.35f : 0.0f, ur_cosf(a), ur_sinf(a), 0.0f, 0.5f, 0.5f);
+        }
+    for (int s = 0; s < 3; s++) {
+        int a = ring0 + s, b = ring0 + (s + 1) % 3, c = ring0 + 3 + (s + 1) % 3, d = ring0 + 3 + s;
+        tri(m, a, b, c);
+        tri(m, a, c, d);
+    }
+    {
+        float b[3] = {0.0f, 0.0f, 0.35f}, d[3] = {0.0f, 0.0f, 1.0f};
+        cone(m, b, d, r1, 0.35f);
+    }
+    /* six twigs: height, azimuth (turns), elevation from horizontal, length */
+    static const float tw[6][4] = {
+        {0.22f, 0.05f, 0.70f, 0.10f}, {0.31f, 0.43f, 0.80f, 0.14f}, {0.40f, 0.78f, 0.75f, 0.16f},
+        {0.48f, 0.21f, 0.90f, 0.15f}, {0.56f, 0.60f, 0.95f, 0.12f}, {0.63f, 0.95f, 1.05f, 0.09f},
+    };
+    for (int i = 0; i < 6; i++) {
+        float az = 2.0f * UR_PI * tw[i][1], el = tw[i][2];
+        float d[3] = {ur_cosf(el) * ur_cosf(az), ur_cosf(el) * ur_sinf(az), ur_sinf(el)};
+        float b[3] = {0.0f, 0.0f, tw[i][0]};
+        cone(m, b, d, 0.0045f, tw[i][3]);
+    }
+}
+
+static void bush(mesh *m)
+{
+    /* Tent: ridge along x at 0.09 m, base square 0.2 x 0.2. Normals point
+     * away from a centre below the ground (a soft dome); UVs are top-down,
+     * 0.32 texture repeats across (1.6 repeats per metre, as the leaf layer). */
+    const float h = 0.09f, w = 0.1f, rx = 0.075f;
+    const float P[6][3] = {{-w, -w, 0}, {w, -w, 0}, {w, w, 0}, {-w, w, 0}, {-rx, 0, h}, {rx, 0, h}};
+    int v[6];
+    for (int i = 0; i < 6; i++)
+        v[i] = vert(m, P[i][0], P[i][1], P[i][2], P[i][0], P[i][1], P[i][2] + 0.12f,
+                    (P[i][0] + w) * 1.6f, (P[i][1] + w) * 1.6f);
+    /* A B C D = 0 1 2 3, R0 = 4 (x-), R1 = 5 (x+); CCW seen from outside */
+    tri(m, v[0], v[1], v[5]);
+    tri(m, v[0], v[5], v[4]);
+    tri(m, v[2], v[3], v[4]);
+    tri(m, v[2], v[4], v[5]);
+    tri(m, v[1], v[2], v[5]);
+    tri(m, v[3], v[0], v[4]);
+}
+
+static void shrub(mesh *m)
+{
+    /* Three vertical quads through the z axis at 0, 60 and 120 degrees, each
+     * 0.3 m wide and 0.2 m tall, showing the whole sprig texture (u across,
+     * v up). Normals lean upwards so the sprigs are lit like foliage. */
+    const float hw = 0.15f, h = 0.2f;
+    for (int q = 0; q < 3; q++) {
+        float a = UR_PI * (float)q / 3.0f;
+        float c = ur_cosf(a), s = ur_sinf(a);
+        float nx = -s, ny = c; /* quad normal, horizontal */
+        int v0 = vert(m, -hw * c, -hw * s, 0.0f, nx, ny, 1.2f, 0.0f, 0.0f);
+        int v1 = vert(m, hw * c, hw * s, 0.0f, nx, ny, 1.2f, 1.0f, 0.0f);
+        int v2 = vert(m, hw * c, hw * s, h, nx, ny, 1.2f, 1.0f, 1.0f);
+        int v3 = vert(m, -hw * c, -hw * s, h, nx, ny, 1.2f, 0.0f, 1.0f);
+        tri(m, v0, v1, v2);
+        tri(m, v0, v2, v3);
+    }
+}
+
+static const char *const model_names[4] = {"sapling", "bush", "shrub", "tree"};
+
+const char *ur_model_name(int kind)
+{
+    return kind >= 0 && kind < 4 ? model_names[kind] : NULL;
+}
+
+char *ur_model_obj(int kind, size_t *len)
+{
+    mesh *m = calloc(1, sizeof *m);
+    if (!m) return NULL;
+    switch (kind) {
+    case 0: sapling(m); break;
+    case 1: bush(m); break;
+    case 2: shrub(m); break;
+    case 3: tree(m); break;
+    default: free(m); return NULL;
+    }
+    size_t cap = 256 + (size_t)m->nv * 3 * 48 + (size_t)m->nt * 48;
+    char *s = malloc(cap);
+    if (!s) {
+        free(m);
+        return NULL;
+    }
+    size_t o = 0;
+    o += (size_t)snprintf(s + o, cap - o, "# understory %s model: %d vertices, %d triangles (docs/assets.md)\n",
+                          model_names[kind], m->nv, m->nt);
+    for (int i = 0; i < m->nv; i++)
+        o += (size_t)snprintf(s + o, cap - o, "v %.5f %.5f %.5f\n", (double)m->p[i][0], (double)m->p[i][1],
+                              (double)m->p[i][2]);
+    for (int i = 0; i < m->nv; i++)
+        o += (size_t)snprintf(s + o, cap - o, "vt %.5f %.5f\n", (double)m->t[i][0], (double)m->t[i][1]);
+    for (int i = 0; i < m->nv; i++)
+        o += (size_t)snprintf(s + o, cap - o, "vn %.5f %.5f %.5f\n", (double)m->n[i][0], (double)m->n[i][1],
+                              (double)m->n[i][2]);
+    for (int i = 0; i < m->nt; i++)
+        o += (size_t)snprintf(s + o, cap - o, "f %d/%d/%d %d/%d/%d %d/%d/%d\n", m->tri[i][0] + 1, m->tri[i][0] + 1,
+                              m->tri[i][0] + 1, m->tri[i][1] + 1, m->tri[i][1] + 1, m->tri[i][1] + 1,
+                              m->tri[i][2] + 1, m->tri[i][2] + 1, m->tri[i][2] + 1);
+    free(m);
+    *len = o;
+    return s;
+}
+
+/* ------------------------------------------------------------ parser */
+
+int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t errsz)
+{
+    memset(out, 0, sizeof *out);
+    size_t cap_v = 0, cap_t = 0, cap_n = 0, cap_f = 0;
+    size_t nv = 0, nt = 0, nn = 0, nf = 0;
+    float *V = NULL, *T = NULL, *N = NULL, *F = NULL;
+    int ok = 1;
+    size_t i = 0;
+    int line = 0;
+    char buf[256];
+    while (i < len && ok) {
+        size_t j = i;
+        while (j < len && text[j] != '\n') j++;
+        line++;
+        size_t l = j - i;
+        if (l >= sizeof buf) {
+            snprintf(err, errsz, "OBJ line %d: too long", line);
+            ok = 0;
+            break;
+        }
+        memcpy(buf, text + i, l);
+        buf[l] = 0;
+        i = j + 1;
+        if (l && buf[l - 1] == '\r') buf[l - 1] = 0;
+        float a, b, c;
+        if (!strncmp(buf, "v ", 2)) {
+            if (sscanf(buf + 2, "%f %f %f", &a, &b, &c) != 3) goto bad;
+            if (nv + 3 > cap_v) { cap_v = cap_v ? cap_v * 2 : 96; float *p = realloc(V, cap_v * sizeof *V); if (!p) goto nomem; V = p; }
+            V[nv++] = a; V[nv++] = b; V[nv++] = c;
+        } else if (!strncmp(buf, "vt ", 3)) {
+            if (sscanf(buf + 3, "%f %f", &a, &b) != 2) goto bad;
+            if (nt + 2 > cap_t) { cap_t = cap_t ? cap_t * 2 : 64; float *p = realloc(T, cap_t * sizeof *T); if (!p) goto nomem; T = p; }
+            T[nt++] = a; T[nt++] = b;
+        } else if (!strncmp(buf, "vn ", 3)) {
+            if (sscanf(buf + 3, "%f %f %f", &a, &b, &c) != 3) goto bad;
+            if (nn + 3 > cap_n) { cap_n = cap_n ? cap_n * 2 : 96; float *p = realloc(N, cap_n * sizeof *N); if (!p) goto nomem; N = p; }
+            N[nn++] = a; N[nn++] = b; N[nn++] = c;
+        } else if (!strncmp(buf, "f ", 2)) {
+            int idx[3][3];
+            if (sscanf(buf + 2, "%d/%d/%d %d/%d/%d %d/%d/%d", &idx[0][0], &idx[0][1], &idx[0][2], &idx[1][0],
+                       &idx[1][1], &idx[1][2], &idx[2][0], &idx[2][1], &idx[2][2]) != 9)
+                goto bad;
+            if (nf + 24 > cap_f) { cap_f = cap_f ? cap_f * 2 : 24 * 32; float *p = realloc(F, cap_f * sizeof *F); if (!p) goto nomem; F = p; }
+            if (out->vertex_count >= UR_MESH_MAX_VERTICES - 3) {
+                snprintf(err, errsz, "OBJ: more than %d vertices", UR_MESH_MAX_VERTICES);
+                ok = 0;
+                break;
+            }
+            for (int k = 0; k < 3; k++) {
+                int pv = idx[k][0] - 1, pt = idx[k][1] - 1, pn = idx[k][2] - 1;
+                if (pv < 0 || (size_t)pv * 3 >= nv || pt < 0 || (size_t)pt * 2 >= nt || pn < 0 ||
+                    (size_t)pn * 3 >= nn) {
+                    snprintf(err, errsz, "OBJ line %d: index out of range", line);
+                    ok = 0;
+                    break;
+                }
+                float *d = F + nf;
+                d[0] = V[pv * 3]; d[1] = V[pv * 3 + 1]; d[2] = V[pv * 3 + 2];
+                d[3] = N[pn * 3]; d[4] = N[pn * 3 + 1]; d[5] = N[pn * 3 + 2];
+                d[6] = T[pt * 2]; d[7] = T[pt * 2 + 1];
+                nf += 8;
+                out->vertex_count++;
+            }
+        } else if (buf[0] == '#' || buf[0] == 0 || !strncmp(buf, "o ", 2) || !strncmp(buf, "g ", 2) ||
+                   !strncmp(buf, "s ", 2)) {
+            /* comment, empty, object/group/smoothing names: ignored */
+        } else {
+            snprintf(err, errsz, "OBJ line %d: unsupported statement", line);
+            ok = 0;
+        }
+        continue;
+    bad:
+        snprintf(err, errsz, "OBJ line %d: malformed", line);
+        ok = 0;
+        continue;
+    nomem:
+        snprintf(err, errsz, "OBJ: out of memory");
+        ok = 0;
+    }
+    free(V);
+    free(T);
+    free(N);
+    if (ok && out->vertex_count == 0) {
+        snprintf(err, errsz, "OBJ: no triangles");
+        ok = 0;
+    }
+    if (!ok) {
+        free(F);
+        memset(out, 0, sizeof *out);
+        return -1;
+    }
+    out->data = F;
+    return 0;
+}
+
+void ur_mesh_free(ur_mesh *m)
+{
+    if (!m) return;
+    free(m->data);
+    memset(m, 0, sizeof *m);
+}

@@ -1,0 +1,30 @@
+/*
+ * ur_models.h - the foliage models as OBJ text, and a small OBJ parser
+ * (the subset the project writes: triangles only, `v`, `vt`, `vn`,
+ * `f a/b/c a/b/c a/b/c`; comments, `o`, `g`, `s` ignored). Private to render/.
+ */
+#ifndef UR_MODELS_H
+#define UR_MODELS_H
+
+#include <stddef.h>
+
+/* "sapling", "bush", "shrub", "tree" for kind 0..3 (ug_kind order). */
+const char *ur_model_name(int kind);
+/* OBJ text of a model, malloc'd, NUL-terminated; *len excludes the NUL.
+ * Deterministic. NULL for an unknown kind or no memory. */
+char *ur_model_obj(int kind, size_t *len);
+
+#define UR_MESH_MAX_VERTICES 65536
+
+/* A flattened triangle list: vertex_count * 8 floats, interleaved
+ * position xyz, normal xyz, texcoord uv (OBJ convention, v = 0 bottom). */
+typedef struct ur_mesh {
+    int vertex_count;
+    float *data;
+} ur_mesh;
+
+/* Parse OBJ text. 0 on success; -1 with a message in err. */
+int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t errsz);
+void ur_mesh_free(ur_mesh *m);
+
+#endif

@@ -1,0 +1,55 @@
+#version 300 es
+// terrain.vert - ground and leaf layer (the same mesh, docs/rendering.md).
+// The mesh is the (W+2) x (H+2) vertex grid of the ground-mesh contract:
+// vertex (a, b) sits at the centre of texel (a-1, b-1), except the border
+// ring a = 0 / W+1 (x = 0 / extent.x) and b = 0 / H+1 (y = 0 / extent.y),
+// which takes the height of the nearest edge texel. Heights are R32F
+// textures read with texelFetch only (float textures are not filterable in
+// GLES 3.0 / WebGL2), so displacement is exact at every vertex and linear in
+// between, as ug_ground_height() computes it.
+precision highp float;
+precision highp int;
+precision highp sampler2D;
+
+layout(location = 0) in vec2 a_grid;   // (a, b): 0 .. W+1, 0 .. H+1
+
+uniform mat4 u_view_proj;
+uniform highp sampler2D u_height;      // R32F, W x H, metres: ground or leaf layer
+uniform highp sampler2D u_variant;     // R32F, W x H, [0, 1]
+uniform ivec2 u_grid;                  // W, H
+uniform vec2 u_extent;                 // metres
+
+out vec3 v_world;
+out vec3 v_normal;
+out float v_variant;
+
+float fetch_h(ivec2 i)
+{
+    return texelFetch(u_height, clamp(i, ivec2(0), u_grid - 1), 0).r;
+}
+
+void main()
+{
+    ivec2 g = ivec2(a_grid + 0.5);
+    ivec2 i = clamp(g - 1, ivec2(0), u_grid - 1);
+    vec2 cell = u_extent / vec2(u_grid);
+    vec2 xy = (vec2(g - 1) + 0.5) * cell;
+    if (g.x == 0) xy.x = 0.0;
+    if (g.x == u_grid.x + 1) xy.x = u_extent.x;
+    if (g.y == 0) xy.y = 0.0;
+    if (g.y == u_grid.y + 1) xy.y = u_extent.y;
+    float z = fetch_h(i);
+
+    // Normal: central differences of the neighbouring texels (one cell,
+    // ~5.9 cm, each side; one-sided at the edges), n = (-dz/dx, -dz/dy, 1),
+    // interpolated across triangles so shading is smooth everywhere.
+    ivec2 l = max(i - ivec2(1, 0), ivec2(0)), r = min(i + ivec2(1, 0), u_grid - 1);
+    ivec2 d = max(i - ivec2(0, 1), ivec2(0)), u = min(i + ivec2(0, 1), u_grid - 1);
+    float dx = max(float(r.x - l.x) * cell.x, 1e-6);
+    float dy = max(float(u.y - d.y) * cell.y, 1e-6);
+    v_normal = vec3((fetch_h(l) - fetch_h(r)) / dx, (fetch_h(d) - fetch_h(u)) / dy, 1.0);
+
+    v_variant = texelFetch(u_variant, i, 0).r;
+    v_world = vec3(xy, z);
+    gl_Position = u_view_proj * vec4(v_world, 1.0);
+}
