@@ -1,0 +1,157 @@
+#!/usr/bin/env bash
+# tests/viewer/viewer_test.sh CASE - one case of the viewer tier (ctest label
+# `viewer`), run under Xvfb by CTest (xvfb-run -a). Needs env:
+#   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
+#   IMGCMP          tests/viewer/imgcmp binary
+# Cases: help, no_display, unreachable, server_error, screenshot, matches_server,
+#        local_matches_server, interactive
+# Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
+# within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
+set -uo pipefail
+
+CASE=${1:?case}
+MAX_MAD=${VIEWER_MAX_MAD:-1.0}
+MIN_SSIM=${VIEWER_MIN_SSIM:-0.98}
+W=640 H=360 TBOB=1.5 SEED=21
+
+T=$(mktemp -d "${TMPDIR:-/tmp}/understory-viewer.XXXXXX")
+SERVER_PID=
+cleanup() {
+    if [ -n "${SERVER_PID:-}" ]; then
+        if declare -F stop_server >/dev/null; then stop_server; else kill "$SERVER_PID" 2>/dev/null; wait "$SERVER_PID" 2>/dev/null; fi
+    fi
+    rm -rf "$T"
+}
+trap cleanup EXIT
+
+fail() { echo "FAIL: $*"; exit 1; }
+ok() { echo "ok   $*"; }
+
+HERE=$(cd "$(dirname "$0")" && pwd)
+if [ -f "$HERE/../lib/server.sh" ]; then
+    # shellcheck source=/dev/null
+    source "$HERE/../lib/server.sh"
+fi
+if ! declare -F start_server >/dev/null; then
+    # Fallback with the same contract: temp data dir, --port 0, --ready-file.
+    start_server() {
+        local ready="$T/ready"
+        "$UNDERSTORY_BIN" serve --port 0 --ready-file "$ready" --data "$T/data" "$@" \
+            2> "$T/server.log" &
+        SERVER_PID=$!
+        for _ in $(seq 1 300); do
+            [ -s "$ready" ] && break
+            kill -0 "$SERVER_PID" 2>/dev/null || { cat "$T/server.log"; fail "server died"; }
+            sleep 0.1
+        done
+        [ -s "$ready" ] || fail "server not ready after 30 s"
+        URL=$(head -n1 "$ready")
+    }
+fi
+
+viewer() { "$VIEWER_BIN" "$@"; }
+
+case "$CASE" in
+help)
+    out=$(viewer --help) || fail "--help exit $?"
+    for opt in --server --seed --map --recipe --local --textures --screenshot --frames --width \
+               --height --t --no-bob --eye --target --fov --retries --retry-delay --timeout \
+               --quit-after; do
+        grep -q -- "$opt" <<<"$out" || fail "--help does not mention $opt"
+    done
+    for key in Left Right W A S D Q E C B P R Esc; do
+        grep -qw -- "$key" <<<"$out" || fail "--help does not mention key $key"
+    done
+    viewer --bogus 2>/dev/null; [ $? -eq 2 ] || fail "unknown option: exit not 2"
+    viewer --seed -3 2>/dev/null; [ $? -eq 2 ] || fail "negative seed: exit not 2"
+    viewer --seed 4294967296 2>/dev/null; [ $? -eq 2 ] || fail "seed over 2^32-1: exit not 2"
+    ok "help lists every option and key; bad options exit 2"
+    ;;
+no_display)
+    err=$(env -u DISPLAY -u WAYLAND_DISPLAY "$VIEWER_BIN" --local --screenshot "$T/x.png" 2>&1)
+    rc=$?
+    [ $rc -ne 0 ] || fail "exit 0 without a display"
+    grep -qi "cannot open a window" <<<"$err" || fail "no reason given: $err"
+    grep -q "DISPLAY" <<<"$err" || fail "does not name DISPLAY: $err"
+    [ ! -e "$T/x.png" ] || fail "wrote a screenshot without a window"
+    ok "no display: exit $rc: $err"
+    ;;
+unreachable)
+    # A port nobody listens on: bind one, close it.
+    port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()')
+    start=$(date +%s)
+    err=$(viewer --server "http://127.0.0.1:$port" --screenshot "$T/x.png" --width 64 --height 36 \
+                 --retries 2 --retry-delay 0.2 2>&1)
+    rc=$?
+    echo "$err"
+    [ $rc -ne 0 ] || fail "exit 0 with the server down"
+    grep -q "http://127.0.0.1:$port" <<<"$err" || fail "message does not name the URL"
+    grep -qiE "connect|refused" <<<"$err" || fail "message does not give the reason"
+    [ "$(grep -c "retrying" <<<"$err")" -eq 2 ] || fail "expected 2 retries"
+    grep -q "giving up after 3 attempts" <<<"$err" || fail "no final message"
+    [ ! -e "$T/x.png" ] || fail "wrote a screenshot"
+    [ $(( $(date +%s) - start )) -lt 30 ] || fail "took too long"
+    ok "unreachable server: exit $rc with URL, reason and bounded retries"
+    ;;
+server_error)
+    start_server
+    bogus=0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef
+    err=$(viewer --server "$URL" --map "$bogus" --screenshot "$T/x.png" --width 64 --height 36 \
+                 --retries 0 2>&1)
+    rc=$?
+    echo "$err"
+    [ $rc -ne 0 ] || fail "exit 0 for an unknown map"
+    grep -qE "HTTP 4[0-9][0-9]" <<<"$err" || fail "no HTTP status in the message"
+    grep -q "$URL/v1/scenes/13" <<<"$err" || fail "message does not name the URL"
+    # The server's JSON error message is quoted after the status.
+    body=$(curl -s "$URL/v1/scenes/13?map=$bogus")
+    msg=$(python3 -c 'import json,sys; d=json.loads(sys.argv[1]); e=d.get("error"); print(e if isinstance(e,str) else (e or {}).get("message") or d.get("message") or "")' "$body" 2>/dev/null || true)
+    if [ -n "$msg" ]; then grep -qF -- "$msg" <<<"$err" || fail "server message '$msg' not shown"; fi
+    [ ! -e "$T/x.png" ] || fail "wrote a screenshot"
+    ok "server error: exit $rc, message shown"
+    ;;
+screenshot)
+    start_server
+    viewer --server "$URL" --seed $SEED --screenshot "$T/v.png" --width $W --height $H --t $TBOB \
+        || fail "viewer exit $?"
+    "$IMGCMP" "$T/v.png" --size ${W}x${H} --min-nonsky 0.3 || fail "screenshot check"
+    ok "screenshot from the server"
+    ;;
+matches_server)
+    start_server
+    viewer --server "$URL" --seed $SEED --screenshot "$T/v.png" --width $W --height $H --t $TBOB \
+        || fail "viewer exit $?"
+    curl -sf -o "$T/s.png" "$URL/v1/scenes/$SEED/render.png?map=default&recipe=default&width=$W&height=$H&t=$TBOB" \
+        || fail "server render.png"
+    "$IMGCMP" "$T/s.png" --size ${W}x${H} --min-nonsky 0.3 || fail "server render check"
+    "$IMGCMP" "$T/v.png" "$T/s.png" --min-nonsky 0.3 --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "viewer and server render differ"
+    # The comparison can fail: another seed must not pass it.
+    curl -sf -o "$T/o.png" "$URL/v1/scenes/$((SEED + 1))/render.png?width=$W&height=$H&t=$TBOB" \
+        || fail "server render.png (other seed)"
+    if "$IMGCMP" "$T/v.png" "$T/o.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" >/dev/null; then
+        fail "a different seed passed the comparison"
+    fi
+    ok "viewer screenshot agrees with the server's render.png"
+    ;;
+local_matches_server)
+    start_server
+    viewer --server "$URL" --seed $SEED --screenshot "$T/v.png" --width $W --height $H --t $TBOB \
+        || fail "viewer exit $?"
+    viewer --local --seed $SEED --screenshot "$T/l.png" --width $W --height $H --t $TBOB \
+        || fail "viewer --local exit $?"
+    "$IMGCMP" "$T/l.png" "$T/v.png" --size ${W}x${H} --min-nonsky 0.3 --max-mad "$MAX_MAD" \
+        --min-ssim "$MIN_SSIM" || fail "--local and server pictures differ"
+    if cmp -s "$T/l.png" "$T/v.png"; then echo "(byte-identical PNGs)"; fi
+    ok "--local gives the server's picture"
+    ;;
+interactive)
+    # The interactive loop (window, input callbacks, title, draw) for a few
+    # frames, then a clean exit.
+    viewer --local --seed 5 --width 320 --height 180 --quit-after 5 || fail "interactive exit $?"
+    ok "interactive loop ran and quit"
+    ;;
+*)
+    fail "unknown case $CASE"
+    ;;
+esac

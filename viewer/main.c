@@ -1,0 +1,626 @@
+/*
+ * understory-viewer: shows Understory scenes in a GLFW window with an OpenGL
+ * ES 3.0 context, drawn by the shared renderer (render/ur.h) from the same
+ * data the server serves. See `understory-viewer --help` and docs/viewer.md.
+ */
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ug.h"
+#include "ur.h"
+#include "ur_assets.h"
+#include "vw_camera.h"
+#include "vw_http.h"
+#include "vw_options.h"
+#include "vw_scene.h"
+
+#define ASSET_MAX_BYTES (64u << 20)  /* per file fetched from /assets/ */
+#define RETRY_SECONDS 3.0            /* interactive retry period after a failure */
+
+/* GLFW reports errors through a callback without a user pointer: keep the
+ * last one here so the messages can say why a window did not open. */
+static char glfw_last_error[512];
+
+static void on_glfw_error(int code, const char *desc)
+{
+    snprintf(glfw_last_error, sizeof glfw_last_error, "GLFW error 0x%x: %s", code,
+             desc ? desc : "?");
+}
+
+typedef void (*gl_clear_color_fn)(float, float, float, float);
+typedef void (*gl_clear_fn)(unsigned);
+typedef void (*gl_viewport_fn)(int, int, int, int);
+typedef void (*gl_bind_fb_fn)(unsigned, unsigned);
+#define VW_GL_COLOR_BUFFER_BIT 0x00004000u
+#define VW_GL_DEPTH_BUFFER_BIT 0x00000100u
+#define VW_GL_FRAMEBUFFER 0x8D40u
+
+typedef struct vw_app {
+    vw_options opt;
+    vw_http_desc http;
+    GLFWwindow *win;
+    char context_api[64];
+    /* local inputs (--local) */
+    ug_image map_img;
+    int have_map_img;
+    ug_recipe recipe;
+    int have_recipe;
+    /* rendering */
+    ur_assets *assets;
+    ur_renderer *renderer;
+    vw_scene *scene;
+    uint32_t seed;           /* wanted */
+    int need_load;           /* 1: load `seed` before the next frame */
+    int need_assets;         /* 1: (re)create assets and renderer first */
+    char error[UG_ERR_SIZE]; /* last load failure, "" when fine */
+    double retry_at;
+    /* camera */
+    vw_camera cam;
+    int bob;
+    double t;                /* bob time */
+    int dragging;
+    double drag_x, drag_y;
+    /* frame rate */
+    int frames, total_frames;
+    double fps_since, fps;
+    int fb_w, fb_h;
+    int shot_n;
+    gl_clear_color_fn glClearColor_;
+    gl_clear_fn glClear_;
+    gl_viewport_fn glViewport_;
+    gl_bind_fb_fn glBindFramebuffer_;
+} vw_app;
+
+static void *getproc(const char *name) { return (void *)glfwGetProcAddress(name); }
+
+/* ------------------------------------------------------------ assets */
+
+/* ur_assets fetch callback: GET <server>/assets/<path>. */
+static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len, char *err)
+{
+    vw_app *app = user;
+    for (const char *p = path; *p; p++) {
+        int ok = (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+                 *p == '/' || *p == '.' || *p == '_' || *p == '-';
+        if (!ok || (p[0] == '.' && p[1] == '.')) {
+            snprintf(err, UG_ERR_SIZE, "asset path '%s' has characters outside [A-Za-z0-9/._-]",
+                     path);
+            return -1;
+        }
+    }
+    char url[2048];
+    size_t sl = strlen(app->opt.server);
+    while (sl && app->opt.server[sl - 1] == '/')
+        sl--;
+    int n = snprintf(url, sizeof url, "%.*s/assets/%s", (int)sl, app->opt.server, path);
+    if (n < 0 || (size_t)n >= sizeof url) {
+        snprintf(err, UG_ERR_SIZE, "asset URL too long");
+        return -1;
+    }
+    return vw_http_get(&app->http, url, ASSET_MAX_BYTES, data, len, NULL, err);
+}
+
+static void drop_renderer(vw_app *app)
+{
+    ur_renderer_destroy(app->renderer);
+    app->renderer = NULL;
+    ur_assets_destroy(app->assets);
+    app->assets = NULL;
+}
+
+static int make_renderer(vw_app *app, char *err)
+{
+    char e[UG_ERR_SIZE] = "";
+    ur_assets_desc ad = {0};
+    if (app->opt.local) {
+        ad.texture_dir = app->opt.textures;
+    } else {
+        ad.fetch = fetch_asset;
+        ad.fetch_user = app;
+    }
+    app->assets = ur_assets_create(&ad, e);
+    if (!app->assets) {
+        snprintf(err, UG_ERR_SIZE, "assets: %s", e[0] ? e : "could not be loaded");
+        return -1;
+    }
+    ur_desc rd = {.getproc = getproc, .assets = app->assets, .msaa_samples = app->opt.msaa};
+    app->renderer = ur_renderer_create(&rd, e);
+    if (!app->renderer) {
+        snprintf(err, UG_ERR_SIZE, "renderer: %s", e[0] ? e : "could not be created");
+        drop_renderer(app);
+        return -1;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------- scene */
+
+static int load_scene(vw_app *app, char *err)
+{
+    if (app->need_assets || !app->renderer) {
+        drop_renderer(app);
+        if (make_renderer(app, err))
+            return -1;
+        app->need_assets = 0;
+    }
+    vw_scene *s = NULL;
+    int rc;
+    if (app->opt.local)
+        rc = vw_scene_generate(app->seed, app->have_map_img ? &app->map_img : NULL,
+                               app->have_recipe ? &app->recipe : NULL, app->opt.map,
+                               app->opt.recipe, &s, err);
+    else
+        rc = vw_scene_fetch(&app->http, app->opt.server, app->seed, app->opt.map, app->opt.recipe,
+                            &s, err);
+    if (rc)
+        return -1;
+    ur_scene_data d;
+    vw_scene_data(s, &d);
+    char e[UG_ERR_SIZE] = "";
+    if (ur_renderer_set_scene(app->renderer, &d, e)) {
+        snprintf(err, UG_ERR_SIZE, "renderer: set_scene: %s", e);
+        vw_scene_destroy(s);
+        return -1;
+    }
+    vw_scene_destroy(app->scene);
+    app->scene = s;
+    return 0;
+}
+
+static int load_local_inputs(vw_app *app)
+{
+    char err[UG_ERR_SIZE];
+    if (app->opt.map && strcmp(app->opt.map, "default")) {
+        if (ug_png_load(app->opt.map, &app->map_img, err) != UG_OK) {
+            fprintf(stderr, "understory-viewer: --map %s: %s\n", app->opt.map, err);
+            return -1;
+        }
+        app->have_map_img = 1;
+    }
+    if (app->opt.recipe && strcmp(app->opt.recipe, "default")) {
+        FILE *f = fopen(app->opt.recipe, "rb");
+        if (!f) {
+            fprintf(stderr, "understory-viewer: --recipe %s: %s\n", app->opt.recipe,
+                    strerror(errno));
+            return -1;
+        }
+        char *buf = malloc(UG_RECIPE_MAX_BYTES + 1);
+        size_t n = buf ? fread(buf, 1, UG_RECIPE_MAX_BYTES + 1, f) : 0;
+        fclose(f);
+        if (!buf || n > UG_RECIPE_MAX_BYTES) {
+            fprintf(stderr, "understory-viewer: --recipe %s: %s\n", app->opt.recipe,
+                    buf ? "larger than the recipe limit" : "out of memory");
+            free(buf);
+            return -1;
+        }
+        ug_status st = ug_recipe_parse(buf, n, &app->recipe, err);
+        free(buf);
+        if (st != UG_OK) {
+            fprintf(stderr, "understory-viewer: --recipe %s: %s\n", app->opt.recipe, err);
+            return -1;
+        }
+        app->have_recipe = 1;
+    }
+    return 0;
+}
+
+/* ----------------------------------------------------------- drawing */
+
+static void current_camera(const vw_app *app, ur_camera *c)
+{
+    vw_camera_get(&app->cam, (float)app->t, c);
+    if (app->cam.flying)
+        return;
+    if (app->opt.have_eye)
+        memcpy(c->eye, app->opt.eye, sizeof c->eye);
+    if (app->opt.have_target)
+        memcpy(c->target, app->opt.target, sizeof c->target);
+    if (app->opt.have_fov)
+        c->fov_y_deg = app->opt.fov;
+}
+
+static void draw_frame(vw_app *app)
+{
+    app->glBindFramebuffer_(VW_GL_FRAMEBUFFER, 0);
+    app->glViewport_(0, 0, app->fb_w, app->fb_h);
+    if (app->renderer && app->scene && app->fb_w > 0 && app->fb_h > 0) {
+        ur_camera c;
+        current_camera(app, &c);
+        char err[UG_ERR_SIZE] = "";
+        if (ur_renderer_draw(app->renderer, &c, app->fb_w, app->fb_h, 0, err) == 0)
+            return;
+        if (strcmp(err, app->error))
+            fprintf(stderr, "understory-viewer: draw: %s\n", err);
+        snprintf(app->error, sizeof app->error, "draw: %s", err);
+    }
+    /* nothing to draw (yet): the sky colour */
+    app->glClearColor_(186.0f / 255.0f, 219.0f / 255.0f, 222.0f / 255.0f, 1.0f);
+    app->glClear_(VW_GL_COLOR_BUFFER_BIT | VW_GL_DEPTH_BUFFER_BIT);
+}
+
+static int write_file_atomic(const char *path, const uint8_t *data, size_t len, char *err)
+{
+    char tmp[4096];
+    int n = snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    if (n < 0 || (size_t)n >= sizeof tmp) {
+        snprintf(err, UG_ERR_SIZE, "%s: path too long", path);
+        return -1;
+    }
+    FILE *f = fopen(tmp, "wb");
+    if (!f) {
+        snprintf(err, UG_ERR_SIZE, "%s: %s", tmp, strerror(errno));
+        return -1;
+    }
+    int ok = fwrite(data, 1, len, f) == len;
+    ok = (fflush(f) == 0) && ok;
+    ok = (fsync(fileno(f)) == 0) && ok;
+    ok = (fclose(f) == 0) && ok;
+    if (!ok || rename(tmp, path)) {
+        snprintf(err, UG_ERR_SIZE, "%s: %s", path, strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+/* Render off-screen through the same path as the server's render.png
+ * (ur_renderer_draw_rgba) and write a PNG. */
+static int save_screenshot(vw_app *app, const char *path, int w, int h, char *err)
+{
+    if (!app->renderer || !app->scene) {
+        snprintf(err, UG_ERR_SIZE, "no scene loaded");
+        return -1;
+    }
+    uint8_t *rgba = malloc((size_t)w * (size_t)h * 4u);
+    if (!rgba) {
+        snprintf(err, UG_ERR_SIZE, "out of memory for a %dx%d screenshot", w, h);
+        return -1;
+    }
+    ur_camera c;
+    current_camera(app, &c);
+    char e[UG_ERR_SIZE] = "";
+    if (ur_renderer_draw_rgba(app->renderer, &c, w, h, rgba, e)) {
+        snprintf(err, UG_ERR_SIZE, "render: %s", e);
+        free(rgba);
+        return -1;
+    }
+    uint8_t *png;
+    size_t png_len;
+    ug_status st = ug_png_encode_rgba8(rgba, w, h, w * 4, 6, -1, &png, &png_len, e);
+    free(rgba);
+    if (st != UG_OK) {
+        snprintf(err, UG_ERR_SIZE, "PNG encoding: %s", e);
+        return -1;
+    }
+    int rc = write_file_atomic(path, png, png_len, err);
+    free(png);
+    return rc;
+}
+
+static void update_title(vw_app *app)
+{
+    char title[512];
+    const vw_scene *s = app->scene;
+    const char *src = app->opt.local ? "local" : app->opt.server;
+    if (app->error[0]) {
+        snprintf(title, sizeof title, "Understory - seed %u - %s - ERROR: %s", (unsigned)app->seed,
+                 src, app->error);
+    } else if (!s) {
+        snprintf(title, sizeof title, "Understory - seed %u - loading from %s",
+                 (unsigned)app->seed, src);
+    } else {
+        snprintf(title, sizeof title,
+                 "Understory - seed %u - map %.12s - recipe %.12s - sapling %d bush %d shrub %d "
+                 "tree %d (%d) - %.1f fps%s%s",
+                 (unsigned)s->seed, s->map, s->recipe, s->count[UG_SAPLING], s->count[UG_BUSH],
+                 s->count[UG_SHRUB], s->count[UG_TREE], vw_scene_instances(s), app->fps,
+                 app->bob ? "" : " - bob off", app->cam.flying ? " - fly" : "");
+    }
+    glfwSetWindowTitle(app->win, title);
+}
+
+/* --------------------------------------------------------------- input */
+
+static void on_key(GLFWwindow *w, int key, int scancode, int action, int mods)
+{
+    (void)scancode;
+    (void)mods;
+    vw_app *app = glfwGetWindowUserPointer(w);
+    if (action != GLFW_PRESS && !(action == GLFW_REPEAT && (key == GLFW_KEY_LEFT ||
+                                                             key == GLFW_KEY_RIGHT)))
+        return;
+    char err[UG_ERR_SIZE];
+    switch (key) {
+    case GLFW_KEY_ESCAPE:
+        glfwSetWindowShouldClose(w, GLFW_TRUE);
+        break;
+    case GLFW_KEY_LEFT:
+        app->seed--;  /* unsigned: wraps like the seed space */
+        app->need_load = 1;
+        break;
+    case GLFW_KEY_RIGHT:
+        app->seed++;
+        app->need_load = 1;
+        break;
+    case GLFW_KEY_B:
+        app->bob = !app->bob;
+        break;
+    case GLFW_KEY_C:
+        vw_camera_reset(&app->cam);
+        break;
+    case GLFW_KEY_R:
+        app->need_load = 1;
+        app->need_assets = 1;
+        break;
+    case GLFW_KEY_P: {
+        char path[64];
+        for (;;) {
+            snprintf(path, sizeof path, "understory-%u-%03d.png", (unsigned)app->seed,
+                     ++app->shot_n);
+            if (access(path, F_OK) != 0 || app->shot_n >= 999)
+                break;
+        }
+        if (save_screenshot(app, path, app->fb_w, app->fb_h, err))
+            fprintf(stderr, "understory-viewer: screenshot: %s\n", err);
+        else
+            fprintf(stderr, "understory-viewer: wrote %s (%dx%d)\n", path, app->fb_w, app->fb_h);
+        break;
+    }
+    default:
+        break;
+    }
+    update_title(app);
+}
+
+static void on_mouse_button(GLFWwindow *w, int button, int action, int mods)
+{
+    (void)mods;
+    vw_app *app = glfwGetWindowUserPointer(w);
+    if (button != GLFW_MOUSE_BUTTON_LEFT)
+        return;
+    app->dragging = action == GLFW_PRESS;
+    glfwGetCursorPos(w, &app->drag_x, &app->drag_y);
+}
+
+static void on_framebuffer_size(GLFWwindow *w, int width, int height)
+{
+    vw_app *app = glfwGetWindowUserPointer(w);
+    app->fb_w = width;
+    app->fb_h = height;
+}
+
+static void poll_camera(vw_app *app, float dt)
+{
+    GLFWwindow *w = app->win;
+    vw_camera_input in = {0};
+#define DOWN(k) (glfwGetKey(w, k) == GLFW_PRESS)
+    in.forward = (float)(DOWN(GLFW_KEY_W) - DOWN(GLFW_KEY_S));
+    in.right = (float)(DOWN(GLFW_KEY_D) - DOWN(GLFW_KEY_A));
+    in.up = (float)((DOWN(GLFW_KEY_E) || DOWN(GLFW_KEY_SPACE)) -
+                    (DOWN(GLFW_KEY_Q) || DOWN(GLFW_KEY_LEFT_CONTROL) ||
+                     DOWN(GLFW_KEY_RIGHT_CONTROL)));
+    in.fast = DOWN(GLFW_KEY_LEFT_SHIFT) || DOWN(GLFW_KEY_RIGHT_SHIFT) ? 4.0f : 1.0f;
+#undef DOWN
+    if (app->dragging) {
+        double x, y;
+        glfwGetCursorPos(w, &x, &y);
+        in.look_dx = (float)(x - app->drag_x);
+        in.look_dy = (float)(y - app->drag_y);
+        app->drag_x = x;
+        app->drag_y = y;
+    }
+    vw_camera_update(&app->cam, &in, dt, (float)app->t);
+}
+
+/* -------------------------------------------------------------- window */
+
+static GLFWwindow *open_window(vw_app *app, int visible, char *err)
+{
+    if (!glfwInit()) {
+        snprintf(err, UG_ERR_SIZE, "cannot open a window: %s%s",
+                 glfw_last_error[0] ? glfw_last_error : "glfwInit failed",
+                 getenv("DISPLAY") ? "" : " (no DISPLAY: run under X11 or xvfb-run)");
+        return NULL;
+    }
+    static const struct { int api; const char *name; } apis[] = {
+        {GLFW_NATIVE_CONTEXT_API, "native (GLX)"},
+        {GLFW_EGL_CONTEXT_API, "EGL"},
+    };
+    char why[2][300];
+    for (int i = 0; i < 2; i++) {
+        glfwDefaultWindowHints();
+        glfwWindowHint(GLFW_CLIENT_API, GLFW_OPENGL_ES_API);
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 0);
+        glfwWindowHint(GLFW_CONTEXT_CREATION_API, apis[i].api);
+        glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
+        glfwWindowHint(GLFW_DEPTH_BITS, 24);
+        glfw_last_error[0] = 0;
+        GLFWwindow *w = glfwCreateWindow(app->opt.width, app->opt.height, "Understory", NULL, NULL);
+        if (w) {
+            snprintf(app->context_api, sizeof app->context_api, "%s", apis[i].name);
+            return w;
+        }
+        snprintf(why[i], sizeof why[i], "%s", glfw_last_error[0] ? glfw_last_error : "unknown");
+    }
+    snprintf(err, UG_ERR_SIZE,
+             "cannot create an OpenGL ES 3.0 context: native: %.100s; EGL: %.100s", why[0],
+             why[1]);
+    glfwTerminate();
+    return NULL;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec / 1e9;
+}
+
+static void sleep_s(double s)
+{
+    if (s <= 0.0)
+        return;
+    struct timespec ts = {(time_t)s, (long)((s - floor(s)) * 1e9)};
+    while (nanosleep(&ts, &ts) && errno == EINTR) {
+    }
+}
+
+static int run_screenshot(vw_app *app)
+{
+    char err[UG_ERR_SIZE];
+    for (int attempt = 0;; attempt++) {
+        if (load_scene(app, err) == 0)
+            break;
+        if (attempt >= app->opt.retries) {
+            fprintf(stderr, "understory-viewer: %s\n", err);
+            fprintf(stderr, "understory-viewer: giving up after %d attempt%s\n", attempt + 1,
+                    attempt ? "s" : "");
+            return 1;
+        }
+        fprintf(stderr, "understory-viewer: %s (retrying in %.1f s, %d of %d)\n", err,
+                app->opt.retry_delay, attempt + 1, app->opt.retries);
+        sleep_s(app->opt.retry_delay);
+    }
+    /* --frames N: draw N-1 frames into the window first (warm-up, driver
+     * state); the picture itself comes from the off-screen readback. */
+    for (int i = 1; i < app->opt.frames; i++) {
+        draw_frame(app);
+        glfwSwapBuffers(app->win);
+        glfwPollEvents();
+    }
+    if (save_screenshot(app, app->opt.screenshot, app->opt.width, app->opt.height, err)) {
+        fprintf(stderr, "understory-viewer: screenshot %s: %s\n", app->opt.screenshot, err);
+        return 1;
+    }
+    fprintf(stderr,
+            "understory-viewer: wrote %s (%dx%d, seed %u, map %s, recipe %s, %d instances, t "
+            "%g, context %s)\n",
+            app->opt.screenshot, app->opt.width, app->opt.height, (unsigned)app->seed,
+            app->scene->map, app->scene->recipe, vw_scene_instances(app->scene), app->t,
+            app->context_api);
+    return 0;
+}
+
+static int run_interactive(vw_app *app)
+{
+    double last = now_s();
+    app->fps_since = last;
+    update_title(app);
+    while (!glfwWindowShouldClose(app->win)) {
+        double now = now_s();
+        double dt = now - last;
+        last = now;
+        if (dt > 0.25)
+            dt = 0.25;  /* after a blocking load: no jump */
+        if (!app->need_load && app->error[0] && now >= app->retry_at)
+            app->need_load = 1;
+        if (app->need_load) {
+            app->need_load = 0;
+            char err[UG_ERR_SIZE];
+            update_title(app);
+            if (load_scene(app, err)) {
+                if (strcmp(err, app->error))
+                    fprintf(stderr, "understory-viewer: %s (retrying every %.0f s, or press R)\n",
+                            err, RETRY_SECONDS);
+                snprintf(app->error, sizeof app->error, "%s", err);
+                app->retry_at = now_s() + RETRY_SECONDS;
+            } else {
+                if (app->error[0])
+                    fprintf(stderr, "understory-viewer: loaded seed %u\n", (unsigned)app->seed);
+                app->error[0] = 0;
+            }
+            update_title(app);
+            last = now_s();
+        }
+        poll_camera(app, (float)dt);
+        if (app->bob)
+            app->t += dt;
+        draw_frame(app);
+        glfwSwapBuffers(app->win);
+        app->frames++;
+        if (app->opt.quit_after && ++app->total_frames >= app->opt.quit_after) {
+            if (!app->scene) {
+                fprintf(stderr, "understory-viewer: quit after %d frames without a scene: %s\n",
+                        app->total_frames, app->error[0] ? app->error : "not loaded");
+                return 1;
+            }
+            glfwSetWindowShouldClose(app->win, GLFW_TRUE);
+        }
+        if (now - app->fps_since >= 0.5) {
+            app->fps = app->frames / (now - app->fps_since);
+            app->frames = 0;
+            app->fps_since = now;
+            update_title(app);
+        }
+        glfwPollEvents();
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static vw_app app_storage;
+    vw_app *app = &app_storage;
+    int prc = vw_options_parse(&app->opt, argc, argv);
+    if (prc)
+        return prc == 1 ? 0 : 2;
+    app->seed = app->opt.seed;
+    app->bob = app->opt.bob && !app->opt.screenshot;
+    app->t = app->opt.t;
+    app->http.timeout_ms = (long)(app->opt.timeout * 1000.0);
+    vw_camera_reset(&app->cam);
+
+    char err[UG_ERR_SIZE];
+    if (app->opt.local && load_local_inputs(app))
+        return 1;
+    if (!app->opt.local && vw_http_global_init(err)) {
+        fprintf(stderr, "understory-viewer: %s\n", err);
+        return 1;
+    }
+    glfwSetErrorCallback(on_glfw_error);
+    app->win = open_window(app, !app->opt.screenshot, err);
+    if (!app->win) {
+        fprintf(stderr, "understory-viewer: %s\n", err);
+        ug_image_free(&app->map_img);
+        if (!app->opt.local)
+            vw_http_global_cleanup();
+        return 1;
+    }
+    glfwMakeContextCurrent(app->win);
+    glfwSwapInterval(1);
+    glfwSetWindowUserPointer(app->win, app);
+    glfwSetKeyCallback(app->win, on_key);
+    glfwSetMouseButtonCallback(app->win, on_mouse_button);
+    glfwSetFramebufferSizeCallback(app->win, on_framebuffer_size);
+    glfwGetFramebufferSize(app->win, &app->fb_w, &app->fb_h);
+    app->glClearColor_ = (gl_clear_color_fn)glfwGetProcAddress("glClearColor");
+    app->glClear_ = (gl_clear_fn)glfwGetProcAddress("glClear");
+    app->glViewport_ = (gl_viewport_fn)glfwGetProcAddress("glViewport");
+    app->glBindFramebuffer_ = (gl_bind_fb_fn)glfwGetProcAddress("glBindFramebuffer");
+    int rc;
+    if (!app->glClearColor_ || !app->glClear_ || !app->glViewport_ || !app->glBindFramebuffer_) {
+        fprintf(stderr, "understory-viewer: the GL context lacks core GLES 3.0 functions\n");
+        rc = 1;
+    } else if (app->opt.screenshot) {
+        rc = run_screenshot(app);
+    } else {
+        app->need_load = 1;
+        rc = run_interactive(app);
+    }
+    vw_scene_destroy(app->scene);
+    drop_renderer(app);
+    glfwDestroyWindow(app->win);
+    glfwTerminate();
+    ug_image_free(&app->map_img);
+    if (!app->opt.local)
+        vw_http_global_cleanup();
+    return rc;
+}

@@ -1,0 +1,32 @@
+/*
+ * vw_camera.h - the viewer's camera: the reference camera (ur.h, bobbing with
+ * time) until the user moves, then a fly camera (position + yaw/pitch) that
+ * starts where the reference camera was. vw_camera_reset goes back.
+ * Not part of any generated output: libm is fine here.
+ */
+#ifndef VW_CAMERA_H
+#define VW_CAMERA_H
+
+#include "ur.h"
+
+typedef struct vw_camera {
+    int flying;          /* 0: reference camera at bob time t */
+    float pos[3];        /* fly camera eye */
+    float yaw, pitch;    /* radians; yaw from +x towards +y, pitch up from the xy plane */
+    float fov_y_deg, near_z, far_z;
+} vw_camera;
+
+typedef struct vw_camera_input {
+    float forward, right, up;  /* -1..1 each (keys) */
+    float fast;                /* 1 normal, >1 faster */
+    float look_dx, look_dy;    /* mouse drag in pixels */
+} vw_camera_input;
+
+void vw_camera_reset(vw_camera *c);
+/* Move by input over dt seconds; leaves reference mode on any input, starting
+ * from the reference camera at bob time t. */
+void vw_camera_update(vw_camera *c, const vw_camera_input *in, float dt, float t);
+/* The ur_camera to draw with at bob time t. */
+void vw_camera_get(const vw_camera *c, float t, ur_camera *out);
+
+#endif

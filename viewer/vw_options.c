@@ -1,0 +1,223 @@
+/* vw_options.c - command line of understory-viewer. See vw_options.h. */
+#include "vw_options.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ug.h"
+
+void vw_options_usage(FILE *f)
+{
+    fprintf(f,
+"usage: understory-viewer [options]            (%s)\n"
+"\n"
+"Shows Understory scenes in a window (GLFW, OpenGL ES 3.0), fetched from an\n"
+"`understory serve` server, or generated in-process with --local.\n"
+"\n"
+"Scene:\n"
+"  --server URL       server to fetch from (default http://127.0.0.1:8080)\n"
+"  --seed N           scene seed, 0..4294967295 (default 13)\n"
+"  --map ID           map id on the server (default \"default\");\n"
+"                     with --local: a scene-map PNG file\n"
+"  --recipe ID        recipe id on the server (default \"default\");\n"
+"                     with --local: a recipe JSON file\n"
+"  --local            generate with the library in this process and use the\n"
+"                     built-in assets; needs no server\n"
+"  --textures DIR     with --local: texture PNGs overriding the generated ones\n"
+"  --timeout S        limit per HTTP request in seconds (default 60)\n"
+"\n"
+"Camera and picture:\n"
+"  --width W --height H   window / screenshot size (default 1280 x 720)\n"
+"  --t T              bob time in seconds at start (default 0)\n"
+"  --no-bob           start with the camera bob off\n"
+"  --eye X,Y,Z --target X,Y,Z --fov DEG\n"
+"                     override the reference camera (as the server's render.png)\n"
+"  --msaa N           MSAA samples (default: the renderer's, 4)\n"
+"\n"
+"Scripts and tests:\n"
+"  --screenshot FILE  render into a hidden window, write FILE (PNG) and exit 0;\n"
+"                     the bob is frozen at --t; non-zero exit on any failure\n"
+"  --frames N         frames drawn before the screenshot is taken (default 1)\n"
+"  --retries N        screenshot mode: retries of a failed load (default 2)\n"
+"  --retry-delay S    seconds between those retries (default 1)\n"
+"  --quit-after N     interactive mode: quit after N frames (smoke tests)\n"
+"\n"
+"  --help             this text     --version   print the version\n"
+"\n"
+"Keys:\n"
+"  Left / Right       previous / next seed\n"
+"  W A S D            fly forward / left / back / right (Shift: faster)\n"
+"  Q / E, Ctrl / Space  down / up\n"
+"  mouse drag (left)  look around\n"
+"  C                  reset to the reference camera\n"
+"  B                  bob on / off\n"
+"  P                  save a screenshot (understory-<seed>-<n>.png, current dir)\n"
+"  R                  reload the scene and the assets (also retries after an error)\n"
+"  Esc                quit\n"
+"\n"
+"The title shows seed, map, recipe, instance counts and frame rate. When the\n"
+"server is down or answers with an error the message goes to stderr and the\n"
+"title, and the viewer retries every 3 seconds (or on R).\n"
+"Exit status: 0 ok, 1 failure (server, window, rendering), 2 usage error.\n",
+            UG_GENERATOR_VERSION);
+}
+
+static int parse_u32(const char *s, uint32_t *out)
+{
+    if (!s || !*s || *s == '-' || *s == '+')
+        return -1;
+    char *end;
+    errno = 0;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end || v > 4294967295ull)
+        return -1;
+    *out = (uint32_t)v;
+    return 0;
+}
+
+static int parse_int(const char *s, int lo, int hi, int *out)
+{
+    if (!s || !*s)
+        return -1;
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || *end || v < lo || v > hi)
+        return -1;
+    *out = (int)v;
+    return 0;
+}
+
+static int parse_double(const char *s, double lo, double hi, double *out)
+{
+    if (!s || !*s)
+        return -1;
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || *end || !(v >= lo && v <= hi))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_vec3(const char *s, float out[3])
+{
+    if (!s)
+        return -1;
+    const char *p = s;
+    for (int i = 0; i < 3; i++) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (errno || end == p || !(v >= -1e6 && v <= 1e6))
+            return -1;
+        out[i] = (float)v;
+        if (i < 2) {
+            if (*end != ',')
+                return -1;
+            p = end + 1;
+        } else if (*end) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
+int vw_options_parse(vw_options *o, int argc, char **argv)
+{
+    memset(o, 0, sizeof *o);
+    o->server = "http://127.0.0.1:8080";
+    o->seed = 13;
+    o->frames = 1;
+    o->width = 1280;
+    o->height = 720;
+    o->bob = 1;
+    o->retries = 2;
+    o->retry_delay = 1.0;
+    o->timeout = 60.0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int takes = 1, bad = 0;
+        double d;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            vw_options_usage(stdout);
+            return 1;
+        } else if (!strcmp(a, "--version")) {
+            printf("understory-viewer %s\n", UG_GENERATOR_VERSION);
+            return 1;
+        } else if (!strcmp(a, "--local")) {
+            o->local = 1;
+            takes = 0;
+        } else if (!strcmp(a, "--no-bob")) {
+            o->bob = 0;
+            takes = 0;
+        } else if (!strcmp(a, "--server")) {
+            bad = !v || strncmp(v, "http", 4);
+            o->server = v;
+        } else if (!strcmp(a, "--seed")) {
+            bad = parse_u32(v, &o->seed);
+        } else if (!strcmp(a, "--map")) {
+            bad = !v || !*v;
+            o->map = v;
+        } else if (!strcmp(a, "--recipe")) {
+            bad = !v || !*v;
+            o->recipe = v;
+        } else if (!strcmp(a, "--textures")) {
+            bad = !v || !*v;
+            o->textures = v;
+        } else if (!strcmp(a, "--screenshot")) {
+            bad = !v || !*v;
+            o->screenshot = v;
+        } else if (!strcmp(a, "--frames")) {
+            bad = parse_int(v, 1, 10000, &o->frames);
+        } else if (!strcmp(a, "--width")) {
+            bad = parse_int(v, 1, 8192, &o->width);
+        } else if (!strcmp(a, "--height")) {
+            bad = parse_int(v, 1, 8192, &o->height);
+        } else if (!strcmp(a, "--t")) {
+            bad = parse_double(v, -1e6, 1e6, &d);
+            o->t = (float)d;
+            o->have_t = 1;
+        } else if (!strcmp(a, "--eye")) {
+            bad = parse_vec3(v, o->eye);
+            o->have_eye = 1;
+        } else if (!strcmp(a, "--target")) {
+            bad = parse_vec3(v, o->target);
+            o->have_target = 1;
+        } else if (!strcmp(a, "--fov")) {
+            bad = parse_double(v, 1.0, 179.0, &d);
+            o->fov = (float)d;
+            o->have_fov = 1;
+        } else if (!strcmp(a, "--msaa")) {
+            bad = parse_int(v, 0, 16, &o->msaa);
+        } else if (!strcmp(a, "--quit-after")) {
+            bad = parse_int(v, 0, 100000000, &o->quit_after);
+        } else if (!strcmp(a, "--retries")) {
+            bad = parse_int(v, 0, 1000, &o->retries);
+        } else if (!strcmp(a, "--retry-delay")) {
+            bad = parse_double(v, 0.0, 3600.0, &o->retry_delay);
+        } else if (!strcmp(a, "--timeout")) {
+            bad = parse_double(v, 0.1, 3600.0, &o->timeout);
+        } else {
+            fprintf(stderr, "understory-viewer: unknown option '%s' (see --help)\n", a);
+            return 2;
+        }
+        if (bad) {
+            if (takes && !v)
+                fprintf(stderr, "understory-viewer: %s needs a value (see --help)\n", a);
+            else
+                fprintf(stderr, "understory-viewer: bad value '%s' for %s (see --help)\n",
+                        v ? v : "", a);
+            return 2;
+        }
+        i += takes;
+    }
+    if (o->textures && !o->local) {
+        fprintf(stderr, "understory-viewer: --textures needs --local (a server serves its own)\n");
+        return 2;
+    }
+    return 0;
+}

@@ -1,0 +1,37 @@
+/*
+ * vw_options.h - the viewer's command line (understory-viewer --help).
+ */
+#ifndef VW_OPTIONS_H
+#define VW_OPTIONS_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+typedef struct vw_options {
+    const char *server;      /* --server URL (http://127.0.0.1:8080) */
+    uint32_t seed;           /* --seed N (13) */
+    const char *map;         /* --map ID, or FILE.png with --local (default) */
+    const char *recipe;      /* --recipe ID, or FILE.json with --local (default) */
+    int local;               /* --local: generate in-process, local assets */
+    const char *textures;    /* --textures DIR (local assets only) */
+    const char *screenshot;  /* --screenshot FILE: render, write PNG, exit */
+    int frames;              /* --frames N (1): frames drawn before the screenshot */
+    int width, height;       /* --width/--height (1280 x 720) */
+    float t;                 /* --t T (0): bob time; frozen in screenshot mode */
+    int have_t;
+    int bob;                 /* --no-bob clears it (1) */
+    int have_eye, have_target, have_fov;
+    float eye[3], target[3], fov;  /* --eye x,y,z --target x,y,z --fov DEG */
+    int retries;             /* --retries N (2): screenshot mode retries */
+    double retry_delay;      /* --retry-delay S (1.0 s between screenshot retries) */
+    double timeout;          /* --timeout S (60): per HTTP request */
+    int msaa;                /* --msaa N (0 = renderer default) */
+    int quit_after;          /* --quit-after N: interactive mode quits after N frames (0 = never) */
+} vw_options;
+
+/* Parse argv. Returns 0 ok, 1 when --help/--version was handled (exit 0),
+ * 2 on a usage error (message printed to stderr). */
+int vw_options_parse(vw_options *o, int argc, char **argv);
+void vw_options_usage(FILE *f);
+
+#endif
