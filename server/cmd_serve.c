@@ -1,9 +1,161 @@
-/* PLACEHOLDER: replaced by the owner of this subcommand. */
+/* cmd_serve.c - `understory serve`: wires the store, cache, metrics, assets,
+ * render threads and the HTTP daemon together, then waits for SIGINT/SIGTERM
+ * and shuts down gracefully (stop accepting, finish requests, exit 0). */
+#include <errno.h>
+#include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
 #include "commands.h"
+#include "srv_http.h"
+#include "srv_render.h"
+#include "srv_static.h"
+
+static int write_ready_file(const char *path, const char *url, char *err)
+{
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        snprintf(err, UG_ERR_SIZE, "cannot write %.200s: %s", tmp, strerror(errno));
+        return -1;
+    }
+    int bad = fprintf(f, "%s\n", url) < 0;
+    bad |= fflush(f) != 0;
+    bad |= fsync(fileno(f)) != 0;
+    bad |= fclose(f) != 0;
+    if (bad || rename(tmp, path) != 0) {
+        snprintf(err, UG_ERR_SIZE, "cannot write %.200s: %s", path, strerror(errno));
+        unlink(tmp);
+        return -1;
+    }
+    return 0;
+}
+
 int cmd_serve(int argc, char **argv)
 {
-    (void)argc; (void)argv;
-    fprintf(stderr, "understory serve: not built yet\n");
-    return 1;
+    srv_server s;
+    memset(&s, 0, sizeof s);
+    srv_config_defaults(&s.cfg);
+    int pr = srv_config_parse(&s.cfg, argc, argv);
+    if (pr == 1)
+        return 0;
+    if (pr != 0)
+        return 2;
+
+    /* Signals: SIGPIPE ignored (a client closing early must not kill us);
+     * SIGINT/SIGTERM blocked here and in every thread, taken by sigwait. */
+    signal(SIGPIPE, SIG_IGN);
+    sigset_t stop_set;
+    sigemptyset(&stop_set);
+    sigaddset(&stop_set, SIGINT);
+    sigaddset(&stop_set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &stop_set, NULL);
+
+    char err[UG_ERR_SIZE] = "";
+    int rc = 1;
+    s.started = srv_now();
+    atomic_init(&s.inflight, 0);
+    atomic_init(&s.stopping, 0);
+
+    /* Built-in defaults. */
+    s.default_map_png = ug_default_map_png(&s.default_map_len);
+    if (!s.default_map_png || ug_png_decode(s.default_map_png, s.default_map_len, &s.default_map, err) != UG_OK) {
+        fprintf(stderr, "SERVE: the built-in default map does not decode: %s\n", err);
+        return 1;
+    }
+    ug_sha256_hex(s.default_map_png, s.default_map_len, s.default_map_id);
+    ug_recipe_default(&s.default_recipe);
+    ug_recipe_id(&s.default_recipe, s.default_recipe_id);
+    s.default_recipe_json = ug_recipe_to_json(&s.default_recipe, 0);
+    if (!s.default_recipe_json) {
+        fprintf(stderr, "SERVE: out of memory\n");
+        goto out;
+    }
+
+    srv_store_desc sd = {
+        .spec = s.cfg.store,
+        .data_dir = s.cfg.data_dir,
+        .max_count = {s.cfg.max_maps, s.cfg.max_recipes},
+        .max_bytes = {s.cfg.max_map_bytes, 0},
+    };
+    s.store = srv_store_open(&sd, err);
+    if (!s.store) {
+        fprintf(stderr, "STORE: %s\n", err);
+        goto out;
+    }
+    s.cache = srv_cache_create(s.cfg.cache_mb << 20);
+    s.metrics = srv_metrics_create();
+    if (!s.cache || !s.metrics) {
+        fprintf(stderr, "SERVE: out of memory\n");
+        goto out;
+    }
+
+    ur_assets_desc ad = {.texture_dir = s.cfg.textures};
+    ur_assets *assets = ur_assets_create(&ad, s.assets_error);
+    if (!assets) {
+        if (!s.assets_error[0])
+            snprintf(s.assets_error, sizeof s.assets_error, "unknown error");
+        fprintf(stderr, "ASSETS: unavailable (%s): /assets/ answers 503, rendering is off\n",
+                s.assets_error);
+    }
+    s.assets = assets;
+    s.statics = srv_static_create(s.cfg.web_root, s.cfg.vendor_root, s.assets, s.assets_error);
+
+    srv_render_desc rd = {
+        .backend = s.cfg.render_backend,
+        .threads = s.cfg.render_threads,
+        .queue = s.cfg.render_queue,
+        .assets = s.assets,
+        .metrics = s.metrics,
+    };
+    s.render = srv_render_create(&rd);
+    if (srv_render_available(s.render))
+        fprintf(stderr, "RENDER: %d thread(s) on %s, queue %d\n", srv_render_available(s.render),
+                srv_render_backend(s.render), s.cfg.render_queue);
+    else
+        fprintf(stderr, "RENDER: unavailable (%s): render.png answers 503\n",
+                srv_render_error(s.render));
+
+    int port = 0;
+    if (srv_http_start(&s, &port, err) != 0) {
+        fprintf(stderr, "HTTP: %s\n", err);
+        goto out;
+    }
+    char url[300];
+    if (strchr(s.cfg.host, ':'))
+        snprintf(url, sizeof url, "http://[%s]:%d", s.cfg.host, port);
+    else
+        snprintf(url, sizeof url, "http://%s:%d", s.cfg.host, port);
+    fprintf(stderr, "HTTP: listening on %s (%d threads, cache %llu MiB, store %s, %s)\n", url,
+            s.cfg.threads, (unsigned long long)s.cfg.cache_mb, srv_store_backend(s.store),
+            UG_GENERATOR_VERSION);
+    if (s.cfg.ready_file && write_ready_file(s.cfg.ready_file, url, err) != 0) {
+        fprintf(stderr, "SERVE: %s\n", err);
+        srv_http_stop(&s, 0);
+        goto out;
+    }
+
+    int sig = 0;
+    while (sigwait(&stop_set, &sig) != 0) {
+    }
+    fprintf(stderr, "HTTP: %s: no new connections, finishing %d request(s) in flight\n",
+            sig == SIGINT ? "SIGINT" : "SIGTERM", atomic_load(&s.inflight));
+    srv_http_stop(&s, s.cfg.shutdown_timeout);
+    fprintf(stderr, "HTTP: stopped\n");
+    rc = 0;
+out:
+    srv_render_destroy(s.render);
+    srv_static_destroy(s.statics);
+    ur_assets_destroy((ur_assets *)s.assets);
+    srv_cache_destroy(s.cache);
+    srv_metrics_destroy(s.metrics);
+    srv_store_close(s.store);
+    free(s.default_recipe_json);
+    ug_image_free(&s.default_map);
+    if (s.cfg.ready_file && rc == 0)
+        unlink(s.cfg.ready_file);
+    return rc;
 }

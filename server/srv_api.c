@@ -1,0 +1,805 @@
+/* srv_api.c - the REST API: health, metrics, OpenAPI, maps, recipes, scenes,
+ * blobs and renders (docs/api.md). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cjson/cJSON.h>
+
+#include "srv_http.h"
+#include "srv_render.h"
+#include "srv_scene.h"
+#include "srv_static.h"
+
+extern const unsigned char srv_openapi_json[];
+extern const unsigned long srv_openapi_json_len;
+
+#define ALLOW_GET "GET, HEAD, OPTIONS"
+#define ALLOW_GET_POST "GET, HEAD, POST, OPTIONS"
+
+static const char *const no_params[] = {NULL};
+static const char *const scene_params[] = {"map", "recipe", NULL};
+static const char *const render_params[] = {"map", "recipe", "width", "height", "t",
+                                            "eye", "target", "fov", NULL};
+
+size_t srv_api_body_limit(const srv_request *r)
+{
+    if (r->method != SRV_POST || r->trailing_slash)
+        return 0;
+    if (r->route == SRV_ROUTE_MAPS)
+        return UG_MAP_MAX_BYTES;
+    if (r->route == SRV_ROUTE_RECIPES)
+        return UG_RECIPE_MAX_BYTES;
+    return 0;
+}
+
+static int is_get(const srv_request *r)
+{
+    return r->method == SRV_GET || r->method == SRV_HEAD;
+}
+
+/* -------------------------------------------------------------- parsing */
+
+/* Decimal uint32: digits only, no sign, no leading zero (except "0"). */
+static int parse_seed(const char *s, uint32_t *out)
+{
+    size_t n = strlen(s);
+    if (n == 0 || n > 10)
+        return -1;
+    if (n > 1 && s[0] == '0')
+        return -1;
+    uint64_t v = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (s[i] < '0' || s[i] > '9')
+            return -1;
+        v = v * 10 + (uint64_t)(s[i] - '0');
+    }
+    if (v > 4294967295u)
+        return -1;
+    *out = (uint32_t)v;
+    return 0;
+}
+
+/* Finite float, plain decimal (strtof syntax without hex/inf/nan). */
+static int parse_float(const char *s, float *out)
+{
+    if (!*s)
+        return -1;
+    for (const char *p = s; *p; p++)
+        if (!strchr("0123456789+-.eE", *p))
+            return -1;
+    char *end;
+    float v = strtof(s, &end);
+    if (*end || !isfinite(v))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_int(const char *s, int lo, int hi, int *out)
+{
+    if (!*s || strlen(s) > 9)
+        return -1;
+    long v = 0;
+    for (const char *p = s; *p; p++) {
+        if (*p < '0' || *p > '9')
+            return -1;
+        v = v * 10 + (*p - '0');
+    }
+    if (v < lo || v > hi)
+        return -1;
+    *out = (int)v;
+    return 0;
+}
+
+static int parse_vec3(const char *s, float v[3])
+{
+    char buf[128];
+    if (strlen(s) >= sizeof buf)
+        return -1;
+    strcpy(buf, s);
+    char *p = buf;
+    for (int i = 0; i < 3; i++) {
+        char *c = strchr(p, ',');
+        if (i < 2 && !c)
+            return -1;
+        if (i == 2 && c)
+            return -1;
+        if (c)
+            *c = 0;
+        if (parse_float(p, &v[i]) != 0)
+            return -1;
+        p = c ? c + 1 : p;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------ health etc */
+
+static enum MHD_Result handle_healthz(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (!is_get(r))
+        return srv_reply_method(r, ALLOW_GET);
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    char buf[256];
+    snprintf(buf, sizeof buf, "{\"status\":\"ok\",\"version\":\"%s\",\"uptime_s\":%.3f}\n",
+             UG_GENERATOR_VERSION, srv_now() - s->started);
+    return srv_reply_body(r, 200, "application/json", buf, strlen(buf), SRV_BODY_COPY, NULL,
+                          "no-store", 0);
+}
+
+static enum MHD_Result handle_readyz(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (!is_get(r))
+        return srv_reply_method(r, ALLOW_GET);
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    char err[UG_ERR_SIZE] = "";
+    size_t cnt = 0;
+    uint64_t bytes = 0;
+    int store_ok = srv_store_stats(s->store, SRV_BUCKET_MAPS, &cnt, &bytes, err) == SRV_STORE_OK;
+    int render_ok = srv_render_available(s->render) > 0;
+    int stopping = atomic_load(&s->stopping);
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "status", stopping ? "stopping"
+                                            : !store_ok ? "unavailable"
+                                            : render_ok && s->assets ? "ready" : "degraded");
+    cJSON_AddStringToObject(root, "version", UG_GENERATOR_VERSION);
+    cJSON *st = cJSON_AddObjectToObject(root, "store");
+    cJSON_AddStringToObject(st, "backend", srv_store_backend(s->store));
+    cJSON_AddBoolToObject(st, "available", store_ok);
+    if (!store_ok)
+        cJSON_AddStringToObject(st, "error", err);
+    cJSON *rd = cJSON_AddObjectToObject(root, "render");
+    cJSON_AddBoolToObject(rd, "available", render_ok);
+    cJSON_AddStringToObject(rd, "backend", render_ok ? srv_render_backend(s->render) : "none");
+    cJSON_AddNumberToObject(rd, "threads", srv_render_available(s->render));
+    if (!render_ok)
+        cJSON_AddStringToObject(rd, "error", srv_render_error(s->render));
+    cJSON *as = cJSON_AddObjectToObject(root, "assets");
+    cJSON_AddBoolToObject(as, "available", s->assets != NULL);
+    if (!s->assets)
+        cJSON_AddStringToObject(as, "error", s->assets_error);
+    char *json = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    return srv_reply_json(r, store_ok && !stopping ? 200 : 503, json, NULL, "no-store");
+}
+
+static enum MHD_Result handle_metrics(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (!is_get(r))
+        return srv_reply_method(r, ALLOW_GET);
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    srv_metrics_gauges g;
+    memset(&g, 0, sizeof g);
+    srv_cache_stats cs;
+    srv_cache_get_stats(s->cache, &cs);
+    g.cache_bytes = cs.bytes;
+    g.cache_entries = cs.entries;
+    g.cache_capacity = cs.capacity;
+    g.cache_evictions = cs.evictions;
+    char err[UG_ERR_SIZE];
+    size_t n = 0;
+    uint64_t b = 0;
+    if (srv_store_stats(s->store, SRV_BUCKET_MAPS, &n, &b, err) == SRV_STORE_OK) {
+        g.maps_count = n;
+        g.maps_bytes = b;
+    }
+    if (srv_store_stats(s->store, SRV_BUCKET_RECIPES, &n, &b, err) == SRV_STORE_OK) {
+        g.recipes_count = n;
+        g.recipes_bytes = b;
+    }
+    g.render_queue_depth = srv_render_depth(s->render);
+    g.render_queue_capacity = srv_render_capacity(s->render);
+    g.render_threads_ready = (uint64_t)srv_render_available(s->render);
+    int inflight = atomic_load(&s->inflight);
+    g.inflight_requests = inflight > 0 ? (uint64_t)inflight : 0;
+    char *text = srv_metrics_text(s->metrics, &g);
+    if (!text)
+        return srv_reply_error(r, 500, NULL, "out of memory");
+    return srv_reply_body(r, 200, "text/plain; version=0.0.4; charset=utf-8", text, strlen(text),
+                          SRV_BODY_FREE, NULL, "no-store", 1);
+}
+
+static enum MHD_Result handle_openapi(srv_request *r)
+{
+    static char etag[40];
+    static int have_etag;   /* benign race: every thread computes the same value */
+    if (!is_get(r))
+        return srv_reply_method(r, ALLOW_GET);
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    if (!have_etag) {
+        char t[40];
+        srv_etag_of(srv_openapi_json, srv_openapi_json_len, t);
+        memcpy(etag, t, sizeof t);
+        have_etag = 1;
+    }
+    return srv_reply_body(r, 200, "application/json", (void *)srv_openapi_json,
+                          srv_openapi_json_len, SRV_BODY_STATIC, etag, SRV_CC_SHORT, 1);
+}
+
+/* ------------------------------------------------------------------ maps */
+
+static int store_http(int st)
+{
+    switch (st) {
+    case SRV_STORE_NOTFOUND: return 404;
+    case SRV_STORE_FULL: return 507;
+    case SRV_STORE_UNAVAILABLE: return 503;
+    default: return 500;
+    }
+}
+
+static const char *store_code(int st)
+{
+    switch (st) {
+    case SRV_STORE_FULL: return "quota_exceeded";
+    case SRV_STORE_UNAVAILABLE: return "store_unavailable";
+    default: return "store_error";
+    }
+}
+
+static enum MHD_Result handle_list(srv_request *r, srv_bucket b)
+{
+    srv_server *s = r->srv;
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    char **ids = NULL;
+    size_t n = 0;
+    char err[UG_ERR_SIZE] = "";
+    int st = srv_store_list(s->store, b, &ids, &n, err);
+    if (st != SRV_STORE_OK)
+        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
+    const char *what = b == SRV_BUCKET_MAPS ? "maps" : "recipes";
+    cJSON *root = cJSON_CreateObject();
+    cJSON *arr = cJSON_AddArrayToObject(root, what);
+    char url[128];
+    cJSON *d = cJSON_CreateObject();
+    cJSON_AddStringToObject(d, "id", "default");
+    snprintf(url, sizeof url, "/v1/%s/default", what);
+    cJSON_AddStringToObject(d, "url", url);
+    cJSON_AddItemToArray(arr, d);
+    for (size_t i = 0; i < n; i++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "id", ids[i]);
+        snprintf(url, sizeof url, "/v1/%s/%s", what, ids[i]);
+        cJSON_AddStringToObject(o, "url", url);
+        cJSON_AddItemToArray(arr, o);
+    }
+    cJSON_AddNumberToObject(root, "count", (double)n + 1);
+    srv_store_free_list(ids, n);
+    char *json = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    return srv_reply_json(r, 200, json, NULL, "no-store");
+}
+
+static enum MHD_Result reply_created(srv_request *r, int existed, cJSON *root, const char *url)
+{
+    char *json = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    if (!json)
+        return srv_reply_error(r, 500, NULL, "out of memory");
+    size_t len = strlen(json);
+    struct MHD_Response *resp = MHD_create_response_from_buffer_with_free_callback(len, json, free);
+    if (!resp) {
+        free(json);
+        return srv_reply_error(r, 500, NULL, "out of memory");
+    }
+    srv_add_common_headers(resp);
+    MHD_add_response_header(resp, "Content-Type", "application/json");
+    MHD_add_response_header(resp, "Cache-Control", "no-store");
+    MHD_add_response_header(resp, "Location", url);
+    enum MHD_Result ret = srv_reply_response(r, existed ? 200 : 201, resp);
+    MHD_destroy_response(resp);
+    return ret;
+}
+
+static void image_free_cb(void *v)
+{
+    ug_image *img = v;
+    ug_image_free(img);
+    free(img);
+}
+
+static enum MHD_Result handle_map_upload(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    if (r->body_len == 0)
+        return srv_reply_error(r, 400, "empty_body", "empty body: POST the PNG file's bytes");
+    ug_image *img = calloc(1, sizeof *img);
+    char err[UG_ERR_SIZE] = "";
+    ug_status gs = img ? ug_png_decode(r->body, r->body_len, img, err) : UG_ERR_NOMEM;
+    if (gs != UG_OK) {
+        free(img);
+        if (gs == UG_ERR_FORMAT)
+            return srv_reply_error(r, 415, "not_png", "not a PNG file: %s", err);
+        if (gs == UG_ERR_NOMEM)
+            return srv_reply_error(r, 503, NULL, "out of memory decoding the map");
+        return srv_reply_error(r, 422, "bad_png", "unusable PNG: %s", err);
+    }
+    char id[65];
+    ug_sha256_hex(r->body, r->body_len, id);
+    int st = srv_store_put(s->store, SRV_BUCKET_MAPS, id, r->body, r->body_len, err);
+    if (st != SRV_STORE_OK && st != SRV_STORE_EXISTS) {
+        image_free_cb(img);
+        fprintf(stderr, "STORE: map %s: %s\n", id, err);
+        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
+    }
+    int w = img->width, h = img->height;
+    /* The next scene with this map needs it decoded: keep it. */
+    char key[80];
+    snprintf(key, sizeof key, "m:%s", id);
+    srv_cache_release(s->cache, srv_cache_put(s->cache, key, img,
+                                              sizeof *img + (size_t)w * (size_t)h * 4, image_free_cb));
+    char url[128];
+    snprintf(url, sizeof url, "/v1/maps/%s", id);
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "id", id);
+    cJSON_AddNumberToObject(root, "width", w);
+    cJSON_AddNumberToObject(root, "height", h);
+    cJSON_AddNumberToObject(root, "bytes", (double)r->body_len);
+    cJSON_AddStringToObject(root, "url", url);
+    return reply_created(r, st == SRV_STORE_EXISTS, root, url);
+}
+
+static enum MHD_Result handle_map_get(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (r->nsegs != 3 || r->trailing_slash)
+        return srv_reply_error(r, 404, NULL, "not found");
+    if (!is_get(r))
+        return srv_reply_method(r, ALLOW_GET);
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    const char *id = r->segs[2];
+    if (!srv_valid_id(id))
+        return srv_reply_error(r, 404, NULL, "map '%.80s' not found (expected 'default' or a 64-hex id)", id);
+    char etag[40];
+    if (!strcmp(id, "default")) {
+        snprintf(etag, sizeof etag, "\"%.32s\"", s->default_map_id);
+        return srv_reply_body(r, 200, "image/png", (void *)s->default_map_png, s->default_map_len,
+                              SRV_BODY_STATIC, etag, SRV_CC_SHORT, 0);
+    }
+    snprintf(etag, sizeof etag, "\"%.32s\"", id);
+    if (srv_etag_matches(r, etag))
+        return srv_reply_not_modified(r, etag, SRV_CC_IMMUTABLE, 0);
+    if (!strcmp(id, s->default_map_id))
+        return srv_reply_body(r, 200, "image/png", (void *)s->default_map_png, s->default_map_len,
+                              SRV_BODY_STATIC, etag, SRV_CC_IMMUTABLE, 0);
+    uint8_t *data = NULL;
+    size_t len = 0;
+    char err[UG_ERR_SIZE] = "";
+    int st = srv_store_get(s->store, SRV_BUCKET_MAPS, id, &data, &len, err);
+    if (st == SRV_STORE_NOTFOUND)
+        return srv_reply_error(r, 404, NULL, "map '%s' not found", id);
+    if (st != SRV_STORE_OK)
+        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
+    return srv_reply_body(r, 200, "image/png", data, len, SRV_BODY_FREE, etag, SRV_CC_IMMUTABLE, 0);
+}
+
+/* --------------------------------------------------------------- recipes */
+
+static enum MHD_Result handle_recipe_upload(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    ug_recipe rec;
+    char err[UG_ERR_SIZE] = "";
+    if (ug_recipe_parse((const char *)r->body, r->body_len, &rec, err) != UG_OK)
+        return srv_reply_error(r, 422, "invalid_recipe", "%s", err[0] ? err : "invalid recipe");
+    char id[65];
+    ug_recipe_id(&rec, id);
+    char *json = ug_recipe_to_json(&rec, 0);
+    if (!json)
+        return srv_reply_error(r, 500, NULL, "out of memory");
+    int st = strcmp(id, s->default_recipe_id)
+                 ? srv_store_put(s->store, SRV_BUCKET_RECIPES, id, json, strlen(json), err)
+                 : SRV_STORE_EXISTS;
+    free(json);
+    if (st != SRV_STORE_OK && st != SRV_STORE_EXISTS)
+        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
+    char url[128];
+    snprintf(url, sizeof url, "/v1/recipes/%s", id);
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "id", id);
+    cJSON_AddStringToObject(root, "url", url);
+    return reply_created(r, st == SRV_STORE_EXISTS, root, url);
+}
+
+static enum MHD_Result handle_recipe_get(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (r->nsegs != 3 || r->trailing_slash)
+        return srv_reply_error(r, 404, NULL, "not found");
+    if (!is_get(r))
+        return srv_reply_method(r, ALLOW_GET);
+    if (!srv_check_query(r, no_params))
+        return MHD_YES;
+    const char *id = r->segs[2];
+    if (!srv_valid_id(id))
+        return srv_reply_error(r, 404, NULL, "recipe '%.80s' not found (expected 'default' or a 64-hex id)", id);
+    char etag[40];
+    int is_default = !strcmp(id, "default");
+    snprintf(etag, sizeof etag, "\"%.32s\"", is_default ? s->default_recipe_id : id);
+    const char *cc = is_default ? SRV_CC_SHORT : SRV_CC_IMMUTABLE;
+    if (is_default || !strcmp(id, s->default_recipe_id))
+        return srv_reply_body(r, 200, "application/json", s->default_recipe_json,
+                              strlen(s->default_recipe_json), SRV_BODY_STATIC, etag, cc, 1);
+    if (srv_etag_matches(r, etag))
+        return srv_reply_not_modified(r, etag, cc, 1);
+    uint8_t *data = NULL;
+    size_t len = 0;
+    char err[UG_ERR_SIZE] = "";
+    int st = srv_store_get(s->store, SRV_BUCKET_RECIPES, id, &data, &len, err);
+    if (st == SRV_STORE_NOTFOUND)
+        return srv_reply_error(r, 404, NULL, "recipe '%s' not found", id);
+    if (st != SRV_STORE_OK)
+        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
+    return srv_reply_body(r, 200, "application/json", data, len, SRV_BODY_FREE, etag, cc, 1);
+}
+
+/* ---------------------------------------------------------------- scenes */
+
+/* Common start of scene routes: seed + map/recipe. 0 = replied already. */
+static int scene_ref(srv_request *r, srv_scene_ref *ref, const char *const *allowed)
+{
+    if (!is_get(r)) {
+        srv_reply_method(r, ALLOW_GET);
+        return 0;
+    }
+    if (!srv_check_query(r, allowed))
+        return 0;
+    memset(ref, 0, sizeof *ref);
+    if (parse_seed(r->segs[2], &ref->seed) != 0) {
+        srv_reply_error(r, 400, "bad_seed",
+                        "seed '%.40s': expected a decimal integer 0..4294967295 without sign, "
+                        "spaces or leading zeros", r->segs[2]);
+        return 0;
+    }
+    ref->map = srv_query(r, "map");
+    ref->recipe = srv_query(r, "recipe");
+    char msg[256];
+    if (srv_scene_resolve(r->srv, ref, msg, sizeof msg) != 0) {
+        srv_reply_error(r, 404, NULL, "%s", msg);
+        return 0;
+    }
+    return 1;
+}
+
+static enum MHD_Result serve_part(srv_request *r, const srv_scene_ref *ref, int part)
+{
+    srv_server *s = r->srv;
+    char plain[48], gzt[48];
+    srv_scene_etags(ref, part, plain, gzt);
+    int gz = r->method != SRV_HEAD && srv_accepts_gzip(r);
+    const char *cc = ref->variant == 0 ? SRV_CC_IMMUTABLE : SRV_CC_SHORT;
+    int status = 500;
+    char msg[512];
+    if (srv_etag_matches(r, plain) || srv_etag_matches(r, gzt)) {
+        /* The validators depend on the inputs only: no need to touch the scene. */
+        return srv_reply_not_modified(r, gz && part != UG_BLOB_HEIGHT_PNG ? gzt : plain, cc,
+                                      part != UG_BLOB_HEIGHT_PNG);
+    }
+    srv_cache_entry *e = srv_scene_acquire(s, ref, &status, msg, sizeof msg);
+    if (!e)
+        return srv_reply_error(r, (unsigned)status, NULL, "%s", msg);
+    char etag[48];
+    struct MHD_Response *resp = srv_scene_response(s, e, ref, part, gz, etag, msg, sizeof msg);
+    enum MHD_Result ret;
+    if (resp)
+        ret = srv_reply_response(r, 200, resp);
+    else
+        ret = srv_reply_error(r, 500, NULL, "%s", msg);
+    srv_cache_release(s->cache, e);
+    return ret;
+}
+
+static enum MHD_Result handle_scene(srv_request *r)
+{
+    srv_scene_ref ref;
+    if (r->trailing_slash)
+        return srv_reply_error(r, 404, NULL, "not found");
+    if (!scene_ref(r, &ref, scene_params))
+        return MHD_YES;
+    return serve_part(r, &ref, SRV_PART_MANIFEST);
+}
+
+static enum MHD_Result handle_blob(srv_request *r)
+{
+    srv_scene_ref ref;
+    int part = -1;
+    if (!r->trailing_slash) {
+        if (r->nsegs == 4) {
+            for (int b = 0; b < UG_BLOB_INSTANCES; b++)
+                if (!strcmp(r->segs[3], ug_blob_name((ug_blob)b)))
+                    part = b;
+        } else if (r->nsegs == 5 && !strcmp(r->segs[3], "instances")) {
+            for (int k = 0; k < UG_KIND_COUNT; k++) {
+                char name[64];
+                snprintf(name, sizeof name, "%s.bin", ug_kind_name((ug_kind)k));
+                if (!strcmp(r->segs[4], name))
+                    part = UG_BLOB_INSTANCES + k;
+            }
+            if (part < 0)
+                return srv_reply_error(r, 404, "unknown_kind",
+                                       "no foliage kind '%.60s' (sapling, bush, shrub, tree)", r->segs[4]);
+        }
+    }
+    if (part < 0)
+        return srv_reply_error(r, 404, NULL, "no such scene resource (height.f32, variant.f32, "
+                                             "leaf_layer.f32, height.png, instances/<kind>.bin, render.png)");
+    if (!scene_ref(r, &ref, scene_params))
+        return MHD_YES;
+    return serve_part(r, &ref, part);
+}
+
+/* ---------------------------------------------------------------- render */
+
+typedef struct render_state {
+    srv_render_job job;
+    srv_cache_entry *scene;     /* held while the job runs */
+    int rejected;               /* submit failed: answer 503 after resuming */
+    int full;
+    char key[400];
+    char etag[40];
+} render_state;
+
+typedef struct render_png {
+    uint8_t *png;
+    size_t len;
+    struct MHD_Response *resp;
+    char etag[40];
+} render_png;
+
+static void render_png_free(void *v)
+{
+    render_png *p = v;
+    if (p->resp)
+        MHD_destroy_response(p->resp);   /* frees png through its callback */
+    else
+        free(p->png);
+    free(p);
+}
+
+static void render_done(srv_render_job *job)
+{
+    srv_request *r = job->user;
+    MHD_resume_connection(r->conn);
+}
+
+static enum MHD_Result reply_render(srv_request *r, srv_cache_entry *e)
+{
+    render_png *p = srv_cache_value(e);
+    enum MHD_Result ret = srv_reply_response(r, 200, p->resp);
+    srv_cache_release(r->srv->cache, e);
+    return ret;
+}
+
+static enum MHD_Result handle_render(srv_request *r)
+{
+    srv_server *s = r->srv;
+    srv_scene_ref ref;
+    if (r->trailing_slash)
+        return srv_reply_error(r, 404, NULL, "not found");
+    if (!scene_ref(r, &ref, render_params))
+        return MHD_YES;
+    int width = 1280, height = 720;
+    float t = 0.0f, fov = 0.0f;
+    ur_camera cam;
+    memset(&cam, 0, sizeof cam);
+    const char *v;
+    if ((v = srv_query(r, "width")) && parse_int(v, 1, 4096, &width))
+        return srv_reply_error(r, 400, "bad_parameter", "width '%.40s': expected an integer 1..4096", v);
+    if ((v = srv_query(r, "height")) && parse_int(v, 1, 4096, &height))
+        return srv_reply_error(r, 400, "bad_parameter", "height '%.40s': expected an integer 1..4096", v);
+    if ((v = srv_query(r, "t")) && parse_float(v, &t))
+        return srv_reply_error(r, 400, "bad_parameter", "t '%.40s': expected a finite number (seconds)", v);
+    ur_camera_reference(&cam, t);
+    if ((v = srv_query(r, "eye")) && parse_vec3(v, cam.eye))
+        return srv_reply_error(r, 400, "bad_parameter", "eye '%.60s': expected x,y,z (finite numbers)", v);
+    if ((v = srv_query(r, "target")) && parse_vec3(v, cam.target))
+        return srv_reply_error(r, 400, "bad_parameter", "target '%.60s': expected x,y,z (finite numbers)", v);
+    if ((v = srv_query(r, "fov"))) {
+        if (parse_float(v, &fov) || !(fov >= 1.0f && fov <= 179.0f))
+            return srv_reply_error(r, 400, "bad_parameter", "fov '%.40s': expected degrees in 1..179", v);
+        cam.fov_y_deg = fov;
+    }
+    if (!srv_render_available(s->render))
+        return srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable on this server: %s",
+                               srv_render_error(s->render));
+    if (cam.eye[0] == cam.target[0] && cam.eye[1] == cam.target[1] && cam.eye[2] == cam.target[2])
+        return srv_reply_error(r, 400, "bad_parameter", "eye and target must differ");
+
+    render_state *rs = calloc(1, sizeof *rs);
+    if (!rs)
+        return srv_reply_error(r, 503, NULL, "out of memory");
+    snprintf(rs->key, sizeof rs->key,
+             "r:%u:%s:%s:%dx%d:t=%.9g:eye=%.9g,%.9g,%.9g:target=%.9g,%.9g,%.9g:fov=%.9g:%s",
+             (unsigned)ref.seed, ref.map_id, ref.recipe_id, width, height, (double)t,
+             (double)cam.eye[0], (double)cam.eye[1], (double)cam.eye[2], (double)cam.target[0],
+             (double)cam.target[1], (double)cam.target[2], (double)cam.fov_y_deg,
+             srv_render_backend(s->render));
+    char tagin[512];
+    int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, rs->key);
+    srv_etag_of(tagin, (size_t)n, rs->etag);
+    if (srv_etag_matches(r, rs->etag)) {
+        enum MHD_Result ret = srv_reply_not_modified(r, rs->etag, SRV_CC_SHORT, 0);
+        free(rs);
+        return ret;
+    }
+    srv_cache_entry *hit = srv_cache_lookup(s->cache, rs->key);
+    if (hit) {
+        free(rs);
+        srv_metrics_render_cache_hit(s->metrics);
+        return reply_render(r, hit);
+    }
+    int status = 500;
+    char msg[512];
+    rs->scene = srv_scene_acquire(s, &ref, &status, msg, sizeof msg);
+    if (!rs->scene) {
+        free(rs);
+        return srv_reply_error(r, (unsigned)status, NULL, "%s", msg);
+    }
+    rs->job.scene = srv_scene_get(rs->scene);
+    rs->job.camera = cam;
+    rs->job.width = width;
+    rs->job.height = height;
+    rs->job.done = render_done;
+    rs->job.user = r;
+    r->job = &rs->job;
+    /* Suspend before submitting: the render may finish (and resume) at once.
+     * A refused job resumes right away and is answered in srv_api_resume. */
+    r->suspended = 1;
+    MHD_suspend_connection(r->conn);
+    int sub = srv_render_submit(s->render, &rs->job);
+    if (sub != SRV_RENDER_QUEUED) {
+        rs->rejected = 1;
+        rs->full = sub == SRV_RENDER_FULL;
+        MHD_resume_connection(r->conn);
+    }
+    return MHD_YES;
+}
+
+enum MHD_Result srv_api_resume(srv_request *r)
+{
+    srv_server *s = r->srv;
+    render_state *rs = (render_state *)r->job;
+    if (!rs)
+        return srv_reply_error(r, 500, NULL, "resumed without a job");
+    r->job = NULL;
+    srv_cache_release(s->cache, rs->scene);
+    rs->scene = NULL;
+    enum MHD_Result ret;
+    if (rs->rejected) {
+        int full = rs->full;
+        free(rs);
+        if (full) {
+            srv_metrics_render_rejected(s->metrics);
+            return srv_reply_error(r, 503, "render_queue_full",
+                                   "render queue is full (%zu jobs); retry later",
+                                   srv_render_capacity(s->render));
+        }
+        return srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable: %s",
+                               srv_render_error(s->render));
+    }
+    if (!rs->job.ok) {
+        fprintf(stderr, "RENDER: %s\n", rs->job.err);
+        ret = srv_reply_error(r, 500, "render_failed", "render failed: %s", rs->job.err);
+        free(rs->job.png);
+        free(rs);
+        return ret;
+    }
+    render_png *p = calloc(1, sizeof *p);
+    if (!p) {
+        free(rs->job.png);
+        free(rs);
+        return srv_reply_error(r, 503, NULL, "out of memory");
+    }
+    p->png = rs->job.png;
+    p->len = rs->job.png_len;
+    memcpy(p->etag, rs->etag, sizeof p->etag);
+    p->resp = MHD_create_response_from_buffer_with_free_callback(p->len, p->png, free);
+    if (!p->resp) {
+        render_png_free(p);
+        free(rs);
+        return srv_reply_error(r, 503, NULL, "out of memory");
+    }
+    srv_add_common_headers(p->resp);
+    MHD_add_response_header(p->resp, "Content-Type", "image/png");
+    MHD_add_response_header(p->resp, "ETag", p->etag);
+    MHD_add_response_header(p->resp, "Cache-Control", SRV_CC_SHORT);
+    char ms[32];
+    snprintf(ms, sizeof ms, "%.1f", rs->job.seconds * 1e3);
+    MHD_add_response_header(p->resp, "X-Render-Ms", ms);
+    srv_cache_entry *e = srv_cache_put(s->cache, rs->key, p, sizeof *p + p->len, render_png_free);
+    free(rs);
+    if (!e)
+        return srv_reply_error(r, 503, NULL, "out of memory");
+    return reply_render(r, e);
+}
+
+void srv_api_request_done(srv_request *r)
+{
+    /* A job is only ever left here if the connection died while a render
+     * was queued: the render thread resumes it first, so the job is done. */
+    render_state *rs = (render_state *)r->job;
+    if (rs) {
+        srv_cache_release(r->srv->cache, rs->scene);
+        free(rs->job.png);
+        free(rs);
+        r->job = NULL;
+    }
+}
+
+/* ---------------------------------------------------------------- router */
+
+static enum MHD_Result preflight(srv_request *r, const char *allow)
+{
+    struct MHD_Response *resp = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+    if (!resp)
+        return MHD_NO;
+    srv_add_common_headers(resp);
+    MHD_add_response_header(resp, "Access-Control-Allow-Methods", allow);
+    MHD_add_response_header(resp, "Access-Control-Allow-Headers",
+                            "Authorization, Content-Type, If-None-Match");
+    MHD_add_response_header(resp, "Access-Control-Max-Age", "86400");
+    MHD_add_response_header(resp, "Allow", allow);
+    enum MHD_Result ret = srv_reply_response(r, 204, resp);
+    MHD_destroy_response(resp);
+    return ret;
+}
+
+enum MHD_Result srv_api_handle(srv_request *r)
+{
+    int post_route = r->route == SRV_ROUTE_MAPS || r->route == SRV_ROUTE_RECIPES;
+    if (r->route == SRV_ROUTE_OTHER)
+        return srv_reply_error(r, 404, NULL, "no such resource (see /openapi.json)");
+    if (r->method == SRV_OPTIONS)
+        return preflight(r, post_route ? ALLOW_GET_POST : ALLOW_GET);
+    switch (r->route) {
+    case SRV_ROUTE_ROOT:
+    case SRV_ROUTE_WEB:
+    case SRV_ROUTE_VENDOR:
+    case SRV_ROUTE_ASSETS:
+        return srv_static_handle(r);
+    case SRV_ROUTE_HEALTHZ:
+        return handle_healthz(r);
+    case SRV_ROUTE_READYZ:
+        return handle_readyz(r);
+    case SRV_ROUTE_METRICS:
+        return handle_metrics(r);
+    case SRV_ROUTE_OPENAPI:
+        return handle_openapi(r);
+    case SRV_ROUTE_MAPS:
+    case SRV_ROUTE_RECIPES:
+        if (r->trailing_slash)
+            return srv_reply_error(r, 404, NULL, "not found");
+        if (is_get(r))
+            return handle_list(r, r->route == SRV_ROUTE_MAPS ? SRV_BUCKET_MAPS : SRV_BUCKET_RECIPES);
+        if (r->method == SRV_POST)
+            return r->route == SRV_ROUTE_MAPS ? handle_map_upload(r) : handle_recipe_upload(r);
+        return srv_reply_method(r, ALLOW_GET_POST);
+    case SRV_ROUTE_MAP:
+        return handle_map_get(r);
+    case SRV_ROUTE_RECIPE:
+        return handle_recipe_get(r);
+    case SRV_ROUTE_SCENE:
+        return handle_scene(r);
+    case SRV_ROUTE_BLOB:
+        return handle_blob(r);
+    case SRV_ROUTE_RENDER:
+        return handle_render(r);
+    default:
+        return srv_reply_error(r, 404, NULL, "no such resource (see /openapi.json)");
+    }
+}

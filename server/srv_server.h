@@ -1,0 +1,53 @@
+/*
+ * srv_server.h - the state of one running `understory serve`: configuration
+ * and the modules every request handler reaches (store, cache, metrics,
+ * assets, renderer). Created by cmd_serve.c, shared read-only by the HTTP
+ * threads (the modules do their own locking).
+ */
+#ifndef SRV_SERVER_H
+#define SRV_SERVER_H
+
+#include <stdatomic.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "srv_cache.h"
+#include "srv_config.h"
+#include "srv_metrics.h"
+#include "srv_store.h"
+#include "ug.h"
+#include "ur_assets.h"
+
+struct MHD_Daemon;
+struct srv_render;
+struct srv_static;
+
+typedef struct srv_server {
+    srv_config cfg;
+    srv_store *store;
+    srv_cache *cache;
+    srv_metrics *metrics;
+    const ur_assets *assets;          /* NULL when the assets failed to load */
+    char assets_error[UG_ERR_SIZE];
+    struct srv_render *render;
+    struct srv_static *statics;
+
+    /* The built-in defaults, resolved once. */
+    const uint8_t *default_map_png;
+    size_t default_map_len;
+    char default_map_id[65];          /* sha256 of the embedded default map */
+    ug_image default_map;             /* decoded once at start */
+    ug_recipe default_recipe;
+    char default_recipe_id[65];
+    char *default_recipe_json;        /* canonical JSON of the default recipe */
+
+    atomic_int inflight;              /* requests between first byte and completion */
+    atomic_int stopping;
+    double started;                   /* monotonic seconds at start */
+    struct MHD_Daemon *daemon;
+} srv_server;
+
+/* Monotonic clock, seconds. */
+double srv_now(void);
+
+#endif
