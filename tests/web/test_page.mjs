@@ -9,9 +9,12 @@ import {
 
 const KINDS = ['sapling', 'bush', 'shrub', 'tree'];
 
+// Pages open with ?t=0 (bob frozen at t = 0) so the page draws only when
+// something changes and SwiftShader leaves the CPU to the test.
 async function openPage(browser, server, query = '', size) {
   const p = await newPage(browser, size);
-  await p.page.goto(`${server.url}/${query}`);
+  const q = query ? `${query}&t=0` : '?t=0';
+  await p.page.goto(`${server.url}/${q}`);
   return p;
 }
 
@@ -125,9 +128,10 @@ const cases = {
     const ref = await capture(page);
     await page.uncheck('#bob');
     check(/[?&]bob=0/.test(page.url()), 'bob off is in the URL');
+    const noBob0 = await capture(page);
     await page.evaluate(() => window.understory.setTime(5));
-    const noBob = await capture(page);
-    check(meanAbsDiff(ref, noBob) < 0.01, 'with bob off, time does not move the camera');
+    const noBob5 = await capture(page);
+    check(meanAbsDiff(noBob0, noBob5) < 0.01, 'with bob off, time does not move the camera');
     await page.check('#bob');
     const bob5 = await capture(page);
     check(meanAbsDiff(ref, bob5) > 0.5, 'with bob on, t=5 differs from t=0');
@@ -238,7 +242,7 @@ const cases = {
     {
       const { page } = await newPage(browser);
       await page.route(/\/v1\/scenes\/13(\?|$)/, (route) => route.fulfill({ status: 500, contentType: 'text/plain', body: 'garbage \u0000\u0001' }));
-      await page.goto(`${server.url}/?seed=13`);
+      await page.goto(`${server.url}/?seed=13&t=0`);
       await page.waitForSelector('#error:not([hidden])', { timeout: 30000 });
       const msg = await textOf(page, '#error-text');
       console.log(`500 garbage -> "${msg}"`);
@@ -249,7 +253,7 @@ const cases = {
     {
       const { page } = await newPage(browser);
       await page.route(/\/v1\/scenes\/13(\?|$)/, (route) => route.fulfill({ status: 200, contentType: 'application/json', body: '{"grid": [' }));
-      await page.goto(`${server.url}/?seed=13`);
+      await page.goto(`${server.url}/?seed=13&t=0`);
       await page.waitForSelector('#error:not([hidden])', { timeout: 30000 });
       const msg = await textOf(page, '#error-text');
       console.log(`truncated JSON -> "${msg}"`);
@@ -259,7 +263,7 @@ const cases = {
     {
       const { page } = await newPage(browser);
       await page.route(/height\.f32/, (route) => route.fulfill({ status: 200, contentType: 'application/octet-stream', body: Buffer.alloc(100) }));
-      await page.goto(`${server.url}/?seed=13`);
+      await page.goto(`${server.url}/?seed=13&t=0`);
       await page.waitForSelector('#error:not([hidden])', { timeout: 30000 });
       const msg = await textOf(page, '#error-text');
       console.log(`short blob -> "${msg}"`);
@@ -269,7 +273,7 @@ const cases = {
     {
       const { page } = await newPage(browser);
       const zero = '0'.repeat(64);
-      await page.goto(`${server.url}/?seed=13&map=${zero}`);
+      await page.goto(`${server.url}/?seed=13&t=0&map=${zero}`);
       await page.waitForSelector('#error:not([hidden])', { timeout: 30000 });
       const msg = await textOf(page, '#error-text');
       const body = await (await fetch(`${server.url}/v1/scenes/13?map=${zero}`)).json();
@@ -279,7 +283,7 @@ const cases = {
     // 5. the server goes away
     {
       const { page } = await newPage(browser);
-      await page.goto(`${server.url}/?seed=13`);
+      await page.goto(`${server.url}/?seed=13&t=0`);
       await waitScene(page);
       await server.stop();
       await page.focus('#view');

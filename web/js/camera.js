@@ -50,8 +50,10 @@ export function cameraFromManifest(m) {
  */
 export function bobOffset(t) {
   const f = Math.fround;
-  const s = (a, b) => f(Math.sin(f(f(a * t) + b)));
-  return [f(0.1 * s(0.32, 1)), f(0.03 * s(0.33, 2)), f(0.05 * s(0.34, 3))];
+  t = f(t);
+  // eye += (0.1f * sinf(0.32f * t + 1.0f), ...) with float constants and roundings
+  const s = (a, b) => f(Math.sin(f(f(f(a) * t) + b)));
+  return [f(f(0.1) * s(0.32, 1)), f(f(0.03) * s(0.33, 2)), f(f(0.05) * s(0.34, 3))];
 }
 
 /** {eye, target, up, fov_y_deg, near_z, far_z} of the reference camera at time t. */

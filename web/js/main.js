@@ -41,7 +41,8 @@ const state = {
 let renderer = null;
 let referenceBase = cameraFromManifest(null);
 let orbit = null;
-let frozenTime = null;           // seconds, or null for the live clock
+// seconds, or null for the live clock; ?t=SECONDS freezes the bob (as render.png's t)
+let frozenTime = params.has('t') && Number.isFinite(Number(params.get('t'))) ? Number(params.get('t')) : null;
 const clockStart = performance.now();
 let dirty = true;
 let loadSeq = 0;
@@ -84,6 +85,7 @@ function updateUrl() {
   if (state.map !== 'default') q.set('map', state.map);
   if (state.recipe !== 'default') q.set('recipe', state.recipe);
   if (!state.bob) q.set('bob', '0');
+  if (frozenTime !== null) q.set('t', String(frozenTime));
   if (state.token) q.set('token', state.token);
   history.replaceState(null, '', `${location.pathname}?${q}`);
 }
@@ -380,7 +382,7 @@ window.understory = {
   ready,                                   // resolves with ms from navigation to the first complete frame
   get frameCount() { return state.frameCount; },
   /** Freeze the bob clock at t seconds (null: live clock again). */
-  setTime(t) { frozenTime = t === null || t === undefined ? null : Number(t); dirty = true; },
+  setTime(t) { frozenTime = t === null || t === undefined ? null : Number(t); updateUrl(); dirty = true; },
   setSeed,
   setBob(on) { state.bob = !!on; $('bob').checked = state.bob; updateUrl(); dirty = true; },
   resetCamera() { $('cam-reset').click(); },

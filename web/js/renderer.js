@@ -4,7 +4,7 @@
 // docs/rendering.md describes. MSAA comes from the context (antialias: true).
 
 import { matrices } from './camera.js';
-import { fetchArrayBuffer, fetchJSON, fetchText } from './api.js';
+import { fetchArrayBuffer, fetchText } from './api.js';
 import { GLError, decodePng, floatTexture, makeProgram, textureFromBitmap } from './gl.js';
 import { OBJ_FLOATS_PER_VERTEX, parseObj } from './obj.js';
 import { KINDS } from './scene.js';
@@ -16,10 +16,10 @@ const SHADERS = ['terrain.vert', 'terrain.frag', 'foliage.vert', 'foliage.frag']
 
 // Per kind: model file and albedo texture (null = flat colour).
 const KIND_LOOK = {
-  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255], alphaTest: false },
-  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1], alphaTest: true },
-  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1], alphaTest: true },
-  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1], alphaTest: false },
+  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], alphaTest: false, uvWorld: 0 },
+  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], alphaTest: true, uvWorld: 0 },
+  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], alphaTest: true, uvWorld: 0 },
+  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], alphaTest: false, uvWorld: 0 },
 };
 
 // Attribute locations (docs/rendering.md).
@@ -68,6 +68,12 @@ export class Renderer {
       models[k] = { vbo, vertexCount: m.vertexCount, bounds: m.bounds };
     }
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
+    this.white = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, this.white);
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, 1, 1, 0, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array([255, 255, 255, 255]));
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+    gl.bindTexture(gl.TEXTURE_2D, null);
     this.assets = { progs, textures, models };
     this.foliageVaos = {};
     for (const k of KINDS) this.foliageVaos[k] = this._foliageVao(k);
@@ -100,32 +106,29 @@ export class Renderer {
   /**
    * The terrain mesh of the contract (ug_ground_height in gen/ug.h): a vertex
    * at every texel centre plus a border ring at 0 and extent, each cell split
-   * along the diagonal (i, j)-(i+1, j+1). Vertex attribute: world (x, y).
+   * along the diagonal (i, j)-(i+1, j+1). The vertex attribute is the grid
+   * index (a, b), 0..W+1 x 0..H+1; terrain.vert turns it into world x, y and
+   * fetches the height (docs/rendering.md).
    */
   _terrainMesh(w, h, ex, ey) {
     const gl = this.gl;
     const nx = w + 2, ny = h + 2;
-    const xs = new Float32Array(nx), ys = new Float32Array(ny);
-    xs[0] = 0; xs[nx - 1] = ex;
-    for (let i = 0; i < w; i++) xs[i + 1] = ((i + 0.5) * ex) / w;
-    ys[0] = 0; ys[ny - 1] = ey;
-    for (let j = 0; j < h; j++) ys[j + 1] = ((j + 0.5) * ey) / h;
-    const pos = new Float32Array(nx * ny * 2);
-    for (let j = 0; j < ny; j++) for (let i = 0; i < nx; i++) { pos[(j * nx + i) * 2] = xs[i]; pos[(j * nx + i) * 2 + 1] = ys[j]; }
+    const grid = new Float32Array(nx * ny * 2);
+    for (let b = 0; b < ny; b++) for (let a = 0; a < nx; a++) { grid[(b * nx + a) * 2] = a; grid[(b * nx + a) * 2 + 1] = b; }
     const idx = new Uint32Array((nx - 1) * (ny - 1) * 6);
     let k = 0;
-    for (let j = 0; j + 1 < ny; j++) {
-      for (let i = 0; i + 1 < nx; i++) {
-        const a = j * nx + i, b = a + 1, c = a + nx + 1, d = a + nx;
-        idx[k++] = a; idx[k++] = b; idx[k++] = c;   // below the diagonal a-c
-        idx[k++] = a; idx[k++] = c; idx[k++] = d;   // above it
+    for (let b = 0; b + 1 < ny; b++) {
+      for (let a = 0; a + 1 < nx; a++) {
+        const v00 = b * nx + a, v10 = v00 + 1, v11 = v00 + nx + 1, v01 = v00 + nx;
+        idx[k++] = v00; idx[k++] = v10; idx[k++] = v11;   // below the diagonal (a,b)-(a+1,b+1)
+        idx[k++] = v00; idx[k++] = v11; idx[k++] = v01;   // above it
       }
     }
     const vao = gl.createVertexArray();
     gl.bindVertexArray(vao);
     const vbo = gl.createBuffer();
     gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
-    gl.bufferData(gl.ARRAY_BUFFER, pos, gl.STATIC_DRAW);
+    gl.bufferData(gl.ARRAY_BUFFER, grid, gl.STATIC_DRAW);
     gl.enableVertexAttribArray(LOC.position);
     gl.vertexAttribPointer(LOC.position, 2, gl.FLOAT, false, 8, 0);
     const ibo = gl.createBuffer();
@@ -170,9 +173,11 @@ export class Renderer {
     const gl = this.gl;
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.viewport(0, 0, width, height);
+    gl.disable(gl.SCISSOR_TEST);
+    gl.colorMask(true, true, true, true);
+    gl.depthMask(true);
     gl.clearColor(SKY[0], SKY[1], SKY[2], 1);
     gl.clearDepth(1);
-    gl.depthMask(true);
     gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
     if (!this.assets || !this.scene || this.lost) return false;
     const { viewProj } = matrices(cam, width, height);
@@ -183,43 +188,46 @@ export class Renderer {
     gl.disable(gl.BLEND);
     gl.disable(gl.CULL_FACE);
 
-    // Pass 1 and 2: ground, then the leaf layer over it (same mesh and shader).
+    // Passes 1 and 2: ground, then the leaf layer (same mesh and shader, the
+    // leaf-layer heights bound as u_height, alpha to coverage).
     const tp = progs.terrain;
     const u = tp.uniforms;
     gl.useProgram(tp.program);
     gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
-    if (u.u_extent) gl.uniform2f(u.u_extent, sc.extent[0], sc.extent[1]);
-    if (u.u_grid) gl.uniform2i(u.u_grid, sc.width, sc.height);
-    this._bindTex(0, sc.tex.height); if (u.u_height) gl.uniform1i(u.u_height, 0);
-    this._bindTex(1, sc.tex.variant); if (u.u_variant) gl.uniform1i(u.u_variant, 1);
-    this._bindTex(2, textures.moss); if (u.u_moss) gl.uniform1i(u.u_moss, 2);
-    this._bindTex(3, textures.soil); if (u.u_soil) gl.uniform1i(u.u_soil, 3);
-    this._bindTex(4, textures.rock); if (u.u_rock) gl.uniform1i(u.u_rock, 4);
-    this._bindTex(5, textures.leaf_bush); if (u.u_leaf) gl.uniform1i(u.u_leaf, 5);
-    this._bindTex(6, sc.tex.leaf); if (u.u_leaf_height) gl.uniform1i(u.u_leaf_height, 6);
+    gl.uniform2i(u.u_grid, sc.width, sc.height);
+    gl.uniform2f(u.u_extent, sc.extent[0], sc.extent[1]);
+    this._bindTex(0, sc.tex.height); gl.uniform1i(u.u_height, 0);
+    this._bindTex(1, sc.tex.variant); gl.uniform1i(u.u_variant, 1);
+    this._bindTex(2, textures.moss); gl.uniform1i(u.u_moss, 2);
+    this._bindTex(3, textures.soil); gl.uniform1i(u.u_soil, 3);
+    this._bindTex(4, textures.rock); gl.uniform1i(u.u_rock, 4);
+    this._bindTex(5, textures.leaf_bush); gl.uniform1i(u.u_leaf, 5);
     gl.bindVertexArray(sc.mesh.vao);
-    if (u.u_layer !== undefined) gl.uniform1i(u.u_layer, 0);
+    gl.uniform1i(u.u_layer, 0);
+    gl.uniform1i(u.u_alpha_to_coverage, 0);
+    gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
     gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
-    if (u.u_layer !== undefined) {
-      gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE);
-      gl.uniform1i(u.u_layer, 1);
-      gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
-      gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
-    }
+    this._bindTex(0, sc.tex.leaf);
+    gl.uniform1i(u.u_layer, 1);
+    gl.uniform1i(u.u_alpha_to_coverage, 1);
+    gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+    gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
 
-    // Pass 3: foliage, one instanced draw per kind.
+    // Pass 3: foliage, one instanced draw per kind, in ug_kind order.
     const fp = progs.foliage;
     const fu = fp.uniforms;
     gl.useProgram(fp.program);
     gl.uniformMatrix4fv(fu.u_view_proj, false, viewProj);
+    gl.uniform1i(fu.u_albedo, 0);
     for (const k of KINDS) {
       const f = this.foliageVaos[k];
       if (f.count === 0) continue;
       const look = KIND_LOOK[k];
-      if (fu.u_color) gl.uniform3fv(fu.u_color, look.color);
-      if (fu.u_use_texture) gl.uniform1i(fu.u_use_texture, look.texture ? 1 : 0);
-      this._bindTex(0, look.texture ? textures[look.texture] : textures.bark);
-      if (fu.u_albedo) gl.uniform1i(fu.u_albedo, 0);
+      this._bindTex(0, look.texture ? textures[look.texture] : this.white);
+      gl.uniform4fv(fu.u_color, look.color);
+      gl.uniform1i(fu.u_alpha_test, look.alphaTest ? 1 : 0);
+      gl.uniform1i(fu.u_alpha_to_coverage, look.alphaTest ? 1 : 0);
+      gl.uniform1f(fu.u_uv_world, look.uvWorld);
       if (look.alphaTest) gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE); else gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
       gl.bindVertexArray(f.vao);
       gl.drawArraysInstanced(gl.TRIANGLES, 0, models[k].vertexCount, f.count);
@@ -236,4 +244,3 @@ export class Renderer {
   }
 }
 
-export { fetchJSON };
