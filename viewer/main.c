@@ -127,7 +127,7 @@ static int make_renderer(vw_app *app, char *err)
     }
     app->assets = ur_assets_create(&ad, e);
     if (!app->assets) {
-        snprintf(err, UG_ERR_SIZE, "assets: %s", e[0] ? e : "could not be loaded");
+        snprintf(err, UG_ERR_SIZE, "%s", e[0] ? e : "assets: could not be loaded");
         return -1;
     }
     ur_desc rd = {.getproc = getproc, .assets = app->assets, .msaa_samples = app->opt.msaa};
@@ -142,14 +142,10 @@ static int make_renderer(vw_app *app, char *err)
 
 /* ------------------------------------------------------------- scene */
 
+/* Fetch (or generate) the scene first, so a server that is down is reported
+ * by the scene URL; then (re)create assets and renderer when needed. */
 static int load_scene(vw_app *app, char *err)
 {
-    if (app->need_assets || !app->renderer) {
-        drop_renderer(app);
-        if (make_renderer(app, err))
-            return -1;
-        app->need_assets = 0;
-    }
     vw_scene *s = NULL;
     int rc;
     if (app->opt.local)
@@ -161,6 +157,14 @@ static int load_scene(vw_app *app, char *err)
                             &s, err);
     if (rc)
         return -1;
+    if (app->need_assets || !app->renderer) {
+        drop_renderer(app);
+        if (make_renderer(app, err)) {
+            vw_scene_destroy(s);
+            return -1;
+        }
+        app->need_assets = 0;
+    }
     ur_scene_data d;
     vw_scene_data(s, &d);
     char e[UG_ERR_SIZE] = "";
