@@ -30,4 +30,14 @@ void srv_headless_destroy(srv_headless *h);   /* NULL ok */
 int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_camera *cam,
                             int width, int height, uint8_t **png, size_t *png_len, char *err);
 
+/* The camera of a render request: the reference camera at bob time t
+ * (ur_camera_reference), then eye / target replaced when not NULL and the
+ * vertical field of view when fov_deg != 0 (0 = the reference 65 degrees). Returns 0, or -1 with err filled
+ * when the request is not a usable camera: t not finite or |t| > 1e6, a
+ * coordinate not finite or beyond 1e5 m, eye == target, a view direction
+ * parallel to +z, fov outside (0, 180). Both `understory render` and the
+ * render endpoint build their camera here, so one request gives one image. */
+int srv_headless_camera(ur_camera *cam, float t, const float *eye, const float *target, float fov_deg,
+                        char *err);
+
 #endif

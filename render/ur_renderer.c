@@ -1,0 +1,693 @@
+/*
+ * ur_renderer.c - draws a scene into the caller's current GLES 3.0 context.
+ * The passes, GL state, uniforms and attribute layouts are specified in
+ * docs/rendering.md (the web page follows the same document).
+ *
+ * Frame: multisampled colour + depth renderbuffers (msaa_samples, default 4)
+ * -> clear to the sky colour -> trees, saplings (opaque) -> ground -> leaf
+ * layer, bushes, shrubs (alpha to coverage with sharpened alpha) -> blit to a
+ * single-sample RGBA8 resolve buffer -> blit to the caller's framebuffer or
+ * read back.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ur.h"
+#include "ur_assets_priv.h"
+#include "ur_camera.h"
+#include "ur_gl.h"
+#include "ur_models.h"
+
+#define ERRSZ 256
+#define UR_MAX_SIDE 4096
+
+enum { TEX_MOSS, TEX_SOIL, TEX_ROCK, TEX_BARK, TEX_LEAF_BUSH, TEX_LEAF_SHRUB, TEX_WHITE, TEX_COUNT };
+static const char *const tex_names[TEX_WHITE] = {"moss", "soil", "rock", "bark", "leaf_bush", "leaf_shrub"};
+
+typedef struct terrain_prog {
+    GLuint prog;
+    GLint view_proj, height, variant, grid, extent, moss, soil, rock, leaf, layer, a2c;
+} terrain_prog;
+
+typedef struct foliage_prog {
+    GLuint prog;
+    GLint view_proj, uv_world, albedo, color, alpha_test, a2c;
+} foliage_prog;
+
+typedef struct kind_gpu {
+    GLuint vao, mesh_vbo, inst_vbo;
+    int vertex_count, instance_count;
+} kind_gpu;
+
+struct ur_renderer {
+    ur_gl gl;
+    terrain_prog tp;
+    foliage_prog fp;
+    GLuint tex[TEX_COUNT];
+    /* scene */
+    GLuint height_tex, variant_tex, leaf_tex;
+    GLuint grid_vao, grid_vbo, grid_ibo;
+    int grid_w, grid_h;          /* size the grid buffers were built for */
+    GLsizei index_count;
+    float extent[2];
+    int have_scene;
+    kind_gpu kinds[UG_KIND_COUNT];
+    /* targets */
+    int samples;                 /* 1 = no multisampling */
+    GLuint ms_fbo, ms_color, ms_depth;
+    GLuint rs_fbo, rs_color, rs_depth;
+    int fb_w, fb_h;
+    GLint max_rb;
+};
+
+static int gl_check(ur_renderer *r, const char *what, char *err)
+{
+    GLenum e = r->gl.GetError();
+    if (e != GL_NO_ERROR) {
+        snprintf(err, ERRSZ, "renderer: GL error 0x%04x in %s", (unsigned)e, what);
+        while (r->gl.GetError() != GL_NO_ERROR) {
+        }
+        return -1;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------ shaders */
+
+static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, const char *path, char *err)
+{
+    const uint8_t *src;
+    size_t len;
+    if (ur_assets_file(assets, path, &src, &len, NULL)) {
+        snprintf(err, ERRSZ, "renderer: shader %s missing from the assets", path);
+        return 0;
+    }
+    GLuint s = r->gl.CreateShader(type);
+    const GLchar *p = (const GLchar *)src;
+    GLint l = (GLint)len;
+    r->gl.ShaderSource(s, 1, &p, &l);
+    r->gl.CompileShader(s);
+    GLint ok = 0;
+    r->gl.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[200];
+        log[0] = 0;
+        r->gl.GetShaderInfoLog(s, sizeof log, NULL, log);
+        snprintf(err, ERRSZ, "renderer: %s: %s", path, log);
+        r->gl.DeleteShader(s);
+        return 0;
+    }
+    return s;
+}
+
+static GLuint link(ur_renderer *r, const ur_assets *a, const char *vs_path, const char *fs_path, char *err)
+{
+    GLuint vs = compile(r, GL_VERTEX_SHADER, a, vs_path, err);
+    if (!vs) return 0;
+    GLuint fs = compile(r, GL_FRAGMENT_SHADER, a, fs_path, err);
+    if (!fs) {
+        r->gl.DeleteShader(vs);
+        return 0;
+    }
+    GLuint p = r->gl.CreateProgram();
+    r->gl.AttachShader(p, vs);
+    r->gl.AttachShader(p, fs);
+    r->gl.LinkProgram(p);
+    r->gl.DeleteShader(vs);
+    r->gl.DeleteShader(fs);
+    GLint ok = 0;
+    r->gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[200];
+        log[0] = 0;
+        r->gl.GetProgramInfoLog(p, sizeof log, NULL, log);
+        snprintf(err, ERRSZ, "renderer: link %s + %s: %s", vs_path, fs_path, log);
+        r->gl.DeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
+
+/* ------------------------------------------------------------ textures */
+
+/* Mip chain on the CPU (deterministic, the same on every driver): 2x2 box
+ * filter with alpha-weighted colour; for alpha-masked textures the alpha of
+ * each level is rescaled so the share of texels passing the alpha cut stays
+ * that of level 0 (distant leaves keep their coverage instead of fading). */
+static float coverage(const uint8_t *px, size_t n, float cut, float scale)
+{
+    size_t pass = 0;
+    for (size_t i = 0; i < n; i++)
+        if ((float)px[i * 4 + 3] * scale >= cut * 255.0f) pass++;
+    return (float)pass / (float)n;
+}
+
+static void upload_texture(ur_renderer *r, GLuint tex, const uint8_t *rgba, int w, int h, int alpha_mask)
+{
+    ur_gl *gl = &r->gl;
+    gl->BindTexture(GL_TEXTURE_2D, tex);
+    gl->PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl->TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    const float cut = 0.5f;
+    float c0 = alpha_mask ? coverage(rgba, (size_t)w * (size_t)h, cut, 1.0f) : 0.0f;
+    uint8_t *prev = NULL;
+    const uint8_t *src = rgba;
+    int sw = w, sh = h, level = 0;
+    while (sw > 1 || sh > 1) {
+        int dw = sw > 1 ? sw / 2 : 1, dh = sh > 1 ? sh / 2 : 1;
+        uint8_t *dst = malloc((size_t)dw * (size_t)dh * 4);
+        if (!dst) break;
+        for (int y = 0; y < dh; y++)
+            for (int x = 0; x < dw; x++) {
+                float acc[4] = {0, 0, 0, 0}, plain[3] = {0, 0, 0};
+                for (int k = 0; k < 4; k++) {
+                    int sx = x * 2 + (k & 1), sy = y * 2 + (k >> 1);
+                    if (sx >= sw) sx = sw - 1;
+                    if (sy >= sh) sy = sh - 1;
+                    const uint8_t *p = src + ((size_t)sy * (size_t)sw + (size_t)sx) * 4;
+                    float a = (float)p[3];
+                    for (int c = 0; c < 3; c++) {
+                        acc[c] += (float)p[c] * a;
+                        plain[c] += (float)p[c];
+                    }
+                    acc[3] += a;
+                }
+                uint8_t *d = dst + ((size_t)y * (size_t)dw + (size_t)x) * 4;
+                for (int c = 0; c < 3; c++) {
+                    float v = acc[3] > 0.0f ? acc[c] / acc[3] : plain[c] * 0.25f;
+                    d[c] = (uint8_t)(v + 0.5f);
+                }
+                d[3] = (uint8_t)(acc[3] * 0.25f + 0.5f);
+            }
+        if (alpha_mask && c0 > 0.0f) {
+            size_t n = (size_t)dw * (size_t)dh;
+            float lo = 1.0f, hi = 4.0f;
+            if (coverage(dst, n, cut, 1.0f) < c0) {
+                for (int it = 0; it < 12; it++) {
+                    float mid = 0.5f * (lo + hi);
+                    if (coverage(dst, n, cut, mid) < c0) lo = mid;
+                    else hi = mid;
+                }
+                for (size_t i = 0; i < n; i++) {
+                    float a = (float)dst[i * 4 + 3] * hi;
+                    dst[i * 4 + 3] = (uint8_t)(a > 255.0f ? 255.0f : a + 0.5f);
+                }
+            }
+        }
+        level++;
+        gl->TexImage2D(GL_TEXTURE_2D, level, GL_RGBA8, dw, dh, 0, GL_RGBA, GL_UNSIGNED_BYTE, dst);
+        free(prev);
+        prev = dst;
+        src = dst;
+        sw = dw;
+        sh = dh;
+    }
+    free(prev);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, level);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_MIRRORED_REPEAT);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_MIRRORED_REPEAT);
+}
+
+static void float_texture(ur_renderer *r, GLuint tex, int w, int h, const float *data)
+{
+    ur_gl *gl = &r->gl;
+    gl->BindTexture(GL_TEXTURE_2D, tex);
+    gl->PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    gl->TexImage2D(GL_TEXTURE_2D, 0, GL_R32F, w, h, 0, GL_RED, GL_FLOAT, data);
+    /* float textures are not filterable: NEAREST, read with texelFetch */
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+}
+
+/* ------------------------------------------------------------ create */
+
+static int load_models(ur_renderer *r, const ur_assets *a, char *err)
+{
+    ur_gl *gl = &r->gl;
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        char path[64];
+        snprintf(path, sizeof path, "models/%s.obj", ur_model_name(k));
+        const uint8_t *data;
+        size_t len;
+        if (ur_assets_file(a, path, &data, &len, NULL)) {
+            snprintf(err, ERRSZ, "renderer: %s missing from the assets", path);
+            return -1;
+        }
+        ur_mesh m;
+        char perr[ERRSZ];
+        if (ur_obj_parse((const char *)data, len, &m, perr, sizeof perr)) {
+            snprintf(err, ERRSZ, "renderer: %s: %s", path, perr);
+            return -1;
+        }
+        kind_gpu *kg = &r->kinds[k];
+        gl->GenVertexArrays(1, &kg->vao);
+        gl->GenBuffers(1, &kg->mesh_vbo);
+        gl->GenBuffers(1, &kg->inst_vbo);
+        gl->BindVertexArray(kg->vao);
+        gl->BindBuffer(GL_ARRAY_BUFFER, kg->mesh_vbo);
+        gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)m.vertex_count * 8 * sizeof(float)), m.data,
+                       GL_STATIC_DRAW);
+        for (GLuint i = 0; i < 3; i++) gl->EnableVertexAttribArray(i);
+        gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 32, (const void *)0);
+        gl->VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 32, (const void *)12);
+        gl->VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, 32, (const void *)24);
+        gl->BindBuffer(GL_ARRAY_BUFFER, kg->inst_vbo);
+        gl->BufferData(GL_ARRAY_BUFFER, 64, NULL, GL_DYNAMIC_DRAW);
+        for (GLuint c = 0; c < 4; c++) {
+            gl->EnableVertexAttribArray(3 + c);
+            gl->VertexAttribPointer(3 + c, 4, GL_FLOAT, GL_FALSE, 64, (const void *)(size_t)(c * 16));
+            gl->VertexAttribDivisor(3 + c, 1);
+        }
+        gl->BindVertexArray(0);
+        kg->vertex_count = m.vertex_count;
+        ur_mesh_free(&m);
+    }
+    return gl_check(r, "model upload", err);
+}
+
+ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
+{
+    if (!desc || !desc->getproc || !desc->assets) {
+        snprintf(err, ERRSZ, "renderer: desc, getproc and assets are required");
+        return NULL;
+    }
+    ur_renderer *r = calloc(1, sizeof *r);
+    if (!r) {
+        snprintf(err, ERRSZ, "renderer: out of memory");
+        return NULL;
+    }
+    if (ur_gl_load(&r->gl, desc->getproc, err)) {
+        free(r);
+        return NULL;
+    }
+    ur_gl *gl = &r->gl;
+    while (gl->GetError() != GL_NO_ERROR) {
+    }
+    GLint max_samples = 1;
+    gl->GetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    gl->GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &r->max_rb);
+    int want = desc->msaa_samples > 0 ? desc->msaa_samples : 4;
+    r->samples = want < max_samples ? want : (max_samples > 0 ? max_samples : 1);
+    if (r->samples < 1) r->samples = 1;
+
+    r->tp.prog = link(r, desc->assets, "shaders/terrain.vert", "shaders/terrain.frag", err);
+    if (!r->tp.prog) goto fail;
+    r->fp.prog = link(r, desc->assets, "shaders/foliage.vert", "shaders/foliage.frag", err);
+    if (!r->fp.prog) goto fail;
+#define TU(f, n) r->tp.f = gl->GetUniformLocation(r->tp.prog, n)
+    TU(view_proj, "u_view_proj"); TU(height, "u_height"); TU(variant, "u_variant"); TU(grid, "u_grid");
+    TU(extent, "u_extent"); TU(moss, "u_moss"); TU(soil, "u_soil"); TU(rock, "u_rock"); TU(leaf, "u_leaf");
+    TU(layer, "u_layer"); TU(a2c, "u_alpha_to_coverage");
+#undef TU
+#define FU(f, n) r->fp.f = gl->GetUniformLocation(r->fp.prog, n)
+    FU(view_proj, "u_view_proj"); FU(uv_world, "u_uv_world"); FU(albedo, "u_albedo"); FU(color, "u_color");
+    FU(alpha_test, "u_alpha_test"); FU(a2c, "u_alpha_to_coverage");
+#undef FU
+
+    gl->GenTextures(TEX_COUNT, r->tex);
+    for (int i = 0; i < TEX_WHITE; i++) {
+        const ur_texture *t = ur_assets_texture(desc->assets, tex_names[i]);
+        if (!t || !t->rgba) {
+            snprintf(err, ERRSZ, "renderer: texture %s missing from the assets", tex_names[i]);
+            goto fail;
+        }
+        upload_texture(r, r->tex[i], t->rgba, t->width, t->height, i == TEX_LEAF_BUSH || i == TEX_LEAF_SHRUB);
+    }
+    {
+        static const uint8_t white[4] = {255, 255, 255, 255};
+        upload_texture(r, r->tex[TEX_WHITE], white, 1, 1, 0);
+    }
+    gl->GenTextures(1, &r->height_tex);
+    gl->GenTextures(1, &r->variant_tex);
+    gl->GenTextures(1, &r->leaf_tex);
+    if (gl_check(r, "texture upload", err)) goto fail;
+    if (load_models(r, desc->assets, err)) goto fail;
+    return r;
+fail:
+    ur_renderer_destroy(r);
+    return NULL;
+}
+
+static void free_targets(ur_renderer *r)
+{
+    ur_gl *gl = &r->gl;
+    GLuint fb[2] = {r->ms_fbo, r->rs_fbo};
+    GLuint rb[4] = {r->ms_color, r->ms_depth, r->rs_color, r->rs_depth};
+    gl->DeleteFramebuffers(2, fb);
+    gl->DeleteRenderbuffers(4, rb);
+    r->ms_fbo = r->rs_fbo = r->ms_color = r->ms_depth = r->rs_color = r->rs_depth = 0;
+    r->fb_w = r->fb_h = 0;
+}
+
+void ur_renderer_destroy(ur_renderer *r)
+{
+    if (!r) return;
+    ur_gl *gl = &r->gl;
+    if (gl->DeleteProgram) {
+        if (r->tp.prog) gl->DeleteProgram(r->tp.prog);
+        if (r->fp.prog) gl->DeleteProgram(r->fp.prog);
+        gl->DeleteTextures(TEX_COUNT, r->tex);
+        gl->DeleteTextures(1, &r->height_tex);
+        gl->DeleteTextures(1, &r->variant_tex);
+        gl->DeleteTextures(1, &r->leaf_tex);
+        for (int k = 0; k < UG_KIND_COUNT; k++) {
+            gl->DeleteVertexArrays(1, &r->kinds[k].vao);
+            gl->DeleteBuffers(1, &r->kinds[k].mesh_vbo);
+            gl->DeleteBuffers(1, &r->kinds[k].inst_vbo);
+        }
+        gl->DeleteVertexArrays(1, &r->grid_vao);
+        gl->DeleteBuffers(1, &r->grid_vbo);
+        gl->DeleteBuffers(1, &r->grid_ibo);
+        free_targets(r);
+    }
+    free(r);
+}
+
+/* ------------------------------------------------------------ scene */
+
+void ur_scene_data_from_ug(ur_scene_data *d, const ug_scene *s)
+{
+    memset(d, 0, sizeof *d);
+    d->width = s->width;
+    d->height = s->height;
+    d->extent[0] = s->extent[0];
+    d->extent[1] = s->extent[1];
+    d->height_map = s->height_map;
+    d->variant_map = s->variant_map;
+    d->leaf_layer_map = s->leaf_layer_map;
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        d->foliage[k].count = s->foliage[k].count;
+        d->foliage[k].matrices = s->foliage[k].matrices;
+    }
+}
+
+static int build_grid(ur_renderer *r, int w, int h, char *err)
+{
+    ur_gl *gl = &r->gl;
+    size_t vw = (size_t)w + 2, vh = (size_t)h + 2;
+    float *v = malloc(vw * vh * 2 * sizeof(float));
+    size_t ni = ((size_t)w + 1) * ((size_t)h + 1) * 6;
+    uint32_t *idx = malloc(ni * sizeof(uint32_t));
+    if (!v || !idx) {
+        free(v);
+        free(idx);
+        snprintf(err, ERRSZ, "renderer: out of memory for the terrain grid");
+        return -1;
+    }
+    for (size_t b = 0; b < vh; b++)
+        for (size_t a = 0; a < vw; a++) {
+            v[(b * vw + a) * 2] = (float)a;
+            v[(b * vw + a) * 2 + 1] = (float)b;
+        }
+    size_t o = 0;
+    for (size_t b = 0; b + 1 < vh; b++)
+        for (size_t a = 0; a + 1 < vw; a++) {
+            uint32_t v00 = (uint32_t)(b * vw + a), v10 = v00 + 1, v01 = (uint32_t)((b + 1) * vw + a), v11 = v01 + 1;
+            /* split on the diagonal (i, j)-(i+1, j+1); counter-clockwise seen from above */
+            idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
+            idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
+        }
+    if (!r->grid_vao) {
+        gl->GenVertexArrays(1, &r->grid_vao);
+        gl->GenBuffers(1, &r->grid_vbo);
+        gl->GenBuffers(1, &r->grid_ibo);
+    }
+    gl->BindVertexArray(r->grid_vao);
+    gl->BindBuffer(GL_ARRAY_BUFFER, r->grid_vbo);
+    gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(vw * vh * 2 * sizeof(float)), v, GL_STATIC_DRAW);
+    gl->EnableVertexAttribArray(0);
+    gl->VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 8, (const void *)0);
+    gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->grid_ibo);
+    gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(ni * sizeof(uint32_t)), idx, GL_STATIC_DRAW);
+    gl->BindVertexArray(0);
+    free(v);
+    free(idx);
+    r->grid_w = w;
+    r->grid_h = h;
+    r->index_count = (GLsizei)ni;
+    return gl_check(r, "terrain grid", err);
+}
+
+int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
+{
+    if (!r || !s) {
+        snprintf(err, ERRSZ, "renderer: no scene");
+        return -1;
+    }
+    if (s->width < 1 || s->height < 1 || s->width > UG_MAX_GRID || s->height > UG_MAX_GRID) {
+        snprintf(err, ERRSZ, "renderer: grid %dx%d outside 1..%d", s->width, s->height, UG_MAX_GRID);
+        return -1;
+    }
+    if (!s->height_map || !s->variant_map || !s->leaf_layer_map) {
+        snprintf(err, ERRSZ, "renderer: scene grids missing");
+        return -1;
+    }
+    if (!(s->extent[0] > 0.0f && s->extent[1] > 0.0f)) {
+        snprintf(err, ERRSZ, "renderer: scene extent must be positive");
+        return -1;
+    }
+    for (int k = 0; k < UG_KIND_COUNT; k++)
+        if (s->foliage[k].count < 0 || s->foliage[k].count > UG_MAX_INSTANCES ||
+            (s->foliage[k].count > 0 && !s->foliage[k].matrices)) {
+            snprintf(err, ERRSZ, "renderer: %s instance count %d outside 0..%d", ur_model_name(k),
+                     s->foliage[k].count, UG_MAX_INSTANCES);
+            return -1;
+        }
+    ur_gl *gl = &r->gl;
+    if ((s->width != r->grid_w || s->height != r->grid_h) && build_grid(r, s->width, s->height, err)) return -1;
+    float_texture(r, r->height_tex, s->width, s->height, s->height_map);
+    float_texture(r, r->variant_tex, s->width, s->height, s->variant_map);
+    float_texture(r, r->leaf_tex, s->width, s->height, s->leaf_layer_map);
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        kind_gpu *kg = &r->kinds[k];
+        kg->instance_count = s->foliage[k].count;
+        gl->BindBuffer(GL_ARRAY_BUFFER, kg->inst_vbo);
+        if (kg->instance_count > 0)
+            gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)kg->instance_count * 64), s->foliage[k].matrices,
+                           GL_STATIC_DRAW);
+    }
+    gl->BindBuffer(GL_ARRAY_BUFFER, 0);
+    r->extent[0] = s->extent[0];
+    r->extent[1] = s->extent[1];
+    if (gl_check(r, "scene upload", err)) return -1;
+    r->have_scene = 1;
+    return 0;
+}
+
+/* ------------------------------------------------------------ draw */
+
+static int ensure_targets(ur_renderer *r, int w, int h, char *err)
+{
+    if (r->fb_w == w && r->fb_h == h && r->rs_fbo) return 0;
+    ur_gl *gl = &r->gl;
+    free_targets(r);
+    gl->GenFramebuffers(1, &r->rs_fbo);
+    gl->GenRenderbuffers(1, &r->rs_color);
+    gl->BindRenderbuffer(GL_RENDERBUFFER, r->rs_color);
+    gl->RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
+    gl->BindFramebuffer(GL_FRAMEBUFFER, r->rs_fbo);
+    gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->rs_color);
+    if (r->samples > 1) {
+        gl->GenFramebuffers(1, &r->ms_fbo);
+        gl->GenRenderbuffers(1, &r->ms_color);
+        gl->GenRenderbuffers(1, &r->ms_depth);
+        gl->BindRenderbuffer(GL_RENDERBUFFER, r->ms_color);
+        gl->RenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples, GL_RGBA8, w, h);
+        gl->BindRenderbuffer(GL_RENDERBUFFER, r->ms_depth);
+        gl->RenderbufferStorageMultisample(GL_RENDERBUFFER, r->samples, GL_DEPTH_COMPONENT24, w, h);
+        gl->BindFramebuffer(GL_FRAMEBUFFER, r->ms_fbo);
+        gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, r->ms_color);
+        gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, r->ms_depth);
+    } else {
+        gl->GenRenderbuffers(1, &r->rs_depth);
+        gl->BindRenderbuffer(GL_RENDERBUFFER, r->rs_depth);
+        gl->RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+        gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, r->rs_depth);
+    }
+    GLenum st = gl->CheckFramebufferStatus(GL_FRAMEBUFFER);
+    gl->BindRenderbuffer(GL_RENDERBUFFER, 0);
+    if (st != GL_FRAMEBUFFER_COMPLETE) {
+        snprintf(err, ERRSZ, "renderer: framebuffer %dx%d (%d samples) incomplete: 0x%04x", w, h, r->samples, st);
+        free_targets(r);
+        return -1;
+    }
+    r->fb_w = w;
+    r->fb_h = h;
+    return gl_check(r, "framebuffer", err);
+}
+
+static void bind_tex(ur_gl *gl, GLenum unit, GLuint tex)
+{
+    gl->ActiveTexture(GL_TEXTURE0 + unit);
+    gl->BindTexture(GL_TEXTURE_2D, tex);
+}
+
+static void draw_terrain(ur_renderer *r, const float vp[16], int layer, int a2c)
+{
+    ur_gl *gl = &r->gl;
+    terrain_prog *p = &r->tp;
+    gl->UseProgram(p->prog);
+    gl->UniformMatrix4fv(p->view_proj, 1, GL_FALSE, vp);
+    gl->Uniform2i(p->grid, r->grid_w, r->grid_h);
+    gl->Uniform2f(p->extent, r->extent[0], r->extent[1]);
+    gl->Uniform1i(p->height, 0);
+    gl->Uniform1i(p->variant, 1);
+    gl->Uniform1i(p->moss, 2);
+    gl->Uniform1i(p->soil, 3);
+    gl->Uniform1i(p->rock, 4);
+    gl->Uniform1i(p->leaf, 5);
+    gl->Uniform1i(p->layer, layer);
+    gl->Uniform1i(p->a2c, a2c);
+    bind_tex(gl, 0, layer ? r->leaf_tex : r->height_tex);
+    bind_tex(gl, 1, r->variant_tex);
+    bind_tex(gl, 2, r->tex[TEX_MOSS]);
+    bind_tex(gl, 3, r->tex[TEX_SOIL]);
+    bind_tex(gl, 4, r->tex[TEX_ROCK]);
+    bind_tex(gl, 5, r->tex[TEX_LEAF_BUSH]);
+    gl->BindVertexArray(r->grid_vao);
+    gl->DrawElements(GL_TRIANGLES, r->index_count, GL_UNSIGNED_INT, (const void *)0);
+}
+
+static void draw_kind(ur_renderer *r, const float vp[16], int kind, int a2c)
+{
+    static const struct {
+        int tex;
+        float color[4];
+        int alpha_test;
+        float uv_world;
+    } mat[UG_KIND_COUNT] = {
+        [UG_SAPLING] = {TEX_WHITE, {92.0f / 255.0f, 63.0f / 255.0f, 83.0f / 255.0f, 1.0f}, 0, 0.0f},
+        [UG_BUSH] = {TEX_LEAF_BUSH, {1.0f, 1.0f, 1.0f, 1.0f}, 1, 1.6f},
+        [UG_SHRUB] = {TEX_LEAF_SHRUB, {1.0f, 1.0f, 1.0f, 1.0f}, 1, 0.0f},
+        [UG_TREE] = {TEX_BARK, {1.0f, 1.0f, 1.0f, 1.0f}, 0, 0.0f},
+    };
+    kind_gpu *kg = &r->kinds[kind];
+    if (kg->instance_count <= 0) return;
+    ur_gl *gl = &r->gl;
+    foliage_prog *p = &r->fp;
+    gl->UseProgram(p->prog);
+    gl->UniformMatrix4fv(p->view_proj, 1, GL_FALSE, vp);
+    gl->Uniform1f(p->uv_world, mat[kind].uv_world);
+    gl->Uniform1i(p->albedo, 0);
+    gl->Uniform4f(p->color, mat[kind].color[0], mat[kind].color[1], mat[kind].color[2], mat[kind].color[3]);
+    gl->Uniform1i(p->alpha_test, mat[kind].alpha_test);
+    gl->Uniform1i(p->a2c, a2c && mat[kind].alpha_test);
+    bind_tex(gl, 0, r->tex[mat[kind].tex]);
+    gl->BindVertexArray(kg->vao);
+    gl->DrawArraysInstanced(GL_TRIANGLES, 0, kg->vertex_count, kg->instance_count);
+}
+
+static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int height, char *err)
+{
+    if (!r || !cam) {
+        snprintf(err, ERRSZ, "renderer: no renderer or camera");
+        return -1;
+    }
+    if (!r->have_scene) {
+        snprintf(err, ERRSZ, "renderer: no scene uploaded");
+        return -1;
+    }
+    int maxs = r->max_rb > 0 && r->max_rb < UR_MAX_SIDE ? r->max_rb : UR_MAX_SIDE;
+    if (width < 1 || height < 1 || width > maxs || height > maxs) {
+        snprintf(err, ERRSZ, "renderer: size %dx%d outside 1..%d", width, height, maxs);
+        return -1;
+    }
+    if (!ur_camera_valid(cam)) {
+        snprintf(err, ERRSZ, "renderer: invalid camera");
+        return -1;
+    }
+    if (ensure_targets(r, width, height, err)) return -1;
+    ur_gl *gl = &r->gl;
+    float vp[16];
+    ur_camera_view_proj(cam, (float)width / (float)height, vp);
+    int ms = r->samples > 1;
+    gl->BindFramebuffer(GL_FRAMEBUFFER, ms ? r->ms_fbo : r->rs_fbo);
+    gl->Viewport(0, 0, width, height);
+    gl->Disable(GL_BLEND);
+    gl->Disable(GL_SCISSOR_TEST);
+    gl->Disable(GL_STENCIL_TEST);
+    gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    gl->DepthMask(GL_TRUE);
+    gl->ClearColor(186.0f / 255.0f, 219.0f / 255.0f, 222.0f / 255.0f, 1.0f);
+    gl->ClearDepthf(1.0f);
+    gl->Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    gl->Enable(GL_DEPTH_TEST);
+    gl->DepthFunc(GL_LESS);
+    gl->FrontFace(GL_CCW);
+    gl->CullFace(GL_BACK);
+    gl->Disable(GL_SAMPLE_ALPHA_TO_COVERAGE);
+
+    /* opaque: trees and saplings (closed meshes, no culling: cheap), ground */
+    gl->Disable(GL_CULL_FACE);
+    draw_kind(r, vp, UG_TREE, 0);
+    draw_kind(r, vp, UG_SAPLING, 0);
+    gl->Enable(GL_CULL_FACE);
+    draw_terrain(r, vp, 0, 0);
+    gl->Disable(GL_CULL_FACE);
+    /* alpha-masked: leaf layer, bushes, shrubs */
+    /* the alpha written by these draws is coverage, not opacity: keep the
+     * frame's alpha at the cleared 1 */
+    gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
+    if (ms) gl->Enable(GL_SAMPLE_ALPHA_TO_COVERAGE);
+    draw_terrain(r, vp, 1, ms);
+    draw_kind(r, vp, UG_BUSH, ms);
+    draw_kind(r, vp, UG_SHRUB, ms);
+    gl->Disable(GL_SAMPLE_ALPHA_TO_COVERAGE);
+    gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    gl->BindVertexArray(0);
+    gl->UseProgram(0);
+
+    if (ms) {
+        gl->BindFramebuffer(GL_READ_FRAMEBUFFER, r->ms_fbo);
+        gl->BindFramebuffer(GL_DRAW_FRAMEBUFFER, r->rs_fbo);
+        gl->BlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    }
+    return gl_check(r, "draw", err);
+}
+
+int ur_renderer_draw(ur_renderer *r, const ur_camera *cam, int width, int height, unsigned fbo, char *err)
+{
+    if (draw_frame(r, cam, width, height, err)) return -1;
+    ur_gl *gl = &r->gl;
+    gl->BindFramebuffer(GL_READ_FRAMEBUFFER, r->rs_fbo);
+    gl->BindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)fbo);
+    gl->BlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    gl->BindFramebuffer(GL_FRAMEBUFFER, (GLuint)fbo);
+    return gl_check(r, "present", err);
+}
+
+int ur_renderer_draw_rgba(ur_renderer *r, const ur_camera *cam, int width, int height, uint8_t *rgba, char *err)
+{
+    if (!rgba) {
+        snprintf(err, ERRSZ, "renderer: no output buffer");
+        return -1;
+    }
+    if (draw_frame(r, cam, width, height, err)) return -1;
+    ur_gl *gl = &r->gl;
+    gl->BindFramebuffer(GL_FRAMEBUFFER, r->rs_fbo);
+    gl->PixelStorei(GL_PACK_ALIGNMENT, 4);
+    gl->ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    gl->BindFramebuffer(GL_FRAMEBUFFER, 0);
+    if (gl_check(r, "read back", err)) return -1;
+    /* GL rows are bottom first: flip to top row first */
+    size_t stride = (size_t)width * 4;
+    uint8_t *tmp = malloc(stride);
+    if (!tmp) {
+        snprintf(err, ERRSZ, "renderer: out of memory");
+        return -1;
+    }
+    for (int y = 0; y < height / 2; y++) {
+        uint8_t *a = rgba + (size_t)y * stride, *b = rgba + (size_t)(height - 1 - y) * stride;
+        memcpy(tmp, a, stride);
+        memcpy(a, b, stride);
+        memcpy(b, tmp, stride);
+    }
+    free(tmp);
+    return 0;
+}
