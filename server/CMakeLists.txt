@@ -19,6 +19,3 @@ target_compile_definitions(understory PRIVATE UNDERSTORY_SOURCE_DIR="${CMAKE_SOU
 # Headless rendering (RENDER): EGL is linked; OSMesa is dlopen'ed at run time
 # only when that backend is tried (server/headless.c), hence libdl.
 target_link_libraries(understory PRIVATE ${CMAKE_DL_LIBS})
-# Headless rendering (RENDER): EGL is linked; OSMesa is dlopen'ed at run time
-# only when that backend is tried (server/headless.c), hence libdl.
-target_link_libraries(understory PRIVATE ${CMAKE_DL_LIBS})
