@@ -43,6 +43,45 @@ static inline float ug_clampf(float x, float lo, float hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* ------------------------------------------------------------ 4-lane SIMD
+ * GCC/Clang vector extensions (SSE2 on x86-64, NEON on arm64; plain scalar
+ * code at -O0). Each lane does exactly the IEEE operation the scalar code
+ * does, so vector and scalar paths give the same bits. */
+typedef float ug_vf __attribute__((vector_size(16)));
+typedef int32_t ug_vi __attribute__((vector_size(16)));
+typedef uint32_t ug_vu __attribute__((vector_size(16)));
+#define UG_VW 4
+
+static inline ug_vf ug_vf1(float x) { return (ug_vf){x, x, x, x}; }
+static inline ug_vu ug_vu1(uint32_t x) { return (ug_vu){x, x, x, x}; }
+static inline ug_vf ug_vf_load(const float *p)
+{
+    ug_vf v;
+    __builtin_memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline void ug_vf_store(float *p, ug_vf v) { __builtin_memcpy(p, &v, sizeof v); }
+/* m ? a : b per lane, m a comparison result (all ones or zero). */
+static inline ug_vf ug_vsel(ug_vi m, ug_vf a, ug_vf b)
+{
+    return (ug_vf)(((ug_vi)a & m) | ((ug_vi)b & ~m));
+}
+static inline ug_vf ug_vclamp_coord(ug_vf x)
+{
+    x = ug_vsel((ug_vi)(x >= ug_vf1(-UG_FLOOR_LIMIT)), x, ug_vf1(-UG_FLOOR_LIMIT));
+    return ug_vsel((ug_vi)(x > ug_vf1(UG_FLOOR_LIMIT)), ug_vf1(UG_FLOOR_LIMIT), x);
+}
+static inline ug_vi ug_vfloor_i(ug_vf x)
+{
+    ug_vi i = __builtin_convertvector(x, ug_vi);
+    return i + (ug_vi)(x < __builtin_convertvector(i, ug_vf));
+}
+static inline ug_vf ug_vi_to_f(ug_vi i) { return __builtin_convertvector(i, ug_vf); }
+static inline ug_vf ug_vfade(ug_vf t)
+{
+    return t * t * t * (t * (t * ug_vf1(6.0f) - ug_vf1(15.0f)) + ug_vf1(10.0f));
+}
+
 /* sin and cos of 2*pi*t (t in turns, any finite value; accuracy about 1e-7
  * absolute for |t| < 2^20). Minimax polynomials on [-pi/4, pi/4] after exact
  * quadrant reduction. */

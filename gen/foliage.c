@@ -73,12 +73,29 @@ ug_status ug_foliage_begin(ug_foliage_job *j, ug_kind kind, const ug_foliage_rec
 
 void ug_foliage_count(ug_foliage_job *j, int worker, int nworkers)
 {
+    ug_noise_row nr;
+    float *xs = malloc((size_t)j->cx * sizeof *xs), *nz = malloc((size_t)j->cx * sizeof *nz);
+    if (!xs || !nz || ug_noise_row_init(&nr, j->cx) != 0) {
+        free(xs);
+        free(nz);
+        j->failed[worker] = 1;
+        return;
+    }
+    for (int ci = 0; ci < j->cx; ci++)
+        xs[ci] = j->x0 + ((float)ci + 0.5f) * j->cw;
+    const ug_foliage_recipe *fr = j->fr;
     for (int cj = worker; cj < j->cy; cj += nworkers) {
         float y = j->y0 + ((float)cj + 0.5f) * j->ch;
+        ug_noise_perlin_fbm_row(&j->density, xs, j->cx, y, nz, &nr);
         for (int ci = 0; ci < j->cx; ci++) {
             int c = cj * j->cx + ci;
-            float x = j->x0 + ((float)ci + 0.5f) * j->cw;
-            float e = ug_foliage_density(j->fr, &j->density, j->map, j->extent, x, y) * j->area;
+            /* = ug_foliage_density(..., xs[ci], y), bit for bit */
+            float d = fr->density * (0.5f * nz[ci] + 0.5f);
+            if (fr->channel != UG_CH_NONE) {
+                float ch = ug_map_sample(j->map, fr->channel, j->extent, xs[ci], y);
+                d = d * (fr->channel_gain * (ch * ch) + fr->channel_bias);
+            }
+            float e = d * j->area;
             ug_rng rng;
             ug_rng_seed2(&rng, j->kseed, (uint32_t)c);
             float t = e + ug_rng_float(&rng);
@@ -86,10 +103,18 @@ void ug_foliage_count(ug_foliage_job *j, int worker, int nworkers)
             j->counts[c] = t < (float)UG_FOLIAGE_MAX_CANDIDATES ? (int32_t)t : UG_FOLIAGE_MAX_CANDIDATES;
         }
     }
+    ug_noise_row_free(&nr);
+    free(xs);
+    free(nz);
 }
 
 ug_status ug_foliage_plan(ug_foliage_job *j, char *err)
 {
+    for (int t = 0; t < UG_FOLIAGE_MAX_WORKERS; t++)
+        if (j->failed[t]) {
+            set_err(err, "foliage: out of memory for the density rows");
+            return UG_ERR_NOMEM;
+        }
     int64_t raw = 0;
     for (int c = 0; c < j->nchunks; c++) {
         j->raw_start[c] = (int32_t)(raw < UG_FOLIAGE_MAX_CANDIDATES ? raw : UG_FOLIAGE_MAX_CANDIDATES);

@@ -29,6 +29,7 @@
 #include "ug.h"
 
 #define UG_FOLIAGE_MAX_CHUNKS (1 << 20)               /* chunks[0] * chunks[1] */
+#define UG_FOLIAGE_MAX_WORKERS 64
 #define UG_FOLIAGE_MAX_CANDIDATES (8 * UG_MAX_INSTANCES) /* before the limit */
 
 typedef struct ug_foliage_job {
@@ -50,6 +51,7 @@ typedef struct ug_foliage_job {
     uint8_t *keep;      /* candidates, or NULL when all are kept */
     int total;          /* instances out */
     float *out;         /* total * 16, owned by the caller after plan */
+    int failed[UG_FOLIAGE_MAX_WORKERS]; /* out of memory in a worker */
 } ug_foliage_job;
 
 /* Density at world (x, y), instances per m^2. */

@@ -76,4 +76,8 @@ void ug_noise_row_free(ug_noise_row *r);
 void ug_noise_value_fbm_row(const ug_octaves *o, const float *xs, int n, float y, float *out,
                             ug_noise_row *r);
 
+/* out[i] = ug_noise_perlin_fbm(o, xs[i], y), bit for bit (n <= r->n_cap). */
+void ug_noise_perlin_fbm_row(const ug_octaves *o, const float *xs, int n, float y, float *out,
+                             ug_noise_row *r);
+
 #endif
