@@ -72,6 +72,8 @@ typedef struct vw_app {
     double fps_since, fps;
     int fb_w, fb_h;
     int shot_n;
+    const char *keys_next;   /* --keys: what is left to press */
+    char title[512];         /* as last set */
     gl_clear_color_fn glClearColor_;
     gl_clear_fn glClear_;
     gl_viewport_fn glViewport_;
@@ -328,6 +330,7 @@ static void update_title(vw_app *app)
                  app->bob ? "" : " - bob off", app->cam.flying ? " - fly" : "");
     }
     glfwSetWindowTitle(app->win, title);
+    snprintf(app->title, sizeof app->title, "%s", title);
 }
 
 /* --------------------------------------------------------------- input */
@@ -513,8 +516,28 @@ static int run_screenshot(vw_app *app)
     return 0;
 }
 
+/* --keys: the next scripted key name -> GLFW key, or -1 at the end / unknown. */
+static int next_script_key(vw_app *app)
+{
+    static const struct { const char *name; int key; } names[] = {
+        {"left", GLFW_KEY_LEFT}, {"right", GLFW_KEY_RIGHT}, {"b", GLFW_KEY_B}, {"c", GLFW_KEY_C},
+        {"p", GLFW_KEY_P}, {"r", GLFW_KEY_R}, {"esc", GLFW_KEY_ESCAPE},
+    };
+    const char *p = app->keys_next;
+    if (!p || !*p)
+        return -1;
+    size_t n = strcspn(p, ",");
+    app->keys_next = p[n] ? p + n + 1 : p + n;
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (strlen(names[i].name) == n && !strncmp(p, names[i].name, n))
+            return names[i].key;
+    fprintf(stderr, "understory-viewer: --keys: unknown key '%.*s'\n", (int)n, p);
+    return -1;
+}
+
 static int run_interactive(vw_app *app)
 {
+    app->keys_next = app->opt.keys;
     double last = now_s();
     app->fps_since = last;
     update_title(app);
@@ -544,18 +567,18 @@ static int run_interactive(vw_app *app)
             update_title(app);
             last = now_s();
         }
+        if (app->keys_next && *app->keys_next && app->scene && !app->need_load && !app->error[0]) {
+            int key = next_script_key(app);
+            if (key >= 0)
+                on_key(app->win, key, 0, GLFW_PRESS, 0);
+        }
         poll_camera(app, (float)dt);
         if (app->bob)
             app->t += dt;
         draw_frame(app);
         glfwSwapBuffers(app->win);
         app->frames++;
-        if (app->opt.quit_after && ++app->total_frames >= app->opt.quit_after) {
-            if (!app->scene) {
-                fprintf(stderr, "understory-viewer: quit after %d frames without a scene: %s\n",
-                        app->total_frames, app->error[0] ? app->error : "not loaded");
-                return 1;
-            }
+        if (app->opt.quit_after && app->scene && ++app->total_frames >= app->opt.quit_after) {
             glfwSetWindowShouldClose(app->win, GLFW_TRUE);
         }
         if (now - app->fps_since >= 0.5) {
@@ -566,6 +589,8 @@ static int run_interactive(vw_app *app)
         }
         glfwPollEvents();
     }
+    if (app->opt.keys || app->opt.quit_after)  /* for scripts and tests */
+        fprintf(stderr, "understory-viewer: title at exit: %s\n", app->title);
     return 0;
 }
 

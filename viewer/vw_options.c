@@ -41,7 +41,10 @@ void vw_options_usage(FILE *f)
 "  --frames N         frames drawn before the screenshot is taken (default 1)\n"
 "  --retries N        screenshot mode: retries of a failed load (default 2)\n"
 "  --retry-delay S    seconds between those retries (default 1)\n"
-"  --quit-after N     interactive mode: quit after N frames (smoke tests)\n"
+"  --quit-after N     interactive mode: quit after N frames drawn with a scene\n"
+"                     (smoke tests)\n"
+"  --keys K1,K2,...   interactive mode: press these keys, one per frame once a\n"
+"                     scene is shown (left right b c p r esc; tests)\n"
 "\n"
 "  --help             this text     --version   print the version\n"
 "\n"
@@ -193,6 +196,9 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
             o->have_fov = 1;
         } else if (!strcmp(a, "--msaa")) {
             bad = parse_int(v, 0, 16, &o->msaa);
+        } else if (!strcmp(a, "--keys")) {
+            bad = !v || !*v;
+            o->keys = v;
         } else if (!strcmp(a, "--quit-after")) {
             bad = parse_int(v, 0, 100000000, &o->quit_after);
         } else if (!strcmp(a, "--retries")) {

@@ -26,6 +26,7 @@ typedef struct vw_options {
     double retry_delay;      /* --retry-delay S (1.0 s between screenshot retries) */
     double timeout;          /* --timeout S (60): per HTTP request */
     int msaa;                /* --msaa N (0 = renderer default) */
+    const char *keys;        /* --keys K1,K2,..: keys pressed one per frame once loaded (tests) */
     int quit_after;          /* --quit-after N: interactive mode quits after N frames (0 = never) */
 } vw_options;
 

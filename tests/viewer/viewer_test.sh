@@ -4,7 +4,7 @@
 #   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
 #   IMGCMP          tests/viewer/imgcmp binary
 # Cases: help, no_display, unreachable, server_error, screenshot, matches_server,
-#        local_matches_server, interactive
+#        local_matches_server, recovers, keys, interactive
 # Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
 # within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
 set -uo pipefail
@@ -144,6 +144,46 @@ local_matches_server)
         --min-ssim "$MIN_SSIM" || fail "--local and server pictures differ"
     if cmp -s "$T/l.png" "$T/v.png"; then echo "(byte-identical PNGs)"; fi
     ok "--local gives the server's picture"
+    ;;
+recovers)
+    # Interactive mode with the server down: the error is reported, the viewer
+    # keeps running and retries, and draws the scene once the server is up.
+    port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()')
+    timeout 90 "$VIEWER_BIN" --server "http://127.0.0.1:$port" --seed 3 --width 320 --height 180 \
+        --quit-after 3 2> "$T/viewer.log" &
+    vpid=$!
+    sleep 2
+    kill -0 $vpid 2>/dev/null || { cat "$T/viewer.log"; fail "viewer exited while the server was down"; }
+    "$UNDERSTORY_BIN" serve --port "$port" --ready-file "$T/ready" --data "$T/data" 2> "$T/server.log" &
+    SERVER_PID=$!
+    wait $vpid
+    rc=$?
+    cat "$T/viewer.log"
+    [ $rc -eq 0 ] || fail "viewer exit $rc (124: never loaded)"
+    grep -q "retrying every" "$T/viewer.log" || fail "no retry message while the server was down"
+    grep -q "http://127.0.0.1:$port" "$T/viewer.log" || fail "message does not name the URL"
+    grep -q "loaded seed 3" "$T/viewer.log" || fail "no recovery message"
+    ok "interactive: reported the error, retried, recovered"
+    ;;
+keys)
+    # Keys through the interactive path (--keys presses them one per frame):
+    # Right loads the next seed, P saves a screenshot of the window, Left goes
+    # back, B/C/R run, Esc quits. The title names seed, counts and frame rate.
+    start_server
+    (cd "$T" && "$VIEWER_BIN" --server "$URL" --seed 5 --width 320 --height 180 \
+        --keys right,p,left,p,b,c,r,p,esc) 2> "$T/viewer.log" || { cat "$T/viewer.log"; fail "exit $?"; }
+    cat "$T/viewer.log"
+    for f in understory-6-001.png understory-5-002.png understory-5-003.png; do
+        "$IMGCMP" "$T/$f" --size 320x180 --min-nonsky 0.3 || fail "$f"
+    done
+    if "$IMGCMP" "$T/understory-6-001.png" "$T/understory-5-002.png" --max-mad 1 >/dev/null; then
+        fail "seed 6 and seed 5 look the same"
+    fi
+    title=$(grep "title at exit" "$T/viewer.log")
+    for w in "seed 5" "map default" "sapling" "bush" "shrub" "tree" "fps" "bob off"; do
+        grep -q "$w" <<<"$title" || fail "title lacks '$w': $title"
+    done
+    ok "keys: seed steps, screenshots, bob, reset, reload, quit; title"
     ;;
 interactive)
     # The interactive loop (window, input callbacks, title, draw) for a few
