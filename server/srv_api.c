@@ -142,11 +142,13 @@ static enum MHD_Result handle_readyz(srv_request *r)
     size_t cnt = 0;
     uint64_t bytes = 0;
     int store_ok = srv_store_stats(s->store, SRV_BUCKET_MAPS, &cnt, &bytes, err) == SRV_STORE_OK;
-    int render_ok = srv_render_available(s->render) > 0;
+    int render_ok = srv_render_available(srv_server_render(s)) > 0;
     int stopping = atomic_load(&s->stopping);
+    int starting = !atomic_load(&s->init_done);
     cJSON *root = cJSON_CreateObject();
     cJSON_AddStringToObject(root, "status", stopping ? "stopping"
                                             : !store_ok ? "unavailable"
+                                            : starting ? "starting"
                                             : render_ok && s->assets ? "ready" : "degraded");
     cJSON_AddStringToObject(root, "version", UG_GENERATOR_VERSION);
     cJSON *st = cJSON_AddObjectToObject(root, "store");
@@ -156,17 +158,17 @@ static enum MHD_Result handle_readyz(srv_request *r)
         cJSON_AddStringToObject(st, "error", err);
     cJSON *rd = cJSON_AddObjectToObject(root, "render");
     cJSON_AddBoolToObject(rd, "available", render_ok);
-    cJSON_AddStringToObject(rd, "backend", render_ok ? srv_render_backend(s->render) : "none");
-    cJSON_AddNumberToObject(rd, "threads", srv_render_available(s->render));
+    cJSON_AddStringToObject(rd, "backend", render_ok ? srv_render_backend(srv_server_render(s)) : "none");
+    cJSON_AddNumberToObject(rd, "threads", srv_render_available(srv_server_render(s)));
     if (!render_ok)
-        cJSON_AddStringToObject(rd, "error", srv_render_error(s->render));
+        cJSON_AddStringToObject(rd, "error", starting ? "starting" : srv_render_error(srv_server_render(s)));
     cJSON *as = cJSON_AddObjectToObject(root, "assets");
-    cJSON_AddBoolToObject(as, "available", s->assets != NULL);
-    if (!s->assets)
-        cJSON_AddStringToObject(as, "error", s->assets_error);
+    cJSON_AddBoolToObject(as, "available", !starting && s->assets != NULL);
+    if (starting || !s->assets)
+        cJSON_AddStringToObject(as, "error", starting ? "starting" : s->assets_error);
     char *json = cJSON_PrintUnformatted(root);
     cJSON_Delete(root);
-    return srv_reply_json(r, store_ok && !stopping ? 200 : 503, json, NULL, "no-store");
+    return srv_reply_json(r, store_ok && !stopping && !starting ? 200 : 503, json, NULL, "no-store");
 }
 
 static enum MHD_Result handle_metrics(srv_request *r)
@@ -195,9 +197,9 @@ static enum MHD_Result handle_metrics(srv_request *r)
         g.recipes_count = n;
         g.recipes_bytes = b;
     }
-    g.render_queue_depth = srv_render_depth(s->render);
-    g.render_queue_capacity = srv_render_capacity(s->render);
-    g.render_threads_ready = (uint64_t)srv_render_available(s->render);
+    g.render_queue_depth = srv_render_depth(srv_server_render(s));
+    g.render_queue_capacity = srv_render_capacity(srv_server_render(s));
+    g.render_threads_ready = (uint64_t)srv_render_available(srv_server_render(s));
     int inflight = atomic_load(&s->inflight);
     g.inflight_requests = inflight > 0 ? (uint64_t)inflight : 0;
     char *text = srv_metrics_text(s->metrics, &g);
@@ -614,9 +616,9 @@ static enum MHD_Result handle_render(srv_request *r)
             return srv_reply_error(r, 400, "bad_parameter", "fov '%.40s': expected degrees in 1..179", v);
         cam.fov_y_deg = fov;
     }
-    if (!srv_render_available(s->render))
+    if (!srv_render_available(srv_server_render(s)))
         return srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable on this server: %s",
-                               srv_render_error(s->render));
+                               srv_render_error(srv_server_render(s)));
     if (cam.eye[0] == cam.target[0] && cam.eye[1] == cam.target[1] && cam.eye[2] == cam.target[2])
         return srv_reply_error(r, 400, "bad_parameter", "eye and target must differ");
 
@@ -628,7 +630,7 @@ static enum MHD_Result handle_render(srv_request *r)
              (unsigned)ref.seed, ref.map_id, ref.recipe_id, width, height, (double)t,
              (double)cam.eye[0], (double)cam.eye[1], (double)cam.eye[2], (double)cam.target[0],
              (double)cam.target[1], (double)cam.target[2], (double)cam.fov_y_deg,
-             srv_render_backend(s->render));
+             srv_render_backend(srv_server_render(s)));
     char tagin[512];
     int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, rs->key);
     srv_etag_of(tagin, (size_t)n, rs->etag);
@@ -661,7 +663,7 @@ static enum MHD_Result handle_render(srv_request *r)
      * A refused job resumes right away and is answered in srv_api_resume. */
     r->suspended = 1;
     MHD_suspend_connection(r->conn);
-    int sub = srv_render_submit(s->render, &rs->job);
+    int sub = srv_render_submit(srv_server_render(s), &rs->job);
     if (sub != SRV_RENDER_QUEUED) {
         rs->rejected = 1;
         rs->full = sub == SRV_RENDER_FULL;
@@ -670,9 +672,53 @@ static enum MHD_Result handle_render(srv_request *r)
     return MHD_YES;
 }
 
+struct srv_render *srv_server_render(srv_server *s)
+{
+    return atomic_load(&s->init_done) ? s->render : NULL;
+}
+
+void srv_server_init_finished(srv_server *s)
+{
+    pthread_mutex_lock(&s->init_lock);
+    atomic_store(&s->init_done, 1);
+    srv_request *w = s->init_waiters;
+    s->init_waiters = NULL;
+    pthread_mutex_unlock(&s->init_lock);
+    while (w) {
+        srv_request *n = w->next_waiter;
+        w->next_waiter = NULL;
+        MHD_resume_connection(w->conn);   /* w may be gone after this */
+        w = n;
+    }
+}
+
+/* 1 if the request was parked until the background init ends. */
+static int wait_for_init(srv_request *r)
+{
+    srv_server *s = r->srv;
+    if (atomic_load(&s->init_done))
+        return 0;
+    pthread_mutex_lock(&s->init_lock);
+    if (atomic_load(&s->init_done)) {
+        pthread_mutex_unlock(&s->init_lock);
+        return 0;
+    }
+    r->suspended = 1;
+    r->waiting_init = 1;
+    MHD_suspend_connection(r->conn);
+    r->next_waiter = s->init_waiters;
+    s->init_waiters = r;
+    pthread_mutex_unlock(&s->init_lock);
+    return 1;
+}
+
 enum MHD_Result srv_api_resume(srv_request *r)
 {
     srv_server *s = r->srv;
+    if (r->waiting_init) {
+        r->waiting_init = 0;
+        return srv_api_handle(r);
+    }
     render_state *rs = (render_state *)r->job;
     if (!rs)
         return srv_reply_error(r, 500, NULL, "resumed without a job");
@@ -687,10 +733,10 @@ enum MHD_Result srv_api_resume(srv_request *r)
             srv_metrics_render_rejected(s->metrics);
             return srv_reply_error(r, 503, "render_queue_full",
                                    "render queue is full (%zu jobs); retry later",
-                                   srv_render_capacity(s->render));
+                                   srv_render_capacity(srv_server_render(s)));
         }
         return srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable: %s",
-                               srv_render_error(s->render));
+                               srv_render_error(srv_server_render(s)));
     }
     if (!rs->job.ok) {
         fprintf(stderr, "RENDER: %s\n", rs->job.err);
@@ -766,6 +812,8 @@ enum MHD_Result srv_api_handle(srv_request *r)
         return srv_reply_error(r, 404, NULL, "no such resource (see /openapi.json)");
     if (r->method == SRV_OPTIONS)
         return preflight(r, post_route ? ALLOW_GET_POST : ALLOW_GET);
+    if ((r->route == SRV_ROUTE_ASSETS || r->route == SRV_ROUTE_RENDER) && wait_for_init(r))
+        return MHD_YES;
     switch (r->route) {
     case SRV_ROUTE_ROOT:
     case SRV_ROUTE_WEB:

@@ -662,15 +662,20 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
         if (*upload_data_size) {
             size_t n = *upload_data_size;
             *upload_data_size = 0;
-            if (r->body_too_large)
-                return MHD_YES;
+            if (r->body_too_large) {
+                /* libmicrohttpd cannot answer in the middle of a body: drain
+                 * (never buffering) up to SRV_DRAIN_MAX more, then drop. */
+                r->drained += n;
+                return r->drained > r->body_limit + SRV_DRAIN_MAX ? MHD_NO : MHD_YES;
+            }
             if (!r->body_limit || r->body_len + n > r->body_limit) {
                 r->body_too_large = 1;
+                r->drained = r->body_len + n;
+                free(r->body);
+                r->body = NULL;
+                r->body_len = r->body_cap = 0;
                 srv_metrics_upload_rejected(s->metrics);
-                if (!r->body_limit)
-                    return srv_reply_error(r, 413, NULL, "this route takes no request body");
-                return srv_reply_error(r, 413, NULL, "body exceeds the limit of %zu bytes",
-                                       r->body_limit);
+                return MHD_YES;
             }
             if (r->body_len + n > r->body_cap) {
                 size_t nc = r->body_cap ? r->body_cap : 65536;
@@ -688,9 +693,12 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
             r->body_len += n;
             return MHD_YES;
         }
+        if (r->body_too_large) {
+            if (!r->body_limit)
+                return srv_reply_error(r, 413, NULL, "this route takes no request body");
+            return srv_reply_error(r, 413, NULL, "body exceeds the limit of %zu bytes", r->body_limit);
+        }
         r->phase = 2;
-        if (r->body_too_large)
-            return MHD_YES;
         return srv_api_handle(r);
     }
     /* phase 2: answered already, or resumed after a render */

@@ -20,7 +20,8 @@
 #define SRV_MAX_PATH 1024     /* raw path bytes (414 beyond) */
 #define SRV_MAX_SEGS 32
 #define SRV_MAX_QUERY 16
-#define SRV_GZIP_MIN 2048     /* bodies at least this large are gzip-compressed when accepted */
+#define SRV_GZIP_MIN 2048
+#define SRV_DRAIN_MAX (16u << 20)  /* body bytes read past a limit (chunked) before dropping */     /* bodies at least this large are gzip-compressed when accepted */
 
 typedef enum srv_method { SRV_GET, SRV_HEAD, SRV_POST, SRV_OPTIONS, SRV_OTHER_METHOD } srv_method;
 
@@ -45,9 +46,12 @@ typedef struct srv_request {
     uint8_t *body;
     size_t body_len, body_cap, body_limit;
     int body_too_large;
+    size_t drained;
     /* render */
     struct srv_render_job *job;
     int suspended;
+    int waiting_init;               /* suspended until the background init ends */
+    struct srv_request *next_waiter;
 } srv_request;
 
 /* Start the daemon on cfg host/port; *port receives the bound port. */

@@ -7,6 +7,7 @@
 #ifndef SRV_SERVER_H
 #define SRV_SERVER_H
 
+#include <pthread.h>
 #include <stdatomic.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -21,12 +22,19 @@
 struct MHD_Daemon;
 struct srv_render;
 struct srv_static;
+struct srv_request;
 
 typedef struct srv_server {
     srv_config cfg;
     srv_store *store;
     srv_cache *cache;
     srv_metrics *metrics;
+    /* Assets and render threads start in the background (texture generation
+     * and GL contexts take seconds); until init_done, requests that need them
+     * wait suspended in init_waiters. Read these only after init_done. */
+    atomic_int init_done;
+    pthread_mutex_t init_lock;
+    struct srv_request *init_waiters;
     const ur_assets *assets;          /* NULL when the assets failed to load */
     char assets_error[UG_ERR_SIZE];
     struct srv_render *render;
@@ -49,5 +57,10 @@ typedef struct srv_server {
 
 /* Monotonic clock, seconds. */
 double srv_now(void);
+
+/* The background initialisation is over: resume the waiting requests. */
+void srv_server_init_finished(srv_server *s);
+/* s->render once initialised, else NULL. */
+struct srv_render *srv_server_render(srv_server *s);
 
 #endif

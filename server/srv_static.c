@@ -154,8 +154,7 @@ static void build_assets(srv_static *st)
         srv_etag_of(st->index_json, strlen(st->index_json), st->index_etag);
 }
 
-srv_static *srv_static_create(const char *web_root, const char *vendor_root, const ur_assets *assets,
-                              const char *assets_error)
+srv_static *srv_static_create(const char *web_root, const char *vendor_root)
 {
     srv_static *st = calloc(1, sizeof *st);
     if (!st)
@@ -167,12 +166,17 @@ srv_static *srv_static_create(const char *web_root, const char *vendor_root, con
     if (!st->web_root[0])
         fprintf(stderr, "HTTP: web root %s not found: / and /web/ answer 404\n",
                 web_root ? web_root : "(none)");
+    snprintf(st->assets_error, sizeof st->assets_error, "assets unavailable");
+    return st;
+}
+
+void srv_static_set_assets(srv_static *st, const ur_assets *assets, const char *assets_error)
+{
     st->assets = assets;
     snprintf(st->assets_error, sizeof st->assets_error, "%s",
              assets_error && assets_error[0] ? assets_error : "assets unavailable");
     if (assets)
         build_assets(st);
-    return st;
 }
 
 void srv_static_destroy(srv_static *st)

@@ -16,10 +16,11 @@
 
 typedef struct srv_static srv_static;
 
-/* Roots may be missing (those routes answer 404). assets may be NULL
- * (asset routes answer 503 with assets_error). */
-srv_static *srv_static_create(const char *web_root, const char *vendor_root, const ur_assets *assets,
-                              const char *assets_error);
+/* Roots may be missing (those routes answer 404). */
+srv_static *srv_static_create(const char *web_root, const char *vendor_root);
+/* Attach the assets once loaded (before any asset request is served); NULL
+ * assets make the asset routes answer 503 with assets_error. */
+void srv_static_set_assets(srv_static *st, const ur_assets *assets, const char *assets_error);
 void srv_static_destroy(srv_static *st);   /* NULL ok */
 
 enum MHD_Result srv_static_handle(srv_request *r);   /* ROOT, WEB, VENDOR, ASSETS routes */
