@@ -1,0 +1,96 @@
+# Fuzz tier (label fuzz).
+#
+#   understory_fuzz_target(NAME SOURCE [LIBS lib...] [CORPUS dir] [DICT file] [SECONDS n])
+#
+# defines, for a source with LLVMFuzzerTestOneInput():
+#   - NAME_replay (always): runs every file of the corpus through the target
+#     once; ctest fuzz.NAME.replay. So the corpus is tested in every build,
+#     including the sanitizer build.
+#   - NAME (only with -DUNDERSTORY_FUZZ=ON and clang): a libFuzzer binary built
+#     with -fsanitize=fuzzer,address,undefined; ctest fuzz.NAME runs it for
+#     SECONDS (default 20) from the committed corpus (new inputs go to a copy
+#     in the build tree, crashes to build/tests/fuzz/NAME-crash-*).
+# LIBS default to understory_gen (in the libFuzzer build, an instrumented copy
+# of the PNG/recipe/serialisation sources, understory_gen_fuzz). CORPUS
+# defaults to corpus/NAME without the "fuzz_" prefix.
+# The server can add its own target the same way, e.g.
+#   understory_fuzz_target(fuzz_query ${CMAKE_SOURCE_DIR}/server/fuzz_query.c
+#                          LIBS srv_query_lib CORPUS ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/query)
+set(UNDERSTORY_FUZZ_LIBFUZZER OFF)
+if(UNDERSTORY_FUZZ)
+  if(CMAKE_C_COMPILER_ID MATCHES "Clang")
+    set(UNDERSTORY_FUZZ_LIBFUZZER ON)
+  else()
+    message(WARNING "UNDERSTORY_FUZZ needs clang (-fsanitize=fuzzer); building corpus replay drivers only")
+  endif()
+endif()
+
+set(UNDERSTORY_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
+if(UNDERSTORY_FUZZ_LIBFUZZER)
+  # The decoders under test, instrumented for coverage (the normal library is
+  # not built with -fsanitize=fuzzer-no-link).
+  add_library(understory_gen_fuzz STATIC
+    ${CMAKE_SOURCE_DIR}/gen/png.c ${CMAKE_SOURCE_DIR}/gen/recipe.c
+    ${CMAKE_SOURCE_DIR}/gen/recipe_default.c ${CMAKE_SOURCE_DIR}/gen/serialize.c)
+  target_include_directories(understory_gen_fuzz PUBLIC ${CMAKE_SOURCE_DIR}/gen)
+  target_compile_options(understory_gen_fuzz PRIVATE -fsanitize=fuzzer-no-link,address,undefined
+                         -fno-omit-frame-pointer)
+  target_link_libraries(understory_gen_fuzz PUBLIC PNG::PNG ZLIB::ZLIB OpenSSL::Crypto
+                        PkgConfig::CJSON m)
+endif()
+
+function(understory_fuzz_target name src)
+  cmake_parse_arguments(F "" "CORPUS;DICT;SECONDS" "LIBS" ${ARGN})
+  string(REGEX REPLACE "^fuzz_" "" short ${name})
+  if(NOT F_CORPUS)
+    set(F_CORPUS ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${short})
+  endif()
+  if(NOT F_SECONDS)
+    set(F_SECONDS 20)
+  endif()
+  set(libs ${F_LIBS})
+  if(NOT libs)
+    set(libs understory_gen)
+  endif()
+
+  add_executable(${name}_replay ${src} ${CMAKE_SOURCE_DIR}/tests/fuzz/replay.c)
+  target_include_directories(${name}_replay PRIVATE ${CMAKE_SOURCE_DIR}/gen)
+  target_link_libraries(${name}_replay PRIVATE ${libs})
+  set_target_properties(${name}_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME fuzz.${name}.replay COMMAND ${name}_replay ${F_CORPUS})
+  set_tests_properties(fuzz.${name}.replay PROPERTIES LABELS fuzz TIMEOUT 120)
+
+  if(UNDERSTORY_FUZZ_LIBFUZZER)
+    set(flibs ${F_LIBS})
+    if(NOT flibs)
+      set(flibs understory_gen_fuzz)
+    endif()
+    add_executable(${name} ${src})
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/gen)
+    target_compile_options(${name} PRIVATE ${UNDERSTORY_FUZZ_FLAGS})
+    target_link_options(${name} PRIVATE ${UNDERSTORY_FUZZ_FLAGS})
+    target_link_libraries(${name} PRIVATE ${flibs})
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    set(work ${CMAKE_CURRENT_BINARY_DIR}/${name}-corpus)
+    file(MAKE_DIRECTORY ${work})
+    set(dict)
+    if(F_DICT)
+      set(dict -dict=${F_DICT})
+    endif()
+    add_test(NAME fuzz.${name}
+             COMMAND ${name} -max_total_time=${F_SECONDS} -timeout=10 -rss_limit_mb=2048
+                     -malloc_limit_mb=256 -print_final_stats=1
+                     -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/${name}- ${dict}
+                     ${work} ${F_CORPUS})
+    set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT ${F_SECONDS}0)
+  endif()
+endfunction()
+
+understory_fuzz_target(fuzz_png ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_png.c)
+understory_fuzz_target(fuzz_recipe ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_recipe.c
+                       DICT ${CMAKE_CURRENT_SOURCE_DIR}/recipe.dict)
+
+# The CLI tests live in tests/cli; registered from here until the "cli" tier
+# is listed in tests/CMakeLists.txt (cli.cmake registers them only once).
+include(${CMAKE_SOURCE_DIR}/tests/cli/cli.cmake)
