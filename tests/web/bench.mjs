@@ -34,12 +34,8 @@ function rawGet(url, encoding) {
 async function sceneUrls(server, seed) {
   const mu = `${server.url}/v1/scenes/${seed}`;
   const m = await (await fetch(mu)).json();
-  const blobs = m.blobs || m.files;
-  const names = ['height.f32', 'variant.f32', 'leaf_layer.f32', ...['sapling', 'bush', 'shrub', 'tree'].map((k) => `instances/${k}.bin`)];
-  return [mu, ...names.map((n) => {
-    const b = Array.isArray(blobs) ? blobs.find((x) => x.name === n) : blobs[n];
-    return new URL(typeof b === 'string' ? b : b.url, mu).href;
-  })];
+  const rel = [m.grids.height.url, m.grids.variant.url, m.grids.leaf_layer.url, ...m.foliage.map((f) => f.url)];
+  return [mu, ...rel.map((u) => new URL(u, mu).href)];
 }
 
 await runCase('web_bench', async ({ server, browser }) => {

@@ -26,9 +26,8 @@ async function manifestCounts(server, seed, query = '') {
   const r = await fetch(`${server.url}/v1/scenes/${seed}${query}`);
   if (!r.ok) throw new Error(`manifest ${seed}${query}: HTTP ${r.status}`);
   const m = await r.json();
-  const inst = m.instances || m.foliage;
   const out = {};
-  for (const k of KINDS) out[k] = typeof inst[k] === 'number' ? inst[k] : inst[k].count;
+  for (const f of m.foliage) out[f.kind] = f.count;
   return out;
 }
 
@@ -75,9 +74,11 @@ const cases = {
     for (const k of KINDS) check(got[k] === want[k], `overlay ${k} count ${got[k]} equals the manifest's ${want[k]}`);
     const ov = await page.textContent('#ov-counts');
     check(ov.includes(`tree ${want.tree}`), `overlay text shows the counts: "${ov}"`);
-    await page.waitForTimeout(1200);
+    await page.evaluate(() => window.understory.setTime(null));   // live bob: the page animates
+    await page.waitForFunction(() => Number(document.getElementById('ov-fps').textContent) > 0, null, { timeout: 20000 });
     const fps = await page.textContent('#ov-fps');
-    check(Number(fps) > 0, `overlay shows a frame rate (${fps} fps)`);
+    check(Number(fps) > 0, `overlay shows a frame rate while the bob animates (${fps} fps)`);
+    await page.evaluate(() => window.understory.setTime(0));
     check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
   },
 

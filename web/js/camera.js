@@ -17,7 +17,7 @@ export const REFERENCE_CAMERA = Object.freeze({
   fov_y_deg: 65,
   near_z: 0.1,
   far_z: 50,
-  bob: true,
+  bob: { amplitude: [0.1, 0.03, 0.05], frequency: [0.32, 0.33, 0.34], phase: [1, 2, 3] },
 });
 
 function vec3Field(v, fallback) {
@@ -28,40 +28,51 @@ function numField(v, fallback) {
   return Number.isFinite(v) ? v : fallback;
 }
 
-/** Reference camera description, optionally overridden by a manifest's `camera`. */
+/**
+ * Reference camera description from a manifest's `camera` object
+ * (docs/formats.md: eye, target, up, fov_y_deg, near, far, bob {amplitude,
+ * frequency, phase}); missing fields take the reference values.
+ */
 export function cameraFromManifest(m) {
   const c = (m && typeof m.camera === 'object' && m.camera) || {};
+  const b = c.bob && typeof c.bob === 'object' ? c.bob : {};
+  const R = REFERENCE_CAMERA;
   return {
-    eye: vec3Field(c.eye, REFERENCE_CAMERA.eye),
-    target: vec3Field(c.target, REFERENCE_CAMERA.target),
-    up: vec3Field(c.up, REFERENCE_CAMERA.up),
-    fov_y_deg: numField(c.fov_y_deg ?? c.fov, REFERENCE_CAMERA.fov_y_deg),
-    near_z: numField(c.near_z ?? c.near, REFERENCE_CAMERA.near_z),
-    far_z: numField(c.far_z ?? c.far, REFERENCE_CAMERA.far_z),
-    bob: c.bob === undefined ? true : !!c.bob,
+    eye: vec3Field(c.eye, R.eye),
+    target: vec3Field(c.target, R.target),
+    up: vec3Field(c.up, R.up),
+    fov_y_deg: numField(c.fov_y_deg, R.fov_y_deg),
+    near_z: numField(c.near ?? c.near_z, R.near_z),
+    far_z: numField(c.far ?? c.far_z, R.far_z),
+    bob: c.bob === false ? null : {
+      amplitude: vec3Field(b.amplitude, R.bob.amplitude),
+      frequency: vec3Field(b.frequency, R.bob.frequency),
+      phase: vec3Field(b.phase, R.bob.phase),
+    },
   };
 }
 
 /**
- * The eye offset at bob time t. Computed in float32 steps like the C code
- * (sinf of a float argument) so the page and the server agree to the bit as
- * far as Math.sin allows; at t = 0 the offsets are the constants sin(1),
- * sin(2), sin(3) scaled.
+ * The eye offset at bob time t: amplitude * sin(frequency * t + phase) per
+ * axis, in float32 steps like ur_camera_reference (0.1f * sinf(0.32f * t +
+ * 1.0f), ...), so page and server agree as closely as Math.sin allows.
  */
-export function bobOffset(t) {
+export function bobOffset(t, bob = REFERENCE_CAMERA.bob) {
   const f = Math.fround;
   t = f(t);
-  // eye += (0.1f * sinf(0.32f * t + 1.0f), ...) with float constants and roundings
-  const s = (a, b) => f(Math.sin(f(f(f(a) * t) + b)));
-  return [f(f(0.1) * s(0.32, 1)), f(f(0.03) * s(0.33, 2)), f(f(0.05) * s(0.34, 3))];
+  const out = [0, 0, 0];
+  for (let k = 0; k < 3; k++) {
+    out[k] = f(f(bob.amplitude[k]) * f(Math.sin(f(f(f(bob.frequency[k]) * t) + f(bob.phase[k])))));
+  }
+  return out;
 }
 
 /** {eye, target, up, fov_y_deg, near_z, far_z} of the reference camera at time t. */
 export function referenceAt(base, t, bobOn = true) {
   const eye = base.eye.slice();
   if (bobOn && base.bob) {
-    const o = bobOffset(t);
-    for (let k = 0; k < 3; k++) eye[k] = Math.fround(eye[k] + o[k]);
+    const o = bobOffset(t, base.bob);
+    for (let k = 0; k < 3; k++) eye[k] = Math.fround(Math.fround(eye[k]) + o[k]);
   }
   return { eye, target: base.target.slice(), up: base.up.slice(), fov_y_deg: base.fov_y_deg, near_z: base.near_z, far_z: base.far_z };
 }

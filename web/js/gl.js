@@ -1,6 +1,8 @@
 // gl.js - small WebGL2 helpers: shader programs with readable errors,
 // textures from PNG bytes decoded exactly (no colour conversion, straight alpha).
 
+import { mipChain } from './mips.js';
+
 export class GLError extends Error {}
 
 function compile(gl, type, src, name) {
@@ -61,21 +63,63 @@ export async function decodePng(bytes, name) {
 
 /**
  * Upload an ImageBitmap as an RGBA8 2D texture, first image row in texture
- * row 0 (as the C renderer uploads decoded PNG rows), with mipmaps.
+ * row 0 (as the C renderer uploads decoded PNG rows), with the C renderer's
+ * own mip chain (mips.js): level 0 is read back through a framebuffer to get
+ * the decoded bytes, levels 1.. are computed and uploaded.
+ * Mirrored repeat, trilinear. Returns {texture, rgba, width, height}.
  */
-export function textureFromBitmap(gl, bmp, { wrap, minFilter, magFilter, mipmaps = true } = {}) {
+export function textureFromBitmap(gl, bmp, { alphaMask = false } = {}) {
+  const w = bmp.width, h = bmp.height;
   const tex = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, tex);
   gl.pixelStorei(gl.UNPACK_COLORSPACE_CONVERSION_WEBGL, gl.NONE);
   gl.pixelStorei(gl.UNPACK_PREMULTIPLY_ALPHA_WEBGL, false);
   gl.pixelStorei(gl.UNPACK_FLIP_Y_WEBGL, false);
   gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, gl.RGBA, gl.UNSIGNED_BYTE, bmp);
-  if (mipmaps) gl.generateMipmap(gl.TEXTURE_2D);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, wrap ?? gl.MIRRORED_REPEAT);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, wrap ?? gl.MIRRORED_REPEAT);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, minFilter ?? (mipmaps ? gl.LINEAR_MIPMAP_LINEAR : gl.LINEAR));
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, magFilter ?? gl.LINEAR);
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, w, h, 0, gl.RGBA, gl.UNSIGNED_BYTE, bmp);
+  const rgba = readTexture(gl, tex, w, h);
+  const levels = mipChain(rgba, w, h, alphaMask);
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  levels.forEach((l, i) => gl.texImage2D(gl.TEXTURE_2D, i + 1, gl.RGBA8, l.width, l.height, 0, gl.RGBA, gl.UNSIGNED_BYTE, l.data));
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels.length);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.MIRRORED_REPEAT);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.MIRRORED_REPEAT);
+  gl.bindTexture(gl.TEXTURE_2D, null);
+  return { texture: tex, rgba, width: w, height: h };
+}
+
+/** RGBA8 bytes of level 0 of a texture, texture row 0 first. */
+export function readTexture(gl, tex, w, h) {
+  const fb = gl.createFramebuffer();
+  gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+  gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+  const st = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
+  if (st !== gl.FRAMEBUFFER_COMPLETE) {
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    gl.deleteFramebuffer(fb);
+    throw new GLError(`cannot read a texture back (framebuffer status 0x${st.toString(16)})`);
+  }
+  const out = new Uint8Array(w * h * 4);
+  gl.pixelStorei(gl.PACK_ALIGNMENT, 1);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, out);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  gl.deleteFramebuffer(fb);
+  return out;
+}
+
+/** A 1x1 texture of one RGBA8 colour (the sapling's white albedo). */
+export function solidTexture(gl, rgba) {
+  const tex = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, 1, 1, 0, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(rgba));
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, 0);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.LINEAR);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.MIRRORED_REPEAT);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.MIRRORED_REPEAT);
   gl.bindTexture(gl.TEXTURE_2D, null);
   return tex;
 }
@@ -91,6 +135,7 @@ export function floatTexture(gl, data, width, height, tex) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, 0);
   gl.bindTexture(gl.TEXTURE_2D, null);
   return tex;
 }

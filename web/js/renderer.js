@@ -5,7 +5,7 @@
 
 import { matrices } from './camera.js';
 import { fetchArrayBuffer, fetchText } from './api.js';
-import { GLError, decodePng, floatTexture, makeProgram, textureFromBitmap } from './gl.js';
+import { GLError, decodePng, floatTexture, makeProgram, solidTexture, textureFromBitmap } from './gl.js';
 import { OBJ_FLOATS_PER_VERTEX, parseObj } from './obj.js';
 import { KINDS } from './scene.js';
 
@@ -14,12 +14,13 @@ export const SKY = [186 / 255, 219 / 255, 222 / 255];
 const TEXTURES = ['moss', 'soil', 'rock', 'bark', 'leaf_bush', 'leaf_shrub'];
 const SHADERS = ['terrain.vert', 'terrain.frag', 'foliage.vert', 'foliage.frag'];
 
-// Per kind: model file and albedo texture (null = flat colour).
+// Per kind, as draw_kind in render/ur_renderer.c (docs/rendering.md):
+// albedo texture (null = 1x1 white), colour, alpha test, uv shift by world xy.
 const KIND_LOOK = {
-  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], alphaTest: false, uvWorld: 0 },
-  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], alphaTest: true, uvWorld: 0 },
-  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], alphaTest: true, uvWorld: 0 },
-  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], alphaTest: false, uvWorld: 0 },
+  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], alphaTest: 0, uvWorld: 0 },
+  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], alphaTest: 1, uvWorld: 1.6 },
+  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], alphaTest: 1, uvWorld: 0 },
+  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], alphaTest: 0, uvWorld: 0 },
 };
 
 // Attribute locations (docs/rendering.md).
@@ -34,6 +35,7 @@ export class Renderer {
     });
     if (!gl) throw new GLError('This browser has no WebGL2: Understory needs it to draw the scene.');
     this.gl = gl;
+    this.samples = gl.getParameter(gl.SAMPLES);   // 4 with antialias: true (browser-chosen)
     this.assets = null;
     this.scene = null;
     canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); this.lost = true; });
@@ -58,7 +60,10 @@ export class Renderer {
       foliage: makeProgram(gl, shaderSrc['foliage.vert'], shaderSrc['foliage.frag'], 'foliage'),
     };
     const textures = {};
-    for (const t of TEXTURES) { textures[t] = textureFromBitmap(gl, texBytes[t]); texBytes[t].close(); }
+    for (const t of TEXTURES) {
+      textures[t] = textureFromBitmap(gl, texBytes[t], { alphaMask: t === 'leaf_bush' || t === 'leaf_shrub' }).texture;
+      texBytes[t].close();
+    }
     const models = {};
     for (const k of KINDS) {
       const m = parseObj(objText[k]);
@@ -68,12 +73,7 @@ export class Renderer {
       models[k] = { vbo, vertexCount: m.vertexCount, bounds: m.bounds };
     }
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
-    this.white = gl.createTexture();
-    gl.bindTexture(gl.TEXTURE_2D, this.white);
-    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, 1, 1, 0, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array([255, 255, 255, 255]));
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-    gl.bindTexture(gl.TEXTURE_2D, null);
+    this.white = solidTexture(gl, [255, 255, 255, 255]);
     this.assets = { progs, textures, models };
     this.foliageVaos = {};
     for (const k of KINDS) this.foliageVaos[k] = this._foliageVao(k);
@@ -168,12 +168,66 @@ export class Renderer {
     gl.bindTexture(gl.TEXTURE_2D, tex);
   }
 
-  /** Draw one frame. Returns true when it was a complete frame (assets and scene present). */
+  _drawTerrain(viewProj, layer, a2c) {
+    const gl = this.gl;
+    const sc = this.scene;
+    const { progs, textures } = this.assets;
+    const u = progs.terrain.uniforms;
+    gl.useProgram(progs.terrain.program);
+    gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
+    gl.uniform2i(u.u_grid, sc.width, sc.height);
+    gl.uniform2f(u.u_extent, sc.extent[0], sc.extent[1]);
+    gl.uniform1i(u.u_height, 0);
+    gl.uniform1i(u.u_variant, 1);
+    gl.uniform1i(u.u_moss, 2);
+    gl.uniform1i(u.u_soil, 3);
+    gl.uniform1i(u.u_rock, 4);
+    gl.uniform1i(u.u_leaf, 5);
+    gl.uniform1i(u.u_layer, layer);
+    gl.uniform1i(u.u_alpha_to_coverage, a2c);
+    this._bindTex(0, layer ? sc.tex.leaf : sc.tex.height);
+    this._bindTex(1, sc.tex.variant);
+    this._bindTex(2, textures.moss);
+    this._bindTex(3, textures.soil);
+    this._bindTex(4, textures.rock);
+    this._bindTex(5, textures.leaf_bush);
+    gl.bindVertexArray(sc.mesh.vao);
+    gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
+  }
+
+  _drawKind(viewProj, kind, a2c) {
+    const f = this.foliageVaos[kind];
+    if (f.count <= 0) return;
+    const gl = this.gl;
+    const { progs, textures, models } = this.assets;
+    const look = KIND_LOOK[kind];
+    const u = progs.foliage.uniforms;
+    gl.useProgram(progs.foliage.program);
+    gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
+    gl.uniform1f(u.u_uv_world, look.uvWorld);
+    gl.uniform1i(u.u_albedo, 0);
+    gl.uniform4fv(u.u_color, look.color);
+    gl.uniform1i(u.u_alpha_test, look.alphaTest);
+    gl.uniform1i(u.u_alpha_to_coverage, a2c && look.alphaTest ? 1 : 0);
+    this._bindTex(0, look.texture ? textures[look.texture] : this.white);
+    gl.bindVertexArray(f.vao);
+    gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, f.count);
+  }
+
+  /**
+   * Draw one frame, pass for pass as draw_frame in render/ur_renderer.c:
+   * clear to the sky; opaque trees and saplings (no culling); the ground
+   * (back faces culled, CCW front); then with alpha writes off and
+   * SAMPLE_ALPHA_TO_COVERAGE on: the leaf layer, bushes, shrubs.
+   * Returns true when it was a complete frame (assets and scene present).
+   */
   draw(cam, width, height) {
     const gl = this.gl;
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.viewport(0, 0, width, height);
+    gl.disable(gl.BLEND);
     gl.disable(gl.SCISSOR_TEST);
+    gl.disable(gl.STENCIL_TEST);
     gl.colorMask(true, true, true, true);
     gl.depthMask(true);
     gl.clearColor(SKY[0], SKY[1], SKY[2], 1);
@@ -181,59 +235,28 @@ export class Renderer {
     gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
     if (!this.assets || !this.scene || this.lost) return false;
     const { viewProj } = matrices(cam, width, height);
-    const { progs, textures, models } = this.assets;
-    const sc = this.scene;
+    const ms = this.samples > 1 ? 1 : 0;
     gl.enable(gl.DEPTH_TEST);
     gl.depthFunc(gl.LESS);
-    gl.disable(gl.BLEND);
+    gl.frontFace(gl.CCW);
+    gl.cullFace(gl.BACK);
+    gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+
     gl.disable(gl.CULL_FACE);
-
-    // Passes 1 and 2: ground, then the leaf layer (same mesh and shader, the
-    // leaf-layer heights bound as u_height, alpha to coverage).
-    const tp = progs.terrain;
-    const u = tp.uniforms;
-    gl.useProgram(tp.program);
-    gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
-    gl.uniform2i(u.u_grid, sc.width, sc.height);
-    gl.uniform2f(u.u_extent, sc.extent[0], sc.extent[1]);
-    this._bindTex(0, sc.tex.height); gl.uniform1i(u.u_height, 0);
-    this._bindTex(1, sc.tex.variant); gl.uniform1i(u.u_variant, 1);
-    this._bindTex(2, textures.moss); gl.uniform1i(u.u_moss, 2);
-    this._bindTex(3, textures.soil); gl.uniform1i(u.u_soil, 3);
-    this._bindTex(4, textures.rock); gl.uniform1i(u.u_rock, 4);
-    this._bindTex(5, textures.leaf_bush); gl.uniform1i(u.u_leaf, 5);
-    gl.bindVertexArray(sc.mesh.vao);
-    gl.uniform1i(u.u_layer, 0);
-    gl.uniform1i(u.u_alpha_to_coverage, 0);
+    this._drawKind(viewProj, 'tree', 0);
+    this._drawKind(viewProj, 'sapling', 0);
+    gl.enable(gl.CULL_FACE);
+    this._drawTerrain(viewProj, 0, 0);
+    gl.disable(gl.CULL_FACE);
+    gl.colorMask(true, true, true, false);
+    if (ms) gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+    this._drawTerrain(viewProj, 1, ms);
+    this._drawKind(viewProj, 'bush', ms);
+    this._drawKind(viewProj, 'shrub', ms);
     gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
-    gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
-    this._bindTex(0, sc.tex.leaf);
-    gl.uniform1i(u.u_layer, 1);
-    gl.uniform1i(u.u_alpha_to_coverage, 1);
-    gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE);
-    gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
-
-    // Pass 3: foliage, one instanced draw per kind, in ug_kind order.
-    const fp = progs.foliage;
-    const fu = fp.uniforms;
-    gl.useProgram(fp.program);
-    gl.uniformMatrix4fv(fu.u_view_proj, false, viewProj);
-    gl.uniform1i(fu.u_albedo, 0);
-    for (const k of KINDS) {
-      const f = this.foliageVaos[k];
-      if (f.count === 0) continue;
-      const look = KIND_LOOK[k];
-      this._bindTex(0, look.texture ? textures[look.texture] : this.white);
-      gl.uniform4fv(fu.u_color, look.color);
-      gl.uniform1i(fu.u_alpha_test, look.alphaTest ? 1 : 0);
-      gl.uniform1i(fu.u_alpha_to_coverage, look.alphaTest ? 1 : 0);
-      gl.uniform1f(fu.u_uv_world, look.uvWorld);
-      if (look.alphaTest) gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE); else gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
-      gl.bindVertexArray(f.vao);
-      gl.drawArraysInstanced(gl.TRIANGLES, 0, models[k].vertexCount, f.count);
-    }
-    gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
+    gl.colorMask(true, true, true, true);
     gl.bindVertexArray(null);
+    gl.useProgram(null);
     return true;
   }
 

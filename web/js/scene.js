@@ -27,37 +27,46 @@ function int(v, what, lo, hi) {
 }
 
 /**
- * Read what the page needs out of a manifest, checking every field it uses:
- * {width, height, extent, urls: {name: url}, counts: {kind: n}, camera}.
+ * Read what the page needs out of a manifest (docs/formats.md), checking
+ * every field it uses:
+ *   extent [x, y]; grids.{height,variant,leaf_layer}.{width, height, bytes, url};
+ *   foliage [{kind, count, stride 64, url}]; camera (optional).
+ * Returns {width, height, extent, urls: {blob name: url}, counts: {kind: n}, camera}.
  * Relative urls resolve against the manifest's own url.
  */
 export function readManifest(m, baseUrl) {
   if (!m || typeof m !== 'object' || Array.isArray(m)) throw bad('not a JSON object');
-  const grid = m.grid || m;
-  const width = int(grid.width, 'grid width', 1, MAX_GRID);
-  const height = int(grid.height, 'grid height', 1, MAX_GRID);
   const ext = m.extent;
   if (!Array.isArray(ext) || ext.length !== 2 || !ext.every((x) => Number.isFinite(x) && x > 0)) {
     throw bad(`extent must be two positive numbers, got ${JSON.stringify(ext)}`);
   }
+  if (!m.grids || typeof m.grids !== 'object') throw bad('no grids');
   const urls = {};
-  const blobs = m.blobs || m.files;
-  if (!blobs || typeof blobs !== 'object') throw bad('no blobs');
-  const urlOf = (name) => {
-    const b = Array.isArray(blobs) ? blobs.find((x) => x && x.name === name) : blobs[name];
-    const u = typeof b === 'string' ? b : b && b.url;
-    if (typeof u !== 'string' || u === '') throw bad(`no url for ${name}`);
+  const url = (u, what) => {
+    if (typeof u !== 'string' || u === '') throw bad(`no url for ${what}`);
     return new URL(u, baseUrl).href;
   };
-  for (const n of GRID_BLOBS) urls[n] = urlOf(n);
-  const counts = {};
-  const inst = m.instances || m.foliage || {};
-  for (const k of KINDS) {
-    urls[`instances/${k}.bin`] = urlOf(`instances/${k}.bin`);
-    const c = inst[k];
-    const n = typeof c === 'number' ? c : c && c.count;
-    counts[k] = int(n, `instance count of ${k}`, 0, MAX_INSTANCES);
+  let width = 0, height = 0;
+  for (const name of GRID_BLOBS) {
+    const key = name.replace('.f32', '');
+    const g = m.grids[key];
+    if (!g || typeof g !== 'object') throw bad(`no grid ${key}`);
+    const w = int(g.width, `grids.${key}.width`, 1, MAX_GRID);
+    const h = int(g.height, `grids.${key}.height`, 1, MAX_GRID);
+    if (width === 0) { width = w; height = h; }
+    if (w !== width || h !== height) throw bad(`grid ${key} is ${w}x${h}, the height grid ${width}x${height}`);
+    if (g.format !== undefined && g.format !== 'float32le') throw bad(`grids.${key}.format is ${g.format}, not float32le`);
+    urls[name] = url(g.url, `grids.${key}`);
   }
+  if (!Array.isArray(m.foliage)) throw bad('foliage is not a list');
+  const counts = {};
+  for (const f of m.foliage) {
+    if (!f || !KINDS.includes(f.kind)) throw bad(`unknown foliage kind ${JSON.stringify(f && f.kind)}`);
+    if (f.stride !== undefined && f.stride !== 64) throw bad(`foliage ${f.kind}: stride ${f.stride}, not 64`);
+    counts[f.kind] = int(f.count, `foliage ${f.kind} count`, 0, MAX_INSTANCES);
+    urls[`instances/${f.kind}.bin`] = url(f.url, `foliage ${f.kind}`);
+  }
+  for (const k of KINDS) if (counts[k] === undefined) throw bad(`no foliage entry for ${k}`);
   return { width, height, extent: [ext[0], ext[1]], urls, counts, camera: m.camera, raw: m };
 }
 
