@@ -1,0 +1,18 @@
+# Golden tier: fixed inputs -> known SHA-256 digests of every output array.
+#   golden.digests      this build's library (whatever flags, sanitizers) vs digests.txt
+#   golden.determinism  gcc and clang at -O0/-O2/-O3 (+ native, + ASan/UBSan) vs digests.txt
+# Regenerate digests.txt only for an intended output change (and bump
+# UG_GENERATOR_VERSION):  build/tests/golden_driver > tests/golden/digests.txt
+add_executable(golden_driver golden_driver.c)
+target_link_libraries(golden_driver PRIVATE understory_gen OpenSSL::Crypto)
+set_target_properties(golden_driver PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+add_test(NAME golden.digests
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_digests.sh $<TARGET_FILE:golden_driver>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt)
+add_test(NAME golden.determinism
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh ${CMAKE_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR}/gen/embed_ug_embedded_default_map.c
+                 ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt ${CMAKE_CURRENT_BINARY_DIR}/determinism)
+set_tests_properties(golden.digests PROPERTIES LABELS golden TIMEOUT 120)
+set_tests_properties(golden.determinism PROPERTIES LABELS golden TIMEOUT 600)
