@@ -373,7 +373,7 @@ typedef struct png_job {
     size_t stride;              /* bytes between rows */
     int width, height;
     int color_type, bit_depth;
-    int level, filter;
+    int level, filter, strategy;
     const char *const *text_kv;
     const uint16_t *gray16;     /* when set: convert rows to big-endian bytes */
     uint8_t *rowbuf;
@@ -395,6 +395,8 @@ static int encode_libpng(png_writer *w, png_job *job)
     }
     png_set_write_fn(png, w, writer_write, writer_flush);
     png_set_compression_level(png, job->level);
+    if (job->strategy >= 0)
+        png_set_compression_strategy(png, job->strategy);
     if (job->filter >= 0)
         png_set_filter(png, PNG_FILTER_TYPE_BASE, job->filter);
     png_set_IHDR(png, info, (png_uint_32)job->width, (png_uint_32)job->height, job->bit_depth,
@@ -461,6 +463,12 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
             snprintf(err, UG_ERR_SIZE, "png: compression level %d is not in [0, 9]", job->level);
         return UG_ERR_INVALID;
     }
+    if (job->strategy < -1 || job->strategy > 4) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "png: zlib strategy %d is not -1 or in [0, 4]",
+                     job->strategy);
+        return UG_ERR_INVALID;
+    }
     if (job->filter != -1 && (job->filter & ~PNG_ALL_FILTERS)) {
         if (err)
             snprintf(err, UG_ERR_SIZE, "png: filter mask 0x%x is not a PNG_FILTER_* mask",
@@ -499,6 +507,14 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
 ug_status ug_png_encode_rgba8(const uint8_t *rgba, int width, int height, int stride_bytes,
                               int level, int filter, uint8_t **out, size_t *out_len, char *err)
 {
+    return ug_png_encode_rgba8_ex(rgba, width, height, stride_bytes, level, filter, -1,
+                                  out, out_len, err);
+}
+
+ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                 int level, int filter, int strategy, uint8_t **out,
+                                 size_t *out_len, char *err)
+{
     if (width > 0 && stride_bytes < width * 4) {
         if (err)
             snprintf(err, UG_ERR_SIZE, "png: row stride %d is less than width * 4 = %d",
@@ -518,6 +534,7 @@ ug_status ug_png_encode_rgba8(const uint8_t *rgba, int width, int height, int st
         .bit_depth = 8,
         .level = level,
         .filter = filter,
+        .strategy = strategy,
     };
     return encode(&job, out, out_len, err);
 }
@@ -534,6 +551,7 @@ ug_status ug_png_encode_gray16(const uint16_t *px, int width, int height,
         .bit_depth = 16,
         .level = 6,
         .filter = -1,
+        .strategy = -1,
         .text_kv = text_kv,
     };
     return encode(&job, out, out_len, err);

@@ -85,6 +85,15 @@ void ug_image_free(ug_image *img);
  * level: zlib level 0-9, filter: PNG_FILTER_* mask or -1 for libpng default. */
 ug_status ug_png_encode_rgba8(const uint8_t *rgba, int width, int height, int stride_bytes,
                               int level, int filter, uint8_t **out, size_t *out_len, char *err);
+/* As ug_png_encode_rgba8 with a zlib strategy: -1 libpng's choice (what
+ * ug_png_encode_rgba8 uses: Z_FILTERED when rows are filtered, else
+ * Z_DEFAULT_STRATEGY), 0 Z_DEFAULT_STRATEGY, 1 Z_FILTERED, 2 Z_HUFFMAN_ONLY,
+ * 3 Z_RLE, 4 Z_FIXED.
+ * For renders, level 1 + PNG_FILTER_UP + Z_RLE is about 1.5-2x faster than
+ * level 1 default for 5-10% more bytes (docs/formats.md, "PNG encoding speed"). */
+ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                 int level, int filter, int strategy,
+                                 uint8_t **out, size_t *out_len, char *err);
 ug_status ug_png_encode_gray16(const uint16_t *px, int width, int height,
                                const char *const *text_kv, /* NULL or key,value,...,NULL */
                                uint8_t **out, size_t *out_len, char *err);

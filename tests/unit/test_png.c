@@ -540,6 +540,20 @@ static void test_encode_rgba8_round_trip(void)
     CHECK(ug_png_encode_rgba8(px, EW, EH, STRIDE, 10, -1, &out, &n, err) == UG_ERR_INVALID);
     CHECK(ug_png_encode_rgba8(px, EW, EH, STRIDE, 6, 0x3, &out, &n, err) == UG_ERR_INVALID);
     CHECK(ug_png_encode_rgba8(NULL, EW, EH, STRIDE, 6, -1, &out, &n, err) == UG_ERR_INVALID);
+    /* every zlib strategy round-trips */
+    for (int st = -1; st <= 4; st++) {
+        CHECK(ug_png_encode_rgba8_ex(px, EW, EH, STRIDE, 1, PNG_FILTER_UP, st, &out, &n, err) ==
+              UG_OK);
+        ug_image img;
+        CHECK(ug_png_decode(out, n, &img, err) == UG_OK);
+        int ok = img.rgba != NULL;
+        for (int y = 0; ok && y < EH; y++)
+            ok = !memcmp(img.rgba + (size_t)y * EW * 4, px + (size_t)y * STRIDE, EW * 4);
+        CHECK_MSG(ok, "strategy %d", st);
+        ug_image_free(&img);
+        free(out);
+    }
+    CHECK(ug_png_encode_rgba8_ex(px, EW, EH, STRIDE, 1, -1, 5, &out, &n, err) == UG_ERR_INVALID);
     free(px);
 }
 
