@@ -461,13 +461,15 @@ ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *er
                 (unsigned)UG_RECIPE_MAX_BYTES);
         return UG_ERR_LIMIT;
     }
+    if (!json)
+        json = "";
     if (memchr(json, '\0', len)) {
         set_err(err, "recipe: invalid JSON (NUL byte at offset %zu)",
                 (size_t)((const char *)memchr(json, '\0', len) - json));
         return UG_ERR_FORMAT;
     }
     const char *end = NULL;
-    cJSON *root = cJSON_ParseWithLengthOpts(json ? json : "", len, &end, 0);
+    cJSON *root = cJSON_ParseWithLengthOpts(json, len, &end, 0);
     if (!root) {
         const char *at = cJSON_GetErrorPtr();
         size_t off = (at && at >= json && at <= json + len) ? (size_t)(at - json) : len;
