@@ -11,3 +11,10 @@ if(TARGET understory)
       ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   endforeach()
 endif()
+# The committed default map is byte-identical to what tools/mkmap makes
+# (unit.test_defaultmap checks the same in-process, with the pixels).
+if(TARGET mkmap)
+  add_test(NAME cli.mkmap_check
+           COMMAND mkmap --check ${CMAKE_SOURCE_DIR}/assets/default-map.png)
+  set_tests_properties(cli.mkmap_check PROPERTIES LABELS cli TIMEOUT 60)
+endif()
