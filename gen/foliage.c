@@ -63,7 +63,14 @@ ug_status ug_foliage_begin(ug_foliage_job *j, ug_kind kind, const ug_foliage_rec
     j->counts = malloc((size_t)j->nchunks * sizeof *j->counts);
     j->raw_start = malloc(((size_t)j->nchunks + 1) * sizeof *j->raw_start);
     j->out_start = malloc(((size_t)j->nchunks + 1) * sizeof *j->out_start);
-    if (!j->counts || !j->raw_start || !j->out_start) {
+    j->xs = malloc((size_t)j->cx * sizeof *j->xs);
+    int plan_ok = 0;
+    if (j->xs) {
+        for (int ci = 0; ci < j->cx; ci++)
+            j->xs[ci] = j->x0 + ((float)ci + 0.5f) * j->cw; /* chunk centres */
+        plan_ok = ug_noise_plan_init(&j->plan, &j->density, j->xs, j->cx) == 0;
+    }
+    if (!j->counts || !j->raw_start || !j->out_start || !plan_ok) {
         ug_foliage_end(j);
         set_err(err, "foliage: out of memory for the chunk tables");
         return UG_ERR_NOMEM;
@@ -73,20 +80,18 @@ ug_status ug_foliage_begin(ug_foliage_job *j, ug_kind kind, const ug_foliage_rec
 
 void ug_foliage_count(ug_foliage_job *j, int worker, int nworkers)
 {
-    ug_noise_row nr;
-    float *xs = malloc((size_t)j->cx * sizeof *xs), *nz = malloc((size_t)j->cx * sizeof *nz);
-    if (!xs || !nz || ug_noise_row_init(&nr, j->cx) != 0) {
-        free(xs);
+    float *lat = malloc(2 * (size_t)j->plan.lat_need * sizeof *lat), *nz = malloc((size_t)j->cx * sizeof *nz);
+    if (!lat || !nz) {
+        free(lat);
         free(nz);
         j->failed[worker] = 1;
         return;
     }
-    for (int ci = 0; ci < j->cx; ci++)
-        xs[ci] = j->x0 + ((float)ci + 0.5f) * j->cw;
+    const float *xs = j->xs;
     const ug_foliage_recipe *fr = j->fr;
     for (int cj = worker; cj < j->cy; cj += nworkers) {
         float y = j->y0 + ((float)cj + 0.5f) * j->ch;
-        ug_noise_perlin_fbm_row(&j->density, xs, j->cx, y, nz, &nr);
+        ug_noise_perlin_plan_row(&j->plan, y, nz, lat);
         for (int ci = 0; ci < j->cx; ci++) {
             int c = cj * j->cx + ci;
             /* = ug_foliage_density(..., xs[ci], y), bit for bit */
@@ -103,8 +108,7 @@ void ug_foliage_count(ug_foliage_job *j, int worker, int nworkers)
             j->counts[c] = t < (float)UG_FOLIAGE_MAX_CANDIDATES ? (int32_t)t : UG_FOLIAGE_MAX_CANDIDATES;
         }
     }
-    ug_noise_row_free(&nr);
-    free(xs);
+    free(lat);
     free(nz);
 }
 
@@ -213,6 +217,9 @@ void ug_foliage_emit(ug_foliage_job *j, int worker, int nworkers)
 
 void ug_foliage_end(ug_foliage_job *j)
 {
+    ug_noise_plan_free(&j->plan);
+    free(j->xs);
+    j->xs = NULL;
     free(j->counts);
     free(j->raw_start);
     free(j->out_start);

@@ -45,6 +45,8 @@ typedef struct ug_foliage_job {
     /* derived */
     int cx, cy, nchunks;
     float x0, y0, cw, ch, area;
+    float *xs;          /* cx chunk-centre x positions */
+    ug_noise_plan plan; /* density noise over xs */
     int32_t *counts;    /* nchunks: candidates per chunk */
     int32_t *raw_start; /* nchunks + 1 */
     int32_t *out_start; /* nchunks + 1 */

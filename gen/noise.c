@@ -1,5 +1,6 @@
 /* noise.c - value, Perlin and Worley noise and their fractal sums (noise.h). */
 #include <stdlib.h>
+#include <string.h>
 
 #include "fmath.h"
 #include "noise.h"
@@ -38,27 +39,32 @@ float ug_noise_value(uint32_t seed, float x, float y)
     return ug_lerp(c0, c1, u);
 }
 
-/* Gradient (+-1, +-1) from two hash bits, dotted with (dx, dy). */
-static inline float grad(uint32_t h, float dx, float dy)
-{
-    float sx = (float)(int32_t)((h >> 30) & 2u) - 1.0f;
-    float sy = (float)(int32_t)((h >> 29) & 2u) - 1.0f;
-    return sx * dx + sy * dy;
-}
+/* Gradient signs (+-1) of a lattice hash: bit 31 for x, bit 30 for y. */
+static inline float sign_x(uint32_t h) { return (float)(int32_t)((h >> 30) & 2u) - 1.0f; }
+static inline float sign_y(uint32_t h) { return (float)(int32_t)((h >> 29) & 2u) - 1.0f; }
 
+/* Perlin noise, written per lattice column c: with the gradients g0 (row iy)
+ * and g1 (row iy + 1) of the column, the y-interpolated dot product is the
+ * linear function P * dx + Q of the x offset dx, where
+ *   P = gx0 + (gx1 - gx0) * v,  Q = gy0 * fy + (gy1 * (fy - 1) - gy0 * fy) * v,
+ * and noise = lerp(P0 * fx + Q0, P1 * (fx - 1) + Q1, u). (Exactly Perlin's
+ * interpolation, in an order that lets a row share P and Q per column.) */
 float ug_noise_perlin(uint32_t seed, float x, float y)
 {
     x = ug_clamp_coord(x);
     y = ug_clamp_coord(y);
     int32_t ix = ug_floor_i(x), iy = ug_floor_i(y);
     float fx = x - (float)ix, fy = y - (float)iy;
-    float u = ug_fade(fx), v = ug_fade(fy);
+    float u = ug_fade(fx), v = ug_fade(fy), fy1 = fy - 1.0f;
     uint32_t r0 = ug_hash_row(seed, (uint32_t)iy), r1 = ug_hash_row(seed, (uint32_t)iy + 1u);
-    uint32_t x0 = (uint32_t)ix, x1 = (uint32_t)ix + 1u;
-    float c0 = ug_lerp(grad(ug_hash_cell(r0, x0), fx, fy), grad(ug_hash_cell(r1, x0), fx, fy - 1.0f), v);
-    float c1 = ug_lerp(grad(ug_hash_cell(r0, x1), fx - 1.0f, fy),
-                       grad(ug_hash_cell(r1, x1), fx - 1.0f, fy - 1.0f), v);
-    return ug_lerp(c0, c1, u);
+    float pq[2][2];
+    for (uint32_t c = 0; c < 2; c++) {
+        uint32_t h0 = ug_hash_cell(r0, (uint32_t)ix + c), h1 = ug_hash_cell(r1, (uint32_t)ix + c);
+        float gx0 = sign_x(h0), gx1 = sign_x(h1), gy0 = sign_y(h0) * fy, gy1 = sign_y(h1) * fy1;
+        pq[c][0] = gx0 + (gx1 - gx0) * v;
+        pq[c][1] = gy0 + (gy1 - gy0) * v;
+    }
+    return ug_lerp(pq[0][0] * fx + pq[0][1], pq[1][0] * (fx - 1.0f) + pq[1][1], u);
 }
 
 void ug_noise_worley_rotate(float x, float y, float *qx, float *qy)
@@ -140,31 +146,7 @@ float ug_noise_perlin_fbm(const ug_octaves *o, float x, float y)
     return ug_clampf(s, -1.0f, 1.0f);
 }
 
-int ug_noise_row_init(ug_noise_row *r, int n)
-{
-    r->n_cap = n < 1 ? 1 : n;
-    r->lat_cap = 4 * r->n_cap + 64;
-    r->lat = malloc(4 * (size_t)r->lat_cap * sizeof *r->lat); /* Perlin needs 4 per column */
-    r->k = malloc(((size_t)r->n_cap + UG_VW) * sizeof *r->k);
-    r->u = malloc(((size_t)r->n_cap + UG_VW) * sizeof *r->u);
-    if (!r->lat || !r->k || !r->u) {
-        ug_noise_row_free(r);
-        return -1;
-    }
-    return 0;
-}
-
-void ug_noise_row_free(ug_noise_row *r)
-{
-    free(r->lat);
-    free(r->k);
-    free(r->u);
-    r->lat = NULL;
-    r->k = NULL;
-    r->u = NULL;
-}
-
-/* Vector forms of ug_mix32 / ug_hash_cell / lattice(). */
+/* Vector forms of ug_mix32 / ug_hash_cell / lattice() / sign_x / sign_y. */
 static inline ug_vu vmix32(ug_vu h)
 {
     h ^= h >> 16;
@@ -178,138 +160,174 @@ static inline ug_vf vlattice(ug_vu h)
 {
     return ug_vi_to_f((ug_vi)(h >> 8)) * ug_vf1(0x1p-23f) - ug_vf1(1.0f);
 }
-
-/* Lattice range of a row at frequency f (xmin, xmax: the row's extremes),
- * rounded up to whole vectors; -1 when over the scratch capacity. */
-static int row_range(float xmin, float xmax, float f, int cap, int32_t *ix0)
-{
-    int32_t a = ug_floor_i(ug_clamp_coord(xmin * f));
-    int32_t b = ug_floor_i(ug_clamp_coord(xmax * f));
-    int64_t m = ((int64_t)b - a + 2 + UG_VW - 1) / UG_VW * UG_VW;
-    *ix0 = a;
-    return m > cap ? -1 : (int)m;
-}
-
-static void row_extremes(const float *xs, int n, float *xmin, float *xmax)
-{
-    float lo = xs[0], hi = xs[0];
-    for (int i = 1; i < n; i++) {
-        lo = xs[i] < lo ? xs[i] : lo;
-        hi = xs[i] > hi ? xs[i] : hi;
-    }
-    *xmin = lo;
-    *xmax = hi;
-}
-
-void ug_noise_value_fbm_row(const ug_octaves *o, const float *xs, int n, float y, float *out,
-                            ug_noise_row *r)
-{
-    for (int i = 0; i < n; i++)
-        out[i] = 0.0f;
-    float *restrict lat = r->lat;
-    int32_t *restrict kk = r->k;
-    float *restrict uu = r->u;
-    const int nv = n / UG_VW * UG_VW;
-    const ug_vu lane = {0u, 1u, 2u, 3u};
-    float xmin, xmax;
-    row_extremes(xs, n, &xmin, &xmax);
-    for (int oc = 0; oc < o->count; oc++) {
-        const float f = o->freq[oc], amp = o->amp[oc];
-        const uint32_t seed = o->seed[oc];
-        int32_t ix0;
-        int m = row_range(xmin, xmax, f, r->lat_cap, &ix0);
-        if (m < 0) { /* lattice denser than the scratch: pointwise */
-            for (int i = 0; i < n; i++)
-                out[i] += amp * ug_noise_value(seed, xs[i] * f, y * f);
-            continue;
-        }
-        float py = ug_clamp_coord(y * f);
-        int32_t iy = ug_floor_i(py);
-        float v = ug_fade(py - (float)iy);
-        uint32_t r0 = ug_hash_row(seed, (uint32_t)iy), r1 = ug_hash_row(seed, (uint32_t)iy + 1u);
-        const ug_vu vr0 = ug_vu1(r0), vr1 = ug_vu1(r1);
-        const ug_vf vv = ug_vf1(v);
-        for (int k = 0; k < m; k += UG_VW) {
-            ug_vu xk = (ug_vu1((uint32_t)ix0 + (uint32_t)k) + lane) * ug_vu1(UG_HASH_PX);
-            ug_vf a = vlattice(vmix32(xk ^ vr0)), b = vlattice(vmix32(xk ^ vr1));
-            ug_vf_store(lat + k, a + (b - a) * vv);
-        }
-        const ug_vf vf = ug_vf1(f);
-        const ug_vi vix0 = (ug_vi){ix0, ix0, ix0, ix0};
-        for (int i = 0; i < nv; i += UG_VW) {
-            ug_vf px = ug_vclamp_coord(ug_vf_load(xs + i) * vf);
-            ug_vi ix = ug_vfloor_i(px);
-            ug_vf_store(uu + i, ug_vfade(px - ug_vi_to_f(ix)));
-            ug_vi k = ix - vix0;
-            __builtin_memcpy(kk + i, &k, sizeof k);
-        }
-        for (int i = nv; i < n; i++) {
-            float px = ug_clamp_coord(xs[i] * f);
-            int32_t ix = ug_floor_i(px);
-            uu[i] = ug_fade(px - (float)ix);
-            kk[i] = ix - ix0;
-        }
-        const ug_vf vamp = ug_vf1(amp);
-        for (int i = 0; i < nv; i += UG_VW) {
-            const int32_t *k = kk + i;
-            ug_vf a = {lat[k[0]], lat[k[1]], lat[k[2]], lat[k[3]]};
-            ug_vf b = {lat[k[0] + 1], lat[k[1] + 1], lat[k[2] + 1], lat[k[3] + 1]};
-            ug_vf_store(out + i, ug_vf_load(out + i) + vamp * (a + (b - a) * ug_vf_load(uu + i)));
-        }
-        for (int i = nv; i < n; i++) {
-            int32_t k = kk[i];
-            out[i] += amp * ug_lerp(lat[k], lat[k + 1], uu[i]);
-        }
-    }
-}
-
-/* Gradient signs of a hash (see grad()), as lane vectors. */
 static inline ug_vf vsign_x(ug_vu h) { return ug_vi_to_f((ug_vi)((h >> 30) & ug_vu1(2u))) - ug_vf1(1.0f); }
 static inline ug_vf vsign_y(ug_vu h) { return ug_vi_to_f((ug_vi)((h >> 29) & ug_vu1(2u))) - ug_vf1(1.0f); }
 
-void ug_noise_perlin_fbm_row(const ug_octaves *o, const float *xs, int n, float y, float *out,
-                             ug_noise_row *r)
+int ug_noise_plan_init(ug_noise_plan *p, const ug_octaves *o, const float *xs, int n)
 {
+    memset(p, 0, sizeof *p);
+    p->n = n;
+    p->count = o->count;
+    p->xs = xs;
+    size_t cells = (size_t)o->count * (size_t)n + UG_VW;
+    p->k = malloc(cells * sizeof *p->k);
+    p->u = malloc(cells * sizeof *p->u);
+    p->fx = malloc(cells * sizeof *p->fx);
+    if (!p->k || !p->u || !p->fx) {
+        ug_noise_plan_free(p);
+        return -1;
+    }
+    float xmin = xs[0], xmax = xs[0];
+    for (int i = 1; i < n; i++) {
+        xmin = xs[i] < xmin ? xs[i] : xmin;
+        xmax = xs[i] > xmax ? xs[i] : xmax;
+    }
+    const int cap = 4 * n + 64; /* denser lattices are evaluated pointwise */
+    p->lat_need = UG_VW;
+    const int nv = n / UG_VW * UG_VW;
+    for (int oc = 0; oc < o->count; oc++) {
+        const float f = o->freq[oc];
+        p->oct[oc].freq = f;
+        p->oct[oc].amp = o->amp[oc];
+        p->oct[oc].seed = o->seed[oc];
+        int32_t a = ug_floor_i(ug_clamp_coord(xmin * f)), b = ug_floor_i(ug_clamp_coord(xmax * f));
+        int64_t m = ((int64_t)b - a + 2 + UG_VW - 1) / UG_VW * UG_VW; /* whole vectors */
+        p->oct[oc].ix0 = a;
+        p->oct[oc].m = m > cap ? -1 : (int)m;
+        if (m <= cap && m > p->lat_need)
+            p->lat_need = (int)m;
+        int32_t *kk = p->k + (size_t)oc * (size_t)n;
+        float *uu = p->u + (size_t)oc * (size_t)n, *ff = p->fx + (size_t)oc * (size_t)n;
+        const ug_vf vf = ug_vf1(f);
+        const ug_vi va = (ug_vi){a, a, a, a};
+        for (int i = 0; i < nv; i += UG_VW) {
+            ug_vf px = ug_vclamp_coord(ug_vf_load(xs + i) * vf);
+            ug_vi ix = ug_vfloor_i(px);
+            ug_vf fx = px - ug_vi_to_f(ix);
+            ug_vf_store(ff + i, fx);
+            ug_vf_store(uu + i, ug_vfade(fx));
+            ug_vi k = ix - va;
+            memcpy(kk + i, &k, sizeof k);
+        }
+        for (int i = nv; i < n; i++) {
+            float px = ug_clamp_coord(xs[i] * f);
+            int32_t ix = ug_floor_i(px);
+            ff[i] = px - (float)ix;
+            uu[i] = ug_fade(ff[i]);
+            kk[i] = ix - a;
+        }
+    }
+    return 0;
+}
+
+void ug_noise_plan_free(ug_noise_plan *p)
+{
+    free(p->k);
+    free(p->u);
+    free(p->fx);
+    p->k = NULL;
+    p->u = NULL;
+    p->fx = NULL;
+}
+
+/* Lattice values of octave oc for the row at y, interpolated along y. */
+static void value_lattice(const ug_noise_plan *p, int oc, float y, float *restrict lat)
+{
+    const float f = p->oct[oc].freq;
+    const uint32_t seed = p->oct[oc].seed;
+    const int32_t ix0 = p->oct[oc].ix0;
+    float py = ug_clamp_coord(y * f);
+    int32_t iy = ug_floor_i(py);
+    float v = ug_fade(py - (float)iy);
+    const ug_vu vr0 = ug_vu1(ug_hash_row(seed, (uint32_t)iy)), vr1 = ug_vu1(ug_hash_row(seed, (uint32_t)iy + 1u));
+    const ug_vf vv = ug_vf1(v);
+    const ug_vu lane = {0u, 1u, 2u, 3u};
+    for (int k = 0; k < p->oct[oc].m; k += UG_VW) {
+        ug_vu xk = (ug_vu1((uint32_t)ix0 + (uint32_t)k) + lane) * ug_vu1(UG_HASH_PX);
+        ug_vf a = vlattice(vmix32(xk ^ vr0)), b = vlattice(vmix32(xk ^ vr1));
+        ug_vf_store(lat + k, a + (b - a) * vv);
+    }
+}
+
+void ug_noise_value_plan_octave(const ug_noise_plan *p, int oc, float y, const int32_t *idx, int cnt,
+                                float *restrict acc, float *restrict lat)
+{
+    const float amp = p->oct[oc].amp, f = p->oct[oc].freq;
+    const int n = p->n;
+    if (p->oct[oc].m < 0) { /* lattice denser than the scratch: pointwise */
+        for (int j = 0; j < cnt; j++) {
+            int i = idx ? idx[j] : j;
+            acc[j] += amp * ug_noise_value(p->oct[oc].seed, p->xs[i] * f, y * f);
+        }
+        return;
+    }
+    value_lattice(p, oc, y, lat);
+    const int32_t *restrict kk = p->k + (size_t)oc * (size_t)n;
+    const float *restrict uu = p->u + (size_t)oc * (size_t)n;
+    if (idx) {
+        for (int j = 0; j < cnt; j++) {
+            int i = idx[j];
+            int32_t k = kk[i];
+            acc[j] += amp * ug_lerp(lat[k], lat[k + 1], uu[i]);
+        }
+        return;
+    }
+    const int nv = cnt / UG_VW * UG_VW;
+    const ug_vf vamp = ug_vf1(amp);
+    for (int i = 0; i < nv; i += UG_VW) {
+        const int32_t *k = kk + i;
+        ug_vf a = {lat[k[0]], lat[k[1]], lat[k[2]], lat[k[3]]};
+        ug_vf b = {lat[k[0] + 1], lat[k[1] + 1], lat[k[2] + 1], lat[k[3] + 1]};
+        ug_vf_store(acc + i, ug_vf_load(acc + i) + vamp * (a + (b - a) * ug_vf_load(uu + i)));
+    }
+    for (int i = nv; i < cnt; i++) {
+        int32_t k = kk[i];
+        acc[i] += amp * ug_lerp(lat[k], lat[k + 1], uu[i]);
+    }
+}
+
+void ug_noise_value_plan_row(const ug_noise_plan *p, float y, float *out, float *lat)
+{
+    for (int i = 0; i < p->n; i++)
+        out[i] = 0.0f;
+    for (int oc = 0; oc < p->count; oc++)
+        ug_noise_value_plan_octave(p, oc, y, NULL, p->n, out, lat);
+}
+
+void ug_noise_perlin_plan_row(const ug_noise_plan *p, float y, float *out, float *lat)
+{
+    const int n = p->n;
     for (int i = 0; i < n; i++)
         out[i] = 0.0f;
-    const int cap = r->lat_cap;
-    /* per lattice column k: gradient of row iy = (A, B/fy), of row iy+1 = (C, D/(fy-1)) */
-    float *restrict la = r->lat, *restrict lb = la + cap, *restrict lc = lb + cap, *restrict ld = lc + cap;
+    float *restrict lp = lat, *restrict lq = lat + p->lat_need;
     const ug_vu lane = {0u, 1u, 2u, 3u};
-    float xmin, xmax;
-    row_extremes(xs, n, &xmin, &xmax);
-    for (int oc = 0; oc < o->count; oc++) {
-        const float f = o->freq[oc], amp = o->amp[oc];
-        const uint32_t seed = o->seed[oc];
-        int32_t ix0;
-        int m = row_range(xmin, xmax, f, cap, &ix0);
-        if (m < 0) {
+    for (int oc = 0; oc < p->count; oc++) {
+        const float f = p->oct[oc].freq, amp = p->oct[oc].amp;
+        const uint32_t seed = p->oct[oc].seed;
+        if (p->oct[oc].m < 0) {
             for (int i = 0; i < n; i++)
-                out[i] += amp * ug_noise_perlin(seed, xs[i] * f, y * f);
+                out[i] += amp * ug_noise_perlin(seed, p->xs[i] * f, y * f);
             continue;
         }
+        const int32_t ix0 = p->oct[oc].ix0;
         float py = ug_clamp_coord(y * f);
         int32_t iy = ug_floor_i(py);
         float fy = py - (float)iy, v = ug_fade(fy);
-        uint32_t r0 = ug_hash_row(seed, (uint32_t)iy), r1 = ug_hash_row(seed, (uint32_t)iy + 1u);
-        const ug_vu vr0 = ug_vu1(r0), vr1 = ug_vu1(r1);
-        const ug_vf vfy = ug_vf1(fy), vfy1 = ug_vf1(fy - 1.0f);
-        for (int k = 0; k < m; k += UG_VW) {
+        const ug_vu vr0 = ug_vu1(ug_hash_row(seed, (uint32_t)iy)), vr1 = ug_vu1(ug_hash_row(seed, (uint32_t)iy + 1u));
+        const ug_vf vv = ug_vf1(v), vfy = ug_vf1(fy), vfy1 = ug_vf1(fy - 1.0f);
+        for (int k = 0; k < p->oct[oc].m; k += UG_VW) {
             ug_vu xk = (ug_vu1((uint32_t)ix0 + (uint32_t)k) + lane) * ug_vu1(UG_HASH_PX);
             ug_vu h0 = vmix32(xk ^ vr0), h1 = vmix32(xk ^ vr1);
-            ug_vf_store(la + k, vsign_x(h0));
-            ug_vf_store(lb + k, vsign_y(h0) * vfy);
-            ug_vf_store(lc + k, vsign_x(h1));
-            ug_vf_store(ld + k, vsign_y(h1) * vfy1);
+            ug_vf gx0 = vsign_x(h0), gx1 = vsign_x(h1), gy0 = vsign_y(h0) * vfy, gy1 = vsign_y(h1) * vfy1;
+            ug_vf_store(lp + k, gx0 + (gx1 - gx0) * vv);
+            ug_vf_store(lq + k, gy0 + (gy1 - gy0) * vv);
         }
+        const int32_t *restrict kk = p->k + (size_t)oc * (size_t)n;
+        const float *restrict uu = p->u + (size_t)oc * (size_t)n, *restrict ff = p->fx + (size_t)oc * (size_t)n;
         for (int i = 0; i < n; i++) {
-            float px = ug_clamp_coord(xs[i] * f);
-            int32_t ix = ug_floor_i(px);
-            float fx = px - (float)ix, fx1 = fx - 1.0f, u = ug_fade(fx);
-            int32_t k = ix - ix0;
-            float c0 = ug_lerp(la[k] * fx + lb[k], lc[k] * fx + ld[k], v);
-            float c1 = ug_lerp(la[k + 1] * fx1 + lb[k + 1], lc[k + 1] * fx1 + ld[k + 1], v);
-            out[i] += amp * ug_lerp(c0, c1, u);
+            int32_t k = kk[i];
+            float fx = ff[i];
+            out[i] += amp * ug_lerp(lp[k] * fx + lq[k], lp[k + 1] * (fx - 1.0f) + lq[k + 1], uu[i]);
         }
     }
     for (int i = 0; i < n; i++)

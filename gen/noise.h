@@ -58,26 +58,37 @@ float ug_noise_value_fbm(const ug_octaves *o, float x, float y);
 /* Clamped to [-1, 1] (a no-op given the bound; a guarantee for densities). */
 float ug_noise_perlin_fbm(const ug_octaves *o, float x, float y);
 
-/* Scratch for the row evaluator; one per thread. */
-typedef struct ug_noise_row {
-    int n_cap, lat_cap;
-    float *lat;   /* lat_cap */
-    int32_t *k;   /* n_cap */
-    float *u;     /* n_cap */
-} ug_noise_row;
+/* Row evaluation. A plan holds, per octave and per sample column i, the
+ * lattice cell and interpolation weights of xs[i] (they do not depend on the
+ * row), so each row costs one hash per lattice column and one lerp per
+ * sample. Results are bit-identical to the pointwise functions at (xs[i], y).
+ * Plans are read-only after init and may be shared between threads; each
+ * thread brings its own `lat` scratch of 2 * lat_need floats. */
+typedef struct ug_noise_plan {
+    int n, count, lat_need;
+    const float *xs; /* n sample x positions (not owned; must outlive the plan) */
+    struct {
+        float freq, amp;
+        uint32_t seed;
+        int32_t ix0; /* first lattice column of the row */
+        int m;       /* lattice columns used (whole vectors), -1 = pointwise */
+    } oct[UG_FBM_MAX_OCTAVES];
+    int32_t *k;      /* count * n: lattice column - ix0 */
+    float *u, *fx;   /* count * n: fade weight and cell offset */
+} ug_noise_plan;
 
-/* 0 on success, -1 when out of memory. */
-int ug_noise_row_init(ug_noise_row *r, int n);
-void ug_noise_row_free(ug_noise_row *r);
+/* 0, or -1 when out of memory. */
+int ug_noise_plan_init(ug_noise_plan *p, const ug_octaves *o, const float *xs, int n);
+void ug_noise_plan_free(ug_noise_plan *p);
 
-/* out[i] = ug_noise_value_fbm(o, xs[i], y) for i < n (n <= r->n_cap), bit for
- * bit, but fast: per octave the row's lattice values are hashed once and
- * interpolated along y once, leaving one lerp per sample. */
-void ug_noise_value_fbm_row(const ug_octaves *o, const float *xs, int n, float y, float *out,
-                            ug_noise_row *r);
-
-/* out[i] = ug_noise_perlin_fbm(o, xs[i], y), bit for bit (n <= r->n_cap). */
-void ug_noise_perlin_fbm_row(const ug_octaves *o, const float *xs, int n, float y, float *out,
-                             ug_noise_row *r);
+/* out[i] = ug_noise_value_fbm(o, xs[i], y) for i < n. */
+void ug_noise_value_plan_row(const ug_noise_plan *p, float y, float *out, float *lat);
+/* One octave only, accumulated: acc[j] += a_oc * value_oc(xs[i], y) with
+ * i = idx[j] (idx NULL: i = j), j < cnt. Summing octaves 0..count-1 in
+ * order gives the fbm bit for bit. */
+void ug_noise_value_plan_octave(const ug_noise_plan *p, int oc, float y, const int32_t *idx, int cnt,
+                                float *acc, float *lat);
+/* out[i] = ug_noise_perlin_fbm(o, xs[i], y) for i < n. */
+void ug_noise_perlin_plan_row(const ug_noise_plan *p, float y, float *out, float *lat);
 
 #endif

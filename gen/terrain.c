@@ -1,6 +1,7 @@
 /* terrain.c - scene-map sampling and the grids (terrain.h). */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "fmath.h"
 #include "rng.h"
@@ -53,6 +54,7 @@ float ug_map_sample(const ug_image *map, ug_channel ch, const float extent[2], f
 
 int ug_terrain_init(ug_terrain *t, const ug_recipe *r, const ug_image *map, uint32_t seed)
 {
+    memset(t, 0, sizeof *t);
     t->r = r;
     t->map = map;
     t->w = r->grid[0];
@@ -74,6 +76,9 @@ int ug_terrain_init(ug_terrain *t, const ug_recipe *r, const ug_image *map, uint
     ug_octaves_init(&t->leaf, &r->leaf_layer.noise, ug_subseed(seed, "leaf_layer"));
     ug_octaves rocks;
     ug_octaves_init(&rocks, &r->rocks.octaves, 0);
+    int ok = ug_noise_plan_init(&t->detail_plan, &t->detail, t->xs, t->w) == 0;
+    ok &= ug_noise_plan_init(&t->variant_plan, &t->variant, t->xs, t->w) == 0;
+    ok &= ug_noise_plan_init(&t->leaf_plan, &t->leaf, t->xs, t->w) == 0;
     t->rock_count = rocks.count;
     uint32_t mask_seed = ug_subseed(seed, "height.rocks.mask");
     for (int o = 0; o < rocks.count; o++) {
@@ -85,12 +90,33 @@ int ug_terrain_init(ug_terrain *t, const ug_recipe *r, const ug_image *map, uint
         ug_fbm m = r->rocks.mask;
         m.frequency = m.frequency * rocks.freq[o]; /* the mask lives in rock space */
         ug_octaves_init(&t->mask[o], &m, ug_seed_index(mask_seed, (uint32_t)o));
+        ok &= ug_noise_plan_init(&t->mask_plan[o], &t->mask[o], t->xs, t->w) == 0;
+        float rest = 0.0f;
+        for (int q = t->mask[o].count - 1; q >= 0; q--) {
+            t->mask_rest[o][q] = rest;
+            rest += t->mask[o].amp[q];
+        }
     }
+    if (!ok) {
+        ug_terrain_free(t);
+        return -1;
+    }
+    t->lat_need = t->detail_plan.lat_need;
+    const ug_noise_plan *plans[3] = {&t->variant_plan, &t->leaf_plan, NULL};
+    for (int i = 0; plans[i]; i++)
+        t->lat_need = plans[i]->lat_need > t->lat_need ? plans[i]->lat_need : t->lat_need;
+    for (int o = 0; o < t->rock_count; o++)
+        t->lat_need = t->mask_plan[o].lat_need > t->lat_need ? t->mask_plan[o].lat_need : t->lat_need;
     return 0;
 }
 
 void ug_terrain_free(ug_terrain *t)
 {
+    ug_noise_plan_free(&t->detail_plan);
+    ug_noise_plan_free(&t->variant_plan);
+    ug_noise_plan_free(&t->leaf_plan);
+    for (int o = 0; o < UG_FBM_MAX_OCTAVES; o++)
+        ug_noise_plan_free(&t->mask_plan[o]);
     free(t->xs);
     free(t->cols);
     t->xs = NULL;
@@ -99,12 +125,12 @@ void ug_terrain_free(ug_terrain *t)
 
 int ug_terrain_scratch_init(ug_terrain_scratch *s, const ug_terrain *t)
 {
+    s->lat = malloc(2 * (size_t)t->lat_need * sizeof *s->lat);
     s->a = malloc((size_t)t->w * sizeof *s->a);
     s->b = malloc((size_t)t->w * sizeof *s->b);
-    if (!s->a || !s->b || ug_noise_row_init(&s->row, t->w) != 0) {
-        free(s->a);
-        free(s->b);
-        s->a = s->b = NULL;
+    s->idx = malloc((size_t)t->w * sizeof *s->idx);
+    if (!s->lat || !s->a || !s->b || !s->idx) {
+        ug_terrain_scratch_free(s);
         return -1;
     }
     return 0;
@@ -112,10 +138,12 @@ int ug_terrain_scratch_init(ug_terrain_scratch *s, const ug_terrain *t)
 
 void ug_terrain_scratch_free(ug_terrain_scratch *s)
 {
-    ug_noise_row_free(&s->row);
+    free(s->lat);
     free(s->a);
     free(s->b);
-    s->a = s->b = NULL;
+    free(s->idx);
+    s->lat = s->a = s->b = NULL;
+    s->idx = NULL;
 }
 
 float ug_terrain_row_y(const ug_terrain *t, int j)
@@ -142,22 +170,51 @@ static inline float height_of(const ug_terrain *t, float c, float rocks, float d
     return base + r->rocks.amplitude * rocks + (r->detail.amplitude * detail + r->detail.offset);
 }
 
+/* Slack for the early exit below: far above the rounding of a sum of at most
+ * 12 terms of magnitude <= 1. */
+#define UG_MASK_SLACK 1e-4f
+
 void ug_terrain_height_row(const ug_terrain *t, int j, float *out, ug_terrain_scratch *s)
 {
     const int w = t->w;
     const float y = ug_terrain_row_y(t, j);
-    float *restrict rocks = s->a, *restrict mask = s->b;
+    const float thr = t->r->rocks.mask_threshold, gain = t->r->rocks.mask_gain;
+    float *restrict rocks = s->a, *restrict acc = s->b;
+    int32_t *restrict idx = s->idx;
     for (int i = 0; i < w; i++)
         rocks[i] = 0.0f;
     for (int o = 0; o < t->rock_count; o++) {
-        ug_noise_value_fbm_row(&t->mask[o], t->xs, w, y, mask, &s->row);
+        /* The mask fbm, octave by octave, only where it can still exceed the
+         * threshold: once partial + (weight of the octaves left) < threshold,
+         * rockiness is 0 whatever follows. The kept sums are the full fbm,
+         * bit for bit, so this changes no output. */
+        const ug_noise_plan *p = &t->mask_plan[o];
+        for (int i = 0; i < w; i++)
+            acc[i] = 0.0f;
+        ug_noise_value_plan_octave(p, 0, y, NULL, w, acc, s->lat);
+        int cnt = 0;
         for (int i = 0; i < w; i++) {
-            float m = mask[i];
-            if (t->r->rocks.mask_gain * (m - t->r->rocks.mask_threshold) > 0.0f)
-                rocks[i] += rock_term(t, o, m, t->xs[i], y);
+            idx[cnt] = i;
+            acc[cnt] = acc[i];
+            cnt += acc[i] + t->mask_rest[o][0] + UG_MASK_SLACK > thr;
+        }
+        for (int q = 1; q < p->count && cnt > 0; q++) {
+            ug_noise_value_plan_octave(p, q, y, idx, cnt, acc, s->lat);
+            int keep = 0;
+            for (int c = 0; c < cnt; c++) {
+                idx[keep] = idx[c];
+                acc[keep] = acc[c];
+                keep += acc[c] + t->mask_rest[o][q] + UG_MASK_SLACK > thr;
+            }
+            cnt = keep;
+        }
+        for (int c = 0; c < cnt; c++) {
+            float m = acc[c];
+            if (gain * (m - thr) > 0.0f)
+                rocks[idx[c]] += rock_term(t, o, m, t->xs[idx[c]], y);
         }
     }
-    ug_noise_value_fbm_row(&t->detail, t->xs, w, y, out, &s->row); /* detail fbm */
+    ug_noise_value_plan_row(&t->detail_plan, y, out, s->lat); /* detail fbm */
     ug_map_axis ay;
     ug_map_axis_y(t->map, t->ey, y, &ay);
     for (int i = 0; i < w; i++) {
@@ -196,7 +253,7 @@ static inline float variant_of(const ug_terrain *t, float g, float n)
 void ug_terrain_variant_row(const ug_terrain *t, int j, float *out, ug_terrain_scratch *s)
 {
     const float y = ug_terrain_row_y(t, j);
-    ug_noise_value_fbm_row(&t->variant, t->xs, t->w, y, out, &s->row);
+    ug_noise_value_plan_row(&t->variant_plan, y, out, s->lat);
     ug_map_axis ay;
     ug_map_axis_y(t->map, t->ey, y, &ay);
     for (int i = 0; i < t->w; i++)
@@ -218,7 +275,7 @@ void ug_terrain_leaf_row(const ug_terrain *t, int j, const float *height_row, fl
                          ug_terrain_scratch *s)
 {
     const float y = ug_terrain_row_y(t, j);
-    ug_noise_value_fbm_row(&t->leaf, t->xs, t->w, y, out, &s->row);
+    ug_noise_value_plan_row(&t->leaf_plan, y, out, s->lat);
     for (int i = 0; i < t->w; i++)
         out[i] = leaf_of(t, height_row[i], out[i]);
 }

@@ -53,12 +53,18 @@ typedef struct ug_terrain {
     float rock_freq[UG_FBM_MAX_OCTAVES], rock_amp[UG_FBM_MAX_OCTAVES];
     uint32_t rock_seed[UG_FBM_MAX_OCTAVES];
     ug_octaves mask[UG_FBM_MAX_OCTAVES];
+    /* row plans over xs (noise.h) and, per rock octave o, the weight left
+     * after mask octave q: mask_rest[o][q] = sum of a_r for r > q */
+    ug_noise_plan detail_plan, variant_plan, leaf_plan, mask_plan[UG_FBM_MAX_OCTAVES];
+    float mask_rest[UG_FBM_MAX_OCTAVES][UG_FBM_MAX_OCTAVES];
+    int lat_need;
 } ug_terrain;
 
 /* Per-thread scratch for row evaluation. */
 typedef struct ug_terrain_scratch {
-    ug_noise_row row;
-    float *a, *b; /* w floats each */
+    float *lat;     /* 2 * lat_need */
+    float *a, *b;   /* w floats each */
+    int32_t *idx;   /* w */
 } ug_terrain_scratch;
 
 /* Recipe sizes must already be validated. 0 or -1 (out of memory). */

@@ -76,8 +76,9 @@ static noise_ns bench_noise(void)
     float xs[N], row[N], sink = 0.0f;
     for (int i = 0; i < N; i++)
         xs[i] = ((float)i + 0.5f) * 15.0f / N;
-    ug_noise_row nr;
-    if (ug_noise_row_init(&nr, N) != 0) {
+    ug_noise_plan plan;
+    float *lat = NULL;
+    if (ug_noise_plan_init(&plan, &o6, xs, N) != 0 || !(lat = malloc(2 * (size_t)plan.lat_need * sizeof *lat))) {
         memset(&r, 0, sizeof r);
         return r;
     }
@@ -85,7 +86,7 @@ static noise_ns bench_noise(void)
     for (int rep = 0; rep < 5; rep++) {
         double t = now_ns();
         for (int j = 0; j < N; j++) {
-            ug_noise_value_fbm_row(&o6, xs, N, xs[j], row, &nr);
+            ug_noise_value_plan_row(&plan, xs[j], row, lat);
             sink += row[j];
         }
         double d[5];
@@ -114,7 +115,8 @@ static noise_ns bench_noise(void)
             best[k] = d[k] < best[k] ? d[k] : best[k];
     }
     g_sink = sink;
-    ug_noise_row_free(&nr);
+    ug_noise_plan_free(&plan);
+    free(lat);
     r.value_fbm_row = best[0] / (N * N);
     r.value_fbm_point = best[1] / (N * N);
     r.value = best[2] / (N * N);

@@ -87,35 +87,55 @@ static void test_rows_match_pointwise(void)
 {
     ug_fbm cases[] = {{6, 0.2f, 2.0f, 0.5f}, {4, 0.5f, 2.0f, 0.5f}, {6, 0.8f, 2.0f, 0.5f},
                       {3, 7.0f, 3.0f, 0.3f}, {12, 50.0f, 2.5f, 0.7f}, {1, 1.0f, 2.0f, 0.5f}};
-    ug_noise_row nr;
-    CHECK(ug_noise_row_init(&nr, 257) == 0);
-    float xs[257], out[257];
+    float xs[257], out[257], acc[257];
+    int32_t idx[257];
+    int fallback_seen = 0;
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         ug_octaves o;
         ug_octaves_init(&o, &cases[c], (uint32_t)c * 77u);
         for (int n = 1; n <= 257; n += 37) {
             for (int i = 0; i < n; i++)
                 xs[i] = -3.0f + ((float)i + 0.5f) * 15.0f / (float)n; /* crosses zero */
+            ug_noise_plan p;
+            CHECK(ug_noise_plan_init(&p, &o, xs, n) == 0);
+            float *lat = malloc(2 * (size_t)p.lat_need * sizeof *lat);
+            for (int q = 0; q < p.count; q++)
+                fallback_seen += p.oct[q].m < 0;
             for (int j = 0; j < 5; j++) {
                 float y = -2.0f + (float)j * 3.3f;
-                ug_noise_value_fbm_row(&o, xs, n, y, out, &nr);
+                ug_noise_value_plan_row(&p, y, out, lat);
                 for (int i = 0; i < n; i++)
                     CHECK(out[i] == ug_noise_value_fbm(&o, xs[i], y));
-                ug_noise_perlin_fbm_row(&o, xs, n, y, out, &nr);
+                ug_noise_perlin_plan_row(&p, y, out, lat);
                 for (int i = 0; i < n; i++)
                     CHECK(out[i] == ug_noise_perlin_fbm(&o, xs[i], y));
+                /* octave by octave on a subset (every third sample) */
+                int cnt = 0;
+                for (int i = 0; i < n; i += 3)
+                    idx[cnt] = i, acc[cnt++] = 0.0f;
+                for (int q = 0; q < p.count; q++)
+                    ug_noise_value_plan_octave(&p, q, y, idx, cnt, acc, lat);
+                for (int k = 0; k < cnt; k++)
+                    CHECK(acc[k] == ug_noise_value_fbm(&o, xs[idx[k]], y));
             }
+            free(lat);
+            ug_noise_plan_free(&p);
         }
     }
+    CHECK(fallback_seen > 0); /* the dense-lattice (pointwise) path was exercised */
     /* unsorted xs work too */
     ug_octaves o;
     ug_octaves_init(&o, &cases[0], 1);
     for (int i = 0; i < 64; i++)
         xs[i] = (float)((i * 37) % 64) * 0.3f;
-    ug_noise_value_fbm_row(&o, xs, 64, 1.5f, out, &nr);
+    ug_noise_plan p;
+    CHECK(ug_noise_plan_init(&p, &o, xs, 64) == 0);
+    float *lat = malloc(2 * (size_t)p.lat_need * sizeof *lat);
+    ug_noise_value_plan_row(&p, 1.5f, out, lat);
     for (int i = 0; i < 64; i++)
         CHECK(out[i] == ug_noise_value_fbm(&o, xs[i], 1.5f));
-    ug_noise_row_free(&nr);
+    free(lat);
+    ug_noise_plan_free(&p);
 }
 
 static void test_worley_is_exact_l1_nearest(void)
