@@ -34,9 +34,12 @@ export async function loadDeps() {
 
 export class TestFailure extends Error {}
 
+const T0 = Date.now();
+const stamp = () => `[${((Date.now() - T0) / 1000).toFixed(1)} s]`;
+
 export function check(cond, msg) {
   if (!cond) throw new TestFailure(msg);
-  console.log(`ok - ${msg}`);
+  console.log(`ok - ${msg} ${stamp()}`);
 }
 
 /** Start `understory serve` on port 0; resolves {url, proc, dataDir, log(), stop()}. */
