@@ -3,8 +3,8 @@
 # `viewer`), run under Xvfb by CTest (xvfb-run -a). Needs env:
 #   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
 #   IMGCMP          tests/viewer/imgcmp binary
-# Cases: help, no_display, unreachable, server_error, screenshot, matches_server,
-#        local_matches_server, recovers, keys, interactive
+# Cases: help, no_display, unreachable, server_error, screenshot_matches_server,
+#        recovers, keys
 # Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
 # within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
 set -uo pipefail
@@ -14,25 +14,18 @@ MAX_MAD=${VIEWER_MAX_MAD:-1.0}
 MIN_SSIM=${VIEWER_MIN_SSIM:-0.98}
 W=640 H=360 TBOB=1.5 SEED=21
 
-T=$(mktemp -d "${TMPDIR:-/tmp}/understory-viewer.XXXXXX")
-SERVER_PID=
-cleanup() {
-    if [ -n "${SERVER_PID:-}" ]; then
-        if declare -F stop_server >/dev/null; then stop_server; else kill "$SERVER_PID" 2>/dev/null; wait "$SERVER_PID" 2>/dev/null; fi
-    fi
-    rm -rf "$T"
-}
-trap cleanup EXIT
-
 fail() { echo "FAIL: $*"; exit 1; }
 ok() { echo "ok   $*"; }
 
 HERE=$(cd "$(dirname "$0")" && pwd)
+SERVER_PID=
 if [ -f "$HERE/../lib/server.sh" ]; then
+    # SERVER's helper: start_server / stop_server, private $TEST_TMP.
     # shellcheck source=/dev/null
     source "$HERE/../lib/server.sh"
-fi
-if ! declare -F start_server >/dev/null; then
+    T=$TEST_TMP
+else
+    T=$(mktemp -d "${TMPDIR:-/tmp}/understory-viewer.XXXXXX")
     # Fallback with the same contract: temp data dir, --port 0, --ready-file.
     start_server() {
         local ready="$T/ready"
@@ -41,13 +34,24 @@ if ! declare -F start_server >/dev/null; then
         SERVER_PID=$!
         for _ in $(seq 1 300); do
             [ -s "$ready" ] && break
-            kill -0 "$SERVER_PID" 2>/dev/null || { cat "$T/server.log"; fail "server died"; }
+            kill -0 "$SERVER_PID" 2>/dev/null || { cat "$T/server.log"; return 1; }
             sleep 0.1
         done
-        [ -s "$ready" ] || fail "server not ready after 30 s"
+        [ -s "$ready" ] || { echo "server not ready after 30 s"; return 1; }
         URL=$(head -n1 "$ready")
     }
+    stop_server() {
+        [ -n "${SERVER_PID:-}" ] || return 0
+        kill "$SERVER_PID" 2>/dev/null
+        wait "$SERVER_PID" 2>/dev/null
+        SERVER_PID=
+    }
 fi
+cleanup() {
+    stop_server
+    if declare -F _server_cleanup >/dev/null; then _server_cleanup; else rm -rf "$T"; fi
+}
+trap cleanup EXIT
 
 viewer() { "$VIEWER_BIN" "$@"; }
 
@@ -56,7 +60,7 @@ help)
     out=$(viewer --help) || fail "--help exit $?"
     for opt in --server --seed --map --recipe --local --textures --screenshot --frames --width \
                --height --t --no-bob --eye --target --fov --retries --retry-delay --timeout \
-               --quit-after; do
+               --quit-after --keys; do
         grep -q -- "$opt" <<<"$out" || fail "--help does not mention $opt"
     done
     for key in Left Right W A S D Q E C B P R Esc; do
@@ -94,7 +98,7 @@ unreachable)
     ok "unreachable server: exit $rc with URL, reason and bounded retries"
     ;;
 server_error)
-    start_server
+    start_server --render-backend none || fail "start_server"
     bogus=0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef
     err=$(viewer --server "$URL" --map "$bogus" --screenshot "$T/x.png" --width 64 --height 36 \
                  --retries 0 2>&1)
@@ -110,39 +114,34 @@ server_error)
     [ ! -e "$T/x.png" ] || fail "wrote a screenshot"
     ok "server error: exit $rc, message shown"
     ;;
-screenshot)
-    start_server
+screenshot_matches_server)
+    # One server, four pictures at the same seed, size and t:
+    #   v: the viewer, fetching from the server      s: the server's render.png
+    #   l: the viewer with --local                   o: render.png at t + 0.1 s
+    start_server || fail "start_server"
     viewer --server "$URL" --seed $SEED --screenshot "$T/v.png" --width $W --height $H --t $TBOB \
         || fail "viewer exit $?"
     "$IMGCMP" "$T/v.png" --size ${W}x${H} --min-nonsky 0.3 || fail "screenshot check"
-    ok "screenshot from the server"
-    ;;
-matches_server)
-    start_server
-    viewer --server "$URL" --seed $SEED --screenshot "$T/v.png" --width $W --height $H --t $TBOB \
-        || fail "viewer exit $?"
+    ok "screenshot from the server: decodes, ${W}x${H}, not empty"
     curl -sf -o "$T/s.png" "$URL/v1/scenes/$SEED/render.png?map=default&recipe=default&width=$W&height=$H&t=$TBOB" \
         || fail "server render.png"
     "$IMGCMP" "$T/s.png" --size ${W}x${H} --min-nonsky 0.3 || fail "server render check"
-    "$IMGCMP" "$T/v.png" "$T/s.png" --min-nonsky 0.3 --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+    "$IMGCMP" "$T/v.png" "$T/s.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
         || fail "viewer and server render differ"
-    # The comparison can fail: another seed must not pass it.
-    curl -sf -o "$T/o.png" "$URL/v1/scenes/$((SEED + 1))/render.png?width=$W&height=$H&t=$TBOB" \
-        || fail "server render.png (other seed)"
-    if "$IMGCMP" "$T/v.png" "$T/o.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" >/dev/null; then
-        fail "a different seed passed the comparison"
-    fi
     ok "viewer screenshot agrees with the server's render.png"
-    ;;
-local_matches_server)
-    start_server
-    viewer --server "$URL" --seed $SEED --screenshot "$T/v.png" --width $W --height $H --t $TBOB \
-        || fail "viewer exit $?"
+    # The comparison can fail: the bob 0.1 s later (the eye moves ~3 mm) must not pass.
+    tlate=$(python3 -c "print($TBOB + 0.1)")
+    curl -sf -o "$T/o.png" "$URL/v1/scenes/$SEED/render.png?width=$W&height=$H&t=$tlate" \
+        || fail "server render.png at t=$tlate"
+    if "$IMGCMP" "$T/v.png" "$T/o.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM"; then
+        fail "a picture at t=$tlate passed the comparison"
+    fi
+    ok "the comparison rejects t off by 0.1 s"
     viewer --local --seed $SEED --screenshot "$T/l.png" --width $W --height $H --t $TBOB \
         || fail "viewer --local exit $?"
-    "$IMGCMP" "$T/l.png" "$T/v.png" --size ${W}x${H} --min-nonsky 0.3 --max-mad "$MAX_MAD" \
-        --min-ssim "$MIN_SSIM" || fail "--local and server pictures differ"
-    if cmp -s "$T/l.png" "$T/v.png"; then echo "(byte-identical PNGs)"; fi
+    "$IMGCMP" "$T/l.png" "$T/v.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "--local and server pictures differ"
+    if cmp -s "$T/l.png" "$T/v.png"; then echo "(--local and server: byte-identical PNGs)"; fi
     ok "--local gives the server's picture"
     ;;
 recovers)
@@ -154,7 +153,8 @@ recovers)
     vpid=$!
     sleep 2
     kill -0 $vpid 2>/dev/null || { cat "$T/viewer.log"; fail "viewer exited while the server was down"; }
-    "$UNDERSTORY_BIN" serve --port "$port" --ready-file "$T/ready" --data "$T/data" 2> "$T/server.log" &
+    "$UNDERSTORY_BIN" serve --port "$port" --ready-file "$T/ready" --data "$T/data" \
+        --render-backend none 2> "$T/server.log" &
     SERVER_PID=$!
     wait $vpid
     rc=$?
@@ -166,17 +166,18 @@ recovers)
     ok "interactive: reported the error, retried, recovered"
     ;;
 keys)
-    # Keys through the interactive path (--keys presses them one per frame):
-    # Right loads the next seed, P saves a screenshot of the window, Left goes
-    # back, B/C/R run, Esc quits. The title names seed, counts and frame rate.
-    start_server
-    (cd "$T" && "$VIEWER_BIN" --server "$URL" --seed 5 --width 320 --height 180 \
+    # The interactive loop with keys (--keys presses them one per frame), in
+    # --local mode: Right generates the next seed, P saves a screenshot of the
+    # window, Left goes back, B/C/R run, Esc quits. The title names seed,
+    # counts per kind and frame rate.
+    (cd "$T" && "$VIEWER_BIN" --local --seed 5 --width 240 --height 135 \
         --keys right,p,left,p,b,c,r,p,esc) 2> "$T/viewer.log" || { cat "$T/viewer.log"; fail "exit $?"; }
     cat "$T/viewer.log"
     for f in understory-6-001.png understory-5-002.png understory-5-003.png; do
-        "$IMGCMP" "$T/$f" --size 320x180 --min-nonsky 0.3 || fail "$f"
+        "$IMGCMP" "$T/$f" --size 240x135 --min-nonsky 0.3 || fail "$f"
     done
-    if "$IMGCMP" "$T/understory-6-001.png" "$T/understory-5-002.png" --max-mad 1 >/dev/null; then
+    if "$IMGCMP" "$T/understory-6-001.png" "$T/understory-5-002.png" --max-mad "$MAX_MAD" \
+            --min-ssim "$MIN_SSIM" >/dev/null; then
         fail "seed 6 and seed 5 look the same"
     fi
     title=$(grep "title at exit" "$T/viewer.log")
@@ -184,12 +185,6 @@ keys)
         grep -q "$w" <<<"$title" || fail "title lacks '$w': $title"
     done
     ok "keys: seed steps, screenshots, bob, reset, reload, quit; title"
-    ;;
-interactive)
-    # The interactive loop (window, input callbacks, title, draw) for a few
-    # frames, then a clean exit.
-    viewer --local --seed 5 --width 320 --height 180 --quit-after 5 || fail "interactive exit $?"
-    ok "interactive loop ran and quit"
     ;;
 *)
     fail "unknown case $CASE"
