@@ -26,7 +26,7 @@ const state = {
   seed: parseSeed(params.get('seed')) ?? DEFAULT_SEED,
   map: parseId(params.get('map')),
   recipe: parseId(params.get('recipe')),
-  token: params.get('token') || '',
+  token: params.get('token') || sessionStorage.getItem('understory-token') || '',   // never written to the URL
   bob: params.get('bob') !== '0',
   freeCamera: false,
   status: 'loading',             // loading | ready | error
@@ -65,6 +65,7 @@ function hideStatus() { $('status').hidden = true; }
 
 function showError(err) {
   const msg = err instanceof Error ? err.message : String(err);
+  if (err && err.status === 401) $('token-row').hidden = false;   // uploads need the server's token
   state.status = 'error';
   state.error = msg;
   $('error-text').textContent = msg;
@@ -86,7 +87,6 @@ function updateUrl() {
   if (state.recipe !== 'default') q.set('recipe', state.recipe);
   if (!state.bob) q.set('bob', '0');
   if (frozenTime !== null) q.set('t', String(frozenTime));
-  if (state.token) q.set('token', state.token);
   history.replaceState(null, '', `${location.pathname}?${q}`);
 }
 
@@ -322,6 +322,12 @@ function bindInput() {
   });
   $('screenshot').addEventListener('click', screenshot);
   $('error-close').addEventListener('click', clearError);
+  $('token').value = state.token;
+  if (state.token) $('token-row').hidden = false;
+  $('token').addEventListener('change', (e) => {
+    state.token = e.target.value.trim();
+    sessionStorage.setItem('understory-token', state.token);
+  });
 
   // free camera: pointer drag / wheel on the canvas
   let drag = null;
