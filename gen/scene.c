@@ -60,8 +60,8 @@ static ug_status check_fbm(const ug_fbm *f, const char *name, char *err)
 {
     if (f->octaves < 1 || f->octaves > UG_FBM_MAX_OCTAVES)
         FAIL("%s.octaves: expected an integer in [1, %d]", name, UG_FBM_MAX_OCTAVES);
-    if (bad_float(f->frequency, 1e-6f, 1000.0f))
-        FAIL("%s.frequency: expected a number in [1e-06, 1000]", name);
+    if (bad_float(f->frequency, 0.0f, 1000.0f))
+        FAIL("%s.frequency: expected a number in [0, 1000]", name);
     if (bad_float(f->lacunarity, 1e-3f, 16.0f))
         FAIL("%s.lacunarity: expected a number in [0.001, 16]", name);
     if (bad_float(f->persistence, 0.0f, 4.0f))
@@ -234,7 +234,11 @@ ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *
         ug_recipe_default(&defaults);
         r = &defaults;
     }
-    ug_status st = check_recipe(r, err);
+    /* The recipe module's validation (field names and ranges of
+     * docs/recipe.md), then this module's own guard on what it allocates. */
+    ug_status st = ug_recipe_validate(r, err);
+    if (st == UG_OK)
+        st = check_recipe(r, err);
     if (st != UG_OK)
         return st;
     const ug_image *map = desc->map;

@@ -5,6 +5,7 @@
 #include <stdint.h>
 
 #include "check.h"
+#include "foliage.h"
 #include "noise.h"
 #include "terrain.h"
 #include "ug.h"
@@ -230,7 +231,7 @@ static void test_too_many_instances(void)
     ug_recipe r;
     ug_recipe_default(&r);
     r.grid[0] = r.grid[1] = 8;
-    r.foliage[UG_SHRUB].density = 90000.0f;
+    r.foliage[UG_SHRUB].density = 9000.0f;
     char err[UG_ERR_SIZE];
     ug_scene *s = (ug_scene *)1;
     ug_generate_desc d = {.seed = 1, .recipe = &r};
@@ -238,13 +239,26 @@ static void test_too_many_instances(void)
     CHECK(s == NULL);
     CHECK(strstr(err, "foliage.shrub") != NULL);
     printf("  message: %s\n", err);
-    /* with a limit, many candidates are fine */
-    r.foliage[UG_SHRUB].density = 4000.0f;
+    /* with a limit, more candidates than the limit are fine */
+    r.foliage[UG_SHRUB].density = 300.0f;
     r.foliage[UG_SHRUB].limit = 1000;
     ug_scene *t = gen(1, NULL, &r, 2);
     if (t)
         CHECK(t->foliage[UG_SHRUB].count == 1000);
     ug_scene_destroy(t);
+
+    /* the foliage module's own guard (below the recipe validation): counts
+     * are bounded before anything is allocated from them */
+    r.foliage[UG_SHRUB].density = 90000.0f;
+    r.foliage[UG_SHRUB].limit = 0;
+    const float hm[1] = {0.0f};
+    ug_foliage_job j;
+    CHECK(ug_foliage_begin(&j, UG_SHRUB, &r.foliage[UG_SHRUB], 1, NULL, r.extent, hm, 1, 1, err) == UG_OK);
+    ug_foliage_count(&j, 0, 1);
+    CHECK(ug_foliage_plan(&j, err) == UG_ERR_LIMIT);
+    CHECK(strstr(err, "foliage.shrub") != NULL && j.out == NULL);
+    printf("  message: %s\n", err);
+    ug_foliage_end(&j);
 }
 
 int main(void)
