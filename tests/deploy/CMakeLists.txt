@@ -14,3 +14,22 @@ if(HIREDIS_FOUND)
            COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/store_redis.sh $<TARGET_FILE:test_store_redis>)
   set_tests_properties(deploy.store_redis PROPERTIES LABELS deploy TIMEOUT 120 SKIP_RETURN_CODE 77)
 endif()
+
+# Static checks of deploy/compose.yaml, deploy/k8s/*.yaml, the Dockerfile and
+# the systemd unit (python3-yaml); option names checked against the binary.
+find_program(DEPLOY_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT DEPLOY_PYTHON3)
+  find_program(DEPLOY_PYTHON3 python3)
+endif()
+if(DEPLOY_PYTHON3)
+  add_test(NAME deploy.manifests
+           COMMAND ${DEPLOY_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/manifests.py ${CMAKE_SOURCE_DIR} $<TARGET_FILE:understory>)
+  set_tests_properties(deploy.manifests PROPERTIES LABELS deploy TIMEOUT 60)
+endif()
+
+# Scale-out on loopback: redis-server + three replicas + nginx from
+# deploy/nginx.conf (placeholders substituted), failover, Redis outage.
+add_test(NAME deploy.scaleout
+         COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/scaleout.sh $<TARGET_FILE:understory>)
+set_tests_properties(deploy.scaleout PROPERTIES LABELS deploy TIMEOUT 240 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")

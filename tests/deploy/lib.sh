@@ -8,6 +8,8 @@ set -euo pipefail
 T=$(mktemp -d "${TMPDIR:-/tmp}/understory-deploy.XXXXXX")
 : > "$T/pids"
 FAILS=0
+# Debian's python3 (has python3-yaml; starts faster than a pyenv shim).
+if [ -x /usr/bin/python3 ]; then PY=/usr/bin/python3; else PY=python3; fi
 
 log()  { printf '[%s] %s\n' "$(date +%H:%M:%S)" "$*"; }
 fail() { printf 'FAIL: %s\n' "$*"; FAILS=$((FAILS + 1)); }
@@ -17,7 +19,7 @@ check() { local d=$1; shift; if "$@"; then ok "$d"; else fail "$d"; fi; }
 
 # A TCP port nobody listens on right now (the kernel picks it).
 free_port() {
-    python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'
+    "$PY" -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'
 }
 
 track() { echo "$1" >> "$T/pids"; }

@@ -2,7 +2,7 @@
 # store_redis.sh TEST_BINARY - runs the Redis store backend's C test
 # (test_store_redis.c) against a private redis-server on a free port, which
 # the test stops and restarts through REDIS_STOP / REDIS_START.
-here=$(cd "$(dirname "$0")" && pwd)
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 . "$here/lib.sh"
 need redis-server redis-cli python3
 trap deploy_cleanup EXIT
@@ -11,6 +11,7 @@ export REDIS_PORT
 # The child shells re-enter lib.sh's functions with the same $T and port.
 cat > "$T/env.sh" <<ENV
 T='$T'
+PY='$PY'
 REDIS_PORT='$REDIS_PORT'
 $(declare -f free_port redis_start redis_stop)
 ENV
