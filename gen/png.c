@@ -40,7 +40,7 @@ typedef struct png_reader {
     const uint8_t *data;
     size_t len, pos;
     int truncated;             /* the read callback ran past the end */
-    char msg[UG_ERR_SIZE];     /* libpng's error message */
+    char msg[UG_ERR_SIZE - 8]; /* libpng's error message (room for "png: ") */
     uint8_t *pixels;           /* output, owned until handed over */
     png_bytep *rows;
     png_uint_32 width, height;
@@ -329,7 +329,7 @@ typedef struct png_writer {
     uint8_t *data;
     size_t len, cap;
     int nomem;
-    char msg[UG_ERR_SIZE];
+    char msg[UG_ERR_SIZE - 8];
 } png_writer;
 
 static void writer_error(png_structp png, png_const_charp msg)
