@@ -68,9 +68,12 @@ ug_status ug_foliage_begin(ug_foliage_job *j, ug_kind kind, const ug_foliage_rec
     if (j->xs) {
         for (int ci = 0; ci < j->cx; ci++)
             j->xs[ci] = j->x0 + ((float)ci + 0.5f) * j->cw; /* chunk centres */
+        if ((j->axc = malloc((size_t)j->cx * sizeof *j->axc)) != NULL)
+            for (int ci = 0; ci < j->cx; ci++)
+                ug_map_axis_x(map, extent[0], j->xs[ci], &j->axc[ci]);
         plan_ok = ug_noise_plan_init(&j->plan, &j->density, j->xs, j->cx) == 0;
     }
-    if (!j->counts || !j->raw_start || !j->out_start || !plan_ok) {
+    if (!j->counts || !j->raw_start || !j->out_start || !plan_ok || !j->axc) {
         ug_foliage_end(j);
         set_err(err, "foliage: out of memory for the chunk tables");
         return UG_ERR_NOMEM;
@@ -87,17 +90,18 @@ void ug_foliage_count(ug_foliage_job *j, int worker, int nworkers)
         j->failed[worker] = 1;
         return;
     }
-    const float *xs = j->xs;
     const ug_foliage_recipe *fr = j->fr;
     for (int cj = worker; cj < j->cy; cj += nworkers) {
         float y = j->y0 + ((float)cj + 0.5f) * j->ch;
         ug_noise_perlin_plan_row(&j->plan, y, nz, lat);
+        ug_map_axis ay;
+        ug_map_axis_y(j->map, j->extent[1], y, &ay);
         for (int ci = 0; ci < j->cx; ci++) {
             int c = cj * j->cx + ci;
             /* = ug_foliage_density(..., xs[ci], y), bit for bit */
             float d = fr->density * (0.5f * nz[ci] + 0.5f);
             if (fr->channel != UG_CH_NONE) {
-                float ch = ug_map_sample(j->map, fr->channel, j->extent, xs[ci], y);
+                float ch = ug_map_value(j->map, fr->channel, &j->axc[ci], &ay); /* = ug_map_sample */
                 d = d * (fr->channel_gain * (ch * ch) + fr->channel_bias);
             }
             float e = d * j->area;
@@ -219,7 +223,9 @@ void ug_foliage_end(ug_foliage_job *j)
 {
     ug_noise_plan_free(&j->plan);
     free(j->xs);
+    free(j->axc);
     j->xs = NULL;
+    j->axc = NULL;
     free(j->counts);
     free(j->raw_start);
     free(j->out_start);

@@ -47,6 +47,7 @@ typedef struct ug_foliage_job {
     float x0, y0, cw, ch, area;
     float *xs;          /* cx chunk-centre x positions */
     ug_noise_plan plan; /* density noise over xs */
+    struct ug_map_axis *axc; /* cx map lookups along x (terrain.h) */
     int32_t *counts;    /* nchunks: candidates per chunk */
     int32_t *raw_start; /* nchunks + 1 */
     int32_t *out_start; /* nchunks + 1 */

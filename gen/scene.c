@@ -8,6 +8,7 @@
  * depend on the number of threads.
  */
 #include <math.h>
+#include <assert.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -129,41 +130,99 @@ static ug_status check_recipe(const ug_recipe *r, char *err)
 
 typedef void (*job_fn)(void *ctx, int worker, int nworkers);
 
-typedef struct worker_arg {
+/* A pool for one generation: threads - 1 workers started once, woken per
+ * stage (a generation counter under a mutex), the calling thread acting as
+ * worker 0. If a thread cannot start, the pool is smaller: same output. */
+typedef struct pool {
+    int n; /* workers including the caller */
+    pthread_t tid[UG_MAX_THREADS];
+    pthread_mutex_t mu;
+    pthread_cond_t wake, done;
+    unsigned gen;
+    int pending, quit;
     job_fn fn;
     void *ctx;
-    int worker, nworkers;
-} worker_arg;
+} pool;
 
-static void *worker_main(void *p)
+typedef struct pool_arg {
+    pool *p;
+    int worker;
+} pool_arg;
+
+static void *pool_main(void *arg)
 {
-    worker_arg *a = p;
-    a->fn(a->ctx, a->worker, a->nworkers);
-    return NULL;
+    pool_arg *a = arg;
+    pool *p = a->p;
+    unsigned seen = 0;
+    for (;;) {
+        pthread_mutex_lock(&p->mu);
+        while (p->gen == seen && !p->quit)
+            pthread_cond_wait(&p->wake, &p->mu);
+        if (p->quit) {
+            pthread_mutex_unlock(&p->mu);
+            return NULL;
+        }
+        seen = p->gen;
+        job_fn fn = p->fn;
+        void *ctx = p->ctx;
+        int n = p->n;
+        pthread_mutex_unlock(&p->mu);
+        fn(ctx, a->worker, n);
+        pthread_mutex_lock(&p->mu);
+        if (--p->pending == 0)
+            pthread_cond_signal(&p->done);
+        pthread_mutex_unlock(&p->mu);
+    }
 }
 
-/* Run fn for workers 0..n-1, worker 0 on this thread. A thread that cannot
- * start runs inline: the result is the same either way. */
-static void run_parallel(int n, job_fn fn, void *ctx)
+static void pool_start(pool *p, pool_arg *args, int threads)
 {
-    if (n <= 1) {
-        fn(ctx, 0, 1);
-        return;
+    p->n = 1;
+    p->gen = 0;
+    p->pending = 0;
+    p->quit = 0;
+    pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->wake, NULL);
+    pthread_cond_init(&p->done, NULL);
+    for (int t = 1; t < threads; t++) {
+        args[t] = (pool_arg){p, t};
+        if (pthread_create(&p->tid[t], NULL, pool_main, &args[t]) != 0)
+            break;
+        p->n = t + 1;
     }
-    pthread_t tid[UG_MAX_THREADS];
-    worker_arg args[UG_MAX_THREADS];
-    int started[UG_MAX_THREADS];
-    for (int t = 1; t < n; t++) {
-        args[t] = (worker_arg){fn, ctx, t, n};
-        started[t] = pthread_create(&tid[t], NULL, worker_main, &args[t]) == 0;
+}
+
+static void pool_run(pool *p, job_fn fn, void *ctx)
+{
+    if (p->n > 1) {
+        pthread_mutex_lock(&p->mu);
+        p->fn = fn;
+        p->ctx = ctx;
+        p->pending = p->n - 1;
+        p->gen++;
+        pthread_cond_broadcast(&p->wake);
+        pthread_mutex_unlock(&p->mu);
     }
-    fn(ctx, 0, n);
-    for (int t = 1; t < n; t++) {
-        if (started[t])
-            pthread_join(tid[t], NULL);
-        else
-            fn(ctx, t, n);
+    fn(ctx, 0, p->n);
+    if (p->n > 1) {
+        pthread_mutex_lock(&p->mu);
+        while (p->pending > 0)
+            pthread_cond_wait(&p->done, &p->mu);
+        pthread_mutex_unlock(&p->mu);
     }
+}
+
+static void pool_stop(pool *p)
+{
+    pthread_mutex_lock(&p->mu);
+    p->quit = 1;
+    pthread_cond_broadcast(&p->wake);
+    pthread_mutex_unlock(&p->mu);
+    for (int t = 1; t < p->n; t++)
+        pthread_join(p->tid[t], NULL);
+    pthread_mutex_destroy(&p->mu);
+    pthread_cond_destroy(&p->wake);
+    pthread_cond_destroy(&p->done);
 }
 
 static double now_ms(void)
@@ -274,6 +333,10 @@ ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *
     }
 
     double stage_ms[3 + UG_KIND_COUNT];
+    static_assert(UG_MAX_THREADS <= UG_FOLIAGE_MAX_WORKERS, "worker flags");
+    pool pl;
+    pool_arg pargs[UG_MAX_THREADS];
+    pool_start(&pl, pargs, threads);
     grid_job g;
     for (int stage = 0; stage < 3; stage++) {
         double ts = now_ms();
@@ -281,9 +344,10 @@ ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *
         g.t = &t;
         g.s = s;
         g.stage = stage;
-        run_parallel(threads, grid_worker, &g);
-        for (int i = 0; i < threads; i++)
+        pool_run(&pl, grid_worker, &g);
+        for (int i = 0; i < UG_MAX_THREADS; i++)
             if (g.failed[i]) {
+                pool_stop(&pl);
                 ug_terrain_free(&t);
                 ug_scene_destroy(s);
                 if (err) snprintf(err, UG_ERR_SIZE, "out of memory for row scratch");
@@ -309,11 +373,11 @@ ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *
         st = ug_foliage_begin(&fj, (ug_kind)k, &r->foliage[k], desc->seed, map, r->extent, s->height_map,
                               s->width, s->height, err);
         if (st == UG_OK) {
-            run_parallel(threads < fj.cy ? threads : fj.cy, count_worker, &fj);
+            pool_run(&pl, count_worker, &fj);
             st = ug_foliage_plan(&fj, err);
         }
         if (st == UG_OK) {
-            run_parallel(threads < fj.cy ? threads : fj.cy, emit_worker, &fj);
+            pool_run(&pl, emit_worker, &fj);
             s->foliage[k].count = fj.total;
             s->foliage[k].matrices = fj.out;
             fj.out = NULL;
@@ -321,11 +385,13 @@ ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *
         free(fj.out);
         ug_foliage_end(&fj);
         if (st != UG_OK) {
+            pool_stop(&pl);
             ug_scene_destroy(s);
             return st;
         }
         stage_ms[3 + k] = now_ms() - ts;
     }
+    pool_stop(&pl);
 
     if (desc->timings) {
         ug_timings *tm = desc->timings;

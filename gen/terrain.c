@@ -52,6 +52,28 @@ float ug_map_sample(const ug_image *map, ug_channel ch, const float extent[2], f
     return ug_map_value(map, ch, &ax, &ay);
 }
 
+/* ug_map_value for a whole grid row (same float operations, so the same bits):
+ * out[i] = channel at (xs[i], y) through the precomputed column lookups. */
+static void map_row(const ug_terrain *t, ug_channel ch, const ug_map_axis *ay, float *restrict out)
+{
+    const ug_image *map = t->map;
+    if (!map || ch <= UG_CH_NONE || ch > UG_CH_ALPHA) {
+        for (int i = 0; i < t->w; i++)
+            out[i] = 0.0f;
+        return;
+    }
+    const size_t stride = (size_t)map->width * 4;
+    const uint8_t *p0 = map->rgba + (size_t)ay->i0 * stride + (size_t)(ch - UG_CH_RED);
+    const uint8_t *p1 = map->rgba + (size_t)ay->i1 * stride + (size_t)(ch - UG_CH_RED);
+    const float wy = ay->w;
+    for (int i = 0; i < t->w; i++) {
+        const ug_map_axis *ax = &t->cols[i];
+        size_t a = (size_t)ax->i0 * 4, b = (size_t)ax->i1 * 4;
+        float t00 = p0[a], t01 = p0[b], t10 = p1[a], t11 = p1[b];
+        out[i] = ug_lerp(ug_lerp(t00, t01, ax->w), ug_lerp(t10, t11, ax->w), wy) / 255.0f;
+    }
+}
+
 int ug_terrain_init(ug_terrain *t, const ug_recipe *r, const ug_image *map, uint32_t seed)
 {
     memset(t, 0, sizeof *t);
@@ -217,10 +239,9 @@ void ug_terrain_height_row(const ug_terrain *t, int j, float *out, ug_terrain_sc
     ug_noise_value_plan_row(&t->detail_plan, y, out, s->lat); /* detail fbm */
     ug_map_axis ay;
     ug_map_axis_y(t->map, t->ey, y, &ay);
-    for (int i = 0; i < w; i++) {
-        float c = ug_map_value(t->map, t->r->base.channel, &t->cols[i], &ay);
-        out[i] = height_of(t, c, rocks[i], out[i]);
-    }
+    map_row(t, t->r->base.channel, &ay, acc);
+    for (int i = 0; i < w; i++)
+        out[i] = height_of(t, acc[i], rocks[i], out[i]);
 }
 
 float ug_terrain_rocks_at(const ug_terrain *t, float x, float y)
@@ -256,8 +277,9 @@ void ug_terrain_variant_row(const ug_terrain *t, int j, float *out, ug_terrain_s
     ug_noise_value_plan_row(&t->variant_plan, y, out, s->lat);
     ug_map_axis ay;
     ug_map_axis_y(t->map, t->ey, y, &ay);
+    map_row(t, t->r->variant.channel, &ay, s->a);
     for (int i = 0; i < t->w; i++)
-        out[i] = variant_of(t, ug_map_value(t->map, t->r->variant.channel, &t->cols[i], &ay), out[i]);
+        out[i] = variant_of(t, s->a[i], out[i]);
 }
 
 float ug_terrain_variant_at(const ug_terrain *t, float x, float y)

@@ -2,6 +2,7 @@
  * scene (default map, default recipe, seed 13) over repeated runs and print
  * median / min / max of the whole and of each stage, plus the cost per sample
  * of the noise functions measured in the same process. */
+#include <malloc.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,10 +19,13 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: understory bench [--runs N] [--threads N] [--seed N] [--json]\n"
+            "usage: understory bench [--runs N] [--threads N] [--seed N] [--warm-heap] [--json]\n"
             "  --runs N     generations to time (1..%d, default 50)\n"
             "  --threads N  worker threads (1..64, default: number of CPUs)\n"
             "  --seed N     scene seed (default 13)\n"
+            "  --warm-heap  keep freed memory in the process (mallopt) as a long-running\n"
+            "               server can: outputs then reuse mapped pages instead of taking\n"
+            "               fresh page faults (default: glibc's defaults)\n"
             "  --json       print one JSON object instead of a table\n",
             BENCH_MAX_RUNS);
 }
@@ -129,7 +133,7 @@ int cmd_bench(int argc, char **argv)
 {
     long runs = 50, seed = 13;
     long threads = sysconf(_SC_NPROCESSORS_ONLN);
-    int json = 0;
+    int json = 0, warm_heap = 0;
     if (threads < 1)
         threads = 1;
     if (threads > 64)
@@ -141,6 +145,8 @@ int cmd_bench(int argc, char **argv)
             return 0;
         } else if (!strcmp(a, "--json")) {
             json = 1;
+        } else if (!strcmp(a, "--warm-heap")) {
+            warm_heap = 1;
         } else if (!strcmp(a, "--runs") && i + 1 < argc) {
             if (parse_int(argv[++i], 1, BENCH_MAX_RUNS, &runs)) goto bad;
         } else if (!strcmp(a, "--threads") && i + 1 < argc) {
@@ -152,6 +158,10 @@ int cmd_bench(int argc, char **argv)
         }
     }
 
+    if (warm_heap) {
+        mallopt(M_MMAP_THRESHOLD, 64 << 20);
+        mallopt(M_TRIM_THRESHOLD, 256 << 20);
+    }
     char err[UG_ERR_SIZE];
     size_t png_len = 0;
     const uint8_t *png = ug_default_map_png(&png_len);
@@ -215,8 +225,9 @@ int cmd_bench(int argc, char **argv)
     free(samples);
 
     if (json) {
-        printf("{\"generator\": \"%s\", \"seed\": %ld, \"map\": \"default\", \"runs\": %ld, \"threads\": %ld,\n",
-               UG_GENERATOR_VERSION, seed, runs, threads);
+        printf("{\"generator\": \"%s\", \"seed\": %ld, \"map\": \"default\", \"runs\": %ld, \"threads\": %ld, "
+               "\"warm_heap\": %s,\n",
+               UG_GENERATOR_VERSION, seed, runs, threads, warm_heap ? "true" : "false");
         printf(" \"total\": {\"median_ms\": %.4f, \"min_ms\": %.4f, \"max_ms\": %.4f},\n", st[0].median,
                st[0].min, st[0].max);
         printf(" \"stages\": {");
@@ -230,8 +241,8 @@ int cmd_bench(int argc, char **argv)
                "\"value_ns\": %.3f, \"perlin_fbm4_ns\": %.3f, \"worley_ns\": %.3f}}\n",
                nz.value_fbm_row, nz.value_fbm_point, nz.value, nz.perlin_fbm, nz.worley);
     } else {
-        printf("understory bench: %s, default map, default recipe, seed %ld, %ld runs, %ld threads\n",
-               UG_GENERATOR_VERSION, seed, runs, threads);
+        printf("understory bench: %s, default map, default recipe, seed %ld, %ld runs, %ld threads%s\n",
+               UG_GENERATOR_VERSION, seed, runs, threads, warm_heap ? ", warm heap" : "");
         printf("%-16s %10s %10s %10s\n", "stage", "median_ms", "min_ms", "max_ms");
         for (int s = 0; s <= NSTAGES; s++)
             printf("%-16s %10.3f %10.3f %10.3f\n", names[s], st[s].median, st[s].min, st[s].max);
