@@ -653,6 +653,14 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
                 return MHD_YES;
             }
         }
+        /* A body this route does not take: answer now (405, 404, ...) without
+         * reading it; MHD then closes the connection. */
+        const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Length");
+        const char *te = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Transfer-Encoding");
+        if ((cl && strcmp(cl, "0")) || te) {
+            r->phase = 2;
+            return srv_api_handle(r);
+        }
         /* Answer on the next call, once MHD has the whole request: a response
          * queued now would be "early" and MHD would close the connection. */
         r->phase = 1;

@@ -1,0 +1,21 @@
+# HTTP tier (label http): black-box tests of `understory serve` with curl,
+# each script starting its own server (tests/lib/server.sh) on a free
+# loopback port with a temporary data directory.
+# Bench (label bench, not run in CI's sanitizer pass): tests/bench/http_bench.sh.
+find_program(BASH_PROGRAM bash REQUIRED)
+find_program(CURL_PROGRAM curl)
+find_program(PYTHON3_PROGRAM python3)
+if(NOT CURL_PROGRAM OR NOT PYTHON3_PROGRAM)
+  message(WARNING "curl or python3 missing: the http tier is not run")
+  return()
+endif()
+foreach(t api badinput durability concurrency)
+  add_test(NAME http.${t} COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh)
+  set_tests_properties(http.${t} PROPERTIES LABELS http TIMEOUT 240
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
+endforeach()
+if(EXISTS ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
+  add_test(NAME bench.http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
+  set_tests_properties(bench.http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
+endif()
