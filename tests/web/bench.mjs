@@ -43,18 +43,22 @@ await runCase('web_bench', async ({ server, browser }) => {
 
   // 1. navigation -> first complete frame
   const nav = [];
+  const parts = { assets: [], scene: [], draw: [] };
   for (let i = 0; i < RUNS; i++) {
     const { context, page } = await newPage(browser, { width: W, height: H });
     const t0 = Date.now();
     await page.goto(`${server.url}/?seed=13`);
     const inPage = await page.evaluate(() => window.understory.ready);
     const outside = Date.now() - t0;
+    const tm = await page.evaluate(() => window.understory.state.timings);
     nav.push(inPage);
-    console.log(`  run ${i + 1}: first complete frame ${inPage.toFixed(0)} ms after navigation start (${outside} ms seen from node)${i === 0 ? ' [server generated the scene]' : ''}`);
+    parts.assets.push(tm.assetsMs); parts.scene.push(tm.lastLoadMs); parts.draw.push(tm.firstDrawMs);
+    console.log(`  run ${i + 1}: first complete frame ${inPage.toFixed(0)} ms after navigation start (${outside} ms seen from node; main.js ran at ${tm.startMs.toFixed(0)}, assets ${tm.assetsMs.toFixed(0)}, scene ${tm.lastLoadMs.toFixed(0)} (fetch in parallel with the assets, then upload), first draw ${tm.firstDrawMs.toFixed(0)})${i === 0 ? ' [server generated the scene]' : ''}`);
     await context.close();
   }
   console.log(`BENCH web first_frame_ms ${fmt(nav)}`);
   console.log(`BENCH web first_frame_warm_ms ${fmt(nav.slice(1))}`);
+  console.log(`BENCH web first_frame_parts assets ${fmt(parts.assets)}; scene ${fmt(parts.scene)}; first draw ${fmt(parts.draw)}`);
 
   // 2. seed switch
   const { context, page } = await newPage(browser, { width: W, height: H });
@@ -79,15 +83,15 @@ await runCase('web_bench', async ({ server, browser }) => {
   console.log(`BENCH web frame_ms ${fmt(frame)} (draw + readback at ${W}x${H})`);
 
   // 3. bytes per scene, browser view
-  const rt = await page.evaluate(() => performance.getEntriesByType('resource')
-    .filter((e) => /\/v1\/scenes\/1005(\/|\?|$)/.test(e.name))
-    .map((e) => ({ name: e.name, transfer: e.transferSize, encoded: e.encodedBodySize, decoded: e.decodedBodySize })));
+  const rt = await page.evaluate((seed) => performance.getEntriesByType('resource')
+    .filter((e) => new RegExp(`/v1/scenes/${seed}(/|\\?|$)`).test(e.name))
+    .map((e) => ({ name: e.name, transfer: e.transferSize, encoded: e.encodedBodySize, decoded: e.decodedBodySize })), 1000 + RUNS);
   const sum = (k) => rt.reduce((a, e) => a + e[k], 0);
-  console.log(`BENCH web scene_bytes_browser seed 1005: ${rt.length} responses, body on the wire ${sum('encoded')} B (gzip), decoded ${sum('decoded')} B, transfer incl. headers ${sum('transfer')} B`);
+  console.log(`BENCH web scene_bytes_browser seed ${1000 + RUNS}: ${rt.length} responses, body on the wire ${sum('encoded')} B (gzip), decoded ${sum('decoded')} B, transfer incl. headers ${sum('transfer')} B`);
   await context.close();
 
   // 4. bytes per scene, raw HTTP with and without gzip
-  for (const seed of [13, 1005]) {
+  for (const seed of [13, 1000 + RUNS]) {
     const urls = await sceneUrls(server, seed);
     let gz = 0, id = 0, gzH = 0, idH = 0;
     for (const u of urls) {

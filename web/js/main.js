@@ -11,7 +11,7 @@ const DEFAULT_SEED = 13;                 // the reference demo starts at seed 13
 const MAP_MAX_BYTES = 16 << 20;          // UG_MAP_MAX_BYTES: checked before uploading
 const $ = (id) => document.getElementById(id);
 
-const navStart = performance.now();      // ~ navigation start (performance.timeOrigin = 0 here)
+const navStart = 0;                      // performance.now() counts from navigation start (timeOrigin)
 
 // ------------------------------------------------------------------ state
 const params = new URLSearchParams(location.search);
@@ -35,7 +35,9 @@ const state = {
   sceneKey: '',                  // "seed|map|recipe" of the scene on screen
   frameCount: 0,                 // complete frames drawn (scene + assets present)
   fps: 0,
-  timings: { firstFrameMs: null, lastSwitchMs: null, lastLoadMs: null },
+  // ms: navigation -> first complete frame; last seed/map/recipe switch -> its first frame;
+  // last scene fetch + upload; assets (fetch, decode, mips, compile) once; startMs: main.js running
+  timings: { startMs: null, firstFrameMs: null, lastSwitchMs: null, lastLoadMs: null, assetsMs: null, firstDrawMs: null },
 };
 
 let renderer = null;
@@ -116,8 +118,8 @@ async function loadCurrent() {
   $('seed').value = String(state.seed);
   showStatus(`Loading seed ${state.seed}…`);
   try {
-    await assetsReady;
-    const scene = await loadScene(BASE, state.seed, state.map, state.recipe, {
+    // the scene downloads while the assets load (first load) ...
+    const scenePromise = loadScene(BASE, state.seed, state.map, state.recipe, {
       signal: abort.signal,
       onProgress: ({ loaded, total, step }) => {
         if (seq !== loadSeq) return;
@@ -126,6 +128,8 @@ async function loadCurrent() {
           total ? loaded / total : undefined);
       },
     });
+    // ... and goes to the GPU once they are there
+    const [, scene] = await Promise.all([assetsReady, scenePromise]);
     if (seq !== loadSeq) return;
     renderer.setScene(scene);
     referenceBase = cameraFromManifest(scene.manifest);
@@ -252,6 +256,7 @@ function drawFrame(now) {
     state.frameCount++;
     if (state.timings.firstFrameMs === null) {
       renderer.finish();
+      state.timings.firstDrawMs = performance.now() - t0;
       state.timings.firstFrameMs = performance.now() - navStart;
       resolveReady(state.timings.firstFrameMs);
     }
@@ -416,6 +421,7 @@ window.understory = {
 // ------------------------------------------------------------------ start
 let assetsReady;
 function start() {
+  state.timings.startMs = performance.now() - navStart;
   bindInput();
   try {
     renderer = new Renderer($('view'));
@@ -427,7 +433,9 @@ function start() {
     return;
   }
   showStatus('Loading assets…');
-  assetsReady = renderer.loadAssets(BASE, (done, total) => showStatus(`Loading assets: ${done} / ${total}`, done / total));
+  const ta = performance.now();
+  assetsReady = renderer.loadAssets(BASE, (done, total) => showStatus(`Loading assets: ${done} / ${total}`, done / total))
+    .then(() => { state.timings.assetsMs = performance.now() - ta; });
   assetsReady.catch((e) => { showError(e); rejectReady(e); });
   loadRecipePanel();
   loadCurrent();
