@@ -80,7 +80,7 @@ void ug_noise_worley_feature(uint32_t seed, int32_t cx, int32_t cy, float *px, f
     *py = (float)cy + (float)(int32_t)(h >> 16) * 0x1p-16f;
 }
 
-static inline float absf(float x) { return x < 0.0f ? -x : x; }
+static inline float absf(float x) { return __builtin_fabsf(x); } /* exact; clears the sign bit */
 
 /* Distance from (fx, fy) (cell-local, in [0,1)) to the feature of cell offset
  * (dx, dy) relative to cell (ix, iy); the feature offset is hashed. */
@@ -332,4 +332,42 @@ void ug_noise_perlin_plan_row(const ug_noise_plan *p, float y, float *out, float
     }
     for (int i = 0; i < n; i++)
         out[i] = ug_clampf(out[i], -1.0f, 1.0f);
+}
+
+void ug_noise_worley_row(uint32_t seed, const float *xs, float y, int cnt, float *out)
+{
+    const int nv = cnt / UG_VW * UG_VW;
+    const ug_vi absmask = {0x7fffffff, 0x7fffffff, 0x7fffffff, 0x7fffffff};
+    const ug_vu vseed = ug_vu1(seed), lo16 = ug_vu1(0xffffu);
+    for (int j = 0; j < nv; j += UG_VW) {
+        ug_vf x = ug_vf_load(xs + j), vy = ug_vf1(y);
+        ug_vf qx = ug_vclamp_coord(ug_vf1(0.8f) * x - ug_vf1(0.6f) * vy);
+        ug_vf qy = ug_vclamp_coord(ug_vf1(0.6f) * x + ug_vf1(0.8f) * vy);
+        ug_vi ix = ug_vfloor_i(qx), iy = ug_vfloor_i(qy);
+        ug_vf fx = qx - ug_vi_to_f(ix), fy = qy - ug_vi_to_f(iy);
+        ug_vf best = ug_vf1(4.0f);
+        for (int32_t dy = -1; dy <= 1; dy++) {
+            ug_vu row = ((ug_vu)iy + ug_vu1((uint32_t)dy)) * ug_vu1(UG_HASH_PY) ^ vseed;
+            for (int32_t dx = -1; dx <= 1; dx++) {
+                ug_vu h = vmix32(((ug_vu)ix + ug_vu1((uint32_t)dx)) * ug_vu1(UG_HASH_PX) ^ row);
+                ug_vf px = ug_vf1((float)dx) + ug_vi_to_f((ug_vi)(h & lo16)) * ug_vf1(0x1p-16f);
+                ug_vf py = ug_vf1((float)dy) + ug_vi_to_f((ug_vi)(h >> 16)) * ug_vf1(0x1p-16f);
+                ug_vf d = (ug_vf)((ug_vi)(fx - px) & absmask) + (ug_vf)((ug_vi)(fy - py) & absmask);
+                best = ug_vsel((ug_vi)(d < best), d, best);
+            }
+        }
+        ug_vf_store(out + j, best);
+        /* lanes where a cell two away could be nearer: the scalar function */
+        for (int l = 0; l < UG_VW; l++) {
+            float f0 = fx[l], f1 = fy[l];
+            float ring = 1.0f + f0;
+            ring = 2.0f - f0 < ring ? 2.0f - f0 : ring;
+            ring = 1.0f + f1 < ring ? 1.0f + f1 : ring;
+            ring = 2.0f - f1 < ring ? 2.0f - f1 : ring;
+            if (best[l] > ring)
+                out[j + l] = ug_noise_worley(seed, xs[j + l], y);
+        }
+    }
+    for (int j = nv; j < cnt; j++)
+        out[j] = ug_noise_worley(seed, xs[j], y);
 }

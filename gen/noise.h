@@ -88,6 +88,9 @@ void ug_noise_value_plan_row(const ug_noise_plan *p, float y, float *out, float 
  * order gives the fbm bit for bit. */
 void ug_noise_value_plan_octave(const ug_noise_plan *p, int oc, float y, const int32_t *idx, int cnt,
                                 float *acc, float *lat);
+/* out[j] = ug_noise_worley(seed, xs[j], y) for j < cnt, bit for bit, four
+ * points at a time. */
+void ug_noise_worley_row(uint32_t seed, const float *xs, float y, int cnt, float *out);
 /* out[i] = ug_noise_perlin_fbm(o, xs[i], y) for i < n. */
 void ug_noise_perlin_plan_row(const ug_noise_plan *p, float y, float *out, float *lat);
 

@@ -151,7 +151,9 @@ int ug_terrain_scratch_init(ug_terrain_scratch *s, const ug_terrain *t)
     s->a = malloc((size_t)t->w * sizeof *s->a);
     s->b = malloc((size_t)t->w * sizeof *s->b);
     s->idx = malloc((size_t)t->w * sizeof *s->idx);
-    if (!s->lat || !s->a || !s->b || !s->idx) {
+    s->wx = malloc((size_t)t->w * sizeof *s->wx);
+    s->wd = malloc((size_t)t->w * sizeof *s->wd);
+    if (!s->lat || !s->a || !s->b || !s->idx || !s->wx || !s->wd) {
         ug_terrain_scratch_free(s);
         return -1;
     }
@@ -164,7 +166,9 @@ void ug_terrain_scratch_free(ug_terrain_scratch *s)
     free(s->a);
     free(s->b);
     free(s->idx);
-    s->lat = s->a = s->b = NULL;
+    free(s->wx);
+    free(s->wd);
+    s->lat = s->a = s->b = s->wx = s->wd = NULL;
     s->idx = NULL;
 }
 
@@ -230,11 +234,21 @@ void ug_terrain_height_row(const ug_terrain *t, int j, float *out, ug_terrain_sc
             }
             cnt = keep;
         }
+        /* rockiness > 0: Worley (four points at a time), as rock_term() */
+        int nr = 0;
+        const float f = t->rock_freq[o];
         for (int c = 0; c < cnt; c++) {
-            float m = acc[c];
-            if (gain * (m - thr) > 0.0f)
-                rocks[idx[c]] += rock_term(t, o, m, t->xs[idx[c]], y);
+            float rk = gain * (acc[c] - thr);
+            if (rk > 0.0f) {
+                idx[nr] = idx[c];
+                acc[nr] = rk < 1.0f ? rk : 1.0f;
+                s->wx[nr] = t->xs[idx[c]] * f;
+                nr++;
+            }
         }
+        ug_noise_worley_row(t->rock_seed[o], s->wx, y * f, nr, s->wd);
+        for (int c = 0; c < nr; c++)
+            rocks[idx[c]] += t->rock_amp[o] * (t->r->rocks.rock_gain * acc[c] * s->wd[c]);
     }
     ug_noise_value_plan_row(&t->detail_plan, y, out, s->lat); /* detail fbm */
     ug_map_axis ay;

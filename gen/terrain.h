@@ -65,6 +65,7 @@ typedef struct ug_terrain_scratch {
     float *lat;     /* 2 * lat_need */
     float *a, *b;   /* w floats each */
     int32_t *idx;   /* w */
+    float *wx, *wd; /* w: Worley inputs and outputs */
 } ug_terrain_scratch;
 
 /* Recipe sizes must already be validated. 0 or -1 (out of memory). */

@@ -123,6 +123,15 @@ static void test_rows_match_pointwise(void)
         }
     }
     CHECK(fallback_seen > 0); /* the dense-lattice (pointwise) path was exercised */
+    /* Worley rows, including the widened-search lanes and a scalar tail */
+    for (int j = 0; j < 40; j++) {
+        float y = -20.0f + (float)j * 1.37f, wout[257];
+        for (int i = 0; i < 257; i++)
+            xs[i] = -30.0f + (float)i * 0.2373f;
+        ug_noise_worley_row(77u + (uint32_t)j, xs, y, 255, wout);
+        for (int i = 0; i < 255; i++)
+            CHECK(wout[i] == ug_noise_worley(77u + (uint32_t)j, xs[i], y));
+    }
     /* unsorted xs work too */
     ug_octaves o;
     ug_octaves_init(&o, &cases[0], 1);
