@@ -89,8 +89,9 @@ ug_status ug_png_encode_rgba8(const uint8_t *rgba, int width, int height, int st
  * ug_png_encode_rgba8 uses: Z_FILTERED when rows are filtered, else
  * Z_DEFAULT_STRATEGY), 0 Z_DEFAULT_STRATEGY, 1 Z_FILTERED, 2 Z_HUFFMAN_ONLY,
  * 3 Z_RLE, 4 Z_FIXED.
- * For renders, level 1 + PNG_FILTER_UP + Z_RLE is about 1.5-2x faster than
- * level 1 default for 5-10% more bytes (docs/formats.md, "PNG encoding speed"). */
+ * For renders, level 1 + PNG_FILTER_UP + Z_RLE (3) is about 1.4x faster than
+ * level 1 + PNG_FILTER_UP with libpng's strategy, for 2% more bytes
+ * (docs/formats.md, "PNG encoding speed"). */
 ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int stride_bytes,
                                  int level, int filter, int strategy,
                                  uint8_t **out, size_t *out_len, char *err);
