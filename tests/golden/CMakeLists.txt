@@ -16,3 +16,12 @@ add_test(NAME golden.determinism
                  ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt ${CMAKE_CURRENT_BINARY_DIR}/determinism)
 set_tests_properties(golden.digests PROPERTIES LABELS golden TIMEOUT 120)
 set_tests_properties(golden.determinism PROPERTIES LABELS golden TIMEOUT 600)
+
+# `understory bench`: the CLI contract (golden label, fast), and the figures
+# themselves (bench label: median/min/max of the full default scene; reports,
+# asserts nothing about speed).
+add_test(NAME golden.bench_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli.sh $<TARGET_FILE:understory>)
+set_tests_properties(golden.bench_cli PROPERTIES LABELS golden TIMEOUT 120)
+add_test(NAME bench.generate COMMAND understory bench --runs 50)
+add_test(NAME bench.generate_warm_heap COMMAND understory bench --runs 50 --warm-heap)
+set_tests_properties(bench.generate bench.generate_warm_heap PROPERTIES LABELS bench TIMEOUT 300)
