@@ -90,7 +90,7 @@ export async function launchBrowser() {
 }
 
 /** A page that records console errors and uncaught exceptions. */
-export async function newPage(browser, { width = 640, height = 360 } = {}) {
+export async function newPage(browser, { width = 400, height = 225 } = {}) {
   const context = await browser.newContext({ viewport: { width, height }, deviceScaleFactor: 1, acceptDownloads: true });
   const page = await context.newPage();
   const errors = [];

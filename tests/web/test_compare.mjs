@@ -15,7 +15,7 @@ import os from 'node:os';
 import { capture, check, meanAbsDiff, newPage, runCase, waitScene } from './lib.mjs';
 
 export const SSIM_MIN = Number(process.env.UNDERSTORY_SSIM_MIN || 0.97);
-export const PIXEL_MAX_FRACTION = Number(process.env.UNDERSTORY_PIXEL_MAX || 0.20);
+export const PIXEL_MAX_FRACTION = Number(process.env.UNDERSTORY_PIXEL_MAX || 0.03);
 export const MEAN_MAX = Number(process.env.UNDERSTORY_MEAN_MAX || 3);
 
 const W = 1280, H = 720;

@@ -60,7 +60,7 @@ const cases = {
     await waitScene(page);
     check(Number.isFinite(firstFrameMs), `first complete frame after ${Math.round(firstFrameMs)} ms`);
     const img = await capture(page);
-    check(img.width === 640 && img.height === 360, `canvas is the viewport size (${img.width}x${img.height})`);
+    check(img.width === 400 && img.height === 225, `canvas is the viewport size (${img.width}x${img.height})`);
     const ns = nonSkyFraction(img);
     const cc = colourCount(img);
     console.log(`non-sky fraction ${ns.toFixed(3)}, distinct colours ${cc}`);
@@ -138,9 +138,9 @@ const cases = {
     check(meanAbsDiff(ref, bob5) > 0.5, 'with bob on, t=5 differs from t=0');
     await page.evaluate(() => window.understory.setTime(0));
     // free camera: drag on the canvas
-    await page.mouse.move(320, 200);
+    await page.mouse.move(40, 150);
     await page.mouse.down();
-    await page.mouse.move(420, 220, { steps: 4 });
+    await page.mouse.move(110, 170, { steps: 4 });
     await page.mouse.up();
     check(await page.isChecked('#free-cam'), 'dragging turns the free camera on');
     const free = await capture(page);
@@ -153,7 +153,7 @@ const cases = {
     const { PNG } = await import('pngjs');
     const fs = await import('node:fs');
     const shot = PNG.sync.read(fs.readFileSync(file));
-    check(shot.width === 640 && shot.height === 360 && nonSkyFraction(shot) > 0.3,
+    check(shot.width === 400 && shot.height === 225 && nonSkyFraction(shot) > 0.3,
       `screenshot ${dl.suggestedFilename()} is a ${shot.width}x${shot.height} PNG of the scene`);
     check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
   },
