@@ -33,3 +33,9 @@ add_test(NAME deploy.scaleout
          COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/scaleout.sh $<TARGET_FILE:understory>)
 set_tests_properties(deploy.scaleout PROPERTIES LABELS deploy TIMEOUT 240 SKIP_RETURN_CODE 77
                      ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
+
+# Benchmark (label `bench`, reports figures, asserts nothing): requests/s of
+# a blob + render mix through nginx with 1, 2 and 3 replicas, cache hit ratio.
+add_test(NAME bench.deploy_scaleout
+         COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/bench.sh $<TARGET_FILE:understory>)
+set_tests_properties(bench.deploy_scaleout PROPERTIES LABELS bench TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -4,6 +4,7 @@
 # here is recorded in $T/pids and killed by deploy_cleanup (call it from a
 # trap so it runs on failure too).
 set -euo pipefail
+src=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 
 T=$(mktemp -d "${TMPDIR:-/tmp}/understory-deploy.XXXXXX")
 : > "$T/pids"
@@ -73,6 +74,71 @@ redis_stop() {
     done
     kill -9 "$pid" 2>/dev/null || true
     rm -f "$T/redis/redis.pid"
+}
+
+# ---- Understory replicas and nginx (need $BIN, $REDIS_PORT, $src) --------------------------------------------------------------
+declare -a RURL RPID
+start_replica() {   # N [extra serve options]
+    local n=$1; shift
+    mkdir -p "$T/r$n"
+    rm -f "$T/r$n/ready"
+    "$BIN" serve --store "redis://127.0.0.1:$REDIS_PORT" --port 0 --ready-file "$T/r$n/ready" \
+        --data "$T/r$n/data" --threads 4 --render-threads 1 "$@" 2>>"$T/r$n/log" &
+    RPID[$n]=$!
+    track "${RPID[$n]}"
+    # Not a job of this shell (no "Killed" notices), unless we wait for it.
+    [ -n "${KEEP_JOB:-}" ] || disown "${RPID[$n]}"
+}
+wait_replica() {
+    local n=$1 i
+    for i in $(seq 1 300); do
+        if [ -s "$T/r$n/ready" ]; then RURL[$n]=$(tr -d '\n' < "$T/r$n/ready"); return 0; fi
+        kill -0 "${RPID[$n]}" 2>/dev/null || break
+        sleep 0.1
+    done
+    echo "replica $n did not start:"; cat "$T/r$n/log"
+    return 1
+}
+# start_nginx R1 R2 R3: nginx from deploy/nginx.conf with these upstream
+# entries (host:port, optionally followed by server parameters such as
+# "down"); sets $PROXY. Its pid file, logs, temp files and cache are in $T/nginx.
+start_nginx() {
+    mkdir -p "$T/nginx"
+    PROXY_PORT=$(free_port)
+    export UNDERSTORY_PROXY_LISTEN="127.0.0.1:$PROXY_PORT"
+    export UNDERSTORY_REPLICA_1=$1 UNDERSTORY_REPLICA_2=$2 UNDERSTORY_REPLICA_3=$3
+    export NGINX_STATE_DIR="$T/nginx"
+    export NGINX_ACCESS_LOG="$T/nginx/access.log"
+    # THE deployment file, with only its placeholders filled in.
+    envsubst '${UNDERSTORY_PROXY_LISTEN} ${UNDERSTORY_REPLICA_1} ${UNDERSTORY_REPLICA_2} ${UNDERSTORY_REPLICA_3} ${NGINX_STATE_DIR} ${NGINX_ACCESS_LOG}' \
+        < "$src/deploy/nginx.conf" > "$T/nginx/nginx.conf"
+    if grep -n 'UNDERSTORY_\|NGINX_STATE\|NGINX_ACCESS' "$T/nginx/nginx.conf" | grep -v '^ *[0-9]*: *#' | grep -q '\${'; then
+        echo "placeholders left in the nginx configuration"; return 1
+    fi
+    # As root, workers would run as nobody and could not write $T: keep root.
+    local g="daemon off;"
+    [ "$(id -u)" = 0 ] && g="$g user root;"
+    nginx -p "$T/nginx" -c "$T/nginx/nginx.conf" -e "$T/nginx/error.log" -g "$g" 2>>"$T/nginx/error.log" &
+    NGINX_PID=$!
+    track "$NGINX_PID"
+    disown "$NGINX_PID"
+    PROXY="http://127.0.0.1:$PROXY_PORT"
+    local i
+    for i in $(seq 1 100); do
+        curl -fs -o /dev/null "$PROXY/nginx-healthz" && return 0
+        sleep 0.05
+    done
+    echo "nginx did not start:"; cat "$T/nginx/error.log"
+    return 1
+}
+
+stop_nginx() {
+    [ -n "${NGINX_PID:-}" ] || return 0
+    kill -QUIT "$NGINX_PID" 2>/dev/null || true
+    local i
+    for i in $(seq 1 100); do kill -0 "$NGINX_PID" 2>/dev/null || break; sleep 0.05; done
+    kill -9 "$NGINX_PID" 2>/dev/null || true
+    NGINX_PID=""
 }
 
 need() {

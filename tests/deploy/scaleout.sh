@@ -27,59 +27,6 @@ trap deploy_cleanup EXIT
 
 sha() { sha256sum "$1" | cut -c1-64; }
 
-# ---- processes --------------------------------------------------------------
-declare -a RURL RPID
-start_replica() {   # N [extra serve options]
-    local n=$1; shift
-    mkdir -p "$T/r$n"
-    rm -f "$T/r$n/ready"
-    "$BIN" serve --store "redis://127.0.0.1:$REDIS_PORT" --port 0 --ready-file "$T/r$n/ready" \
-        --data "$T/r$n/data" --threads 4 --render-threads 1 "$@" 2>>"$T/r$n/log" &
-    RPID[$n]=$!
-    track "${RPID[$n]}"
-    # Not a job of this shell (no "Killed" notices), unless we wait for it.
-    [ -n "${KEEP_JOB:-}" ] || disown "${RPID[$n]}"
-}
-wait_replica() {
-    local n=$1 i
-    for i in $(seq 1 300); do
-        if [ -s "$T/r$n/ready" ]; then RURL[$n]=$(tr -d '\n' < "$T/r$n/ready"); return 0; fi
-        kill -0 "${RPID[$n]}" 2>/dev/null || break
-        sleep 0.1
-    done
-    echo "replica $n did not start:"; cat "$T/r$n/log"
-    return 1
-}
-start_nginx() {
-    mkdir -p "$T/nginx"
-    PROXY_PORT=$(free_port)
-    export UNDERSTORY_PROXY_LISTEN="127.0.0.1:$PROXY_PORT"
-    export UNDERSTORY_REPLICA_1=${RURL[1]#http://}
-    export UNDERSTORY_REPLICA_2=${RURL[2]#http://}
-    export UNDERSTORY_REPLICA_3=${RURL[3]#http://}
-    export NGINX_STATE_DIR="$T/nginx"
-    export NGINX_ACCESS_LOG="$T/nginx/access.log"
-    # THE deployment file, with only its placeholders filled in.
-    envsubst '${UNDERSTORY_PROXY_LISTEN} ${UNDERSTORY_REPLICA_1} ${UNDERSTORY_REPLICA_2} ${UNDERSTORY_REPLICA_3} ${NGINX_STATE_DIR} ${NGINX_ACCESS_LOG}' \
-        < "$src/deploy/nginx.conf" > "$T/nginx/nginx.conf"
-    if grep -n 'UNDERSTORY_\|NGINX_STATE\|NGINX_ACCESS' "$T/nginx/nginx.conf" | grep -v '^ *[0-9]*: *#' | grep -q '\${'; then
-        echo "placeholders left in the nginx configuration"; return 1
-    fi
-    # As root, workers would run as nobody and could not write $T: keep root.
-    local g="daemon off;"
-    [ "$(id -u)" = 0 ] && g="$g user root;"
-    nginx -p "$T/nginx" -c "$T/nginx/nginx.conf" -e "$T/nginx/error.log" -g "$g" 2>>"$T/nginx/error.log" &
-    track $!
-    PROXY="http://127.0.0.1:$PROXY_PORT"
-    local i
-    for i in $(seq 1 100); do
-        curl -fs -o /dev/null "$PROXY/nginx-healthz" && return 0
-        sleep 0.05
-    done
-    echo "nginx did not start:"; cat "$T/nginx/error.log"
-    return 1
-}
-
 # GET URL OUT -> prints "status cache_status content_type"
 get() {
     curl -s -o "$2" -D "$2.h" --max-time 30 "$1" >/dev/null || true
@@ -117,7 +64,7 @@ log "redis, three replicas, nginx"
 redis_start
 for n in 1 2 3; do start_replica $n; done
 for n in 1 2 3; do wait_replica $n; done
-start_nginx
+start_nginx "${RURL[1]#http://}" "${RURL[2]#http://}" "${RURL[3]#http://}"
 log "proxy $PROXY -> ${RURL[*]}, redis port $REDIS_PORT"
 
 # ---- 1. upload + fetch through the proxy; cache hits ----------------------
