@@ -9,6 +9,13 @@ if(NOT NODE_EXECUTABLE)
   return()
 endif()
 
+# The page's pure modules (OBJ, mips, manifest, camera) under node: no browser.
+add_test(NAME web_modules COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_modules.mjs)
+set_tests_properties(web_modules PROPERTIES
+  LABELS web
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+  TIMEOUT 60)
+
 set(web_cases load seed view upload recipe errors)
 foreach(c ${web_cases})
   add_test(NAME web_${c}

@@ -1,0 +1,119 @@
+// test_modules.mjs - the page's pure modules under node, no browser:
+// OBJ parser, mip chain, manifest reader, camera. Fast; label `web`.
+// Where the server is available (UNDERSTORY_BIN), the real models and
+// manifest are parsed too.
+
+import { check, startServer } from './lib.mjs';
+import { parseObj, ObjError } from '../../web/js/obj.js';
+import { mipChain } from '../../web/js/mips.js';
+import { readManifest, KINDS } from '../../web/js/scene.js';
+import { bobOffset, cameraFromManifest, matrices, referenceAt } from '../../web/js/camera.js';
+
+let failed = 0, passed = 0;
+async function t(name, fn) {
+  try { await fn(); passed++; } catch (e) { failed++; console.log(`not ok - ${name}: ${e.stack || e}`); }
+}
+const throws = (fn, re, what) => {
+  try { fn(); } catch (e) { check(re.test(e.message), `${what}: "${e.message}"`); return; }
+  check(false, `${what}: expected an error`);
+};
+
+await t('obj', () => {
+  const m = parseObj('# c\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\nf -3/-2/-1 4/2/1 -2/3/1\n');
+  check(m.vertexCount === 6 && m.triangleCount === 2, 'two triangles, six vertices, negative indices');
+  check(m.vertices.length === 48, '8 floats per vertex');
+  check(m.vertices[8 + 0] === 1 && m.vertices[8 + 6] === 1 && m.vertices[8 + 5] === 1, 'second vertex: position 1,0,0, normal z, uv 1,0');
+  const q = parseObj('v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n');
+  check(q.triangleCount === 2, 'a quad is split into a fan of 2 triangles');
+  check(q.vertices[3] === 0 && q.vertices[4] === 0 && q.vertices[5] === 1, 'missing normals = face normal (0,0,1)');
+  throws(() => parseObj('v 0 0 0\nf 1 2 3\n'), /index 2 out of range/, 'out-of-range index');
+  throws(() => parseObj('v 0 0 x\n'), /line 1: bad vertex/, 'bad number');
+  throws(() => parseObj('v 0 0 0\nf 1 1\n'), /fewer than 3/, 'short face');
+  throws(() => parseObj('v 0 0 0\nf 0 1 1\n'), /bad vertex index "0"/, 'zero index');
+  throws(() => parseObj('# nothing\n'), /no faces/, 'no faces');
+  check(ObjError.prototype instanceof Error, 'ObjError is an Error');
+});
+
+await t('mips', () => {
+  // 2x2 -> 1x1: alpha-weighted colour, mean alpha
+  const a = new Uint8Array([255, 0, 0, 255, 0, 0, 255, 0, 0, 255, 0, 255, 0, 0, 0, 0]);
+  const l = mipChain(a, 2, 2, false);
+  check(l.length === 1 && l[0].width === 1 && l[0].height === 1, '2x2 has one more level, 1x1');
+  check(l[0].data[0] === 128 && l[0].data[1] === 128 && l[0].data[2] === 0 && l[0].data[3] === 128,
+    `alpha-weighted: transparent blue does not bleed (${Array.from(l[0].data)})`);
+  const z = mipChain(new Uint8Array([10, 20, 30, 0, 30, 40, 50, 0, 50, 60, 70, 0, 70, 80, 90, 0]), 2, 2, false);
+  check(Array.from(z[0].data).join() === '40,50,60,0', 'fully transparent block takes the plain mean');
+  const c = mipChain(new Uint8Array(8 * 4 * 4).fill(200), 8, 4, false);
+  check(c.map((x) => `${x.width}x${x.height}`).join(' ') === '4x2 2x1 1x1', 'non-square chain 8x4 -> 4x2 2x1 1x1');
+  // alpha mask: one opaque texel in each 2x2 block (25 % pass the cut). Plain
+  // averaging gives alpha 64 everywhere below level 0 (nothing passes); the
+  // masked chain rescales alpha so at least 25 % still pass at every level.
+  const n = 16, img = new Uint8Array(n * n * 4);
+  for (let y = 0; y < n; y++) for (let x = 0; x < n; x++) img.set([0, 200, 0, x % 2 === 0 && y % 2 === 0 ? 255 : 0], (y * n + x) * 4);
+  const plain = mipChain(img, n, n, false), masked = mipChain(img, n, n, true);
+  const pass = (lv) => { let p = 0; for (let i = 0; i < lv.width * lv.height; i++) if (lv.data[i * 4 + 3] >= 127.5) p++; return p / (lv.width * lv.height); };
+  check(plain[0].data[3] === 64 && pass(plain[0]) === 0, 'plain: level 1 alpha 64, nothing passes the cut');
+  check(masked.every((lv) => pass(lv) >= 0.25), `masked: coverage kept at every level (${masked.map(pass).join(',')})`);
+  check(masked[0].data[1] === 200 && masked[0].data[0] === 0, 'masked: colour from the opaque texel only');
+});
+
+await t('manifest', () => {
+  const base = 'http://h/v1/scenes/13';
+  const grid = (u) => ({ width: 4, height: 2, format: 'float32le', bytes: 32, url: u });
+  const m = {
+    extent: [15, 15],
+    grids: { height: grid('/a/h'), variant: grid('v'), leaf_layer: grid('/a/l') },
+    foliage: KINDS.map((k, i) => ({ kind: k, count: i * 3, stride: 64, url: `/i/${k}` })),
+    camera: { eye: [1, 1, 2], target: [3.5, 3.5, 0.3], up: [0, 0, 1], fov_y_deg: 65, near: 0.1, far: 50 },
+  };
+  const r = readManifest(m, base);
+  check(r.width === 4 && r.height === 2 && r.extent[0] === 15, 'grid size and extent');
+  check(r.urls['height.f32'] === 'http://h/a/h' && r.urls['variant.f32'] === 'http://h/v1/scenes/v', 'urls resolve against the manifest url');
+  check(r.counts.tree === 9 && r.urls['instances/tree.bin'] === 'http://h/i/tree', 'counts and instance urls');
+  const bad = (mut, re, what) => { const c = structuredClone(m); mut(c); throws(() => readManifest(c, base), re, what); };
+  bad((c) => { delete c.extent; }, /extent/, 'no extent');
+  bad((c) => { c.grids.variant.width = 5; }, /variant is 5x2/, 'grid size mismatch');
+  bad((c) => { c.grids.height.width = 4096; }, /width must be an integer in \[1, 2048\]/, 'grid over the limit');
+  bad((c) => { c.foliage[1].count = -1; }, /bush count/, 'negative count');
+  bad((c) => { c.foliage[3].count = 1e9; }, /tree count/, 'count over UG_MAX_INSTANCES');
+  bad((c) => { c.foliage.pop(); }, /no foliage entry for tree/, 'missing kind');
+  bad((c) => { c.foliage[0].kind = 'fern'; }, /unknown foliage kind "fern"/, 'unknown kind');
+  bad((c) => { c.grids.height.format = 'float16'; }, /not float32le/, 'wrong format');
+  throws(() => readManifest([], base), /not a JSON object/, 'array manifest');
+});
+
+await t('camera', () => {
+  const f = Math.fround;
+  const o = bobOffset(0);
+  check(o[0] === f(f(0.1) * f(Math.sin(1))) && o[2] === f(f(0.05) * f(Math.sin(3))), 'bob at t=0 = amplitude * sin(phase) in float32');
+  const c = cameraFromManifest({ camera: { eye: [2, 2, 3], near: 0.5, bob: { amplitude: [0, 0, 0] } } });
+  check(c.eye[0] === 2 && c.near_z === 0.5 && c.far_z === 50 && c.fov_y_deg === 65, 'manifest camera fields override, others default');
+  const r = referenceAt(c, 7, true);
+  check(r.eye[0] === 2 && r.eye[2] === 3, 'zero amplitude: no bob');
+  const ref = referenceAt(cameraFromManifest(null), 0, false);
+  const { viewProj } = matrices(ref, 1280, 720);
+  // the target projects to the centre of the screen
+  const p = [3.5, 3.5, 0.3, 1], q = [0, 0, 0, 0];
+  for (let row = 0; row < 4; row++) for (let k = 0; k < 4; k++) q[row] += viewProj[k * 4 + row] * p[k];
+  check(Math.abs(q[0] / q[3]) < 1e-6 && Math.abs(q[1] / q[3]) < 1e-6, 'the target projects to the screen centre');
+});
+
+await t('server models and manifest', async () => {
+  if (!process.env.UNDERSTORY_BIN) { console.log('(no UNDERSTORY_BIN: server part skipped)'); return; }
+  const s = await startServer(['--render-backend', 'none']);
+  try {
+    for (const k of KINDS) {
+      const m = parseObj(await (await fetch(`${s.url}/assets/models/${k}.obj`)).text());
+      const h = m.bounds.max[2] - m.bounds.min[2];
+      check(m.triangleCount > 0 && h > 0, `models/${k}.obj: ${m.triangleCount} triangles, ${h.toFixed(2)} m tall`);
+    }
+    const mu = `${s.url}/v1/scenes/13`;
+    const r = readManifest(await (await fetch(mu)).json(), mu);
+    check(r.width === 256 && r.height === 256 && KINDS.every((k) => r.counts[k] >= 0), 'the served manifest reads');
+  } finally {
+    await s.stop();
+  }
+});
+
+console.log(`${passed} passed, ${failed} failed`);
+process.exitCode = failed ? 1 : 0;
