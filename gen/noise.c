@@ -230,27 +230,86 @@ void ug_noise_plan_free(ug_noise_plan *p)
     p->fx = NULL;
 }
 
-/* Lattice values of octave oc for the row at y, interpolated along y. */
-static void value_lattice(const ug_noise_plan *p, int oc, float y, float *restrict lat)
+int ug_noise_cache_init(ug_noise_cache *c, const ug_noise_plan *p)
 {
-    const float f = p->oct[oc].freq;
-    const uint32_t seed = p->oct[oc].seed;
+    memset(c, 0, sizeof *c);
+    size_t total = 0;
+    for (int oc = 0; oc < p->count; oc++)
+        total += p->oct[oc].m > 0 ? 2 * (size_t)p->oct[oc].m : 0;
+    c->mem = malloc((total ? total : 1) * sizeof *c->mem);
+    if (!c->mem)
+        return -1;
+    float *at = c->mem;
+    for (int oc = 0; oc < p->count; oc++)
+        if (p->oct[oc].m > 0) {
+            c->row[oc][0] = at;
+            c->row[oc][1] = at + p->oct[oc].m;
+            at += 2 * (size_t)p->oct[oc].m;
+        }
+    return 0;
+}
+
+void ug_noise_cache_free(ug_noise_cache *c)
+{
+    free(c->mem);
+    memset(c, 0, sizeof *c);
+}
+
+/* Hashed lattice values of lattice row iy (before the y interpolation). */
+static void value_lattice_row(const ug_noise_plan *p, int oc, int32_t iy, float *restrict out)
+{
     const int32_t ix0 = p->oct[oc].ix0;
-    float py = ug_clamp_coord(y * f);
-    int32_t iy = ug_floor_i(py);
-    float v = ug_fade(py - (float)iy);
-    const ug_vu vr0 = ug_vu1(ug_hash_row(seed, (uint32_t)iy)), vr1 = ug_vu1(ug_hash_row(seed, (uint32_t)iy + 1u));
-    const ug_vf vv = ug_vf1(v);
+    const ug_vu vr = ug_vu1(ug_hash_row(p->oct[oc].seed, (uint32_t)iy));
     const ug_vu lane = {0u, 1u, 2u, 3u};
     for (int k = 0; k < p->oct[oc].m; k += UG_VW) {
         ug_vu xk = (ug_vu1((uint32_t)ix0 + (uint32_t)k) + lane) * ug_vu1(UG_HASH_PX);
-        ug_vf a = vlattice(vmix32(xk ^ vr0)), b = vlattice(vmix32(xk ^ vr1));
+        ug_vf_store(out + k, vlattice(vmix32(xk ^ vr)));
+    }
+}
+
+/* Lattice values of octave oc for the row at y, interpolated along y. With a
+ * cache, the hashed lattice rows iy and iy + 1 of the previous call are
+ * reused (same values: the output does not change). */
+static void value_lattice(const ug_noise_plan *p, int oc, float y, float *restrict lat, ug_noise_cache *c)
+{
+    const float f = p->oct[oc].freq;
+    float py = ug_clamp_coord(y * f);
+    int32_t iy = ug_floor_i(py);
+    float v = ug_fade(py - (float)iy);
+    const ug_vf vv = ug_vf1(v);
+    const int m = p->oct[oc].m;
+    if (!c) {
+        const uint32_t seed = p->oct[oc].seed;
+        const int32_t ix0 = p->oct[oc].ix0;
+        const ug_vu vr0 = ug_vu1(ug_hash_row(seed, (uint32_t)iy)), vr1 = ug_vu1(ug_hash_row(seed, (uint32_t)iy + 1u));
+        const ug_vu lane = {0u, 1u, 2u, 3u};
+        for (int k = 0; k < m; k += UG_VW) {
+            ug_vu xk = (ug_vu1((uint32_t)ix0 + (uint32_t)k) + lane) * ug_vu1(UG_HASH_PX);
+            ug_vf a = vlattice(vmix32(xk ^ vr0)), b = vlattice(vmix32(xk ^ vr1));
+            ug_vf_store(lat + k, a + (b - a) * vv);
+        }
+        return;
+    }
+    if (!c->valid[oc] || (iy != c->iy[oc] && iy != c->iy[oc] + 1)) {
+        value_lattice_row(p, oc, iy, c->row[oc][0]);
+        value_lattice_row(p, oc, (int32_t)((uint32_t)iy + 1u), c->row[oc][1]);
+    } else if (iy == c->iy[oc] + 1) {
+        float *t = c->row[oc][0];
+        c->row[oc][0] = c->row[oc][1];
+        c->row[oc][1] = t;
+        value_lattice_row(p, oc, (int32_t)((uint32_t)iy + 1u), c->row[oc][1]);
+    }
+    c->valid[oc] = 1;
+    c->iy[oc] = iy;
+    const float *restrict r0 = c->row[oc][0], *restrict r1 = c->row[oc][1];
+    for (int k = 0; k < m; k += UG_VW) {
+        ug_vf a = ug_vf_load(r0 + k), b = ug_vf_load(r1 + k);
         ug_vf_store(lat + k, a + (b - a) * vv);
     }
 }
 
 void ug_noise_value_plan_octave(const ug_noise_plan *p, int oc, float y, const int32_t *idx, int cnt,
-                                float *restrict acc, float *restrict lat)
+                                float *restrict acc, float *restrict lat, ug_noise_cache *cache)
 {
     const float amp = p->oct[oc].amp, f = p->oct[oc].freq;
     const int n = p->n;
@@ -261,7 +320,7 @@ void ug_noise_value_plan_octave(const ug_noise_plan *p, int oc, float y, const i
         }
         return;
     }
-    value_lattice(p, oc, y, lat);
+    value_lattice(p, oc, y, lat, cache);
     const int32_t *restrict kk = p->k + (size_t)oc * (size_t)n;
     const float *restrict uu = p->u + (size_t)oc * (size_t)n;
     if (idx) {
@@ -286,12 +345,12 @@ void ug_noise_value_plan_octave(const ug_noise_plan *p, int oc, float y, const i
     }
 }
 
-void ug_noise_value_plan_row(const ug_noise_plan *p, float y, float *out, float *lat)
+void ug_noise_value_plan_row(const ug_noise_plan *p, float y, float *out, float *lat, ug_noise_cache *cache)
 {
     for (int i = 0; i < p->n; i++)
         out[i] = 0.0f;
     for (int oc = 0; oc < p->count; oc++)
-        ug_noise_value_plan_octave(p, oc, y, NULL, p->n, out, lat);
+        ug_noise_value_plan_octave(p, oc, y, NULL, p->n, out, lat, cache);
 }
 
 void ug_noise_perlin_plan_row(const ug_noise_plan *p, float y, float *out, float *lat)

@@ -81,13 +81,26 @@ typedef struct ug_noise_plan {
 int ug_noise_plan_init(ug_noise_plan *p, const ug_octaves *o, const float *xs, int n);
 void ug_noise_plan_free(ug_noise_plan *p);
 
-/* out[i] = ug_noise_value_fbm(o, xs[i], y) for i < n. */
-void ug_noise_value_plan_row(const ug_noise_plan *p, float y, float *out, float *lat);
+/* Optional per-thread cache of a plan's hashed lattice rows: consecutive
+ * grid rows in the same or the next lattice row reuse them. Changes speed
+ * only, never values. */
+typedef struct ug_noise_cache {
+    float *mem;
+    float *row[UG_FBM_MAX_OCTAVES][2];
+    int32_t iy[UG_FBM_MAX_OCTAVES];
+    int valid[UG_FBM_MAX_OCTAVES];
+} ug_noise_cache;
+int ug_noise_cache_init(ug_noise_cache *c, const ug_noise_plan *p); /* 0 or -1 */
+void ug_noise_cache_free(ug_noise_cache *c);
+
+/* out[i] = ug_noise_value_fbm(o, xs[i], y) for i < n. cache: NULL or one
+ * made for this plan. */
+void ug_noise_value_plan_row(const ug_noise_plan *p, float y, float *out, float *lat, ug_noise_cache *cache);
 /* One octave only, accumulated: acc[j] += a_oc * value_oc(xs[i], y) with
  * i = idx[j] (idx NULL: i = j), j < cnt. Summing octaves 0..count-1 in
  * order gives the fbm bit for bit. */
 void ug_noise_value_plan_octave(const ug_noise_plan *p, int oc, float y, const int32_t *idx, int cnt,
-                                float *acc, float *lat);
+                                float *acc, float *lat, ug_noise_cache *cache);
 /* out[j] = ug_noise_worley(seed, xs[j], y) for j < cnt, bit for bit, four
  * points at a time. */
 void ug_noise_worley_row(uint32_t seed, const float *xs, float y, int cnt, float *out);

@@ -249,8 +249,10 @@ static void grid_worker(void *p, int worker, int nworkers)
         g->failed[worker] = 1;
         return;
     }
-    const int w = g->t->w;
-    for (int j = worker; j < g->t->h; j += nworkers) {
+    const int w = g->t->w, h = g->t->h;
+    /* a contiguous block of rows per worker, so the lattice-row cache hits */
+    int j0 = (int)((int64_t)h * worker / nworkers), j1 = (int)((int64_t)h * (worker + 1) / nworkers);
+    for (int j = j0; j < j1; j++) {
         size_t off = (size_t)j * (size_t)w;
         if (g->stage == 0)
             ug_terrain_height_row(g->t, j, g->s->height_map + off, &sc);

@@ -147,13 +147,19 @@ void ug_terrain_free(ug_terrain *t)
 
 int ug_terrain_scratch_init(ug_terrain_scratch *s, const ug_terrain *t)
 {
+    memset(s, 0, sizeof *s);
     s->lat = malloc(2 * (size_t)t->lat_need * sizeof *s->lat);
     s->a = malloc((size_t)t->w * sizeof *s->a);
     s->b = malloc((size_t)t->w * sizeof *s->b);
     s->idx = malloc((size_t)t->w * sizeof *s->idx);
     s->wx = malloc((size_t)t->w * sizeof *s->wx);
     s->wd = malloc((size_t)t->w * sizeof *s->wd);
-    if (!s->lat || !s->a || !s->b || !s->idx || !s->wx || !s->wd) {
+    int ok = ug_noise_cache_init(&s->detail_cache, &t->detail_plan) == 0;
+    ok &= ug_noise_cache_init(&s->variant_cache, &t->variant_plan) == 0;
+    ok &= ug_noise_cache_init(&s->leaf_cache, &t->leaf_plan) == 0;
+    for (int o = 0; o < t->rock_count; o++)
+        ok &= ug_noise_cache_init(&s->mask_cache[o], &t->mask_plan[o]) == 0;
+    if (!ok || !s->lat || !s->a || !s->b || !s->idx || !s->wx || !s->wd) {
         ug_terrain_scratch_free(s);
         return -1;
     }
@@ -162,6 +168,11 @@ int ug_terrain_scratch_init(ug_terrain_scratch *s, const ug_terrain *t)
 
 void ug_terrain_scratch_free(ug_terrain_scratch *s)
 {
+    ug_noise_cache_free(&s->detail_cache);
+    ug_noise_cache_free(&s->variant_cache);
+    ug_noise_cache_free(&s->leaf_cache);
+    for (int o = 0; o < UG_FBM_MAX_OCTAVES; o++)
+        ug_noise_cache_free(&s->mask_cache[o]);
     free(s->lat);
     free(s->a);
     free(s->b);
@@ -217,7 +228,7 @@ void ug_terrain_height_row(const ug_terrain *t, int j, float *out, ug_terrain_sc
         const ug_noise_plan *p = &t->mask_plan[o];
         for (int i = 0; i < w; i++)
             acc[i] = 0.0f;
-        ug_noise_value_plan_octave(p, 0, y, NULL, w, acc, s->lat);
+        ug_noise_value_plan_octave(p, 0, y, NULL, w, acc, s->lat, &s->mask_cache[o]);
         int cnt = 0;
         for (int i = 0; i < w; i++) {
             idx[cnt] = i;
@@ -225,7 +236,7 @@ void ug_terrain_height_row(const ug_terrain *t, int j, float *out, ug_terrain_sc
             cnt += acc[i] + t->mask_rest[o][0] + UG_MASK_SLACK > thr;
         }
         for (int q = 1; q < p->count && cnt > 0; q++) {
-            ug_noise_value_plan_octave(p, q, y, idx, cnt, acc, s->lat);
+            ug_noise_value_plan_octave(p, q, y, idx, cnt, acc, s->lat, &s->mask_cache[o]);
             int keep = 0;
             for (int c = 0; c < cnt; c++) {
                 idx[keep] = idx[c];
@@ -250,7 +261,7 @@ void ug_terrain_height_row(const ug_terrain *t, int j, float *out, ug_terrain_sc
         for (int c = 0; c < nr; c++)
             rocks[idx[c]] += t->rock_amp[o] * (t->r->rocks.rock_gain * acc[c] * s->wd[c]);
     }
-    ug_noise_value_plan_row(&t->detail_plan, y, out, s->lat); /* detail fbm */
+    ug_noise_value_plan_row(&t->detail_plan, y, out, s->lat, &s->detail_cache); /* detail fbm */
     ug_map_axis ay;
     ug_map_axis_y(t->map, t->ey, y, &ay);
     map_row(t, t->r->base.channel, &ay, acc);
@@ -288,7 +299,7 @@ static inline float variant_of(const ug_terrain *t, float g, float n)
 void ug_terrain_variant_row(const ug_terrain *t, int j, float *out, ug_terrain_scratch *s)
 {
     const float y = ug_terrain_row_y(t, j);
-    ug_noise_value_plan_row(&t->variant_plan, y, out, s->lat);
+    ug_noise_value_plan_row(&t->variant_plan, y, out, s->lat, &s->variant_cache);
     ug_map_axis ay;
     ug_map_axis_y(t->map, t->ey, y, &ay);
     map_row(t, t->r->variant.channel, &ay, s->a);
@@ -311,7 +322,7 @@ void ug_terrain_leaf_row(const ug_terrain *t, int j, const float *height_row, fl
                          ug_terrain_scratch *s)
 {
     const float y = ug_terrain_row_y(t, j);
-    ug_noise_value_plan_row(&t->leaf_plan, y, out, s->lat);
+    ug_noise_value_plan_row(&t->leaf_plan, y, out, s->lat, &s->leaf_cache);
     for (int i = 0; i < t->w; i++)
         out[i] = leaf_of(t, height_row[i], out[i]);
 }

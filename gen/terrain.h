@@ -66,6 +66,7 @@ typedef struct ug_terrain_scratch {
     float *a, *b;   /* w floats each */
     int32_t *idx;   /* w */
     float *wx, *wd; /* w: Worley inputs and outputs */
+    ug_noise_cache detail_cache, variant_cache, leaf_cache, mask_cache[UG_FBM_MAX_OCTAVES];
 } ug_terrain_scratch;
 
 /* Recipe sizes must already be validated. 0 or -1 (out of memory). */

@@ -81,8 +81,10 @@ static noise_ns bench_noise(void)
     for (int i = 0; i < N; i++)
         xs[i] = ((float)i + 0.5f) * 15.0f / N;
     ug_noise_plan plan;
+    ug_noise_cache cache;
     float *lat = NULL;
-    if (ug_noise_plan_init(&plan, &o6, xs, N) != 0 || !(lat = malloc(2 * (size_t)plan.lat_need * sizeof *lat))) {
+    if (ug_noise_plan_init(&plan, &o6, xs, N) != 0 || ug_noise_cache_init(&cache, &plan) != 0 ||
+        !(lat = malloc(2 * (size_t)plan.lat_need * sizeof *lat))) {
         memset(&r, 0, sizeof r);
         return r;
     }
@@ -90,7 +92,7 @@ static noise_ns bench_noise(void)
     for (int rep = 0; rep < 5; rep++) {
         double t = now_ns();
         for (int j = 0; j < N; j++) {
-            ug_noise_value_plan_row(&plan, xs[j], row, lat);
+            ug_noise_value_plan_row(&plan, xs[j], row, lat, &cache);
             sink += row[j];
         }
         double d[5];
@@ -120,6 +122,7 @@ static noise_ns bench_noise(void)
     }
     g_sink = sink;
     ug_noise_plan_free(&plan);
+    ug_noise_cache_free(&cache);
     free(lat);
     r.value_fbm_row = best[0] / (N * N);
     r.value_fbm_point = best[1] / (N * N);

@@ -103,7 +103,7 @@ static void test_rows_match_pointwise(void)
                 fallback_seen += p.oct[q].m < 0;
             for (int j = 0; j < 5; j++) {
                 float y = -2.0f + (float)j * 3.3f;
-                ug_noise_value_plan_row(&p, y, out, lat);
+                ug_noise_value_plan_row(&p, y, out, lat, NULL);
                 for (int i = 0; i < n; i++)
                     CHECK(out[i] == ug_noise_value_fbm(&o, xs[i], y));
                 ug_noise_perlin_plan_row(&p, y, out, lat);
@@ -114,7 +114,7 @@ static void test_rows_match_pointwise(void)
                 for (int i = 0; i < n; i += 3)
                     idx[cnt] = i, acc[cnt++] = 0.0f;
                 for (int q = 0; q < p.count; q++)
-                    ug_noise_value_plan_octave(&p, q, y, idx, cnt, acc, lat);
+                    ug_noise_value_plan_octave(&p, q, y, idx, cnt, acc, lat, NULL);
                 for (int k = 0; k < cnt; k++)
                     CHECK(acc[k] == ug_noise_value_fbm(&o, xs[idx[k]], y));
             }
@@ -123,6 +123,28 @@ static void test_rows_match_pointwise(void)
         }
     }
     CHECK(fallback_seen > 0); /* the dense-lattice (pointwise) path was exercised */
+    /* the lattice-row cache: rows in the same, the next and a distant
+     * lattice row, forwards and backwards, give the same bits */
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        ug_octaves o;
+        ug_octaves_init(&o, &cases[c], 5u + (uint32_t)c);
+        for (int i = 0; i < 100; i++)
+            xs[i] = (float)i * 0.15f;
+        ug_noise_plan p;
+        ug_noise_cache cache;
+        CHECK(ug_noise_plan_init(&p, &o, xs, 100) == 0);
+        CHECK(ug_noise_cache_init(&cache, &p) == 0);
+        float *lat = malloc(2 * (size_t)p.lat_need * sizeof *lat);
+        const float ys[] = {0.01f, 0.05f, 0.3f, 0.9f, 1.7f, 1.71f, 0.2f, 25.0f, 25.4f, -3.0f, -2.2f, 7.7f};
+        for (size_t j = 0; j < sizeof ys / sizeof ys[0]; j++) {
+            ug_noise_value_plan_row(&p, ys[j], out, lat, &cache);
+            for (int i = 0; i < 100; i++)
+                CHECK(out[i] == ug_noise_value_fbm(&o, xs[i], ys[j]));
+        }
+        free(lat);
+        ug_noise_cache_free(&cache);
+        ug_noise_plan_free(&p);
+    }
     /* Worley rows, including the widened-search lanes and a scalar tail */
     for (int j = 0; j < 40; j++) {
         float y = -20.0f + (float)j * 1.37f, wout[257];
@@ -140,7 +162,7 @@ static void test_rows_match_pointwise(void)
     ug_noise_plan p;
     CHECK(ug_noise_plan_init(&p, &o, xs, 64) == 0);
     float *lat = malloc(2 * (size_t)p.lat_need * sizeof *lat);
-    ug_noise_value_plan_row(&p, 1.5f, out, lat);
+    ug_noise_value_plan_row(&p, 1.5f, out, lat, NULL);
     for (int i = 0; i < 64; i++)
         CHECK(out[i] == ug_noise_value_fbm(&o, xs[i], 1.5f));
     free(lat);
