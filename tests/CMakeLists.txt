@@ -1,13 +1,14 @@
 # Tests in tiers, all under ctest. Each tier lives in its own folder.
 #   unit/    one executable per test_*.c, linked with the library it tests
 #   golden/  determinism: digests across builds
+#   cli/     the command-line programs (generate, recipe, default map)
 #   fuzz/    libFuzzer targets (clang), run for a bounded time
 #   http/    black-box tests: the real server on a free loopback port + curl
 #   render/  image checks of server-side renders
 #   web/     browser tests in Chromium (playwright-core)
 #   viewer/  native viewer under Xvfb
 #   deploy/  replicas + redis + nginx
-foreach(tier unit golden fuzz http render web viewer deploy)
+foreach(tier unit golden cli fuzz http render web viewer deploy)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tier}/CMakeLists.txt)
     add_subdirectory(${tier})
   endif()
