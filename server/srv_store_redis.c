@@ -25,10 +25,11 @@
  * a time under its own mutex, connected lazily. Every connect and every
  * command is bounded (RS_CONNECT_MS to connect, RS_IO_MS per read/write), so
  * no request waits on Redis for longer than about 2 * RS_IO_MS. When Redis is
- * unreachable, calls answer SRV_STORE_UNAVAILABLE (HTTP 503) at once; the
- * next connect is attempted after a short backoff (RS_BACKOFF_MIN_MS doubling
- * up to RS_BACKOFF_MAX_MS), so the backend reconnects by itself when Redis
- * returns, without a restart. A command that fails on a connection that was
+ * unreachable, calls answer SRV_STORE_UNAVAILABLE (HTTP 503) at once; one
+ * call per backoff window (RS_BACKOFF_MIN_MS doubling up to
+ * RS_BACKOFF_MAX_MS) probes it (rs_gate), so the backend reconnects by itself
+ * when Redis returns, without a restart, and a hung Redis blocks at most that
+ * one call per window. A command that fails on a connection that was
  * open before (Redis restarted: EOF or reset) is retried once on a fresh
  * connection; every operation here is idempotent, so this is safe.
  * State changes (reachable / unreachable) are logged once to stderr with the
@@ -112,8 +113,8 @@ typedef struct rs_store {
     uint64_t max_bytes[SRV_BUCKET_COUNT];
     rs_conn conn[RS_POOL];
     atomic_uint next;              /* round-robin start for acquiring */
-    pthread_mutex_t state_mu;      /* guards the fields below */
-    int down;                      /* last connect failed (for logging) */
+    atomic_int down;               /* Redis marked unreachable (read without the lock) */
+    pthread_mutex_t state_mu;      /* guards the fields below, and writes of down */
     int backoff_ms;
     int64_t retry_at_ms;           /* monotonic ms; no connect before this */
     char last_err[160];
@@ -251,10 +252,10 @@ static int rs_valid_id(const char *id)
 static void rs_mark_down(rs_store *s, const char *why)
 {
     pthread_mutex_lock(&s->state_mu);
-    if (!s->down)
+    if (!atomic_load(&s->down))
         fprintf(stderr, "STORE: redis %s:%d unavailable: %s (requests needing the store get 503; "
                 "retrying on later calls after a short backoff)\n", s->host, s->port, why);
-    s->down = 1;
+    atomic_store(&s->down, 1);
     s->backoff_ms = s->backoff_ms ? s->backoff_ms * 2 : RS_BACKOFF_MIN_MS;
     if (s->backoff_ms > RS_BACKOFF_MAX_MS) s->backoff_ms = RS_BACKOFF_MAX_MS;
     s->retry_at_ms = rs_now_ms() + s->backoff_ms;
@@ -265,9 +266,9 @@ static void rs_mark_down(rs_store *s, const char *why)
 static void rs_mark_up(rs_store *s)
 {
     pthread_mutex_lock(&s->state_mu);
-    if (s->down)
+    if (atomic_load(&s->down))
         fprintf(stderr, "STORE: redis %s:%d reachable again\n", s->host, s->port);
-    s->down = 0;
+    atomic_store(&s->down, 0);
     s->backoff_ms = 0;
     s->retry_at_ms = 0;
     pthread_mutex_unlock(&s->state_mu);
@@ -289,19 +290,32 @@ static int rs_setup_cmd(redisContext *c, int argc, const char **argv, char *why,
     return ok ? 0 : -1;
 }
 
-/* Connects k (lock held). SRV_STORE_OK or SRV_STORE_UNAVAILABLE with err. */
-static int rs_connect(rs_store *s, rs_conn *k, char *err)
+/* Circuit breaker. While Redis is marked down, one caller per backoff
+ * window gets through to probe it (and holds the window until it knows);
+ * every other caller gets UNAVAILABLE at once, without touching a
+ * connection. So an outage, even a hung Redis that accepts connections and
+ * never answers, costs at most one bounded wait per window, not one per
+ * request. */
+static int rs_gate(rs_store *s, char *err)
 {
+    if (!atomic_load(&s->down)) return SRV_STORE_OK;
     int64_t now = rs_now_ms();
     pthread_mutex_lock(&s->state_mu);
-    if (now < s->retry_at_ms) {
+    if (atomic_load(&s->down) && now < s->retry_at_ms) {
         rs_err(err, "redis %s:%d unavailable (%s); retrying in %d ms", s->host, s->port,
                s->last_err, (int)(s->retry_at_ms - now));
         pthread_mutex_unlock(&s->state_mu);
         return SRV_STORE_UNAVAILABLE;
     }
+    /* This caller probes; the window stays closed until it has an answer. */
+    s->retry_at_ms = now + RS_CONNECT_MS + 2 * RS_IO_MS;
     pthread_mutex_unlock(&s->state_mu);
+    return SRV_STORE_OK;
+}
 
+/* Connects k (its lock held). SRV_STORE_OK or SRV_STORE_UNAVAILABLE. */
+static int rs_connect(rs_store *s, rs_conn *k, char *err)
+{
     char why[160];
     redisContext *c = redisConnectWithTimeout(s->host, s->port, rs_tv(RS_CONNECT_MS));
     if (!c || c->err) {
@@ -355,8 +369,10 @@ static void rs_release(rs_conn *k) { pthread_mutex_unlock(&k->mu); }
 static int rs_command(rs_store *s, int argc, const char **argv, const size_t *argvlen,
                       redisReply **out, char *err)
 {
+    int st = rs_gate(s, err);
+    if (st != SRV_STORE_OK) return st;
     rs_conn *k = rs_acquire(s);
-    int st = SRV_STORE_UNAVAILABLE;
+    st = SRV_STORE_UNAVAILABLE;
     for (int attempt = 0; attempt < 2; attempt++) {
         int fresh = 0;
         if (!k->c) {
@@ -370,6 +386,7 @@ static int rs_command(rs_store *s, int argc, const char **argv, const size_t *ar
         if (r) {
             *out = r;
             st = SRV_STORE_OK;
+            if (atomic_load(&s->down)) rs_mark_up(s);   /* a probe on an open connection */
             break;
         }
         char why[160];
@@ -617,6 +634,7 @@ void *srv_store_redis_open(const srv_store_desc *desc, const srv_store_ops **ops
     for (int i = 0; i < RS_POOL; i++) pthread_mutex_init(&s->conn[i].mu, NULL);
     pthread_mutex_init(&s->state_mu, NULL);
     atomic_init(&s->next, 0u);
+    atomic_init(&s->down, 0);
 
     /* One connection now, so the log says at start whether Redis is there.
      * Failure is not fatal: calls answer 503 until Redis is reachable. */

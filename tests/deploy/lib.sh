@@ -96,6 +96,10 @@ wait_replica() {
         kill -0 "${RPID[$n]}" 2>/dev/null || break
         sleep 0.1
     done
+    if grep -q 'no Redis support' "$T/r$n/log"; then
+        echo "SKIP: this build of understory has no Redis support (libhiredis-dev missing)"
+        exit 77
+    fi
     echo "replica $n did not start:"; cat "$T/r$n/log"
     return 1
 }

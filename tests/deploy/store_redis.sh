@@ -17,4 +17,6 @@ $(declare -f free_port redis_start redis_stop)
 ENV
 export REDIS_STOP="bash -c '. \"$T/env.sh\" && redis_stop'"
 export REDIS_START="bash -c '. \"$T/env.sh\" && redis_start'"
+export REDIS_PAUSE="kill -STOP \$(cat '$T/redis/redis.pid')"
+export REDIS_RESUME="kill -CONT \$(cat '$T/redis/redis.pid')"
 "$1"

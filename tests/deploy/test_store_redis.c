@@ -8,6 +8,7 @@
  *   REDIS_STOP   shell command that stops it
  *   REDIS_START  shell command that starts it again on the same port and
  *                returns once it answers PING
+ *   REDIS_PAUSE, REDIS_RESUME  shell commands that SIGSTOP / SIGCONT it
  */
 #include <pthread.h>
 #include <signal.h>
@@ -398,6 +399,71 @@ static void test_outage_and_recovery(void)
     close_store(s);
 }
 
+typedef struct probe { store *s; int st; double dt; } probe;
+
+static void *probe_main(void *arg)
+{
+    probe *p = arg;
+    char err[UG_ERR_SIZE];
+    uint8_t *data = NULL;
+    size_t len = 0;
+    double t0 = now_s();
+    p->st = p->s->ops->get(p->s->self, SRV_BUCKET_MAPS, "h1", &data, &len, err);
+    p->dt = now_s() - t0;
+    free(data);
+    return NULL;
+}
+
+/* Redis hung (SIGSTOP: connections are accepted by the kernel, nothing
+ * answers): calls give up after the I/O timeout with UNAVAILABLE instead of
+ * blocking the request; after SIGCONT they work again. */
+static void test_hung_redis_times_out(void)
+{
+    store s = open_db(9, 0, 0);
+    if (!s.self) return;
+    char err[UG_ERR_SIZE];
+    uint8_t *data = NULL;
+    size_t len = 0;
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "h1", "1", 1, err) == SRV_STORE_OK);
+    CHECK(run_env("REDIS_PAUSE") == 0);
+    for (int i = 0; i < 2; i++) {
+        /* One caller probes the hung Redis and waits for the I/O timeout... */
+        probe p = { &s, 0, 0.0 };
+        pthread_t th;
+        pthread_create(&th, NULL, probe_main, &p);
+        struct timespec ts = { 0, 300 * 1000000 };
+        nanosleep(&ts, NULL);
+        /* ...while every other caller is answered at once, once the store
+         * knows Redis is down (i = 1); before the first timeout (i = 0) it
+         * cannot know, and the call is only bounded. */
+        double t0 = now_s();
+        int st = s.ops->get(s.self, SRV_BUCKET_MAPS, "h1", &data, &len, err);
+        double dt = now_s() - t0;
+        CHECK_MSG(st == SRV_STORE_UNAVAILABLE, "call during the probe gave %d", st);
+        CHECK_MSG(dt < (i == 0 ? 8.0 : 0.5), "call %d during the probe took %.2f s", i, dt);
+        pthread_join(th, NULL);
+        CHECK_MSG(p.st == SRV_STORE_UNAVAILABLE, "probe %d during the hang gave %d", i, p.st);
+        CHECK_MSG(p.dt < 8.0, "probe %d during the hang took %.2f s", i, p.dt);
+        printf("     hung Redis: probe %d answered %d after %.2f s, another call after %.3f s\n",
+               i, p.st, p.dt, dt);
+        ts.tv_sec = 1;   /* past the longest backoff */
+        ts.tv_nsec = 100 * 1000000;
+        nanosleep(&ts, NULL);
+    }
+    CHECK(run_env("REDIS_RESUME") == 0);
+    double t0 = now_s();
+    int st = SRV_STORE_UNAVAILABLE;
+    while (now_s() - t0 < 10.0) {
+        st = s.ops->get(s.self, SRV_BUCKET_MAPS, "h1", &data, &len, err);
+        if (st != SRV_STORE_UNAVAILABLE) break;
+        struct timespec ts = { 0, 20 * 1000000 };
+        nanosleep(&ts, NULL);
+    }
+    CHECK_MSG(st == SRV_STORE_OK && len == 1, "after SIGCONT: %d %s", st, err);
+    free(data);
+    close_store(s);
+}
+
 int main(void)
 {
     signal(SIGPIPE, SIG_IGN);
@@ -417,5 +483,6 @@ int main(void)
     RUN(test_concurrent_quota_never_overshoots);
     RUN(test_restart_is_transparent);
     RUN(test_outage_and_recovery);
+    RUN(test_hung_redis_times_out);
     return REPORT();
 }
