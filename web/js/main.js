@@ -58,6 +58,7 @@ ready.catch(() => {});           // a failed start is reported on the page, not 
 
 // ------------------------------------------------------------------ UI helpers
 function showStatus(text, fraction) {
+  if (state.status === 'error') return;   // the error box stays alone until the next action
   $('status').hidden = false;
   $('status-text').textContent = text;
   if (fraction === undefined) $('progress').removeAttribute('value');
@@ -178,6 +179,8 @@ async function uploadFile(file) {
   if (!file) return;
   if (file.size > MAP_MAX_BYTES) { showError(`${file.name} is ${file.size} bytes; scene maps are limited to ${MAP_MAX_BYTES}.`); return; }
   if (file.type && file.type !== 'image/png') { showError(`${file.name} is ${file.type}; scene maps are PNG files.`); return; }
+  state.status = 'loading';
+  clearError();
   showStatus(`Uploading ${file.name}…`);
   try {
     const j = await uploadMap(BASE, file, state.token);
@@ -190,6 +193,8 @@ async function uploadFile(file) {
 }
 
 async function applyRecipe() {
+  state.status = 'loading';
+  clearError();
   showStatus('Posting recipe…');
   try {
     const current = await getRecipe(BASE, state.recipe);
@@ -281,7 +286,8 @@ function tick(now) {
   if (now - fpsT0 >= 1000) {
     state.fps = (fpsFrames * 1000) / (now - fpsT0);
     $('ov-fps').textContent = state.fps.toFixed(1);
-    $('ov-frame').textContent = frameMsAvg.toFixed(1);
+    $('ov-rate').title = `JavaScript ${frameMsAvg.toFixed(1)} ms per frame`;
+    $('ov-rate').lastChild.textContent = animating || fpsFrames ? ' fps' : ' fps (idle: draws on change)';
     fpsFrames = 0;
     fpsT0 = now;
   }
