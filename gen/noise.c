@@ -49,6 +49,14 @@ static inline float sign_y(uint32_t h) { return (float)(int32_t)((h >> 29) & 2u)
  *   P = gx0 + (gx1 - gx0) * v,  Q = gy0 * fy + (gy1 * (fy - 1) - gy0 * fy) * v,
  * and noise = lerp(P0 * fx + Q0, P1 * (fx - 1) + Q1, u). (Exactly Perlin's
  * interpolation, in an order that lets a row share P and Q per column.) */
+/* P and Q of one lattice column from its two gradient hashes. */
+static inline void perlin_column(uint32_t h0, uint32_t h1, float fy, float fy1, float v, float *p, float *q)
+{
+    float gx0 = sign_x(h0), gx1 = sign_x(h1), gy0 = sign_y(h0) * fy, gy1 = sign_y(h1) * fy1;
+    *p = gx0 + (gx1 - gx0) * v;
+    *q = gy0 + (gy1 - gy0) * v;
+}
+
 float ug_noise_perlin(uint32_t seed, float x, float y)
 {
     x = ug_clamp_coord(x);
@@ -57,14 +65,10 @@ float ug_noise_perlin(uint32_t seed, float x, float y)
     float fx = x - (float)ix, fy = y - (float)iy;
     float u = ug_fade(fx), v = ug_fade(fy), fy1 = fy - 1.0f;
     uint32_t r0 = ug_hash_row(seed, (uint32_t)iy), r1 = ug_hash_row(seed, (uint32_t)iy + 1u);
-    float pq[2][2];
-    for (uint32_t c = 0; c < 2; c++) {
-        uint32_t h0 = ug_hash_cell(r0, (uint32_t)ix + c), h1 = ug_hash_cell(r1, (uint32_t)ix + c);
-        float gx0 = sign_x(h0), gx1 = sign_x(h1), gy0 = sign_y(h0) * fy, gy1 = sign_y(h1) * fy1;
-        pq[c][0] = gx0 + (gx1 - gx0) * v;
-        pq[c][1] = gy0 + (gy1 - gy0) * v;
-    }
-    return ug_lerp(pq[0][0] * fx + pq[0][1], pq[1][0] * (fx - 1.0f) + pq[1][1], u);
+    float p0, q0, p1, q1;
+    perlin_column(ug_hash_cell(r0, (uint32_t)ix), ug_hash_cell(r1, (uint32_t)ix), fy, fy1, v, &p0, &q0);
+    perlin_column(ug_hash_cell(r0, (uint32_t)ix + 1u), ug_hash_cell(r1, (uint32_t)ix + 1u), fy, fy1, v, &p1, &q1);
+    return ug_lerp(p0 * fx + q0, p1 * (fx - 1.0f) + q1, u);
 }
 
 void ug_noise_worley_rotate(float x, float y, float *qx, float *qy)
