@@ -3,9 +3,12 @@
  * ES 3.0 context, drawn by the shared renderer (render/ur.h) from the same
  * data the server serves. See `understory-viewer --help` and docs/viewer.md.
  */
+#define _GNU_SOURCE  /* dl_iterate_phdr, RTLD_NOLOAD, RTLD_NODELETE */
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
+#include <dlfcn.h>
 #include <errno.h>
+#include <link.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -79,6 +82,33 @@ typedef struct vw_app {
     gl_viewport_fn glViewport_;
     gl_bind_fb_fn glBindFramebuffer_;
 } vw_app;
+
+/* Sanitizer builds: Mesa unloads its driver (and LLVM) when the display
+ * closes, before LeakSanitizer reports the few strings the driver never
+ * frees, so the report cannot name them. Pin every library loaded once the
+ * context exists (RTLD_NOLOAD | RTLD_NODELETE: no new loads), so the report
+ * names the driver and tests/viewer/lsan.supp can suppress exactly it. */
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VW_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define VW_ASAN 1
+#endif
+#ifdef VW_ASAN
+static int pin_one(struct dl_phdr_info *info, size_t size, void *user)
+{
+    (void)size;
+    (void)user;
+    if (info->dlpi_name && info->dlpi_name[0])
+        (void)dlopen(info->dlpi_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+    return 0;
+}
+static void pin_gl_libraries(void) { dl_iterate_phdr(pin_one, NULL); }
+#else
+static void pin_gl_libraries(void) {}
+#endif
 
 static void *getproc(const char *name) { return (void *)glfwGetProcAddress(name); }
 
@@ -624,6 +654,7 @@ int main(int argc, char **argv)
         return 1;
     }
     glfwMakeContextCurrent(app->win);
+    pin_gl_libraries();
     glfwSwapInterval(1);
     glfwSetWindowUserPointer(app->win, app);
     glfwSetKeyCallback(app->win, on_key);

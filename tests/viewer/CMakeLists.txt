@@ -20,11 +20,7 @@ add_test(NAME viewer.core COMMAND test_viewer_core)
 set_tests_properties(viewer.core PROPERTIES LABELS viewer TIMEOUT 60)
 
 set(VIEWER_ENV UNDERSTORY_BIN=$<TARGET_FILE:understory> VIEWER_BIN=$<TARGET_FILE:understory-viewer>
-    IMGCMP=$<TARGET_FILE:imgcmp>
-    # Sanitizer builds: Mesa leaks a little while GLFW creates the context, from
-    # a driver it unloads before the report; lsan.supp names it (full unwinding
-    # is needed to see the glfwCreateWindow frame). No effect on other builds.
-    LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:fast_unwind_on_malloc=0)
+    IMGCMP=$<TARGET_FILE:imgcmp>)
 # Cases that need no display.
 foreach(case help)
   add_test(NAME viewer.${case}
