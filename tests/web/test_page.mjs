@@ -8,6 +8,7 @@ import {
 } from './lib.mjs';
 
 const KINDS = ['sapling', 'bush', 'shrub', 'tree'];
+const UPLOAD_TOKEN = 'test-token-3f9a';   // the upload case's server runs with --token
 
 // Pages open with ?t=0 (bob frozen at t = 0) so the page draws only when
 // something changes and SwiftShader leaves the CPU to the test.
@@ -158,7 +159,8 @@ const cases = {
     check(errors.length === 0, `no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`);
   },
 
-  // Upload a test-made PNG by the file picker and by drag and drop.
+  // Upload a test-made PNG by the file picker (after giving the server's
+  // token when the first try gets 401) and by drag and drop.
   async upload({ server, browser }) {
     const { page, errors } = await openPage(browser, server, '?seed=7');
     await waitScene(page);
@@ -166,10 +168,21 @@ const cases = {
     const before = await capture(page);
     const png = await makeMap(64);
     const id = crypto.createHash('sha256').update(png).digest('hex');
+    // this server runs with --token: the first try is refused and asks for it
+    check(await page.isHidden('#token-row'), 'no token field before it is needed');
+    await page.setInputFiles('#map-file', { name: 'test-map.png', mimeType: 'image/png', buffer: png });
+    await page.waitForSelector('#error:not([hidden])');
+    const e401 = await textOf(page, '#error-text');
+    console.log(`upload without token -> "${e401}"`);
+    check(/HTTP 401/.test(e401) && await page.isVisible('#token-row'), 'a 401 shows the message and the token field');
+    await page.fill('#token', UPLOAD_TOKEN);
+    await page.press('#token', 'Enter');
+    await page.click('#error-close');
     await page.setInputFiles('#map-file', { name: 'test-map.png', mimeType: 'image/png', buffer: png });
     await page.waitForFunction((want) => window.understory.state.sceneKey === `7|${want}|default`, id, { timeout: 60000 });
     await waitScene(page);
     check(page.url().includes(`map=${id}`), 'the URL names the uploaded map by its sha256');
+    check(!page.url().includes(UPLOAD_TOKEN), 'the token is not in the URL');
     const stored = await fetch(`${server.url}/v1/maps/${id}`);
     check(stored.ok && Buffer.from(await stored.arrayBuffer()).equals(png), 'the server stored exactly the uploaded bytes');
     const after = await capture(page);
@@ -199,7 +212,7 @@ const cases = {
     const msg = await textOf(page, '#error-text');
     console.log(`error shown: ${msg}`);
     check(/HTTP 4\d\d/.test(msg), 'a corrupt upload shows the server\'s 4xx error');
-    const unexpected = errors.filter((e) => !/status of 4\d\d/.test(e));
+    const unexpected = errors.filter((e) => !/status of 4\d\d/.test(e));   // the 401 and the refused upload
     check(unexpected.length === 0, `no console errors besides the refused upload${unexpected.length ? ': ' + unexpected.join(' | ') : ''}`);
   },
 
@@ -302,4 +315,4 @@ if (!cases[name]) {
   console.error(`usage: test_page.mjs ${Object.keys(cases).join('|')}`);
   process.exit(2);
 }
-await runCase(`web_${name}`, cases[name]);
+await runCase(`web_${name}`, cases[name], { serverArgs: name === 'upload' ? ['--token', UPLOAD_TOKEN] : [] });
