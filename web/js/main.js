@@ -438,6 +438,7 @@ function start() {
     assetsReady.catch(() => {});
     return;
   }
+  $('view').addEventListener('webglcontextlost', () => showError('The browser lost the WebGL context (GPU reset or too many tabs). Reload the page to draw again.'));
   showStatus('Loading assets…');
   const ta = performance.now();
   assetsReady = renderer.loadAssets(BASE, (done, total) => showStatus(`Loading assets: ${done} / ${total}`, done / total))
