@@ -26,21 +26,21 @@ async function compareSeed({ server, browser }, seed, query = '') {
   const ssimMod = await import('ssim.js');
   const ssim = ssimMod.ssim || (ssimMod.default && ssimMod.default.ssim) || ssimMod.default;
 
-  const res = await fetch(`${server.url}/v1/scenes/${seed}/render.png?width=${W}&height=${H}&t=0${query ? '&' + query : ''}`);
-  if (res.status === 503) {
-    const body = await res.text();
-    throw new Error(`the server cannot render (503): ${body}`);
-  }
-  check(res.ok, `render.png for seed ${seed}: HTTP ${res.status}`);
-  const server_img = PNG.sync.read(Buffer.from(await res.arrayBuffer()));
-  check(server_img.width === W && server_img.height === H, `server render is ${W}x${H}`);
-
+  // the server renders while the page loads
   const { page, errors } = await newPage(browser, { width: W, height: H });
-  await page.goto(`${server.url}/?seed=${seed}${query ? '&' + query : ''}`);
+  const serverPng = fetch(`${server.url}/v1/scenes/${seed}/render.png?width=${W}&height=${H}&t=0${query ? '&' + query : ''}`)
+    .then(async (res) => ({ status: res.status, body: Buffer.from(await res.arrayBuffer()) }));
+  await page.goto(`${server.url}/?seed=${seed}&t=0${query ? '&' + query : ''}`);
   await waitScene(page, 90000);
   await page.evaluate(() => { window.understory.setTime(0); window.understory.resetCamera(); });
   const web_img = await capture(page);
   check(web_img.width === W && web_img.height === H, `browser canvas is ${W}x${H}`);
+
+  const res = await serverPng;
+  if (res.status === 503) throw new Error(`the server cannot render (503): ${res.body.toString()}`);
+  check(res.status === 200, `render.png for seed ${seed}: HTTP ${res.status}`);
+  const server_img = PNG.sync.read(res.body);
+  check(server_img.width === W && server_img.height === H, `server render is ${W}x${H}`);
 
   const diff = new PNG({ width: W, height: H });
   const mismatched = pixelmatch(server_img.data, web_img.data, diff.data, W, H, { threshold: 0.1 });
