@@ -112,6 +112,10 @@ if [ "${r1%% *}" = 200 ]; then
 else
     echo "SKIP render checks: GET render.png answered '$r1' ($(head -c 200 "$T/p1"))"
 fi
+# Stored maps by id are immutable: cached too.
+r1=$(get "$PROXY/v1/maps/$MAP1" "$T/g1"); r2=$(get "$PROXY/v1/maps/$MAP1" "$T/g1b")
+check "GET /v1/maps/{id} through the proxy: MISS then HIT ($r1, $r2)" [ "${r1% *}" = "200 MISS" -a "${r2% *}" = "200 HIT" ]
+check "the map comes back byte for byte" cmp -s "$T/g1b" "$T/map1.png"
 # A different query is a different cache entry.
 r3=$(get "$PROXY/v1/scenes/8?map=$MAP1" "$T/m3")
 check "another seed: MISS ($r3)" [ "${r3% *}" = "200 MISS" ]
@@ -220,24 +224,53 @@ loop() {   # FIRST_SEED COUNT OUT
     done
     curl -s --max-time 60 -w '%{http_code}\n' "${args[@]}" > "$3" 2>/dev/null || true
 }
-run_loop_kill() {   # SIGNAL REPLICA FIRST_SEED
+# Uploads during the same time: distinct small maps, each must be stored
+# (201) even when nginx sent it to the replica that died (it resends
+# uploads: content addressed, so idempotent).
+"$PY" - "$T" <<'PY'
+import struct, sys, zlib
+def png(path, v):
+    w = h = 8
+    rows = b"".join(b"\0" + bytes((v, x * 32, y * 32, 255) [i] for x in range(w) for i in range(4)) for y in range(h))
+    c = lambda t, d: struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
+    open(path, "wb").write(b"\x89PNG\r\n\x1a\n" + c(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))
+                           + c(b"IDAT", zlib.compress(rows)) + c(b"IEND", b""))
+for v in range(40):
+    png("%s/up%02d.png" % (sys.argv[1], v), 100 + v)
+PY
+uploads() {   # FIRST COUNT OUT
+    local v
+    for v in $(seq "$1" $(($1 + $2 - 1))); do
+        post_map "$PROXY" "$T/up$(printf %02d "$v").png" "$T/upl.json"; echo
+        sleep 0.05
+    done > "$3"
+}
+run_loop_kill() {   # SIGNAL REPLICA FIRST_SEED UPLOAD_FIRST
     local t0 n200 total
     loop "$3" 120 "$T/loop.$2" &
     local lp=$!
+    uploads "$4" 20 "$T/uploads.$2" &
+    local up=$!
     sleep 0.4
     local running=0
     kill -0 "$lp" 2>/dev/null && running=1
     kill "-$1" "${RPID[$2]}" 2>/dev/null || true
     wait "$lp" || true
+    wait "$up" || true
     { wait "${RPID[$2]}"; } 2>/dev/null || true
+    local u201
+    u201=$(grep -c '^201$' "$T/uploads.$2" || true)
+    check "SIG$1 replica $2 during 20 uploads through the proxy: $((20 - u201)) not stored" [ "$u201" = 20 ]
     check "replica $2 got SIG$1 while the loop was running" [ "$running" = 1 ]
     total=$(wc -l < "$T/loop.$2")
     n200=$(grep -c '^200$' "$T/loop.$2" || true)
     check "SIG$1 replica $2 during $total GETs through the proxy: $((total - n200)) failed" \
         [ "$total" = 240 -a "$n200" = 240 ]
+    # Requests nginx moved to another replica show two upstream addresses.
+    echo "     nginx retried $(grep -c 'upstream=[^ ]*, ' "$T/nginx/access.log" || true) request(s) on another replica so far"
 }
-run_loop_kill KILL 2 1000
-run_loop_kill TERM 3 2000
+run_loop_kill KILL 2 1000 0
+run_loop_kill TERM 3 2000 20
 r=$(get "$PROXY/v1/scenes/3000?map=$MAP1" "$T/last")
 check "one replica left: the proxy still serves ($r)" [ "${r%% *}" = 200 ]
 
