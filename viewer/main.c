@@ -44,6 +44,11 @@ typedef void (*gl_bind_fb_fn)(unsigned, unsigned);
 #define VW_GL_COLOR_BUFFER_BIT 0x00004000u
 #define VW_GL_DEPTH_BUFFER_BIT 0x00000100u
 #define VW_GL_FRAMEBUFFER 0x8D40u
+#define VW_GL_PACK_ALIGNMENT 0x0D05u
+#define VW_GL_RGBA 0x1908u
+#define VW_GL_UNSIGNED_BYTE 0x1401u
+typedef void (*gl_pixel_store_fn)(unsigned, int);
+typedef void (*gl_read_pixels_fn)(int, int, int, int, unsigned, unsigned, void *);
 
 typedef struct vw_app {
     vw_options opt;
@@ -81,6 +86,8 @@ typedef struct vw_app {
     gl_clear_fn glClear_;
     gl_viewport_fn glViewport_;
     gl_bind_fb_fn glBindFramebuffer_;
+    gl_pixel_store_fn glPixelStorei_;
+    gl_read_pixels_fn glReadPixels_;
 } vw_app;
 
 /* Sanitizer builds: Mesa unloads its driver (and LLVM) when the display
@@ -322,7 +329,39 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
     ur_camera c;
     current_camera(app, &c);
     char e[UG_ERR_SIZE] = "";
-    if (ur_renderer_draw_rgba(app->renderer, &c, w, h, rgba, e)) {
+    if (app->opt.window_readback) {
+        /* What the window shows: ur_renderer_draw into the default
+         * framebuffer, read back before the swap (rows bottom-up in GL). */
+        if (w != app->fb_w || h != app->fb_h) {
+            snprintf(err, UG_ERR_SIZE, "the window is %dx%d, not %dx%d", app->fb_w, app->fb_h, w,
+                     h);
+            free(rgba);
+            return -1;
+        }
+        app->error[0] = 0;
+        draw_frame(app);
+        if (app->error[0]) {
+            snprintf(err, UG_ERR_SIZE, "render: %s", app->error);
+            free(rgba);
+            return -1;
+        }
+        app->glPixelStorei_(VW_GL_PACK_ALIGNMENT, 1);
+        app->glReadPixels_(0, 0, w, h, VW_GL_RGBA, VW_GL_UNSIGNED_BYTE, rgba);
+        size_t row = (size_t)w * 4u;
+        uint8_t *tmp = malloc(row);
+        if (!tmp) {
+            snprintf(err, UG_ERR_SIZE, "out of memory");
+            free(rgba);
+            return -1;
+        }
+        for (int y = 0; y < h / 2; y++) {
+            uint8_t *a = rgba + (size_t)y * row, *b = rgba + (size_t)(h - 1 - y) * row;
+            memcpy(tmp, a, row);
+            memcpy(a, b, row);
+            memcpy(b, tmp, row);
+        }
+        free(tmp);
+    } else if (ur_renderer_draw_rgba(app->renderer, &c, w, h, rgba, e)) {
         snprintf(err, UG_ERR_SIZE, "render: %s", e);
         free(rgba);
         return -1;
@@ -546,12 +585,13 @@ static int run_screenshot(vw_app *app)
     return 0;
 }
 
-/* --keys: the next scripted key name -> GLFW key, or -1 at the end / unknown. */
+/* --keys: the next scripted key name -> GLFW key; "wait" (a frame with no
+ * key) and "resize=WxH" (resize the window) -> 0; -1 at the end / unknown. */
 static int next_script_key(vw_app *app)
 {
     static const struct { const char *name; int key; } names[] = {
         {"left", GLFW_KEY_LEFT}, {"right", GLFW_KEY_RIGHT}, {"b", GLFW_KEY_B}, {"c", GLFW_KEY_C},
-        {"p", GLFW_KEY_P}, {"r", GLFW_KEY_R}, {"esc", GLFW_KEY_ESCAPE},
+        {"p", GLFW_KEY_P}, {"r", GLFW_KEY_R}, {"esc", GLFW_KEY_ESCAPE}, {"wait", 0},
     };
     const char *p = app->keys_next;
     if (!p || !*p)
@@ -561,6 +601,16 @@ static int next_script_key(vw_app *app)
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strlen(names[i].name) == n && !strncmp(p, names[i].name, n))
             return names[i].key;
+    int w, h;
+    char tail;
+    if (n > 7 && !strncmp(p, "resize=", 7) && sscanf(p + 7, "%dx%d%c", &w, &h, &tail) >= 2 &&
+        w > 0 && h > 0 && w <= 8192 && h <= 8192) {
+        glfwSetWindowSize(app->win, w, h);
+        /* wait (up to 3 s) for the framebuffer-size callback */
+        for (int i = 0; i < 60 && (app->fb_w != w || app->fb_h != h); i++)
+            glfwWaitEventsTimeout(0.05);
+        return 0;
+    }
     fprintf(stderr, "understory-viewer: --keys: unknown key '%.*s'\n", (int)n, p);
     return -1;
 }
@@ -599,7 +649,7 @@ static int run_interactive(vw_app *app)
         }
         if (app->keys_next && *app->keys_next && app->scene && !app->need_load && !app->error[0]) {
             int key = next_script_key(app);
-            if (key >= 0)
+            if (key > 0)
                 on_key(app->win, key, 0, GLFW_PRESS, 0);
         }
         poll_camera(app, (float)dt);
@@ -665,8 +715,11 @@ int main(int argc, char **argv)
     app->glClear_ = (gl_clear_fn)glfwGetProcAddress("glClear");
     app->glViewport_ = (gl_viewport_fn)glfwGetProcAddress("glViewport");
     app->glBindFramebuffer_ = (gl_bind_fb_fn)glfwGetProcAddress("glBindFramebuffer");
+    app->glPixelStorei_ = (gl_pixel_store_fn)glfwGetProcAddress("glPixelStorei");
+    app->glReadPixels_ = (gl_read_pixels_fn)glfwGetProcAddress("glReadPixels");
     int rc;
-    if (!app->glClearColor_ || !app->glClear_ || !app->glViewport_ || !app->glBindFramebuffer_) {
+    if (!app->glClearColor_ || !app->glClear_ || !app->glViewport_ || !app->glBindFramebuffer_ ||
+        !app->glPixelStorei_ || !app->glReadPixels_) {
         fprintf(stderr, "understory-viewer: the GL context lacks core GLES 3.0 functions\n");
         rc = 1;
     } else if (app->opt.screenshot) {

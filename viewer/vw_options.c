@@ -39,12 +39,15 @@ void vw_options_usage(FILE *f)
 "  --screenshot FILE  render into a hidden window, write FILE (PNG) and exit 0;\n"
 "                     the bob is frozen at --t; non-zero exit on any failure\n"
 "  --frames N         frames drawn before the screenshot is taken (default 1)\n"
+"  --window-readback  take the screenshot from the window's framebuffer (the\n"
+"                     interactive draw path) instead of ur_renderer_draw_rgba\n"
 "  --retries N        screenshot mode: retries of a failed load (default 2)\n"
 "  --retry-delay S    seconds between those retries (default 1)\n"
 "  --quit-after N     interactive mode: quit after N frames drawn with a scene\n"
 "                     (smoke tests)\n"
 "  --keys K1,K2,...   interactive mode: press these keys, one per frame once a\n"
-"                     scene is shown (left right b c p r esc; tests)\n"
+"                     scene is shown (left right b c p r esc, wait: a frame\n"
+"                     without a key, resize=WxH: resize the window; tests)\n"
 "\n"
 "  --help             this text     --version   print the version\n"
 "\n"
@@ -153,6 +156,9 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
             return 1;
         } else if (!strcmp(a, "--local")) {
             o->local = 1;
+            takes = 0;
+        } else if (!strcmp(a, "--window-readback")) {
+            o->window_readback = 1;
             takes = 0;
         } else if (!strcmp(a, "--no-bob")) {
             o->bob = 0;

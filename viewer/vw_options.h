@@ -15,6 +15,7 @@ typedef struct vw_options {
     int local;               /* --local: generate in-process, local assets */
     const char *textures;    /* --textures DIR (local assets only) */
     const char *screenshot;  /* --screenshot FILE: render, write PNG, exit */
+    int window_readback;     /* --window-readback: screenshot of the window's framebuffer */
     int frames;              /* --frames N (1): frames drawn before the screenshot */
     int width, height;       /* --width/--height (1280 x 720) */
     float t;                 /* --t T (0): bob time; frozen in screenshot mode */

@@ -60,7 +60,7 @@ help)
     out=$(viewer --help) || fail "--help exit $?"
     for opt in --server --seed --map --recipe --local --textures --screenshot --frames --width \
                --height --t --no-bob --eye --target --fov --retries --retry-delay --timeout \
-               --quit-after --keys; do
+               --quit-after --keys --window-readback; do
         grep -q -- "$opt" <<<"$out" || fail "--help does not mention $opt"
     done
     for key in Left Right W A S D Q E C B P R Esc; do
@@ -129,6 +129,13 @@ screenshot_matches_server)
     "$IMGCMP" "$T/v.png" "$T/s.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
         || fail "viewer and server render differ"
     ok "viewer screenshot agrees with the server's render.png"
+    # What the window shows (ur_renderer_draw into the default framebuffer) is
+    # the same picture.
+    viewer --server "$URL" --seed $SEED --screenshot "$T/w.png" --width $W --height $H --t $TBOB \
+        --window-readback || fail "viewer --window-readback exit $?"
+    "$IMGCMP" "$T/w.png" "$T/s.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "the window's picture and the server render differ"
+    ok "the window's framebuffer agrees with the server's render.png"
     # The comparison can fail: the bob 0.1 s later (the eye moves ~3 mm) must not pass.
     tlate=$(python3 -c "print($TBOB + 0.1)")
     curl -sf -o "$T/o.png" "$URL/v1/scenes/$SEED/render.png?width=$W&height=$H&t=$tlate" \
@@ -170,12 +177,15 @@ keys)
     # --local mode: Right generates the next seed, P saves a screenshot of the
     # window, Left goes back, B/C/R run, Esc quits. The title names seed,
     # counts per kind and frame rate.
-    (cd "$T" && "$VIEWER_BIN" --local --seed 5 --width 240 --height 135 \
-        --keys right,p,left,p,b,c,r,p,esc) 2> "$T/viewer.log" || { cat "$T/viewer.log"; fail "exit $?"; }
+    # --window-readback: P reads the window's framebuffer (what is on screen).
+    (cd "$T" && "$VIEWER_BIN" --local --seed 5 --width 240 --height 135 --window-readback \
+        --keys right,p,left,p,b,c,r,p,resize=320x200,p,esc) 2> "$T/viewer.log" \
+        || { cat "$T/viewer.log"; fail "exit $?"; }
     cat "$T/viewer.log"
     for f in understory-6-001.png understory-5-002.png understory-5-003.png; do
         "$IMGCMP" "$T/$f" --size 240x135 --min-nonsky 0.3 || fail "$f"
     done
+    "$IMGCMP" "$T/understory-5-004.png" --size 320x200 --min-nonsky 0.3 || fail "after resize"
     if "$IMGCMP" "$T/understory-6-001.png" "$T/understory-5-002.png" --max-mad "$MAX_MAD" \
             --min-ssim "$MIN_SSIM" >/dev/null; then
         fail "seed 6 and seed 5 look the same"
@@ -184,7 +194,7 @@ keys)
     for w in "seed 5" "map default" "sapling" "bush" "shrub" "tree" "fps" "bob off"; do
         grep -q "$w" <<<"$title" || fail "title lacks '$w': $title"
     done
-    ok "keys: seed steps, screenshots, bob, reset, reload, quit; title"
+    ok "keys: seed steps, screenshots, bob, reset, reload, resize, quit; title"
     ;;
 *)
     fail "unknown case $CASE"
