@@ -23,6 +23,78 @@ const KIND_LOOK = {
   tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], alphaTest: 0, uvWorld: 0 },
 };
 
+// Leaf-layer cells drawn: those with a corner variant >= this (the start of
+// terrain.frag's smoothstep(0.42, 0.62, variant) mask; UR_LEAF_MASK_MIN in
+// ur_renderer.c). Elsewhere the layer is fully transparent.
+const LEAF_MASK_MIN = Math.fround(0.42);
+
+/** GLSL source with a line inserted after the #version line. */
+function withDefine(src, line) {
+  const nl = src.indexOf('\n');
+  return nl < 0 ? src : `${src.slice(0, nl + 1)}${line}\n${src.slice(nl + 1)}`;
+}
+
+/**
+ * Model-space bounding sphere of a mesh as ur_renderer.c computes it: centre
+ * of the bounding box, radius to the farthest vertex * 1.01 + 1 mm.
+ */
+function boundingSphere(vertices, count) {
+  const f = Math.fround;
+  const lo = [1e30, 1e30, 1e30], hi = [-1e30, -1e30, -1e30];
+  for (let v = 0; v < count; v++) {
+    for (let c = 0; c < 3; c++) {
+      const x = vertices[v * OBJ_FLOATS_PER_VERTEX + c];
+      if (x < lo[c]) lo[c] = x;
+      if (x > hi[c]) hi[c] = x;
+    }
+  }
+  const center = [0, 1, 2].map((c) => f(0.5 * f(lo[c] + hi[c])));
+  let r2 = 0;
+  for (let v = 0; v < count; v++) {
+    let d2 = 0;
+    for (let c = 0; c < 3; c++) { const d = vertices[v * OBJ_FLOATS_PER_VERTEX + c] - center[c]; d2 += d * d; }
+    if (d2 > r2) r2 = d2;
+  }
+  return { center, radius: f(Math.sqrt(r2) * 1.01 + 1e-3) };
+}
+
+/**
+ * Frustum culling (Gribb & Hartmann planes of the view-projection matrix):
+ * copy the matrices of the instances whose bounding sphere touches the
+ * frustum into `out`, in their original order, and return how many. Only
+ * instances that cannot be seen are dropped: the picture is unchanged.
+ */
+function cullInstances(matrices, count, sphere, vp, out) {
+  const pl = [];
+  for (let p = 0; p < 6; p++) {
+    const axis = p >> 1, sign = p & 1 ? -1 : 1;
+    const q = [0, 1, 2, 3].map((i) => vp[i * 4 + 3] + sign * vp[i * 4 + axis]);
+    const l = Math.hypot(q[0], q[1], q[2]);
+    pl.push(l > 0 ? q.map((x) => x / l) : q);
+  }
+  const [cx, cy, cz] = sphere.center;
+  let n = 0;
+  for (let k = 0; k < count; k++) {
+    const o = k * 16;
+    const a = matrices;
+    const x = a[o] * cx + a[o + 4] * cy + a[o + 8] * cz + a[o + 12];
+    const y = a[o + 1] * cx + a[o + 5] * cy + a[o + 9] * cz + a[o + 13];
+    const z = a[o + 2] * cx + a[o + 6] * cy + a[o + 10] * cz + a[o + 14];
+    let s2 = 0;
+    for (let col = 0; col < 3; col++) {
+      const l2 = a[o + col * 4] ** 2 + a[o + col * 4 + 1] ** 2 + a[o + col * 4 + 2] ** 2;
+      if (l2 > s2) s2 = l2;
+    }
+    const rad = sphere.radius * Math.sqrt(s2);
+    let inside = true;
+    for (let p = 0; p < 6 && inside; p++) {
+      if (pl[p][0] * x + pl[p][1] * y + pl[p][2] * z + pl[p][3] < -rad) inside = false;
+    }
+    if (inside) out.set(a.subarray(o, o + 16), 16 * n++);
+  }
+  return n;
+}
+
 // Attribute locations (docs/rendering.md).
 const LOC = { position: 0, normal: 1, uv: 2, model: 3 /* 3..6: mat4 columns */ };
 
@@ -36,6 +108,7 @@ export class Renderer {
     if (!gl) throw new GLError('This browser has no WebGL2: Understory needs it to draw the scene.');
     this.gl = gl;
     this.samples = gl.getParameter(gl.SAMPLES);   // 4 with antialias: true (browser-chosen)
+    this.stats = {};                              // instances drawn per kind in the last frame
     this.assets = null;
     this.scene = null;
     canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); this.lost = true; });
@@ -55,8 +128,12 @@ export class Renderer {
       ...TEXTURES.map(async (t) => { texBytes[t] = step(await decodePng(await fetchArrayBuffer(`${base}/assets/textures/${t}.png`), t)); }),
       ...KINDS.map(async (k) => { objText[k] = step(await fetchText(`${base}/assets/models/${KIND_LOOK[k].model}.obj`)); }),
     ]);
+    // The ground is compiled with "#define UR_GROUND 1" after the #version
+    // line (no discard: early depth test), the leaf layer without, as the C
+    // renderer does; shaders that do not know the define ignore it.
     const progs = {
-      terrain: makeProgram(gl, shaderSrc['terrain.vert'], shaderSrc['terrain.frag'], 'terrain'),
+      ground: makeProgram(gl, shaderSrc['terrain.vert'], withDefine(shaderSrc['terrain.frag'], '#define UR_GROUND 1'), 'terrain (ground)'),
+      leaf: makeProgram(gl, shaderSrc['terrain.vert'], shaderSrc['terrain.frag'], 'terrain (leaf layer)'),
       foliage: makeProgram(gl, shaderSrc['foliage.vert'], shaderSrc['foliage.frag'], 'foliage'),
     };
     const textures = {};
@@ -70,7 +147,7 @@ export class Renderer {
       const vbo = gl.createBuffer();
       gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
       gl.bufferData(gl.ARRAY_BUFFER, m.vertices, gl.STATIC_DRAW);
-      models[k] = { vbo, vertexCount: m.vertexCount, bounds: m.bounds };
+      models[k] = { vbo, vertexCount: m.vertexCount, bounds: m.bounds, sphere: boundingSphere(m.vertices, m.vertexCount) };
     }
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
     this.white = solidTexture(gl, [255, 255, 255, 255]);
@@ -134,9 +211,48 @@ export class Renderer {
     const ibo = gl.createBuffer();
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ibo);
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, idx, gl.STATIC_DRAW);
+    // the leaf layer: same vertices, its own per-scene index buffer (_leafIndices)
+    const leafVao = gl.createVertexArray();
+    gl.bindVertexArray(leafVao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
+    gl.enableVertexAttribArray(LOC.position);
+    gl.vertexAttribPointer(LOC.position, 2, gl.FLOAT, false, 8, 0);
+    const leafIbo = gl.createBuffer();
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, leafIbo);
     gl.bindVertexArray(null);
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
-    return { vao, vbo, ibo, indexCount: idx.length, w, h, ex, ey };
+    return { vao, vbo, ibo, indexCount: idx.length, leafVao, leafIbo, leafIndexCount: 0, w, h, ex, ey };
+  }
+
+  /**
+   * Leaf-layer cells: only those where some corner (clamped to the grid) has
+   * variant >= LEAF_MASK_MIN, in the ground mesh's cell order, as
+   * leaf_indices() in ur_renderer.c. Skipped cells would be fully transparent.
+   */
+  _leafIndices(mesh, variant, w, h) {
+    const gl = this.gl;
+    const vw = w + 2;
+    const idx = new Uint32Array((w + 1) * (h + 1) * 6);
+    let o = 0;
+    for (let b = 0; b <= h; b++) {
+      for (let a = 0; a <= w; a++) {
+        let mx = 0;
+        for (let k = 0; k < 4; k++) {
+          const i = Math.min(Math.max(a + (k & 1) - 1, 0), w - 1);
+          const j = Math.min(Math.max(b + (k >> 1) - 1, 0), h - 1);
+          const v = variant[j * w + i];
+          if (v > mx) mx = v;
+        }
+        if (!(mx >= LEAF_MASK_MIN)) continue;
+        const v00 = b * vw + a, v10 = v00 + 1, v01 = (b + 1) * vw + a, v11 = v01 + 1;
+        idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
+        idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
+      }
+    }
+    gl.bindVertexArray(mesh.leafVao);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, o ? idx.subarray(0, o) : new Uint32Array(1), gl.STATIC_DRAW);
+    gl.bindVertexArray(null);
+    mesh.leafIndexCount = o;
   }
 
   /** Upload a scene (grids to R32F textures, instances to buffers). */
@@ -145,20 +261,24 @@ export class Renderer {
     const old = this.scene;
     let mesh = old && old.mesh;
     if (!mesh || mesh.w !== s.width || mesh.h !== s.height || mesh.ex !== s.extent[0] || mesh.ey !== s.extent[1]) {
-      if (mesh) { gl.deleteVertexArray(mesh.vao); gl.deleteBuffer(mesh.vbo); gl.deleteBuffer(mesh.ibo); }
+      if (mesh) {
+        gl.deleteVertexArray(mesh.vao); gl.deleteVertexArray(mesh.leafVao);
+        gl.deleteBuffer(mesh.vbo); gl.deleteBuffer(mesh.ibo); gl.deleteBuffer(mesh.leafIbo);
+      }
       mesh = this._terrainMesh(s.width, s.height, s.extent[0], s.extent[1]);
     }
     const tex = old ? old.tex : {};
     tex.height = floatTexture(gl, s.height_map, s.width, s.height, tex.height);
     tex.variant = floatTexture(gl, s.variant_map, s.width, s.height, tex.variant);
     tex.leaf = floatTexture(gl, s.leaf_layer_map, s.width, s.height, tex.leaf);
+    this._leafIndices(mesh, s.variant_map, s.width, s.height);
     for (const k of KINDS) {
+      // kept on the CPU: each frame uploads the instances in view (cullInstances)
       const f = this.foliageVaos[k];
-      gl.bindBuffer(gl.ARRAY_BUFFER, f.inst);
-      gl.bufferData(gl.ARRAY_BUFFER, s.foliage[k].matrices, gl.STATIC_DRAW);
       f.count = s.foliage[k].count;
+      f.matrices = s.foliage[k].matrices;
+      f.visible = new Float32Array(f.count * 16);
     }
-    gl.bindBuffer(gl.ARRAY_BUFFER, null);
     this.scene = { mesh, tex, width: s.width, height: s.height, extent: s.extent.slice() };
   }
 
@@ -172,8 +292,10 @@ export class Renderer {
     const gl = this.gl;
     const sc = this.scene;
     const { progs, textures } = this.assets;
-    const u = progs.terrain.uniforms;
-    gl.useProgram(progs.terrain.program);
+    if (layer === 1 && sc.mesh.leafIndexCount === 0) return;
+    const prog = layer ? progs.leaf : progs.ground;
+    const u = prog.uniforms;
+    gl.useProgram(prog.program);
     gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
     gl.uniform2i(u.u_grid, sc.width, sc.height);
     gl.uniform2f(u.u_extent, sc.extent[0], sc.extent[1]);
@@ -183,7 +305,7 @@ export class Renderer {
     gl.uniform1i(u.u_soil, 3);
     gl.uniform1i(u.u_rock, 4);
     gl.uniform1i(u.u_leaf, 5);
-    gl.uniform1i(u.u_layer, layer);
+    if (u.u_layer) gl.uniform1i(u.u_layer, layer);   // a constant in the UR_GROUND variant
     gl.uniform1i(u.u_alpha_to_coverage, a2c);
     this._bindTex(0, layer ? sc.tex.leaf : sc.tex.height);
     this._bindTex(1, sc.tex.variant);
@@ -191,16 +313,23 @@ export class Renderer {
     this._bindTex(3, textures.soil);
     this._bindTex(4, textures.rock);
     this._bindTex(5, textures.leaf_bush);
-    gl.bindVertexArray(sc.mesh.vao);
-    gl.drawElements(gl.TRIANGLES, sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
+    gl.bindVertexArray(layer ? sc.mesh.leafVao : sc.mesh.vao);
+    gl.drawElements(gl.TRIANGLES, layer ? sc.mesh.leafIndexCount : sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
   }
 
   _drawKind(viewProj, kind, a2c) {
     const f = this.foliageVaos[kind];
+    this.stats[kind] = 0;
     if (f.count <= 0) return;
     const gl = this.gl;
     const { progs, textures, models } = this.assets;
     const look = KIND_LOOK[kind];
+    const visible = cullInstances(f.matrices, f.count, models[kind].sphere, viewProj, f.visible);
+    this.stats[kind] = visible;
+    if (visible === 0) return;
+    gl.bindBuffer(gl.ARRAY_BUFFER, f.inst);
+    gl.bufferData(gl.ARRAY_BUFFER, f.visible.subarray(0, visible * 16), gl.STREAM_DRAW);
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
     const u = progs.foliage.uniforms;
     gl.useProgram(progs.foliage.program);
     gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
@@ -211,7 +340,7 @@ export class Renderer {
     gl.uniform1i(u.u_alpha_to_coverage, a2c && look.alphaTest ? 1 : 0);
     this._bindTex(0, look.texture ? textures[look.texture] : this.white);
     gl.bindVertexArray(f.vao);
-    gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, f.count);
+    gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, visible);
   }
 
   /**
