@@ -11,6 +11,7 @@
  */
 #include <stdio.h>
 #include <stdlib.h>
+#include <math.h>
 #include <string.h>
 
 #include "ur.h"
@@ -38,16 +39,20 @@ typedef struct foliage_prog {
 typedef struct kind_gpu {
     GLuint vao, mesh_vbo, inst_vbo;
     int vertex_count, instance_count;
+    float *matrices;             /* CPU copy for frustum culling */
+    float *visible;              /* scratch: matrices of the instances in view */
+    float center[3], radius;     /* model-space bounding sphere */
 } kind_gpu;
 
 struct ur_renderer {
     ur_gl gl;
-    terrain_prog tp;
+    terrain_prog tp[2];          /* [0] ground (UR_GROUND), [1] leaf layer */
     foliage_prog fp;
     GLuint tex[TEX_COUNT];
     /* scene */
     GLuint height_tex, variant_tex, leaf_tex;
-    GLuint grid_vao, grid_vbo, grid_ibo;
+    GLuint grid_vao, grid_vbo, grid_ibo, leaf_vao, leaf_ibo;
+    GLsizei leaf_index_count;
     int grid_w, grid_h;          /* size the grid buffers were built for */
     GLsizei index_count;
     float extent[2];
@@ -75,7 +80,8 @@ static int gl_check(ur_renderer *r, const char *what, char *err)
 
 /* ------------------------------------------------------------ shaders */
 
-static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, const char *path, char *err)
+static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, const char *path, const char *defines,
+                      char *err)
 {
     const uint8_t *src;
     size_t len;
@@ -84,9 +90,13 @@ static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, cons
         return 0;
     }
     GLuint s = r->gl.CreateShader(type);
-    const GLchar *p = (const GLchar *)src;
-    GLint l = (GLint)len;
-    r->gl.ShaderSource(s, 1, &p, &l);
+    /* defines go right after the #version line (the first line) */
+    size_t first = 0;
+    while (first < len && src[first] != '\n') first++;
+    if (first < len) first++;
+    const GLchar *parts[3] = {(const GLchar *)src, defines ? defines : "", (const GLchar *)src + first};
+    GLint lens[3] = {(GLint)first, (GLint)strlen(parts[1]), (GLint)(len - first)};
+    r->gl.ShaderSource(s, 3, parts, lens);
     r->gl.CompileShader(s);
     GLint ok = 0;
     r->gl.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
@@ -101,11 +111,12 @@ static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, cons
     return s;
 }
 
-static GLuint link(ur_renderer *r, const ur_assets *a, const char *vs_path, const char *fs_path, char *err)
+static GLuint link(ur_renderer *r, const ur_assets *a, const char *vs_path, const char *fs_path,
+                   const char *fs_defines, char *err)
 {
-    GLuint vs = compile(r, GL_VERTEX_SHADER, a, vs_path, err);
+    GLuint vs = compile(r, GL_VERTEX_SHADER, a, vs_path, NULL, err);
     if (!vs) return 0;
-    GLuint fs = compile(r, GL_FRAGMENT_SHADER, a, fs_path, err);
+    GLuint fs = compile(r, GL_FRAGMENT_SHADER, a, fs_path, fs_defines, err);
     if (!fs) {
         r->gl.DeleteShader(vs);
         return 0;
@@ -266,6 +277,24 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
         }
         gl->BindVertexArray(0);
         kg->vertex_count = m.vertex_count;
+        float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+        for (int v = 0; v < m.vertex_count; v++)
+            for (int c = 0; c < 3; c++) {
+                float x = m.data[v * 8 + c];
+                if (x < lo[c]) lo[c] = x;
+                if (x > hi[c]) hi[c] = x;
+            }
+        float r2 = 0.0f;
+        for (int c = 0; c < 3; c++) kg->center[c] = 0.5f * (lo[c] + hi[c]);
+        for (int v = 0; v < m.vertex_count; v++) {
+            float d2 = 0.0f;
+            for (int c = 0; c < 3; c++) {
+                float d = m.data[v * 8 + c] - kg->center[c];
+                d2 += d * d;
+            }
+            if (d2 > r2) r2 = d2;
+        }
+        kg->radius = sqrtf(r2) * 1.01f + 1e-3f;
         ur_mesh_free(&m);
     }
     return gl_check(r, "model upload", err);
@@ -296,15 +325,19 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
     r->samples = want < max_samples ? want : (max_samples > 0 ? max_samples : 1);
     if (r->samples < 1) r->samples = 1;
 
-    r->tp.prog = link(r, desc->assets, "shaders/terrain.vert", "shaders/terrain.frag", err);
-    if (!r->tp.prog) goto fail;
-    r->fp.prog = link(r, desc->assets, "shaders/foliage.vert", "shaders/foliage.frag", err);
-    if (!r->fp.prog) goto fail;
-#define TU(f, n) r->tp.f = gl->GetUniformLocation(r->tp.prog, n)
-    TU(view_proj, "u_view_proj"); TU(height, "u_height"); TU(variant, "u_variant"); TU(grid, "u_grid");
-    TU(extent, "u_extent"); TU(moss, "u_moss"); TU(soil, "u_soil"); TU(rock, "u_rock"); TU(leaf, "u_leaf");
-    TU(layer, "u_layer"); TU(a2c, "u_alpha_to_coverage");
+    for (int l = 0; l < 2; l++) {
+        terrain_prog *tp = &r->tp[l];
+        tp->prog = link(r, desc->assets, "shaders/terrain.vert", "shaders/terrain.frag",
+                        l == 0 ? "#define UR_GROUND 1\n" : NULL, err);
+        if (!tp->prog) goto fail;
+#define TU(f, n) tp->f = gl->GetUniformLocation(tp->prog, n)
+        TU(view_proj, "u_view_proj"); TU(height, "u_height"); TU(variant, "u_variant"); TU(grid, "u_grid");
+        TU(extent, "u_extent"); TU(moss, "u_moss"); TU(soil, "u_soil"); TU(rock, "u_rock"); TU(leaf, "u_leaf");
+        TU(layer, "u_layer"); TU(a2c, "u_alpha_to_coverage");
 #undef TU
+    }
+    r->fp.prog = link(r, desc->assets, "shaders/foliage.vert", "shaders/foliage.frag", NULL, err);
+    if (!r->fp.prog) goto fail;
 #define FU(f, n) r->fp.f = gl->GetUniformLocation(r->fp.prog, n)
     FU(view_proj, "u_view_proj"); FU(uv_world, "u_uv_world"); FU(albedo, "u_albedo"); FU(color, "u_color");
     FU(alpha_test, "u_alpha_test"); FU(a2c, "u_alpha_to_coverage");
@@ -350,7 +383,8 @@ void ur_renderer_destroy(ur_renderer *r)
     if (!r) return;
     ur_gl *gl = &r->gl;
     if (gl->DeleteProgram) {
-        if (r->tp.prog) gl->DeleteProgram(r->tp.prog);
+        for (int l = 0; l < 2; l++)
+            if (r->tp[l].prog) gl->DeleteProgram(r->tp[l].prog);
         if (r->fp.prog) gl->DeleteProgram(r->fp.prog);
         gl->DeleteTextures(TEX_COUNT, r->tex);
         gl->DeleteTextures(1, &r->height_tex);
@@ -362,9 +396,15 @@ void ur_renderer_destroy(ur_renderer *r)
             gl->DeleteBuffers(1, &r->kinds[k].inst_vbo);
         }
         gl->DeleteVertexArrays(1, &r->grid_vao);
+        gl->DeleteVertexArrays(1, &r->leaf_vao);
         gl->DeleteBuffers(1, &r->grid_vbo);
         gl->DeleteBuffers(1, &r->grid_ibo);
+        gl->DeleteBuffers(1, &r->leaf_ibo);
         free_targets(r);
+    }
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        free(r->kinds[k].matrices);
+        free(r->kinds[k].visible);
     }
     free(r);
 }
@@ -385,6 +425,47 @@ void ur_scene_data_from_ug(ur_scene_data *d, const ug_scene *s)
         d->foliage[k].count = s->foliage[k].count;
         d->foliage[k].matrices = s->foliage[k].matrices;
     }
+}
+
+/* Leaf layer cells: only those where some corner has variant >= the
+ * shader's mask start (terrain.frag: smoothstep(0.42, ...)). Elsewhere the
+ * layer's alpha is exactly 0 (variant is interpolated linearly), so skipping
+ * those cells changes no pixel and saves shading them. */
+#define UR_LEAF_MASK_MIN 0.42f
+
+static int leaf_indices(ur_renderer *r, const ur_scene_data *s, char *err)
+{
+    int w = s->width, h = s->height;
+    size_t vw = (size_t)w + 2;
+    size_t cap = ((size_t)w + 1) * ((size_t)h + 1) * 6;
+    uint32_t *idx = malloc(cap * sizeof(uint32_t));
+    if (!idx) {
+        snprintf(err, ERRSZ, "renderer: out of memory for the leaf layer");
+        return -1;
+    }
+    size_t o = 0;
+    for (int b = 0; b <= h; b++)
+        for (int a = 0; a <= w; a++) {
+            float mx = 0.0f;
+            for (int k = 0; k < 4; k++) {
+                int i = a + (k & 1) - 1, j = b + (k >> 1) - 1;
+                i = i < 0 ? 0 : (i > w - 1 ? w - 1 : i);
+                j = j < 0 ? 0 : (j > h - 1 ? h - 1 : j);
+                float v = s->variant_map[(size_t)j * (size_t)w + (size_t)i];
+                if (v > mx) mx = v;
+            }
+            if (!(mx >= UR_LEAF_MASK_MIN)) continue;
+            uint32_t v00 = (uint32_t)((size_t)b * vw + (size_t)a), v10 = v00 + 1;
+            uint32_t v01 = (uint32_t)((size_t)(b + 1) * vw + (size_t)a), v11 = v01 + 1;
+            idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
+            idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
+        }
+    r->gl.BindVertexArray(r->leaf_vao);
+    r->gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((o ? o : 1) * sizeof(uint32_t)), idx, GL_STATIC_DRAW);
+    r->gl.BindVertexArray(0);
+    free(idx);
+    r->leaf_index_count = (GLsizei)o;
+    return 0;
 }
 
 static int build_grid(ur_renderer *r, int w, int h, char *err)
@@ -425,6 +506,16 @@ static int build_grid(ur_renderer *r, int w, int h, char *err)
     gl->VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 8, (const void *)0);
     gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->grid_ibo);
     gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(ni * sizeof(uint32_t)), idx, GL_STATIC_DRAW);
+    /* the leaf layer: same vertices, its own (per-scene) index buffer */
+    if (!r->leaf_vao) {
+        gl->GenVertexArrays(1, &r->leaf_vao);
+        gl->GenBuffers(1, &r->leaf_ibo);
+    }
+    gl->BindVertexArray(r->leaf_vao);
+    gl->BindBuffer(GL_ARRAY_BUFFER, r->grid_vbo);
+    gl->EnableVertexAttribArray(0);
+    gl->VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 8, (const void *)0);
+    gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->leaf_ibo);
     gl->BindVertexArray(0);
     free(v);
     free(idx);
@@ -459,20 +550,28 @@ int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
                      s->foliage[k].count, UG_MAX_INSTANCES);
             return -1;
         }
-    ur_gl *gl = &r->gl;
     if ((s->width != r->grid_w || s->height != r->grid_h) && build_grid(r, s->width, s->height, err)) return -1;
     float_texture(r, r->height_tex, s->width, s->height, s->height_map);
     float_texture(r, r->variant_tex, s->width, s->height, s->variant_map);
     float_texture(r, r->leaf_tex, s->width, s->height, s->leaf_layer_map);
+    if (leaf_indices(r, s, err)) return -1;
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         kind_gpu *kg = &r->kinds[k];
-        kg->instance_count = s->foliage[k].count;
-        gl->BindBuffer(GL_ARRAY_BUFFER, kg->inst_vbo);
-        if (kg->instance_count > 0)
-            gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)kg->instance_count * 64), s->foliage[k].matrices,
-                           GL_STATIC_DRAW);
+        size_t n = (size_t)s->foliage[k].count;
+        float *m = n ? malloc(n * 64) : NULL, *vis = n ? malloc(n * 64) : NULL;
+        if (n && (!m || !vis)) {
+            free(m);
+            free(vis);
+            snprintf(err, ERRSZ, "renderer: out of memory for %zu instances", n);
+            return -1;
+        }
+        if (n) memcpy(m, s->foliage[k].matrices, n * 64);
+        free(kg->matrices);
+        free(kg->visible);
+        kg->matrices = m;
+        kg->visible = vis;
+        kg->instance_count = (int)n;
     }
-    gl->BindBuffer(GL_ARRAY_BUFFER, 0);
     r->extent[0] = s->extent[0];
     r->extent[1] = s->extent[1];
     if (gl_check(r, "scene upload", err)) return -1;
@@ -531,7 +630,8 @@ static void bind_tex(ur_gl *gl, GLenum unit, GLuint tex)
 static void draw_terrain(ur_renderer *r, const float vp[16], int layer, int a2c)
 {
     ur_gl *gl = &r->gl;
-    terrain_prog *p = &r->tp;
+    terrain_prog *p = &r->tp[layer];
+    if (layer == 1 && r->leaf_index_count == 0) return;
     gl->UseProgram(p->prog);
     gl->UniformMatrix4fv(p->view_proj, 1, GL_FALSE, vp);
     gl->Uniform2i(p->grid, r->grid_w, r->grid_h);
@@ -550,8 +650,50 @@ static void draw_terrain(ur_renderer *r, const float vp[16], int layer, int a2c)
     bind_tex(gl, 3, r->tex[TEX_SOIL]);
     bind_tex(gl, 4, r->tex[TEX_ROCK]);
     bind_tex(gl, 5, r->tex[TEX_LEAF_BUSH]);
-    gl->BindVertexArray(r->grid_vao);
-    gl->DrawElements(GL_TRIANGLES, r->index_count, GL_UNSIGNED_INT, (const void *)0);
+    gl->BindVertexArray(layer ? r->leaf_vao : r->grid_vao);
+    gl->DrawElements(GL_TRIANGLES, layer ? r->leaf_index_count : r->index_count, GL_UNSIGNED_INT, (const void *)0);
+}
+
+/* Frustum culling on the CPU: copy the matrices of instances whose bounding
+ * sphere touches the view frustum (planes from the view-projection matrix,
+ * Gribb & Hartmann) into kg->visible, in their original order. Only what
+ * cannot be seen is dropped, so the picture is unchanged. */
+static int cull(kind_gpu *kg, const float m[16])
+{
+    float pl[6][4];
+    for (int i = 0; i < 4; i++) {
+        float row3 = m[i * 4 + 3];
+        pl[0][i] = row3 + m[i * 4 + 0];
+        pl[1][i] = row3 - m[i * 4 + 0];
+        pl[2][i] = row3 + m[i * 4 + 1];
+        pl[3][i] = row3 - m[i * 4 + 1];
+        pl[4][i] = row3 + m[i * 4 + 2];
+        pl[5][i] = row3 - m[i * 4 + 2];
+    }
+    for (int p = 0; p < 6; p++) {
+        float l = sqrtf(pl[p][0] * pl[p][0] + pl[p][1] * pl[p][1] + pl[p][2] * pl[p][2]);
+        if (l > 0.0f)
+            for (int i = 0; i < 4; i++) pl[p][i] /= l;
+    }
+    int n = 0;
+    for (int k = 0; k < kg->instance_count; k++) {
+        const float *a = kg->matrices + (size_t)k * 16;
+        float c[3];
+        for (int i = 0; i < 3; i++)
+            c[i] = a[0 * 4 + i] * kg->center[0] + a[1 * 4 + i] * kg->center[1] + a[2 * 4 + i] * kg->center[2] +
+                   a[3 * 4 + i];
+        float s2 = 0.0f;
+        for (int col = 0; col < 3; col++) {
+            float l2 = a[col * 4] * a[col * 4] + a[col * 4 + 1] * a[col * 4 + 1] + a[col * 4 + 2] * a[col * 4 + 2];
+            if (l2 > s2) s2 = l2;
+        }
+        float rad = kg->radius * sqrtf(s2);
+        int in = 1;
+        for (int p = 0; p < 6 && in; p++)
+            if (pl[p][0] * c[0] + pl[p][1] * c[1] + pl[p][2] * c[2] + pl[p][3] < -rad) in = 0;
+        if (in) memcpy(kg->visible + (size_t)n++ * 16, a, 64);
+    }
+    return n;
 }
 
 static void draw_kind(ur_renderer *r, const float vp[16], int kind, int a2c)
@@ -569,7 +711,12 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind, int a2c)
     };
     kind_gpu *kg = &r->kinds[kind];
     if (kg->instance_count <= 0) return;
+    int visible = cull(kg, vp);
+    if (visible == 0) return;
     ur_gl *gl = &r->gl;
+    gl->BindBuffer(GL_ARRAY_BUFFER, kg->inst_vbo);
+    gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)visible * 64), kg->visible, GL_STREAM_DRAW);
+    gl->BindBuffer(GL_ARRAY_BUFFER, 0);
     foliage_prog *p = &r->fp;
     gl->UseProgram(p->prog);
     gl->UniformMatrix4fv(p->view_proj, 1, GL_FALSE, vp);
@@ -580,7 +727,7 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind, int a2c)
     gl->Uniform1i(p->a2c, a2c && mat[kind].alpha_test);
     bind_tex(gl, 0, r->tex[mat[kind].tex]);
     gl->BindVertexArray(kg->vao);
-    gl->DrawArraysInstanced(GL_TRIANGLES, 0, kg->vertex_count, kg->instance_count);
+    gl->DrawArraysInstanced(GL_TRIANGLES, 0, kg->vertex_count, visible);
 }
 
 static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int height, char *err)

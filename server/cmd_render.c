@@ -160,6 +160,13 @@ static double now_ms(void)
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
 }
 
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -192,6 +199,7 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
     if (srv_headless_render_png(hl, scene, cam, w, h, &png, &len, err)) goto fail;
     free(png);
     png = NULL;
+    double c0 = cpu_ms();
     for (int i = 0; i < n; i++) {
         double t0 = now_ms();
         if (srv_headless_render_png(hl, scene, cam, w, h, &png, &len, err)) goto fail;
@@ -201,7 +209,9 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
             png = NULL;
         }
     }
+    double cpu = (cpu_ms() - c0) / n;
     report("cached scene: render + read back + encode", t, n);
+    printf("  (process CPU time per cached render, all threads: %.1f ms)\n", cpu);
     /* the frame, decoded, for the encoder timings */
     ug_image img = {0};
     if (ug_png_decode(png, len, &img, err)) goto fail;
@@ -224,19 +234,19 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
     report("new scene: generate + upload + render + encode", t, n);
     for (int i = 0; i < n; i++) {
         double t0 = now_ms();
-        ug_status st = ug_png_encode_rgba8(img.rgba, img.width, img.height, img.width * 4, 1, 0x20, &png, &len, err);
+        int st = srv_headless_encode_png(img.rgba, img.width, img.height, &png, &len, err);
         t[i] = now_ms() - t0;
         free(png);
         png = NULL;
         if (st) goto fail_img;
     }
-    report("encode alone (level 1, filter up)", t, n);
+    report("encode alone (RGB, up, Huffman only)", t, n);
     static const struct {
         const char *name;
         int filter;
     } filters[] = {{"none", 0x08}, {"sub", 0x10}, {"up", 0x20}, {"avg", 0x40}, {"paeth", 0x80}, {"all", 0xf8}};
     int m = n < 5 ? n : 5;
-    printf("PNG encoder table (median of %d):\n", m);
+    printf("ug_png_encode_rgba8 (RGBA) level/filter table, median of %d:\n", m);
     for (int level = 1; level <= 3; level++)
         for (size_t f = 0; f < sizeof filters / sizeof filters[0]; f++) {
             for (int i = 0; i < m; i++) {

@@ -27,17 +27,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zlib.h>
 
 #include "headless.h"
 #include "ur_camera.h"
 
 #define ERRSZ 256
 
-/* PNG settings measured with `understory render --bench` (docs/rendering.md):
- * zlib level 1 with the "up" filter encodes a 1280x720 forest render in a
- * fraction of the render time at a size close to the best filters. */
-#define HL_PNG_LEVEL 1
-#define HL_PNG_FILTER 0x20 /* PNG_FILTER_UP */
 
 /* OSMesa types and constants (GL/osmesa.h), declared here so the program
  * needs no OSMesa at link time. */
@@ -461,11 +457,108 @@ int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_cam
         h->rgba_cap = need;
     }
     if (ur_renderer_draw_rgba(h->renderer, cam, width, height, h->rgba, err)) return -1;
-    if (ug_png_encode_rgba8(h->rgba, width, height, width * 4, HL_PNG_LEVEL, HL_PNG_FILTER, png, png_len, err)) {
-        *png = NULL;
-        *png_len = 0;
+    return srv_headless_encode_png(h->rgba, width, height, png, png_len, err);
+}
+
+/* ------------------------------------------------------------ PNG */
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v >> 24);
+    p[1] = (uint8_t)(v >> 16);
+    p[2] = (uint8_t)(v >> 8);
+    p[3] = (uint8_t)v;
+}
+
+/* Finish a chunk whose length field starts at c: type and data are in place. */
+static void chunk_crc(uint8_t *c, uint32_t data_len)
+{
+    put32(c, data_len);
+    uLong crc = crc32(0L, c + 4, (uInt)(data_len + 4));
+    put32(c + 8 + data_len, (uint32_t)crc);
+}
+
+int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t **png, size_t *png_len, char *err)
+{
+    *png = NULL;
+    *png_len = 0;
+    if (!rgba || width < 1 || height < 1 || width > 4096 || height > 4096) {
+        snprintf(err, ERRSZ, "png: bad image");
         return -1;
     }
+    size_t row = (size_t)width * 3 + 1;
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (deflateInit2(&z, 1, Z_DEFLATED, 15, 9, Z_HUFFMAN_ONLY) != Z_OK) {
+        snprintf(err, ERRSZ, "png: deflateInit failed");
+        return -1;
+    }
+    uLong bound = deflateBound(&z, (uLong)(row * (size_t)height));
+    size_t head = 8 + 25 + 8, total = head + (size_t)bound + 4 + 12;
+    uint8_t *out = malloc(total);
+    uint8_t *line = malloc(row * 2);
+    if (!out || !line) {
+        free(out);
+        free(line);
+        deflateEnd(&z);
+        snprintf(err, ERRSZ, "png: out of memory");
+        return -1;
+    }
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    memcpy(out, sig, 8);
+    uint8_t *ihdr = out + 8;
+    memcpy(ihdr + 4, "IHDR", 4);
+    put32(ihdr + 8, (uint32_t)width);
+    put32(ihdr + 12, (uint32_t)height);
+    ihdr[16] = 8; /* bit depth */
+    ihdr[17] = 2; /* colour type: RGB (the frame is opaque) */
+    ihdr[18] = ihdr[19] = ihdr[20] = 0;
+    chunk_crc(ihdr, 13);
+    uint8_t *idat = out + 8 + 25;
+    memcpy(idat + 4, "IDAT", 4);
+    z.next_out = idat + 8;
+    z.avail_out = (uInt)bound;
+    /* filter "up" on RGB rows; rgba rows are top first */
+    uint8_t *cur = line, *prev = line + row;
+    memset(prev, 0, row);
+    int zrc = Z_OK;
+    for (int y = 0; y < height && zrc == Z_OK; y++) {
+        const uint8_t *src = rgba + (size_t)y * (size_t)width * 4;
+        uint8_t *rgb = cur + 1;
+        for (int x = 0; x < width; x++) {
+            rgb[x * 3] = src[x * 4];
+            rgb[x * 3 + 1] = src[x * 4 + 1];
+            rgb[x * 3 + 2] = src[x * 4 + 2];
+        }
+        /* the filtered row goes in prev's filter slot area: compute in place */
+        uint8_t *pr = prev + 1;
+        prev[0] = 2; /* PNG filter type Up */
+        for (size_t i = 0; i + 1 < row; i++) {
+            uint8_t v = rgb[i];
+            pr[i] = (uint8_t)(v - pr[i]);   /* pr holds the previous row's raw bytes */
+        }
+        z.next_in = prev;
+        z.avail_in = (uInt)row;
+        zrc = deflate(&z, y + 1 == height ? Z_FINISH : Z_NO_FLUSH);
+        if (zrc == Z_STREAM_END) zrc = Z_OK;
+        if (z.avail_in != 0) zrc = Z_BUF_ERROR;
+        /* keep this row's raw bytes for the next row */
+        memcpy(prev + 1, rgb, row - 1);
+    }
+    size_t zlen = (size_t)z.total_out;
+    deflateEnd(&z);
+    free(line);
+    if (zrc != Z_OK || zlen > (size_t)bound) {
+        free(out);
+        snprintf(err, ERRSZ, "png: deflate failed");
+        return -1;
+    }
+    chunk_crc(idat, (uint32_t)zlen);
+    uint8_t *iend = idat + 12 + zlen;
+    memcpy(iend + 4, "IEND", 4);
+    chunk_crc(iend, 0);
+    *png = out;
+    *png_len = (size_t)(iend + 12 - out);
     return 0;
 }
 

@@ -30,6 +30,13 @@ void srv_headless_destroy(srv_headless *h);   /* NULL ok */
 int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_camera *cam,
                             int width, int height, uint8_t **png, size_t *png_len, char *err);
 
+/* The PNG encoder of srv_headless_render_png, for benchmarks and tests: an
+ * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
+ * filtered "Up", deflated with zlib's Huffman-only strategy (measured the
+ * fastest adequate choice: docs/rendering.md). *png malloc'd. 0 or -1. */
+int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t **png, size_t *png_len,
+                            char *err);
+
 /* The camera of a render request: the reference camera at bob time t
  * (ur_camera_reference), then eye / target replaced when not NULL and the
  * vertical field of view when fov_deg != 0 (0 = the reference 65 degrees). Returns 0, or -1 with err filled
