@@ -82,6 +82,7 @@ typedef struct vw_app {
     int shot_n;
     const char *keys_next;   /* --keys: what is left to press */
     char title[512];         /* as last set */
+    int script_error;        /* --keys named an unknown key */
     gl_clear_color_fn glClearColor_;
     gl_clear_fn glClear_;
     gl_viewport_fn glViewport_;
@@ -601,6 +602,28 @@ static int next_script_key(vw_app *app)
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strlen(names[i].name) == n && !strncmp(p, names[i].name, n))
             return names[i].key;
+    /* fly moves: 0.25 s of the key held (w a s d q e), or look=DX:DY pixels */
+    static const char moves[] = "wsadqe";
+    const char *mv = n == 1 ? strchr(moves, p[0]) : NULL;
+    float dx, dy;
+    if (mv && *mv) {
+        vw_camera_input in = {.fast = 1.0f};
+        int i = (int)(mv - moves);
+        float sign = (i % 2) ? -1.0f : 1.0f;
+        if (i < 2)
+            in.forward = sign;
+        else if (i < 4)
+            in.right = -sign;  /* a: left, d: right */
+        else
+            in.up = -sign;     /* q: down, e: up */
+        vw_camera_update(&app->cam, &in, 0.25f, (float)app->t);
+        return 0;
+    }
+    if (n > 5 && !strncmp(p, "look=", 5) && sscanf(p + 5, "%f:%f", &dx, &dy) == 2) {
+        vw_camera_input in = {.fast = 1.0f, .look_dx = dx, .look_dy = dy};
+        vw_camera_update(&app->cam, &in, 0.0f, (float)app->t);
+        return 0;
+    }
     int w, h;
     char tail;
     if (n > 7 && !strncmp(p, "resize=", 7) && sscanf(p + 7, "%dx%d%c", &w, &h, &tail) >= 2 &&
@@ -612,6 +635,8 @@ static int next_script_key(vw_app *app)
         return 0;
     }
     fprintf(stderr, "understory-viewer: --keys: unknown key '%.*s'\n", (int)n, p);
+    app->script_error = 1;
+    glfwSetWindowShouldClose(app->win, GLFW_TRUE);
     return -1;
 }
 
@@ -671,7 +696,7 @@ static int run_interactive(vw_app *app)
     }
     if (app->opt.keys || app->opt.quit_after)  /* for scripts and tests */
         fprintf(stderr, "understory-viewer: title at exit: %s\n", app->title);
-    return 0;
+    return app->script_error ? 2 : 0;
 }
 
 int main(int argc, char **argv)

@@ -29,7 +29,8 @@ foreach(case help)
 endforeach()
 # Cases under Xvfb.
 if(XVFB_RUN)
-  foreach(case no_display unreachable server_error screenshot_matches_server recovers keys)
+  foreach(case no_display unreachable server_error screenshot_matches_server custom recovers
+               keys)
     add_test(NAME viewer.${case}
              COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x720x24"
                      ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${case})

@@ -4,7 +4,7 @@
 #   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
 #   IMGCMP          tests/viewer/imgcmp binary
 # Cases: help, no_display, unreachable, server_error, screenshot_matches_server,
-#        recovers, keys
+#        custom, recovers, keys
 # Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
 # within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
 set -uo pipefail
@@ -151,6 +151,48 @@ screenshot_matches_server)
     if cmp -s "$T/l.png" "$T/v.png"; then echo "(--local and server: byte-identical PNGs)"; fi
     ok "--local gives the server's picture"
     ;;
+custom)
+    # An uploaded map and recipe: the viewer fetching them by id from the
+    # server and the viewer generating locally from the same files draw the
+    # same scene (and it is not the default one).
+    start_server || fail "start_server"
+    python3 - "$T/map.png" <<'PY'
+import struct, sys, zlib
+w = h = 16
+rows = b"".join(b"\0" + b"".join(bytes((16 * x, 255 - 16 * y, 8 * (x + y), 255)) for x in range(w))
+                for y in range(h))
+def chunk(t, d):
+    return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
+png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)) \
+    + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
+open(sys.argv[1], "wb").write(png)
+PY
+    echo '{"grid": [128, 128], "foliage": {"tree": {"limit": 12}, "bush": {"density": 8}}}' > "$T/recipe.json"
+    map_id=$(curl -sf --data-binary @"$T/map.png" -H 'Content-Type: image/png' "$URL/v1/maps" |
+             python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])') || fail "map upload"
+    recipe_id=$(curl -sf --data-binary @"$T/recipe.json" -H 'Content-Type: application/json' \
+                "$URL/v1/recipes" | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])') \
+        || fail "recipe upload"
+    echo "map $map_id recipe $recipe_id"
+    viewer --server "$URL" --seed 8 --map "$map_id" --recipe "$recipe_id" --screenshot "$T/v.png" \
+        --width 320 --height 180 2> "$T/v.log" || { cat "$T/v.log"; fail "viewer exit"; }
+    viewer --local --seed 8 --map "$T/map.png" --recipe "$T/recipe.json" --screenshot "$T/l.png" \
+        --width 320 --height 180 2> "$T/l.log" || { cat "$T/l.log"; fail "viewer --local exit"; }
+    viewer --local --seed 8 --screenshot "$T/d.png" --width 320 --height 180 2> "$T/d.log" \
+        || { cat "$T/d.log"; fail "viewer --local (default) exit"; }
+    cat "$T/v.log" "$T/l.log" "$T/d.log"
+    grep -q "map ${map_id}, recipe ${recipe_id}" "$T/v.log" || fail "the manifest does not name the ids"
+    n_v=$(grep -o '[0-9]* instances' "$T/v.log"); n_l=$(grep -o '[0-9]* instances' "$T/l.log")
+    n_d=$(grep -o '[0-9]* instances' "$T/d.log")
+    [ "$n_v" = "$n_l" ] || fail "instance counts differ: server $n_v, local $n_l"
+    [ "$n_v" != "$n_d" ] || fail "the custom recipe did not change the counts ($n_v)"
+    "$IMGCMP" "$T/l.png" "$T/v.png" --min-nonsky 0.3 --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "server and --local pictures of the custom scene differ"
+    if "$IMGCMP" "$T/d.png" "$T/v.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" >/dev/null; then
+        fail "the custom scene looks like the default one"
+    fi
+    ok "uploaded map + recipe: server and --local agree ($n_v), unlike the default scene ($n_d)"
+    ;;
 recovers)
     # Interactive mode with the server down: the error is reported, the viewer
     # keeps running and retries, and draws the scene once the server is up.
@@ -179,13 +221,21 @@ keys)
     # counts per kind and frame rate.
     # --window-readback: P reads the window's framebuffer (what is on screen).
     (cd "$T" && "$VIEWER_BIN" --local --seed 5 --width 240 --height 135 --window-readback \
-        --keys right,p,left,p,b,c,r,p,resize=320x200,p,esc) 2> "$T/viewer.log" \
+        --keys right,p,left,p,b,c,r,p,resize=320x200,p,w,look=40:-10,p,c,p,esc) 2> "$T/viewer.log" \
         || { cat "$T/viewer.log"; fail "exit $?"; }
     cat "$T/viewer.log"
     for f in understory-6-001.png understory-5-002.png understory-5-003.png; do
         "$IMGCMP" "$T/$f" --size 240x135 --min-nonsky 0.3 || fail "$f"
     done
     "$IMGCMP" "$T/understory-5-004.png" --size 320x200 --min-nonsky 0.3 || fail "after resize"
+    # Bob off (B), then fly forward and look (005) and back to the reference
+    # camera (C, 006): 006 is 004 again, 005 is not.
+    if "$IMGCMP" "$T/understory-5-005.png" "$T/understory-5-004.png" --max-mad "$MAX_MAD" \
+            --min-ssim "$MIN_SSIM" >/dev/null; then
+        fail "flying did not change the view"
+    fi
+    "$IMGCMP" "$T/understory-5-006.png" "$T/understory-5-004.png" --max-mad "$MAX_MAD" \
+        --min-ssim "$MIN_SSIM" || fail "C did not return to the reference camera (or the bob ran)"
     if "$IMGCMP" "$T/understory-6-001.png" "$T/understory-5-002.png" --max-mad "$MAX_MAD" \
             --min-ssim "$MIN_SSIM" >/dev/null; then
         fail "seed 6 and seed 5 look the same"
@@ -194,7 +244,7 @@ keys)
     for w in "seed 5" "map default" "sapling" "bush" "shrub" "tree" "fps" "bob off"; do
         grep -q "$w" <<<"$title" || fail "title lacks '$w': $title"
     done
-    ok "keys: seed steps, screenshots, bob, reset, reload, resize, quit; title"
+    ok "keys: seed steps, screenshots, bob off, fly + look, C reset, reload, resize, quit; title"
     ;;
 *)
     fail "unknown case $CASE"
