@@ -112,6 +112,16 @@ if [ "${r1%% *}" = 200 ]; then
 else
     echo "SKIP render checks: GET render.png answered '$r1' ($(head -c 200 "$T/p1"))"
 fi
+# Conditional request answered by nginx from its cache.
+etag=$(tr -d '\r' < "$T/m2.h" | awk -F': ' 'tolower($1)=="etag"{print $2}')
+st=$(curl -s -o /dev/null -w '%{http_code}' -H "If-None-Match: $etag" "$PROXY$SCENE")
+check "If-None-Match with the cached ETag: 304 through the proxy (got $st, etag $etag)" [ -n "$etag" -a "$st" = 304 ]
+# gzip clients get their own cache entry (the server compresses for them).
+u=$(head -1 "$T/urls")
+g1=$(curl -s -o "$T/z1" -D - -H 'Accept-Encoding: gzip' "$PROXY$u" | tr -d '\r' | awk -F': ' 'tolower($1)=="x-cache-status"||tolower($1)=="content-encoding"{printf "%s ", $2}')
+g2=$(curl -s -o "$T/z2" -D - -H 'Accept-Encoding: gzip, deflate, br' "$PROXY$u" | tr -d '\r' | awk -F': ' 'tolower($1)=="x-cache-status"||tolower($1)=="content-encoding"{printf "%s ", $2}')
+check "gzip variant: MISS then HIT for another gzip client ($g1/ $g2)" \
+    bash -c "echo '$g1' | grep -q MISS && echo '$g2' | grep -q HIT && cmp -s '$T/z1' '$T/z2'"
 # Stored maps by id are immutable: cached too.
 r1=$(get "$PROXY/v1/maps/$MAP1" "$T/g1"); r2=$(get "$PROXY/v1/maps/$MAP1" "$T/g1b")
 check "GET /v1/maps/{id} through the proxy: MISS then HIT ($r1, $r2)" [ "${r1% *}" = "200 MISS" -a "${r2% *}" = "200 HIT" ]
