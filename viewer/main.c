@@ -23,6 +23,7 @@
 #include "vw_http.h"
 #include "vw_options.h"
 #include "vw_scene.h"
+#include "vw_err.h"
 
 #define ASSET_MAX_BYTES (64u << 20)  /* per file fetched from /assets/ */
 #define RETRY_SECONDS 3.0            /* interactive retry period after a failure */
@@ -130,7 +131,7 @@ static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len
         int ok = (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
                  *p == '/' || *p == '.' || *p == '_' || *p == '-';
         if (!ok || (p[0] == '.' && p[1] == '.')) {
-            snprintf(err, UG_ERR_SIZE, "asset path '%s' has characters outside [A-Za-z0-9/._-]",
+            vw_errf(err, "asset path '%s' has characters outside [A-Za-z0-9/._-]",
                      path);
             return -1;
         }
@@ -141,7 +142,7 @@ static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len
         sl--;
     int n = snprintf(url, sizeof url, "%.*s/assets/%s", (int)sl, app->opt.server, path);
     if (n < 0 || (size_t)n >= sizeof url) {
-        snprintf(err, UG_ERR_SIZE, "asset URL too long");
+        vw_errf(err, "asset URL too long");
         return -1;
     }
     return vw_http_get(&app->http, url, ASSET_MAX_BYTES, data, len, NULL, err);
@@ -167,13 +168,13 @@ static int make_renderer(vw_app *app, char *err)
     }
     app->assets = ur_assets_create(&ad, e);
     if (!app->assets) {
-        snprintf(err, UG_ERR_SIZE, "%s", e[0] ? e : "assets: could not be loaded");
+        vw_errf(err, "%s", e[0] ? e : "assets: could not be loaded");
         return -1;
     }
     ur_desc rd = {.getproc = getproc, .assets = app->assets, .msaa_samples = app->opt.msaa};
     app->renderer = ur_renderer_create(&rd, e);
     if (!app->renderer) {
-        snprintf(err, UG_ERR_SIZE, "renderer: %s", e[0] ? e : "could not be created");
+        vw_errf(err, "renderer: %s", e[0] ? e : "could not be created");
         drop_renderer(app);
         return -1;
     }
@@ -209,7 +210,7 @@ static int load_scene(vw_app *app, char *err)
     vw_scene_data(s, &d);
     char e[UG_ERR_SIZE] = "";
     if (ur_renderer_set_scene(app->renderer, &d, e)) {
-        snprintf(err, UG_ERR_SIZE, "renderer: set_scene: %s", e);
+        vw_errf(err, "renderer: set_scene: %s", e);
         vw_scene_destroy(s);
         return -1;
     }
@@ -294,12 +295,12 @@ static int write_file_atomic(const char *path, const uint8_t *data, size_t len, 
     char tmp[4096];
     int n = snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
     if (n < 0 || (size_t)n >= sizeof tmp) {
-        snprintf(err, UG_ERR_SIZE, "%s: path too long", path);
+        vw_errf(err, "%s: path too long", path);
         return -1;
     }
     FILE *f = fopen(tmp, "wb");
     if (!f) {
-        snprintf(err, UG_ERR_SIZE, "%s: %s", tmp, strerror(errno));
+        vw_errf(err, "%s: %s", tmp, strerror(errno));
         return -1;
     }
     int ok = fwrite(data, 1, len, f) == len;
@@ -307,7 +308,7 @@ static int write_file_atomic(const char *path, const uint8_t *data, size_t len, 
     ok = (fsync(fileno(f)) == 0) && ok;
     ok = (fclose(f) == 0) && ok;
     if (!ok || rename(tmp, path)) {
-        snprintf(err, UG_ERR_SIZE, "%s: %s", path, strerror(errno));
+        vw_errf(err, "%s: %s", path, strerror(errno));
         remove(tmp);
         return -1;
     }
@@ -319,12 +320,12 @@ static int write_file_atomic(const char *path, const uint8_t *data, size_t len, 
 static int save_screenshot(vw_app *app, const char *path, int w, int h, char *err)
 {
     if (!app->renderer || !app->scene) {
-        snprintf(err, UG_ERR_SIZE, "no scene loaded");
+        vw_errf(err, "no scene loaded");
         return -1;
     }
     uint8_t *rgba = malloc((size_t)w * (size_t)h * 4u);
     if (!rgba) {
-        snprintf(err, UG_ERR_SIZE, "out of memory for a %dx%d screenshot", w, h);
+        vw_errf(err, "out of memory for a %dx%d screenshot", w, h);
         return -1;
     }
     ur_camera c;
@@ -334,7 +335,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         /* What the window shows: ur_renderer_draw into the default
          * framebuffer, read back before the swap (rows bottom-up in GL). */
         if (w != app->fb_w || h != app->fb_h) {
-            snprintf(err, UG_ERR_SIZE, "the window is %dx%d, not %dx%d", app->fb_w, app->fb_h, w,
+            vw_errf(err, "the window is %dx%d, not %dx%d", app->fb_w, app->fb_h, w,
                      h);
             free(rgba);
             return -1;
@@ -342,7 +343,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         app->error[0] = 0;
         draw_frame(app);
         if (app->error[0]) {
-            snprintf(err, UG_ERR_SIZE, "render: %s", app->error);
+            vw_errf(err, "render: %s", app->error);
             free(rgba);
             return -1;
         }
@@ -351,7 +352,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         size_t row = (size_t)w * 4u;
         uint8_t *tmp = malloc(row);
         if (!tmp) {
-            snprintf(err, UG_ERR_SIZE, "out of memory");
+            vw_errf(err, "out of memory");
             free(rgba);
             return -1;
         }
@@ -363,7 +364,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         }
         free(tmp);
     } else if (ur_renderer_draw_rgba(app->renderer, &c, w, h, rgba, e)) {
-        snprintf(err, UG_ERR_SIZE, "render: %s", e);
+        vw_errf(err, "render: %s", e);
         free(rgba);
         return -1;
     }
@@ -372,7 +373,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
     ug_status st = ug_png_encode_rgba8(rgba, w, h, w * 4, 6, -1, &png, &png_len, e);
     free(rgba);
     if (st != UG_OK) {
-        snprintf(err, UG_ERR_SIZE, "PNG encoding: %s", e);
+        vw_errf(err, "PNG encoding: %s", e);
         return -1;
     }
     int rc = write_file_atomic(path, png, png_len, err);
@@ -501,7 +502,7 @@ static void poll_camera(vw_app *app, float dt)
 static GLFWwindow *open_window(vw_app *app, int visible, char *err)
 {
     if (!glfwInit()) {
-        snprintf(err, UG_ERR_SIZE, "cannot open a window: %s%s",
+        vw_errf(err, "cannot open a window: %s%s",
                  glfw_last_error[0] ? glfw_last_error : "glfwInit failed",
                  getenv("DISPLAY") ? "" : " (no DISPLAY: run under X11 or xvfb-run)");
         return NULL;
@@ -527,7 +528,7 @@ static GLFWwindow *open_window(vw_app *app, int visible, char *err)
         }
         snprintf(why[i], sizeof why[i], "%s", glfw_last_error[0] ? glfw_last_error : "unknown");
     }
-    snprintf(err, UG_ERR_SIZE,
+    vw_errf(err,
              "cannot create an OpenGL ES 3.0 context: native: %.100s; EGL: %.100s", why[0],
              why[1]);
     glfwTerminate();

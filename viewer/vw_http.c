@@ -8,12 +8,13 @@
 #include <string.h>
 
 #include "ug.h"
+#include "vw_err.h"
 
 int vw_http_global_init(char *err)
 {
     CURLcode rc = curl_global_init(CURL_GLOBAL_DEFAULT);
     if (rc != CURLE_OK) {
-        snprintf(err, UG_ERR_SIZE, "libcurl initialisation failed: %s", curl_easy_strerror(rc));
+        vw_errf(err, "libcurl initialisation failed: %s", curl_easy_strerror(rc));
         return -1;
     }
     return 0;
@@ -114,7 +115,7 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
 
     CURL *c = curl_easy_init();
     if (!c) {
-        snprintf(err, UG_ERR_SIZE, "GET %s: libcurl could not create a handle", url);
+        vw_errf(err, "GET %s: libcurl could not create a handle", url);
         return -1;
     }
     sink s = {NULL, 0, 0, max_bytes > err_body_max ? max_bytes : err_body_max, 0};
@@ -141,24 +142,24 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
 
     if (rc != CURLE_OK) {
         if (s.too_big || rc == CURLE_FILESIZE_EXCEEDED)
-            snprintf(err, UG_ERR_SIZE, "GET %s: the answer is larger than the %zu byte limit", url,
+            vw_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
                      max_bytes);
         else
-            snprintf(err, UG_ERR_SIZE, "GET %s: %s", url, cerr[0] ? cerr : curl_easy_strerror(rc));
+            vw_errf(err, "GET %s: %s", url, cerr[0] ? cerr : curl_easy_strerror(rc));
         free(s.data);
         return -1;
     }
     if (status < 200 || status > 299) {
         char msg[200];
         if (vw_http_error_message((const char *)s.data, s.len, msg, sizeof msg) == 0)
-            snprintf(err, UG_ERR_SIZE, "GET %s: HTTP %ld: %s", url, status, msg);
+            vw_errf(err, "GET %s: HTTP %ld: %s", url, status, msg);
         else
-            snprintf(err, UG_ERR_SIZE, "GET %s: HTTP %ld", url, status);
+            vw_errf(err, "GET %s: HTTP %ld", url, status);
         free(s.data);
         return -1;
     }
     if (s.len > max_bytes) {
-        snprintf(err, UG_ERR_SIZE, "GET %s: the answer is larger than the %zu byte limit", url,
+        vw_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
                  max_bytes);
         free(s.data);
         return -1;
@@ -166,7 +167,7 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
     if (!s.data) {  /* empty body: still hand back a NUL-terminated buffer */
         s.data = malloc(1);
         if (!s.data) {
-            snprintf(err, UG_ERR_SIZE, "GET %s: out of memory", url);
+            vw_errf(err, "GET %s: out of memory", url);
             return -1;
         }
     }
