@@ -3,7 +3,7 @@
 
 import { ApiError, getRecipe, postRecipe, uploadMap } from './api.js';
 import { OrbitCamera, cameraFromManifest, referenceAt } from './camera.js';
-import { Renderer } from './renderer.js';
+import { Renderer, fetchAssets } from './renderer.js';
 import { KINDS, loadScene } from './scene.js';
 
 const BASE = '';                         // same origin as the page
@@ -141,6 +141,7 @@ async function loadCurrent() {
     state.sceneKey = `${state.seed}|${state.map}|${state.recipe}`;
     state.status = 'ready';
     state.timings.lastLoadMs = performance.now() - t0;
+    state.timings.sceneReadyAt = performance.now();
     hideStatus();
     updateOverlay();
     dirty = true;
@@ -254,6 +255,7 @@ function drawFrame(now) {
   const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
   const t0 = performance.now();
+  if (state.timings.firstFrameMs === null) state.timings.firstDrawAt = t0;
   const complete = renderer.draw(currentCamera(now), w, h);
   const dt = performance.now() - t0;
   frameMsAvg = frameMsAvg ? frameMsAvg * 0.9 + dt * 0.1 : dt;
@@ -429,23 +431,23 @@ let assetsReady;
 function start() {
   state.timings.startMs = performance.now() - navStart;
   bindInput();
+  // network first: assets and the scene download while the context is made
+  const ta = performance.now();
+  const files = fetchAssets(BASE, (done, total) => showStatus(`Loading assets: ${done} / ${total}`, done / total));
+  files.catch(() => {});
+  let markAssets;
+  assetsReady = new Promise((res, rej) => { markAssets = { res, rej }; });
+  assetsReady.catch((e) => { showError(e); rejectReady(e); });
+  loadCurrent();
   try {
     renderer = new Renderer($('view'));
   } catch (e) {
-    showError(e);
-    rejectReady(e);
-    assetsReady = Promise.reject(e);
-    assetsReady.catch(() => {});
+    markAssets.rej(e);
     return;
   }
   $('view').addEventListener('webglcontextlost', () => showError('The browser lost the WebGL context (GPU reset or too many tabs). Reload the page to draw again.'));
-  showStatus('Loading assets…');
-  const ta = performance.now();
-  assetsReady = renderer.loadAssets(BASE, (done, total) => showStatus(`Loading assets: ${done} / ${total}`, done / total))
-    .then(() => { state.timings.assetsMs = performance.now() - ta; });
-  assetsReady.catch((e) => { showError(e); rejectReady(e); });
+  renderer.loadAssets(files).then(() => { state.timings.assetsMs = performance.now() - ta; markAssets.res(); }, markAssets.rej);
   loadRecipePanel();
-  loadCurrent();
   requestAnimationFrame(tick);
 }
 

@@ -98,6 +98,24 @@ function cullInstances(matrices, count, sphere, vp, out) {
 // Attribute locations (docs/rendering.md).
 const LOC = { position: 0, normal: 1, uv: 2, model: 3 /* 3..6: mat4 columns */ };
 
+/**
+ * Fetch and decode the shared assets: no GL needed, so this can run while
+ * the WebGL context is being created. onProgress(done, total).
+ * Resolves to {shaderSrc, texBytes (ImageBitmaps), objText}.
+ */
+export async function fetchAssets(base, onProgress) {
+  const total = SHADERS.length + TEXTURES.length + KINDS.length;
+  let done = 0;
+  const step = (x) => { done++; onProgress && onProgress(done, total); return x; };
+  const shaderSrc = {}, texBytes = {}, objText = {};
+  await Promise.all([
+    ...SHADERS.map(async (s) => { shaderSrc[s] = step(await fetchText(`${base}/assets/shaders/${s}`)); }),
+    ...TEXTURES.map(async (t) => { texBytes[t] = step(await decodePng(await fetchArrayBuffer(`${base}/assets/textures/${t}.png`), t)); }),
+    ...KINDS.map(async (k) => { objText[k] = step(await fetchText(`${base}/assets/models/${KIND_LOOK[k].model}.obj`)); }),
+  ]);
+  return { shaderSrc, texBytes, objText };
+}
+
 export class Renderer {
   constructor(canvas) {
     this.canvas = canvas;
@@ -114,20 +132,10 @@ export class Renderer {
     canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); this.lost = true; });
   }
 
-  /** Fetch shaders, textures and models once. onProgress(done, total). */
-  async loadAssets(base, onProgress) {
+  /** Fetch shaders, textures and models once (fetchAssets), then upload them. */
+  async loadAssets(files) {
     const gl = this.gl;
-    const total = SHADERS.length + TEXTURES.length + KINDS.length;
-    let done = 0;
-    const step = (x) => { done++; onProgress && onProgress(done, total); return x; };
-    const shaderSrc = {};
-    const texBytes = {};
-    const objText = {};
-    await Promise.all([
-      ...SHADERS.map(async (s) => { shaderSrc[s] = step(await fetchText(`${base}/assets/shaders/${s}`)); }),
-      ...TEXTURES.map(async (t) => { texBytes[t] = step(await decodePng(await fetchArrayBuffer(`${base}/assets/textures/${t}.png`), t)); }),
-      ...KINDS.map(async (k) => { objText[k] = step(await fetchText(`${base}/assets/models/${KIND_LOOK[k].model}.obj`)); }),
-    ]);
+    const { shaderSrc, texBytes, objText } = await files;
     // The ground is compiled with "#define UR_GROUND 1" after the #version
     // line (no discard: early depth test), the leaf layer without, as the C
     // renderer does; shaders that do not know the define ignore it.
