@@ -511,8 +511,11 @@ static GLFWwindow *open_window(vw_app *app, int visible, char *err)
         {GLFW_NATIVE_CONTEXT_API, "native (GLX)"},
         {GLFW_EGL_CONTEXT_API, "EGL"},
     };
-    char why[2][300];
+    char why[2][300] = {"not tried", "not tried"};
     for (int i = 0; i < 2; i++) {
+        if ((i == 0 && !strcmp(app->opt.context, "egl")) ||
+            (i == 1 && !strcmp(app->opt.context, "native")))
+            continue;
         glfwDefaultWindowHints();
         glfwWindowHint(GLFW_CLIENT_API, GLFW_OPENGL_ES_API);
         glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);

@@ -34,6 +34,7 @@ void vw_options_usage(FILE *f)
 "  --eye X,Y,Z --target X,Y,Z --fov DEG\n"
 "                     override the reference camera (as the server's render.png)\n"
 "  --msaa N           MSAA samples (default: the renderer's, 4)\n"
+"  --context API      auto (default: native GLX/WGL/..., then EGL), native or egl\n"
 "\n"
 "Scripts and tests:\n"
 "  --screenshot FILE  render into a hidden window, write FILE (PNG) and exit 0;\n"
@@ -144,6 +145,7 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
     o->retries = 2;
     o->retry_delay = 1.0;
     o->timeout = 60.0;
+    o->context = "auto";
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -201,6 +203,9 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
             bad = parse_double(v, 1.0, 179.0, &d);
             o->fov = (float)d;
             o->have_fov = 1;
+        } else if (!strcmp(a, "--context")) {
+            bad = !v || (strcmp(v, "auto") && strcmp(v, "native") && strcmp(v, "egl"));
+            o->context = v;
         } else if (!strcmp(a, "--msaa")) {
             bad = parse_int(v, 0, 16, &o->msaa);
         } else if (!strcmp(a, "--keys")) {

@@ -26,6 +26,7 @@ typedef struct vw_options {
     int retries;             /* --retries N (2): screenshot mode retries */
     double retry_delay;      /* --retry-delay S (1.0 s between screenshot retries) */
     double timeout;          /* --timeout S (60): per HTTP request */
+    const char *context;     /* --context auto|native|egl (auto: native, then EGL) */
     int msaa;                /* --msaa N (0 = renderer default) */
     const char *keys;        /* --keys K1,K2,..: keys pressed one per frame once loaded (tests) */
     int quit_after;          /* --quit-after N: interactive mode quits after N frames (0 = never) */

@@ -60,7 +60,7 @@ help)
     out=$(viewer --help) || fail "--help exit $?"
     for opt in --server --seed --map --recipe --local --textures --screenshot --frames --width \
                --height --t --no-bob --eye --target --fov --retries --retry-delay --timeout \
-               --quit-after --keys --window-readback; do
+               --quit-after --keys --window-readback --context --msaa; do
         grep -q -- "$opt" <<<"$out" || fail "--help does not mention $opt"
     done
     for key in Left Right W A S D Q E C B P R Esc; do
@@ -150,6 +150,14 @@ screenshot_matches_server)
         || fail "--local and server pictures differ"
     if cmp -s "$T/l.png" "$T/v.png"; then echo "(--local and server: byte-identical PNGs)"; fi
     ok "--local gives the server's picture"
+    # The EGL context path (the fallback when the native one fails) draws the
+    # same picture in its window.
+    viewer --local --context egl --window-readback --seed $SEED --screenshot "$T/e.png" --width $W \
+        --height $H --t $TBOB 2> "$T/e.log" || { cat "$T/e.log"; fail "viewer --context egl exit"; }
+    grep -q "context EGL" "$T/e.log" || fail "not an EGL context: $(cat "$T/e.log")"
+    "$IMGCMP" "$T/e.png" "$T/v.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "the EGL window's picture differs"
+    ok "an EGL context gives the same picture"
     ;;
 custom)
     # An uploaded map and recipe: the viewer fetching them by id from the
