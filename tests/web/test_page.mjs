@@ -56,7 +56,18 @@ const cases = {
   // The page loads with no console errors, draws a non-blank picture, and the
   // overlay shows the same instance counts as the server's manifest.
   async load({ server, browser }) {
-    const { page, errors } = await openPage(browser, server);
+    const { page, errors } = await newPage(browser);
+    // hold height.f32 back until the progress display has been seen
+    let release;
+    const held = new Promise((r) => { release = r; });
+    await page.route(/height\.f32/, async (route) => { await held; await route.continue(); });
+    await page.goto(`${server.url}/?t=0`);
+    await page.waitForFunction(() => /KiB/.test(document.getElementById('status-text').textContent)
+      && document.getElementById('progress').value > 0, null, { timeout: 30000 });
+    const prog = await page.evaluate(() => [document.getElementById('status-text').textContent, document.getElementById('progress').value]);
+    console.log(`progress while loading: "${prog[0]}" ${prog[1].toFixed(2)}`);
+    check(!(await page.isHidden('#status')) && prog[1] > 0 && prog[1] < 1, 'progress is shown while the blobs load');
+    release();
     const firstFrameMs = await page.evaluate(() => window.understory.ready);
     await waitScene(page);
     check(Number.isFinite(firstFrameMs), `first complete frame after ${Math.round(firstFrameMs)} ms`);
@@ -70,6 +81,7 @@ const cases = {
     // sky shows in the top rows (the camera looks slightly down, trees may cover some)
     const st = page.url();
     check(/[?&]seed=13(&|$)/.test(st), `URL carries the starting seed 13 (${st})`);
+    check(await page.isHidden('#status') && await page.isHidden('#error'), 'no status or error box once drawn');
     const want = await manifestCounts(server, 13);
     const got = await overlayCounts(page);
     for (const k of KINDS) check(got[k] === want[k], `overlay ${k} count ${got[k]} equals the manifest's ${want[k]}`);
