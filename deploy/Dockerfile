@@ -74,12 +74,12 @@ RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUNDERSTORY_WERROR=O
 # ---- runtime ----------------------------------------------------------------
 FROM ${DEBIAN_IMAGE}
 # Shared libraries of `understory` (libmicrohttpd, cJSON, libpng, zlib,
-# OpenSSL's libcrypto, hiredis, libcurl), glvnd's EGL/GLES dispatchers and
+# OpenSSL's libcrypto, hiredis: what `ldd understory` lists), glvnd's EGL/GLES dispatchers and
 # Mesa's EGL + llvmpipe (libegl-mesa0, libgl1-mesa-dri: CPU rendering),
 # OSMesa for --render-backend osmesa, curl for the HEALTHCHECK.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-        libmicrohttpd12 libcjson1 libpng16-16 zlib1g libssl3 libhiredis0.14 libcurl4 \
+        libmicrohttpd12 libcjson1 libpng16-16 zlib1g libssl3 libhiredis0.14 \
         libegl1 libgles2 libegl-mesa0 libgl1-mesa-dri libgbm1 libosmesa6 \
         curl ca-certificates tini \
  && rm -rf /var/lib/apt/lists/*

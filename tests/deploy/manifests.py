@@ -5,9 +5,11 @@ Parses deploy/compose.yaml and every deploy/k8s/*.yaml (python3-yaml) and
 checks the fields the running system depends on: probe paths and ports,
 resources, image, replica counts and HPA bounds, ConfigMap references and
 $(VAR) expansions, label selectors, Service ports, the nginx template's
-placeholders being set wherever it is used, and that every `understory
-serve` option written in compose, Kubernetes, the Dockerfile and the systemd
-unit is one the built program accepts (its --help).
+placeholders being set wherever it is used; that the Dockerfile's runtime
+stage installs the Debian package of every library the built program links
+(objdump, ldd, dpkg -S); and that every `understory serve` option written in
+compose, Kubernetes, the Dockerfile and the systemd unit is one the built
+program accepts (its --help).
 
 Usage: manifests.py SOURCE_DIR [UNDERSTORY_BIN]
 Exit status 0 when every check passes, 1 otherwise (each failure printed).
@@ -272,6 +274,30 @@ if check(cmdm is not None, "Dockerfile: CMD"):
     cargs = re.findall(r'"([^"]*)"', cmdm.group(1))
     check(cargs[:1] == ["serve"], "Dockerfile: CMD runs serve")
     check_serve_args(cargs[1:], "Dockerfile CMD")
+# The runtime stage installs the package of every library the built program
+# needs directly (ELF NEEDED), found with ldd + dpkg -S on this Debian 12.
+runtime = dockerfile.split("FROM ${DEBIAN_IMAGE}\n")[-1]
+if BIN and os.access(BIN, os.X_OK):
+    try:
+        needed = re.findall(r"NEEDED\s+(\S+)", subprocess.run(["objdump", "-p", BIN], capture_output=True,
+                                                                text=True, timeout=30).stdout)
+        ldd = dict(re.findall(r"^\s*(\S+) => (\S+)", subprocess.run(["ldd", BIN], capture_output=True,
+                                                                       text=True, timeout=30).stdout, re.M))
+        for lib in needed:
+            path = ldd.get(lib)
+            if not path:
+                continue
+            real = os.path.realpath(path)
+            pkgs = set()
+            for cand in (real, real.replace("/usr/lib/", "/lib/", 1)):
+                out = subprocess.run(["dpkg", "-S", cand], capture_output=True, text=True).stdout
+                pkgs |= {l.split(":")[0] for l in out.splitlines() if l}
+            if not pkgs or pkgs & {"libc6", "libgcc-s1"}:
+                continue
+            check(any(re.search(r"(^|\s)" + re.escape(p) + r"(\s|$)", runtime, re.M) for p in pkgs),
+                  "Dockerfile runtime stage installs %s (for %s)" % ("/".join(sorted(pkgs)), lib))
+    except (OSError, subprocess.SubprocessError) as e:
+        print("note: runtime library check skipped: %s" % e)
 with open(os.path.join(DEPLOY, "systemd", "understory.service")) as f:
     unit = f.read()
 for key in ("DynamicUser=yes", "StateDirectory=understory", "ProtectSystem=strict", "Restart=on-failure"):
