@@ -90,7 +90,20 @@ await runCase('web_bench', async ({ server, browser }) => {
   console.log(`BENCH web scene_bytes_browser seed ${1000 + RUNS}: ${rt.length} responses, body on the wire ${sum('encoded')} B (gzip), decoded ${sum('decoded')} B, transfer incl. headers ${sum('transfer')} B`);
   await context.close();
 
-  // 4. bytes per scene, raw HTTP with and without gzip
+  // 4. bytes of the shared assets (once per browser; cacheable), and the page itself
+  {
+    const idx = await (await fetch(`${server.url}/assets/index.json`)).json();
+    const urls = idx.files.map((f) => new URL(f.url, server.url).href);
+    const page = ['/', '/web/style.css', '/web/js/main.js', '/web/js/api.js', '/web/js/scene.js', '/web/js/renderer.js',
+      '/web/js/gl.js', '/web/js/mips.js', '/web/js/obj.js', '/web/js/camera.js'].map((u) => server.url + u);
+    for (const [what, list] of [['assets', urls], ['page', page]]) {
+      let gz = 0, id = 0;
+      for (const u of list) { gz += (await rawGet(u, 'gzip')).body; id += (await rawGet(u, 'identity')).body; }
+      console.log(`BENCH web ${what}_bytes: ${list.length} files, gzip ${gz} B, identity ${id} B`);
+    }
+  }
+
+  // 5. bytes per scene, raw HTTP with and without gzip
   for (const seed of [13, 1000 + RUNS]) {
     const urls = await sceneUrls(server, seed);
     let gz = 0, id = 0, gzH = 0, idH = 0;
