@@ -95,8 +95,9 @@ typedef struct vw_app {
 /* Sanitizer builds: Mesa unloads its driver (and LLVM) when the display
  * closes, before LeakSanitizer reports the few strings the driver never
  * frees, so the report cannot name them. Pin every library loaded once the
- * context exists (RTLD_NOLOAD | RTLD_NODELETE: no new loads), so the report
- * names the driver and tests/viewer/lsan.supp can suppress exactly it. */
+ * context exists (RTLD_NOLOAD | RTLD_NODELETE: nothing new is loaded): that
+ * memory then stays reachable from the driver and is not reported, while
+ * leaks of the viewer's own allocations still are. */
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
 #define VW_ASAN 1
@@ -132,7 +133,7 @@ static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len
                  *p == '/' || *p == '.' || *p == '_' || *p == '-';
         if (!ok || (p[0] == '.' && p[1] == '.')) {
             vw_errf(err, "asset path '%s' has characters outside [A-Za-z0-9/._-]",
-                     path);
+                    path);
             return -1;
         }
     }
@@ -336,7 +337,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
          * framebuffer, read back before the swap (rows bottom-up in GL). */
         if (w != app->fb_w || h != app->fb_h) {
             vw_errf(err, "the window is %dx%d, not %dx%d", app->fb_w, app->fb_h, w,
-                     h);
+                    h);
             free(rgba);
             return -1;
         }
@@ -503,8 +504,8 @@ static GLFWwindow *open_window(vw_app *app, int visible, char *err)
 {
     if (!glfwInit()) {
         vw_errf(err, "cannot open a window: %s%s",
-                 glfw_last_error[0] ? glfw_last_error : "glfwInit failed",
-                 getenv("DISPLAY") ? "" : " (no DISPLAY: run under X11 or xvfb-run)");
+                glfw_last_error[0] ? glfw_last_error : "glfwInit failed",
+                getenv("DISPLAY") ? "" : " (no DISPLAY: run under X11 or xvfb-run)");
         return NULL;
     }
     static const struct { int api; const char *name; } apis[] = {
@@ -532,8 +533,8 @@ static GLFWwindow *open_window(vw_app *app, int visible, char *err)
         snprintf(why[i], sizeof why[i], "%s", glfw_last_error[0] ? glfw_last_error : "unknown");
     }
     vw_errf(err,
-             "cannot create an OpenGL ES 3.0 context: native: %.100s; EGL: %.100s", why[0],
-             why[1]);
+            "cannot create an OpenGL ES 3.0 context: native: %.100s; EGL: %.100s", why[0],
+            why[1]);
     glfwTerminate();
     return NULL;
 }

@@ -143,7 +143,7 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
     if (rc != CURLE_OK) {
         if (s.too_big || rc == CURLE_FILESIZE_EXCEEDED)
             vw_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
-                     max_bytes);
+                    max_bytes);
         else
             vw_errf(err, "GET %s: %s", url, cerr[0] ? cerr : curl_easy_strerror(rc));
         free(s.data);
@@ -160,7 +160,7 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
     }
     if (s.len > max_bytes) {
         vw_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
-                 max_bytes);
+                max_bytes);
         free(s.data);
         return -1;
     }

@@ -32,7 +32,7 @@ static int parse_url(const cJSON *o, const char *what, vw_manifest_blob *out, ch
     }
     if (strlen(url->valuestring) >= sizeof out->url) {
         vw_errf(err, "manifest: %s.url: longer than %zu bytes", what,
-                 sizeof out->url - 1);
+                sizeof out->url - 1);
         return -1;
     }
     snprintf(out->url, sizeof out->url, "%s", url->valuestring);
@@ -55,7 +55,7 @@ static int copy_id(const cJSON *doc, const char *key, char *out, size_t size, ch
     const cJSON *v = get(doc, key);
     if (!cJSON_IsString(v) || !v->valuestring[0] || strlen(v->valuestring) >= size) {
         vw_errf(err, "manifest: %s: expected a string of 1 to %zu bytes", key,
-                 size - 1);
+                size - 1);
         return -1;
     }
     snprintf(out, size, "%s", v->valuestring);
@@ -77,7 +77,7 @@ static int parse_grid(const cJSON *grids, ug_blob b, const char *name, vw_manife
     if (as_int(get(o, "width"), 1, UG_MAX_GRID, &w) ||
         as_int(get(o, "height"), 1, UG_MAX_GRID, &h)) {
         vw_errf(err, "manifest: %s: expected width and height in [1, %d]", what,
-                 UG_MAX_GRID);
+                UG_MAX_GRID);
         return -1;
     }
     if (b == UG_BLOB_HEIGHT_F32) {
@@ -85,7 +85,7 @@ static int parse_grid(const cJSON *grids, ug_blob b, const char *name, vw_manife
         m->height = (int)h;
     } else if (w != m->width || h != m->height) {
         vw_errf(err, "manifest: %s is %lldx%lld, grids.height %dx%d", what, w, h,
-                 m->width, m->height);
+                m->width, m->height);
         return -1;
     }
     if (expect_string(o, "format", "float32le", what, err))
@@ -96,7 +96,7 @@ static int parse_grid(const cJSON *grids, ug_blob b, const char *name, vw_manife
     }
     if (bytes != w * h * 4) {
         vw_errf(err, "manifest: %s.bytes is %lld, width * height * 4 = %lld", what,
-                 bytes, w * h * 4);
+                bytes, w * h * 4);
         return -1;
     }
     m->blob[b].bytes = (size_t)bytes;
@@ -120,23 +120,23 @@ static int parse_foliage(const cJSON *fol, vw_manifest *m, char *err)
         int k = cJSON_IsString(kind) ? ug_kind_from_name(kind->valuestring) : -1;
         if (k < 0) {
             vw_errf(err, "manifest: %s.kind: expected sapling, bush, shrub or tree",
-                     what);
+                    what);
             return -1;
         }
         if (seen[k]++) {
             vw_errf(err, "manifest: %s: kind %s listed twice", what,
-                     kind->valuestring);
+                    kind->valuestring);
             return -1;
         }
         long long count, stride;
         if (as_int(get(o, "count"), 0, UG_MAX_INSTANCES, &count)) {
             vw_errf(err, "manifest: %s.count: expected an integer in [0, %d]", what,
-                     UG_MAX_INSTANCES);
+                    UG_MAX_INSTANCES);
             return -1;
         }
         if (as_int(get(o, "stride"), 0, 1 << 20, &stride) || stride != 64) {
             vw_errf(err, "manifest: %s.stride: expected 64 (a 4x4 float32 matrix)",
-                     what);
+                    what);
             return -1;
         }
         if (expect_string(o, "format", "mat4x4_float32le_column_major", what, err))
@@ -149,7 +149,7 @@ static int parse_foliage(const cJSON *fol, vw_manifest *m, char *err)
     for (int k = 0; k < UG_KIND_COUNT; k++)
         if (!seen[k]) {
             vw_errf(err, "manifest: foliage: no entry for %s",
-                     ug_kind_name((ug_kind)k));
+                    ug_kind_name((ug_kind)k));
             return -1;
         }
     return 0;
