@@ -68,7 +68,7 @@ case "$mode" in
         log "running the test suite under ASan + UBSan"
         (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
             UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-            ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench') || rc=1
+            ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench|once') || rc=1
         [ $rc -eq 0 ] && log "all tests passed" || log "some tests FAILED"
         exit $rc
         ;;

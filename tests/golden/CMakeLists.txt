@@ -15,7 +15,8 @@ add_test(NAME golden.determinism
                  ${CMAKE_BINARY_DIR}/gen/embed_ug_embedded_default_map.c
                  ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt ${CMAKE_CURRENT_BINARY_DIR}/determinism)
 set_tests_properties(golden.digests PROPERTIES LABELS golden TIMEOUT 120)
-set_tests_properties(golden.determinism PROPERTIES LABELS golden TIMEOUT 600)
+# It builds its own copies (incl. an ASan one), so the sanitizer pass of CI skips it (label "once").
+set_tests_properties(golden.determinism PROPERTIES LABELS "golden;once" TIMEOUT 600)
 
 # `understory bench`: the CLI contract (golden label, fast), and the figures
 # themselves (bench label: median/min/max of the full default scene; reports,
