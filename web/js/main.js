@@ -290,6 +290,10 @@ function tick(now) {
     $('ov-fps').textContent = state.fps.toFixed(1);
     $('ov-rate').title = `JavaScript ${frameMsAvg.toFixed(1)} ms per frame`;
     $('ov-rate').lastChild.textContent = animating || fpsFrames ? ' fps' : ' fps (idle: draws on change)';
+    const st = renderer.stats;
+    if (state.counts && st && KINDS.every((k) => st[k] !== undefined)) {
+      $('ov-view').textContent = `in view: ${KINDS.map((k) => st[k]).join(' / ')} (after frustum culling)`;
+    }
     fpsFrames = 0;
     fpsT0 = now;
   }
