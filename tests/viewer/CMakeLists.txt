@@ -29,7 +29,8 @@ foreach(case help)
 endforeach()
 # Cases under Xvfb.
 if(XVFB_RUN)
-  foreach(case no_display unreachable server_error screenshot_matches_server custom recovers
+  foreach(case no_display unreachable server_error screenshot_matches_server bad_blobs custom
+               recovers
                keys)
     add_test(NAME viewer.${case}
              COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x720x24"

@@ -4,7 +4,7 @@
 #   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
 #   IMGCMP          tests/viewer/imgcmp binary
 # Cases: help, no_display, unreachable, server_error, screenshot_matches_server,
-#        custom, recovers, keys
+#        bad_blobs, custom, recovers, keys
 # Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
 # within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
 set -uo pipefail
@@ -158,6 +158,63 @@ screenshot_matches_server)
     "$IMGCMP" "$T/e.png" "$T/v.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
         || fail "the EGL window's picture differs"
     ok "an EGL context gives the same picture"
+    ;;
+bad_blobs)
+    # A server whose blobs disagree with its manifest: a static copy of a real
+    # scene with one blob cut short, one too long, and one manifest size wrong.
+    # The viewer must refuse each, naming the blob, and exit non-zero.
+    start_server --render-backend none || fail "start_server"
+    mkdir -p "$T/www/v1/scenes" "$T/www/b/instances"
+    curl -sf "$URL/v1/scenes/3" -o "$T/manifest.json" || fail "manifest"
+    for b in height.f32 variant.f32 leaf_layer.f32 instances/sapling.bin instances/bush.bin \
+             instances/shrub.bin instances/tree.bin; do
+        curl -sf "$URL/v1/scenes/3/$b" -o "$T/www/b/$b" || fail "blob $b"
+    done
+    stop_server
+    python3 - "$T/manifest.json" "$T/www/v1/scenes/3" <<'PY'
+import json, re, sys
+m = json.load(open(sys.argv[1]))
+def rel(u): return "/b/" + re.sub(r"^.*/v1/scenes/3/", "", u).split("?")[0]
+for g in m["grids"].values(): g["url"] = rel(g["url"])
+for f in m["foliage"]: f["url"] = rel(f["url"])
+json.dump(m, open(sys.argv[2], "w"))
+PY
+    python3 - "$T/www" "$T/port" <<'PY' 2>/dev/null &
+import functools, http.server, sys
+h = functools.partial(http.server.SimpleHTTPRequestHandler, directory=sys.argv[1])
+s = http.server.ThreadingHTTPServer(("127.0.0.1", 0), h)
+open(sys.argv[2] + ".tmp", "w").write(str(s.server_address[1]))
+import os; os.rename(sys.argv[2] + ".tmp", sys.argv[2])
+s.serve_forever()
+PY
+    SERVER_PID=$!
+    for _ in $(seq 1 100); do [ -s "$T/port" ] && break; sleep 0.1; done
+    [ -s "$T/port" ] || fail "static server did not start"
+    static="http://127.0.0.1:$(cat "$T/port")"
+    shot() { viewer --server "$static" --seed 3 --screenshot "$T/x.png" --width 64 --height 36 --retries 0 2>&1; }
+    # the copy as is: loads (the assets are missing there, which is the next error)
+    err=$(shot); echo "$err"
+    grep -q "assets" <<<"$err" || fail "the intact copy did not get past the blobs"
+    cp "$T/www/b/variant.f32" "$T/variant.f32"
+    head -c -4 "$T/variant.f32" > "$T/www/b/variant.f32"
+    err=$(shot); rc=$?; echo "$err"
+    [ $rc -ne 0 ] || fail "a short blob: exit 0"
+    grep -q "variant.f32: [0-9]* bytes, the manifest says [0-9]*" <<<"$err" || fail "short blob message"
+    { cat "$T/variant.f32"; printf 'XXXX'; } > "$T/www/b/variant.f32"
+    err=$(shot); rc=$?; echo "$err"
+    [ $rc -ne 0 ] || fail "a long blob: exit 0"
+    grep -q "variant.f32: the answer is larger than the [0-9]* byte limit" <<<"$err" || fail "long blob message"
+    cp "$T/variant.f32" "$T/www/b/variant.f32"
+    python3 - "$T/www/v1/scenes/3" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1])); m["grids"]["leaf_layer"]["bytes"] += 4
+json.dump(m, open(sys.argv[1], "w"))
+PY
+    err=$(shot); rc=$?; echo "$err"
+    [ $rc -ne 0 ] || fail "a wrong manifest size: exit 0"
+    grep -q "grids.leaf_layer.bytes" <<<"$err" || fail "manifest size message"
+    [ ! -e "$T/x.png" ] || fail "wrote a screenshot"
+    ok "blobs that disagree with the manifest are refused, naming the blob"
     ;;
 custom)
     # An uploaded map and recipe: the viewer fetching them by id from the
