@@ -4,7 +4,7 @@
 
 import crypto from 'node:crypto';
 import {
-  capture, check, colourCount, meanAbsDiff, newPage, nonSkyFraction, runCase, waitScene,
+  CHROMIUM_ARGS, capture, check, colourCount, loadDeps, meanAbsDiff, newPage, nonSkyFraction, runCase, waitScene,
 } from './lib.mjs';
 
 const KINDS = ['sapling', 'bush', 'shrub', 'tree'];
@@ -306,7 +306,22 @@ const cases = {
       console.log(`unknown map -> "${msg}"`);
       check(msg.includes(body.error.message) && /HTTP 404/.test(msg), 'an unknown map shows the server\'s 404 message');
     }
-    // 5. the server goes away
+    // 5. a browser without WebGL
+    {
+      const { chromium, chromiumPath } = await loadDeps();
+      const noGl = await chromium.launch({ executablePath: chromiumPath, headless: true, args: [...CHROMIUM_ARGS, '--disable-webgl', '--disable-webgl2'] });
+      try {
+        const { page } = await newPage(noGl);
+        await page.goto(`${server.url}/?seed=13&t=0`);
+        await page.waitForSelector('#error:not([hidden])', { timeout: 30000 });
+        const msg = await textOf(page, '#error-text');
+        console.log(`no WebGL -> "${msg}"`);
+        check(/no WebGL2/.test(msg), 'a browser without WebGL2 is told so');
+      } finally {
+        await noGl.close();
+      }
+    }
+    // 6. the server goes away
     {
       const { page } = await newPage(browser);
       await page.goto(`${server.url}/?seed=13&t=0`);
