@@ -110,7 +110,7 @@ export class OrbitCamera {
 
   rotate(dx, dy) {
     this.yaw -= dx * 0.005;
-    this.pitch = Math.max(-1.2, Math.min(1.5, this.pitch + dy * 0.005));
+    this.pitch = Math.max(0.02, Math.min(1.5, this.pitch + dy * 0.005));   // stay above the horizon
   }
 
   zoom(factor) {
