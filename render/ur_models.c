@@ -263,10 +263,12 @@ int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t e
             if (nn + 3 > cap_n) { cap_n = cap_n ? cap_n * 2 : 96; float *p = realloc(N, cap_n * sizeof *N); if (!p) goto nomem; N = p; }
             N[nn++] = a; N[nn++] = b; N[nn++] = c;
         } else if (!strncmp(buf, "f ", 2)) {
-            int idx[3][3];
-            if (sscanf(buf + 2, "%d/%d/%d %d/%d/%d %d/%d/%d", &idx[0][0], &idx[0][1], &idx[0][2], &idx[1][0],
-                       &idx[1][1], &idx[1][2], &idx[2][0], &idx[2][1], &idx[2][2]) != 9)
+            int idx[3][3], used = 0;
+            if (sscanf(buf + 2, "%d/%d/%d %d/%d/%d %d/%d/%d%n", &idx[0][0], &idx[0][1], &idx[0][2], &idx[1][0],
+                       &idx[1][1], &idx[1][2], &idx[2][0], &idx[2][1], &idx[2][2], &used) != 9)
                 goto bad;
+            for (const char *t = buf + 2 + used; *t; t++)
+                if (*t != ' ' && *t != '\t') goto bad; /* triangles only */
             if (nf + 24 > cap_f) { cap_f = cap_f ? cap_f * 2 : 24 * 32; float *p = realloc(F, cap_f * sizeof *F); if (!p) goto nomem; F = p; }
             if (out->vertex_count >= UR_MESH_MAX_VERTICES - 3) {
                 snprintf(err, errsz, "OBJ: more than %d vertices", UR_MESH_MAX_VERTICES);

@@ -1,0 +1,269 @@
+/* test_render_assets.c - the renderer's assets: every file present, PNGs
+ * decode at the documented size, models parse with the documented triangle
+ * counts and sizes, shaders are GLSL ES 3.00, generated textures are
+ * deterministic (golden digests), --textures overrides by name, fetch mode. */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "ug.h"
+#include "ur_assets.h"
+#include "ur_assets_priv.h"
+#include "ur_models.h"
+#include "ur_texgen.h"
+
+static const char *const expected[] = {
+    "textures/moss.png", "textures/soil.png", "textures/rock.png", "textures/bark.png",
+    "textures/leaf_bush.png", "textures/leaf_shrub.png", "models/sapling.obj", "models/bush.obj",
+    "models/shrub.obj", "models/tree.obj", "shaders/terrain.vert", "shaders/terrain.frag",
+    "shaders/foliage.vert", "shaders/foliage.frag",
+};
+#define NEXPECTED (sizeof expected / sizeof expected[0])
+
+static ur_assets *assets;
+
+static void test_all_files_present(void)
+{
+    CHECK(ur_assets_count(assets) == NEXPECTED);
+    for (size_t i = 0; i < NEXPECTED; i++) {
+        const uint8_t *d = NULL;
+        size_t len = 0;
+        const char *ct = NULL;
+        CHECK_MSG(ur_assets_file(assets, expected[i], &d, &len, &ct) == 0, "%s", expected[i]);
+        CHECK_MSG(d && len > 0 && ct, "%s", expected[i]);
+        int listed = 0;
+        for (size_t j = 0; j < ur_assets_count(assets); j++)
+            if (!strcmp(ur_assets_path(assets, j), expected[i])) listed = 1;
+        CHECK_MSG(listed, "%s not listed", expected[i]);
+    }
+    CHECK(ur_assets_file(assets, "textures/nope.png", NULL, NULL, NULL) == -1);
+    CHECK(ur_assets_file(assets, "../textures/moss.png", NULL, NULL, NULL) == -1);
+    CHECK(ur_assets_path(assets, NEXPECTED) == NULL);
+}
+
+static void test_pngs_decode(void)
+{
+    for (int i = 0; i < 6; i++) {
+        const uint8_t *d;
+        size_t len;
+        const char *ct;
+        CHECK(ur_assets_file(assets, expected[i], &d, &len, &ct) == 0);
+        CHECK_STR(ct, "image/png");
+        ug_image img = {0};
+        char err[UG_ERR_SIZE];
+        CHECK_MSG(ug_png_decode(d, len, &img, err) == UG_OK, "%s: %s", expected[i], err);
+        CHECK(img.width == 512 && img.height == 512);
+        /* the decoded file equals the pixels the renderer uploads */
+        const ur_texture *t = ur_assets_texture(assets, ur_texgen_name(i));
+        CHECK(t && t->width == img.width && t->height == img.height);
+        if (t && img.rgba) CHECK(memcmp(t->rgba, img.rgba, (size_t)img.width * (size_t)img.height * 4) == 0);
+        /* alpha: opaque ground/bark textures, masked leaves with both states */
+        size_t n = (size_t)img.width * (size_t)img.height, transparent = 0, opaque = 0;
+        for (size_t p = 0; p < n; p++) {
+            if (img.rgba[p * 4 + 3] == 0) transparent++;
+            if (img.rgba[p * 4 + 3] == 255) opaque++;
+        }
+        if (i < 4) CHECK_MSG(opaque == n, "%s should be opaque", expected[i]);
+        else CHECK_MSG(transparent > n / 10 && opaque > n / 20, "%s should have an alpha mask", expected[i]);
+        ug_image_free(&img);
+    }
+}
+
+static void test_models(void)
+{
+    static const struct { const char *path; int tris; float zmax, zmin, xy; } m[] = {
+        {"models/sapling.obj", 27, 0.7f, 0.0f, 0.15f},
+        {"models/bush.obj", 6, 0.09f, 0.0f, 0.1f},
+        {"models/shrub.obj", 6, 0.2f, 0.0f, 0.15f},
+        {"models/tree.obj", 24, 6.7f, -0.4f, 0.36f},
+    };
+    for (int k = 0; k < 4; k++) {
+        const uint8_t *d;
+        size_t len;
+        const char *ct;
+        CHECK(ur_assets_file(assets, m[k].path, &d, &len, &ct) == 0);
+        CHECK_STR(ct, "model/obj");
+        ur_mesh mesh;
+        char err[256];
+        CHECK_MSG(ur_obj_parse((const char *)d, len, &mesh, err, sizeof err) == 0, "%s: %s", m[k].path, err);
+        CHECK_MSG(mesh.vertex_count == m[k].tris * 3, "%s: %d vertices", m[k].path, mesh.vertex_count);
+        float zmax = -1e9f, zmin = 1e9f, xy = 0.0f;
+        for (int v = 0; v < mesh.vertex_count; v++) {
+            const float *p = mesh.data + v * 8;
+            if (p[2] > zmax) zmax = p[2];
+            if (p[2] < zmin) zmin = p[2];
+            if (fabsf(p[0]) > xy) xy = fabsf(p[0]);
+            if (fabsf(p[1]) > xy) xy = fabsf(p[1]);
+            float nl = p[3] * p[3] + p[4] * p[4] + p[5] * p[5];
+            CHECK_NEAR(nl, 1.0, 1e-3);
+        }
+        CHECK_NEAR(zmax, m[k].zmax, 0.01);
+        CHECK_NEAR(zmin, m[k].zmin, 0.01);
+        CHECK_MSG(xy <= m[k].xy + 0.01f && xy >= m[k].xy * 0.5f, "%s: half width %g", m[k].path, (double)xy);
+        ur_mesh_free(&mesh);
+    }
+    /* the parser refuses what it does not know */
+    ur_mesh bad;
+    char err[256];
+    const char *quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1 4/1/1\n";
+    CHECK(ur_obj_parse(quad, strlen(quad), &bad, err, sizeof err) == -1);
+    const char *oob = "v 0 0 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 1/1/1\n";
+    CHECK(ur_obj_parse(oob, strlen(oob), &bad, err, sizeof err) == -1);
+    CHECK(ur_obj_parse("", 0, &bad, err, sizeof err) == -1);
+}
+
+static void test_shaders(void)
+{
+    for (size_t i = 10; i < NEXPECTED; i++) {
+        const uint8_t *d;
+        size_t len;
+        CHECK(ur_assets_file(assets, expected[i], &d, &len, NULL) == 0);
+        CHECK_MSG(len > 16 && !memcmp(d, "#version 300 es\n", 16), "%s", expected[i]);
+    }
+}
+
+/* Golden digests of the generated textures: the same bytes on every run,
+ * machine, compiler and optimisation level (integer hashing, no libm). */
+static void test_texture_determinism(void)
+{
+    static const char *const golden[6] = {
+        
+        "e84afcedabe5782d0544986230f64f6564a304b7032992abe51ff534aaf45994",
+        "d39e05a3e5be8f1e2eaed9ed64f686ffa46fa0ae465f0c570884d15802f7dab1",
+        "5aba2f348d97bef21c46157a71f42fca7f9ae93a27aae7023d3285a766150d86",
+        "006bf043d955ebdee274316abfcedd233b67ee05e5dc508def1d77b9f057358f",
+        "866d24a0ae4f7edc815d2ebf391caae63841967dcf1da5be9703132e9691463d",
+        "6755c4f873dac55356dbfbd9621fd2c1c46675b27a763a120167ed7ad2ecaa7b",
+    };
+    for (int i = 0; i < UR_TEXGEN_COUNT; i++) {
+        int w, h;
+        uint8_t *a = NULL, *b = NULL;
+        CHECK(ur_texgen(ur_texgen_name(i), &w, &h, &a) == 0);
+        CHECK(ur_texgen(ur_texgen_name(i), &w, &h, &b) == 0);
+        if (!a || !b) continue;
+        CHECK(memcmp(a, b, (size_t)w * (size_t)h * 4) == 0);
+        char hex[65];
+        ug_sha256_hex(a, (size_t)w * (size_t)h * 4, hex);
+        if (getenv("PRINT_DIGESTS")) printf("%s %s\n", ur_texgen_name(i), hex);
+        CHECK_MSG(!strcmp(hex, golden[i]), "%s digest %s", ur_texgen_name(i), hex);
+        free(a);
+        free(b);
+    }
+    int w, h;
+    uint8_t *none = NULL;
+    CHECK(ur_texgen("nope", &w, &h, &none) == -1 && none == NULL);
+}
+
+static void test_texture_dir_override(void)
+{
+    char dir[] = "/tmp/ur-tex-XXXXXX";
+    CHECK(mkdtemp(dir) != NULL);
+    uint8_t px[4 * 4 * 4];
+    for (int i = 0; i < 16; i++) {
+        px[i * 4] = 200;
+        px[i * 4 + 1] = 10;
+        px[i * 4 + 2] = 10;
+        px[i * 4 + 3] = 255;
+    }
+    uint8_t *png = NULL;
+    size_t len = 0;
+    char err[UG_ERR_SIZE], path[256];
+    CHECK(ug_png_encode_rgba8(px, 4, 4, 16, 6, -1, &png, &len, err) == UG_OK);
+    snprintf(path, sizeof path, "%s/moss.png", dir);
+    FILE *f = fopen(path, "wb");
+    CHECK(f && fwrite(png, 1, len, f) == len);
+    if (f) fclose(f);
+    ur_assets_desc d = {.texture_dir = dir};
+    ur_assets *a = ur_assets_create(&d, err);
+    CHECK_MSG(a != NULL, "%s", err);
+    if (a) {
+        const uint8_t *got;
+        size_t glen;
+        CHECK(ur_assets_file(a, "textures/moss.png", &got, &glen, NULL) == 0);
+        CHECK(glen == len && !memcmp(got, png, len));
+        const ur_texture *t = ur_assets_texture(a, "moss");
+        CHECK(t && t->width == 4 && t->height == 4 && t->rgba[0] == 200);
+        /* the others are still generated */
+        const uint8_t *soil, *soil0;
+        size_t sl, sl0;
+        CHECK(ur_assets_file(a, "textures/soil.png", &soil, &sl, NULL) == 0);
+        CHECK(ur_assets_file(assets, "textures/soil.png", &soil0, &sl0, NULL) == 0);
+        CHECK(sl == sl0 && !memcmp(soil, soil0, sl));
+        ur_assets_destroy(a);
+    }
+    /* a file that is not a PNG is an error naming it */
+    f = fopen(path, "wb");
+    if (f) {
+        fputs("not a png", f);
+        fclose(f);
+    }
+    a = ur_assets_create(&d, err);
+    CHECK(a == NULL && strstr(err, "moss.png") != NULL);
+    ur_assets_destroy(a);
+    unlink(path);
+    rmdir(dir);
+    free(png);
+}
+
+static int fetch_from(void *user, const char *path, uint8_t **data, size_t *len, char *err)
+{
+    const uint8_t *d;
+    size_t l;
+    if (ur_assets_file(user, path, &d, &l, NULL)) {
+        snprintf(err, 256, "404 %s", path);
+        return 1;
+    }
+    *data = malloc(l);
+    memcpy(*data, d, l);
+    *len = l;
+    return 0;
+}
+
+static int fetch_fail(void *user, const char *path, uint8_t **data, size_t *len, char *err)
+{
+    (void)user; (void)data; (void)len;
+    snprintf(err, 256, "refused %s", path);
+    return 1;
+}
+
+static void test_fetch_mode(void)
+{
+    char err[UG_ERR_SIZE];
+    ur_assets_desc d = {.fetch = fetch_from, .fetch_user = assets};
+    ur_assets *a = ur_assets_create(&d, err);
+    CHECK_MSG(a != NULL, "%s", err);
+    for (size_t i = 0; a && i < NEXPECTED; i++) {
+        const uint8_t *x, *y;
+        size_t lx, ly;
+        CHECK(ur_assets_file(a, expected[i], &x, &lx, NULL) == 0);
+        CHECK(ur_assets_file(assets, expected[i], &y, &ly, NULL) == 0);
+        CHECK(lx == ly && !memcmp(x, y, lx));
+    }
+    ur_assets_destroy(a);
+    ur_assets_desc f = {.fetch = fetch_fail};
+    CHECK(ur_assets_create(&f, err) == NULL && strstr(err, "refused") != NULL);
+    ur_assets_destroy(NULL);
+}
+
+int main(void)
+{
+    char err[UG_ERR_SIZE];
+    assets = ur_assets_create(NULL, err);
+    if (!assets) {
+        fprintf(stderr, "ur_assets_create: %s\n", err);
+        return 1;
+    }
+    RUN(test_all_files_present);
+    RUN(test_pngs_decode);
+    RUN(test_models);
+    RUN(test_shaders);
+    RUN(test_texture_determinism);
+    RUN(test_texture_dir_override);
+    RUN(test_fetch_mode);
+    ur_assets_destroy(assets);
+    return REPORT();
+}
