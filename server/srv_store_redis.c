@@ -8,7 +8,9 @@
  * password, when Redis needs one, comes from the environment variable
  * UNDERSTORY_REDIS_PASSWORD (kept out of the command line and the logs).
  *
- * Keys (binary-safe values; ids are checked to be [A-Za-z0-9_.-]{1,128}):
+ * Keys (binary-safe values; ids must be 64 lowercase hex digits and objects
+ * at most UG_MAP_MAX_BYTES / UG_RECIPE_MAX_BYTES, as in the dir backend:
+ * other ids answer IO on put and NOTFOUND on get, larger puts FULL):
  *   understory:map:<id>        STRING   the uploaded PNG bytes
  *   understory:recipe:<id>     STRING   the uploaded recipe JSON bytes
  *   understory:maps            ZSET     every map id, score 0, so ZRANGE
@@ -71,13 +73,14 @@ void *srv_store_redis_open(const srv_store_desc *desc, const srv_store_ops **ops
 #define RS_IO_MS 3000              /* timeout of each socket read / write */
 #define RS_BACKOFF_MIN_MS 50       /* first wait after a failed connect */
 #define RS_BACKOFF_MAX_MS 1000     /* longest wait between connect attempts */
-#define RS_ID_MAX 128              /* longest id accepted */
-#define RS_OBJECT_MAX ((size_t)256 << 20) /* refuse to return larger values */
+#define RS_ID_LEN 64               /* ids: lowercase hex SHA-256 */
 #define RS_HOST_MAX 253
 
 static const char *const rs_obj_prefix[SRV_BUCKET_COUNT] = { "understory:map:", "understory:recipe:" };
 static const char *const rs_index_key[SRV_BUCKET_COUNT] = { "understory:maps", "understory:recipes" };
 static const char *const rs_bytes_key[SRV_BUCKET_COUNT] = { "understory:maps:bytes", "understory:recipes:bytes" };
+/* Largest object per bucket, put or read back (as the dir backend). */
+static const size_t rs_max_object[SRV_BUCKET_COUNT] = { UG_MAP_MAX_BYTES, UG_RECIPE_MAX_BYTES };
 
 /* KEYS: object, index, byte counter. ARGV: bytes, id, max count, max bytes
  * (0 = unlimited). Returns 0 created, 1 exists, -2 quota full. */
@@ -235,18 +238,16 @@ static int rs_parse_spec(const char *spec, char *host, int *port, int *db, char 
     return 0;
 }
 
+/* Ids are content addresses: 64 lowercase hex digits (SHA-256), exactly as
+ * the dir backend accepts, so the two backends answer alike. */
 static int rs_valid_id(const char *id)
 {
     size_t n = 0;
-    if (!id || id[0] == '\0' || id[0] == '.') return 0;
-    for (; id[n]; n++) {
-        char c = id[n];
-        if (n >= RS_ID_MAX) return 0;
-        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-              c == '_' || c == '-' || c == '.'))
+    if (!id) return 0;
+    for (; id[n]; n++)
+        if (n >= RS_ID_LEN || !((id[n] >= '0' && id[n] <= '9') || (id[n] >= 'a' && id[n] <= 'f')))
             return 0;
-    }
-    return 1;
+    return n == RS_ID_LEN;
 }
 
 static void rs_mark_down(rs_store *s, const char *why)
@@ -440,7 +441,7 @@ static int rs_check(srv_bucket b, const char *id, char *err)
         return -1;
     }
     if (id && !rs_valid_id(id)) {
-        rs_err(err, "redis store: invalid id (expected 1..%d of [A-Za-z0-9_.-])", RS_ID_MAX);
+        rs_err(err, "redis store: invalid id (expected %d lowercase hex digits)", RS_ID_LEN);
         return -1;
     }
     return 0;
@@ -450,7 +451,11 @@ static int rs_put(void *self, srv_bucket b, const char *id, const void *data, si
 {
     rs_store *s = self;
     if (rs_check(b, id, err) != 0) return SRV_STORE_IO;
-    char key[64 + RS_ID_MAX], mc[32], mb[32];
+    if (len > rs_max_object[b]) {
+        rs_err(err, "redis store: object of %zu bytes exceeds the limit of %zu", len, rs_max_object[b]);
+        return SRV_STORE_FULL;
+    }
+    char key[64 + RS_ID_LEN], mc[32], mb[32];
     rs_key(key, sizeof key, b, id);
     snprintf(mc, sizeof mc, "%zu", s->max_count[b]);
     snprintf(mb, sizeof mb, "%llu", (unsigned long long)s->max_bytes[b]);
@@ -483,7 +488,7 @@ static int rs_get(void *self, srv_bucket b, const char *id, uint8_t **data, size
     *data = NULL;
     *len = 0;
     if (rs_check(b, id, err) != 0) return SRV_STORE_NOTFOUND;
-    char key[64 + RS_ID_MAX];
+    char key[64 + RS_ID_LEN];
     rs_key(key, sizeof key, b, id);
     const char *argv[2] = { "GET", key };
     redisReply *r = NULL;
@@ -496,8 +501,8 @@ static int rs_get(void *self, srv_bucket b, const char *id, uint8_t **data, size
     }
     if (r->type == REDIS_REPLY_ERROR) return rs_reply_error(s, r, "get", err);
     if (r->type != REDIS_REPLY_STRING) return rs_unexpected(s, r, "get", err);
-    if (r->len > RS_OBJECT_MAX) {
-        rs_err(err, "redis store: object '%s' is %zu bytes, over the %zu limit", id, r->len, RS_OBJECT_MAX);
+    if (r->len > rs_max_object[b]) {
+        rs_err(err, "redis store: object '%s' is %zu bytes, over the %zu limit", id, r->len, rs_max_object[b]);
         freeReplyObject(r);
         return SRV_STORE_IO;
     }

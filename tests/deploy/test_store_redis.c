@@ -1,6 +1,7 @@
 /*
  * test_store_redis.c - the Redis store backend (server/srv_store_redis.c)
- * against a real redis-server on loopback.
+ * against a real redis-server on loopback, and through the store dispatch
+ * (server/srv_store.c) side by side with the dir backend.
  *
  * Run by tests/deploy/store_redis.sh, which starts a private redis-server and
  * passes in the environment:
@@ -20,6 +21,20 @@
 #include "ug.h"
 
 static int redis_port;
+
+/* A valid id (64 lowercase hex digits, like a SHA-256) made from a name:
+ * FNV-1a of the name, four rounds. HID("x") lives until the end of the
+ * enclosing block. */
+static const char *hexid(char *out, const char *name)
+{
+    for (int r = 0; r < 4; r++) {
+        uint64_t h = UINT64_C(1469598103934665603) ^ (uint64_t)r;
+        for (const char *p = name; *p; p++) h = (h ^ (uint8_t)*p) * UINT64_C(1099511628211);
+        snprintf(out + 16 * r, 17, "%016llx", (unsigned long long)h);
+    }
+    return out;
+}
+#define HID(name) hexid((char[65]){0}, name)
 
 static double now_s(void)
 {
@@ -63,6 +78,11 @@ static void free_ids(char **ids, size_t n)
     free(ids);
 }
 
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
 static void test_spec_rejects_bad(void)
 {
     static const char *bad[] = {
@@ -99,10 +119,10 @@ static void test_spec_accepts_good_and_opens_when_down(void)
         double t0 = now_s();
         uint8_t *data = NULL;
         size_t len = 0;
-        int st = s.ops->get(s.self, SRV_BUCKET_MAPS, "abc", &data, &len, err);
+        int st = s.ops->get(s.self, SRV_BUCKET_MAPS, HID("abc"), &data, &len, err);
         CHECK_MSG(st == SRV_STORE_UNAVAILABLE, "'%s': get gave %d", good[i], st);
         CHECK(strstr(err, "unavailable") != NULL);
-        st = s.ops->put(s.self, SRV_BUCKET_MAPS, "abc", "x", 1, err);
+        st = s.ops->put(s.self, SRV_BUCKET_MAPS, HID("abc"), "x", 1, err);
         CHECK(st == SRV_STORE_UNAVAILABLE);
         CHECK(now_s() - t0 < 3.0);
         close_store(s);
@@ -115,35 +135,35 @@ static void test_put_get_list_stats(void)
     if (!s.self) return;
     char err[UG_ERR_SIZE];
     const char bin[] = { 'a', 0, 'b', 0, (char)0xff, '\n' };
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "ccc", bin, sizeof bin, err) == SRV_STORE_OK);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "aaa", "12345", 5, err) == SRV_STORE_OK);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "bbb", "", 0, err) == SRV_STORE_OK);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "aaa", "12345", 5, err) == SRV_STORE_EXISTS);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_RECIPES, "aaa", "{}", 2, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("ccc"), bin, sizeof bin, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("aaa"), "12345", 5, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("bbb"), "", 0, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("aaa"), "12345", 5, err) == SRV_STORE_EXISTS);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_RECIPES, HID("aaa"), "{}", 2, err) == SRV_STORE_OK);
 
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, "ccc", &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("ccc"), &data, &len, err) == SRV_STORE_OK);
     CHECK(len == sizeof bin && data && memcmp(data, bin, sizeof bin) == 0);
     free(data);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, "bbb", &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("bbb"), &data, &len, err) == SRV_STORE_OK);
     CHECK(len == 0 && data != NULL);
     free(data);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_RECIPES, "aaa", &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SRV_BUCKET_RECIPES, HID("aaa"), &data, &len, err) == SRV_STORE_OK);
     CHECK(len == 2 && memcmp(data, "{}", 2) == 0);
     free(data);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, "zzz", &data, &len, err) == SRV_STORE_NOTFOUND);
+    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("zzz"), &data, &len, err) == SRV_STORE_NOTFOUND);
     CHECK(data == NULL && strstr(err, "not found") != NULL);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_RECIPES, "ccc", &data, &len, err) == SRV_STORE_NOTFOUND);
+    CHECK(s.ops->get(s.self, SRV_BUCKET_RECIPES, HID("ccc"), &data, &len, err) == SRV_STORE_NOTFOUND);
 
     char **ids = NULL;
     size_t n = 0;
     CHECK(s.ops->list(s.self, SRV_BUCKET_MAPS, &ids, &n, err) == SRV_STORE_OK);
     CHECK(n == 3);
     if (n == 3) {
-        CHECK_STR(ids[0], "aaa");
-        CHECK_STR(ids[1], "bbb");
-        CHECK_STR(ids[2], "ccc");
+        const char *want[3] = { HID("aaa"), HID("bbb"), HID("ccc") };
+        qsort(want, 3, sizeof want[0], cmp_str);
+        for (int i = 0; i < 3; i++) CHECK_STR(ids[i], want[i]);
     }
     free_ids(ids, n);
     CHECK(s.ops->list(s.self, SRV_BUCKET_RECIPES, &ids, &n, err) == SRV_STORE_OK);
@@ -160,16 +180,16 @@ static void test_put_get_list_stats(void)
     /* Another "replica" sees the same objects. */
     store t = open_db(1, 0, 0);
     if (t.self) {
-        CHECK(t.ops->get(t.self, SRV_BUCKET_MAPS, "aaa", &data, &len, err) == SRV_STORE_OK);
+        CHECK(t.ops->get(t.self, SRV_BUCKET_MAPS, HID("aaa"), &data, &len, err) == SRV_STORE_OK);
         CHECK(len == 5 && memcmp(data, "12345", 5) == 0);
         free(data);
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, "ccc", bin, sizeof bin, err) == SRV_STORE_EXISTS);
+        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("ccc"), bin, sizeof bin, err) == SRV_STORE_EXISTS);
     }
     close_store(t);
     /* Another database does not. */
     store u = open_db(2, 0, 0);
     if (u.self) {
-        CHECK(u.ops->get(u.self, SRV_BUCKET_MAPS, "aaa", &data, &len, err) == SRV_STORE_NOTFOUND);
+        CHECK(u.ops->get(u.self, SRV_BUCKET_MAPS, HID("aaa"), &data, &len, err) == SRV_STORE_NOTFOUND);
         CHECK(u.ops->stats(u.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_OK);
         CHECK(count == 0 && bytes == 0);
     }
@@ -182,7 +202,13 @@ static void test_invalid_ids(void)
     store s = open_db(1, 0, 0);
     if (!s.self) return;
     char err[UG_ERR_SIZE];
-    static const char *bad[] = { "", "../x", "a b", "a:b", ".hidden", "x\n", "a*" };
+    char upper[65], short63[64], long65[66];
+    snprintf(upper, sizeof upper, "%s", HID("u"));
+    upper[3] = 'A';
+    memcpy(short63, HID("s"), 63);
+    short63[63] = '\0';
+    snprintf(long65, sizeof long65, "%s0", HID("l"));
+    const char *bad[] = { "", "../x", "a b", "aaa", upper, short63, long65, "default" };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         uint8_t *data = NULL;
         size_t len = 0;
@@ -190,10 +216,6 @@ static void test_invalid_ids(void)
         CHECK(strstr(err, "invalid id") != NULL);
         CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, bad[i], &data, &len, err) == SRV_STORE_NOTFOUND);
     }
-    char longid[200];
-    memset(longid, 'a', sizeof longid - 1);
-    longid[sizeof longid - 1] = '\0';
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, longid, "x", 1, err) == SRV_STORE_IO);
     close_store(s);
 }
 
@@ -207,10 +229,10 @@ static void test_large_object(void)
     CHECK(big != NULL);
     if (!big) { close_store(s); return; }
     for (size_t i = 0; i < n; i++) big[i] = (uint8_t)(i * 2654435761u >> 24);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "big", big, n, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("big"), big, n, err) == SRV_STORE_OK);
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, "big", &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("big"), &data, &len, err) == SRV_STORE_OK);
     CHECK(len == n && data && memcmp(data, big, n) == 0);
     free(data);
     free(big);
@@ -222,23 +244,23 @@ static void test_quota(void)
     char err[UG_ERR_SIZE];
     store s = open_db(4, 2, 0);
     if (s.self) {
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "a", "1", 1, err) == SRV_STORE_OK);
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "b", "1", 1, err) == SRV_STORE_OK);
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "c", "1", 1, err) == SRV_STORE_FULL);
+        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("a"), "1", 1, err) == SRV_STORE_OK);
+        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("b"), "1", 1, err) == SRV_STORE_OK);
+        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("c"), "1", 1, err) == SRV_STORE_FULL);
         CHECK(strstr(err, "quota") != NULL);
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "a", "1", 1, err) == SRV_STORE_EXISTS);
+        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("a"), "1", 1, err) == SRV_STORE_EXISTS);
         /* Quotas are per bucket: recipes have none here. */
-        CHECK(s.ops->put(s.self, SRV_BUCKET_RECIPES, "c", "1", 1, err) == SRV_STORE_OK);
+        CHECK(s.ops->put(s.self, SRV_BUCKET_RECIPES, HID("c"), "1", 1, err) == SRV_STORE_OK);
         uint8_t *data = NULL;
         size_t len = 0;
-        CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, "c", &data, &len, err) == SRV_STORE_NOTFOUND);
+        CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("c"), &data, &len, err) == SRV_STORE_NOTFOUND);
     }
     close_store(s);
     store t = open_db(5, 0, 10);
     if (t.self) {
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, "a", "123456", 6, err) == SRV_STORE_OK);
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, "b", "12345", 5, err) == SRV_STORE_FULL);
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, "c", "1234", 4, err) == SRV_STORE_OK);
+        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("a"), "123456", 6, err) == SRV_STORE_OK);
+        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("b"), "12345", 5, err) == SRV_STORE_FULL);
+        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("c"), "1234", 4, err) == SRV_STORE_OK);
         size_t count = 0;
         uint64_t bytes = 0;
         CHECK(t.ops->stats(t.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_OK);
@@ -254,11 +276,11 @@ typedef struct race { store *s; int created, exists, other; int distinct; int ti
 static void *race_main(void *arg)
 {
     race *r = arg;
-    char err[UG_ERR_SIZE], id[32], buf[RACE_IDS + 1];
+    char err[UG_ERR_SIZE], id[65], buf[RACE_IDS + 1];
     memset(buf, 'x', sizeof buf);
     for (int i = 0; i < RACE_IDS; i++) {
-        if (r->distinct) snprintf(id, sizeof id, "t%d-%d", r->tid, i);
-        else snprintf(id, sizeof id, "id%03d", i);
+        if (r->distinct) snprintf(id, sizeof id, "%056x%08x", (unsigned)r->tid + 1, (unsigned)i);
+        else snprintf(id, sizeof id, "%064x", (unsigned)i);
         int st = r->s->ops->put(r->s->self, SRV_BUCKET_MAPS, id, buf, (size_t)i + 1, err);
         if (st == SRV_STORE_OK) r->created++;
         else if (st == SRV_STORE_EXISTS || st == SRV_STORE_FULL) r->exists++;
@@ -346,10 +368,10 @@ static void test_restart_is_transparent(void)
     store s = open_db(8, 0, 0);
     if (!s.self) return;
     char err[UG_ERR_SIZE];
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "before", "1", 1, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("before"), "1", 1, err) == SRV_STORE_OK);
     CHECK(run_env("REDIS_STOP") == 0);
     CHECK(run_env("REDIS_START") == 0);
-    int st = s.ops->put(s.self, SRV_BUCKET_MAPS, "after", "1", 1, err);
+    int st = s.ops->put(s.self, SRV_BUCKET_MAPS, HID("after"), "1", 1, err);
     CHECK_MSG(st == SRV_STORE_OK, "%d %s", st, err);
     close_store(s);
 }
@@ -363,7 +385,7 @@ static void test_outage_and_recovery(void)
     char err[UG_ERR_SIZE];
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "m1", "1", 1, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("m1"), "1", 1, err) == SRV_STORE_OK);
     CHECK(run_env("REDIS_STOP") == 0);
     double t0 = now_s();
     int unavailable = 0;
@@ -371,8 +393,8 @@ static void test_outage_and_recovery(void)
         char **ids = NULL;
         size_t n = 0, count = 0;
         uint64_t bytes = 0;
-        unavailable += s.ops->get(s.self, SRV_BUCKET_MAPS, "m1", &data, &len, err) == SRV_STORE_UNAVAILABLE;
-        unavailable += s.ops->put(s.self, SRV_BUCKET_MAPS, "m2", "1", 1, err) == SRV_STORE_UNAVAILABLE;
+        unavailable += s.ops->get(s.self, SRV_BUCKET_MAPS, HID("m1"), &data, &len, err) == SRV_STORE_UNAVAILABLE;
+        unavailable += s.ops->put(s.self, SRV_BUCKET_MAPS, HID("m2"), "1", 1, err) == SRV_STORE_UNAVAILABLE;
         unavailable += s.ops->list(s.self, SRV_BUCKET_MAPS, &ids, &n, err) == SRV_STORE_UNAVAILABLE;
         unavailable += s.ops->stats(s.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_UNAVAILABLE;
     }
@@ -386,14 +408,14 @@ static void test_outage_and_recovery(void)
     t0 = now_s();
     int st = SRV_STORE_UNAVAILABLE;
     while (now_s() - t0 < 10.0) {
-        st = s.ops->put(s.self, SRV_BUCKET_MAPS, "m2", "22", 2, err);
+        st = s.ops->put(s.self, SRV_BUCKET_MAPS, HID("m2"), "22", 2, err);
         if (st != SRV_STORE_UNAVAILABLE) break;
         struct timespec ts = { 0, 20 * 1000000 };
         nanosleep(&ts, NULL);
     }
     CHECK_MSG(st == SRV_STORE_OK, "after restart: %d %s", st, err);
     printf("     recovered %.3f s after Redis answered again\n", now_s() - t0);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, "m2", &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("m2"), &data, &len, err) == SRV_STORE_OK);
     CHECK(len == 2);
     free(data);
     close_store(s);
@@ -408,7 +430,7 @@ static void *probe_main(void *arg)
     uint8_t *data = NULL;
     size_t len = 0;
     double t0 = now_s();
-    p->st = p->s->ops->get(p->s->self, SRV_BUCKET_MAPS, "h1", &data, &len, err);
+    p->st = p->s->ops->get(p->s->self, SRV_BUCKET_MAPS, HID("h1"), &data, &len, err);
     p->dt = now_s() - t0;
     free(data);
     return NULL;
@@ -424,7 +446,7 @@ static void test_hung_redis_times_out(void)
     char err[UG_ERR_SIZE];
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, "h1", "1", 1, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("h1"), "1", 1, err) == SRV_STORE_OK);
     CHECK(run_env("REDIS_PAUSE") == 0);
     for (int i = 0; i < 2; i++) {
         /* One caller probes the hung Redis and waits for the I/O timeout... */
@@ -437,7 +459,7 @@ static void test_hung_redis_times_out(void)
          * knows Redis is down (i = 1); before the first timeout (i = 0) it
          * cannot know, and the call is only bounded. */
         double t0 = now_s();
-        int st = s.ops->get(s.self, SRV_BUCKET_MAPS, "h1", &data, &len, err);
+        int st = s.ops->get(s.self, SRV_BUCKET_MAPS, HID("h1"), &data, &len, err);
         double dt = now_s() - t0;
         CHECK_MSG(st == SRV_STORE_UNAVAILABLE, "call during the probe gave %d", st);
         CHECK_MSG(dt < (i == 0 ? 8.0 : 0.5), "call %d during the probe took %.2f s", i, dt);
@@ -454,7 +476,7 @@ static void test_hung_redis_times_out(void)
     double t0 = now_s();
     int st = SRV_STORE_UNAVAILABLE;
     while (now_s() - t0 < 10.0) {
-        st = s.ops->get(s.self, SRV_BUCKET_MAPS, "h1", &data, &len, err);
+        st = s.ops->get(s.self, SRV_BUCKET_MAPS, HID("h1"), &data, &len, err);
         if (st != SRV_STORE_UNAVAILABLE) break;
         struct timespec ts = { 0, 20 * 1000000 };
         nanosleep(&ts, NULL);
@@ -462,6 +484,90 @@ static void test_hung_redis_times_out(void)
     CHECK_MSG(st == SRV_STORE_OK && len == 1, "after SIGCONT: %d %s", st, err);
     free(data);
     close_store(s);
+}
+
+/* The same sequence through srv_store_open() (server/srv_store.c) on the
+ * dir backend and on Redis: both must answer alike (the server cannot tell
+ * them apart), and the dispatch must pick the backend from the spec. */
+static void run_contract(srv_store *st, const char *name, int *codes, int *ncodes)
+{
+    char err[UG_ERR_SIZE];
+    int n = 0;
+    uint8_t *data = NULL;
+    size_t len = 0, count = 0;
+    uint64_t bytes = 0;
+    char **ids = NULL;
+    size_t nids = 0;
+    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("bb"), "12345", 5, err);
+    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("aa"), "123", 3, err);
+    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("aa"), "123", 3, err);
+    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("cc"), "1", 1, err);         /* count quota 2 */
+    codes[n++] = srv_store_put(st, SRV_BUCKET_RECIPES, HID("r1"), "{\"a\":1}", 7, err);
+    codes[n++] = srv_store_put(st, SRV_BUCKET_RECIPES, HID("r2"), "{\"a\":22}", 8, err); /* bytes quota 10 */
+    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, "../x", "1", 1, err);   /* invalid id */
+    static char big[(64u << 10) + 1];
+    codes[n++] = srv_store_put(st, SRV_BUCKET_RECIPES, HID("big"), big, sizeof big, err); /* over the object limit */
+    codes[n++] = srv_store_get(st, SRV_BUCKET_MAPS, HID("aa"), &data, &len, err);
+    CHECK_MSG(len == 3 && data && memcmp(data, "123", 3) == 0, "%s: get aa", name);
+    free(data);
+    data = NULL;
+    codes[n++] = srv_store_get(st, SRV_BUCKET_MAPS, HID("zz"), &data, &len, err);
+    CHECK_MSG(data == NULL, "%s: get of a missing id returns no data", name);
+    codes[n++] = srv_store_get(st, SRV_BUCKET_RECIPES, HID("aa"), &data, &len, err);
+    codes[n++] = srv_store_list(st, SRV_BUCKET_MAPS, &ids, &nids, err);
+    {
+        const char *want[2] = { HID("aa"), HID("bb") };
+        qsort(want, 2, sizeof want[0], cmp_str);
+        CHECK_MSG(nids == 2 && !strcmp(ids[0], want[0]) && !strcmp(ids[1], want[1]), "%s: list", name);
+    }
+    srv_store_free_list(ids, nids);
+    codes[n++] = srv_store_stats(st, SRV_BUCKET_MAPS, &count, &bytes, err);
+    CHECK_MSG(count == 2 && bytes == 8, "%s: stats maps %zu %llu", name, count, (unsigned long long)bytes);
+    codes[n++] = srv_store_stats(st, SRV_BUCKET_RECIPES, &count, &bytes, err);
+    CHECK_MSG(count == 1 && bytes == 7, "%s: stats recipes %zu %llu", name, count, (unsigned long long)bytes);
+    *ncodes = n;
+}
+
+static void test_same_contract_as_dir_backend(void)
+{
+    static const int expect[] = {
+        SRV_STORE_OK, SRV_STORE_OK, SRV_STORE_EXISTS, SRV_STORE_FULL, SRV_STORE_OK, SRV_STORE_FULL,
+        SRV_STORE_IO, SRV_STORE_FULL, SRV_STORE_OK, SRV_STORE_NOTFOUND, SRV_STORE_NOTFOUND,
+        SRV_STORE_OK, SRV_STORE_OK, SRV_STORE_OK,
+    };
+    char dir[] = "/tmp/understory-store-dir.XXXXXX", spec[64], err[UG_ERR_SIZE];
+    CHECK(mkdtemp(dir) != NULL);
+    snprintf(spec, sizeof spec, "redis://127.0.0.1:%d/10", redis_port);
+    const char *specs[2] = { "", spec };
+    const char *names[2] = { "dir", "redis" };
+    int codes[2][32], n[2] = { 0, 0 };
+    for (int i = 0; i < 2; i++) {
+        srv_store_desc d;
+        memset(&d, 0, sizeof d);
+        d.spec = specs[i];
+        d.data_dir = dir;
+        d.max_count[SRV_BUCKET_MAPS] = 2;
+        d.max_bytes[SRV_BUCKET_RECIPES] = 10;
+        srv_store *st = srv_store_open(&d, err);
+        CHECK_MSG(st != NULL, "%s: %s", names[i], err);
+        if (!st) continue;
+        CHECK_STR(srv_store_backend(st), names[i]);
+        run_contract(st, names[i], codes[i], &n[i]);
+        srv_store_close(st);
+    }
+    CHECK(n[0] == (int)(sizeof expect / sizeof expect[0]) && n[1] == n[0]);
+    for (int k = 0; k < n[0] && k < n[1]; k++) {
+        CHECK_MSG(codes[0][k] == expect[k], "dir step %d: %d, expected %d", k, codes[0][k], expect[k]);
+        CHECK_MSG(codes[1][k] == codes[0][k], "step %d: redis %d, dir %d", k, codes[1][k], codes[0][k]);
+    }
+    srv_store_desc bad;
+    memset(&bad, 0, sizeof bad);
+    bad.spec = "redis://127.0.0.1:6379/x";
+    bad.data_dir = dir;
+    CHECK(srv_store_open(&bad, err) == NULL && strstr(err, "database") != NULL);
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    CHECK(system(cmd) == 0);
 }
 
 int main(void)
@@ -484,5 +590,6 @@ int main(void)
     RUN(test_restart_is_transparent);
     RUN(test_outage_and_recovery);
     RUN(test_hung_redis_times_out);
+    RUN(test_same_contract_as_dir_backend);
     return REPORT();
 }
