@@ -215,11 +215,11 @@ check "while draining, the replica takes no new connection" \
 wait "$cpid" || true
 rc=0; wait "${RPID[4]}" || rc=$?
 st=$(cat "$T/inflight.st")
-check "a request was in flight at SIGTERM ($busy)" [ "$busy" -ge 1 ]
 if [ "$render_up" = 1 ]; then
+    check "a request was in flight at SIGTERM ($busy)" [ "$busy" -ge 1 ]
     check "the render in flight at SIGTERM completes (got $st)" [ "$st" = 200 ]
 else
-    echo "SKIP in-flight render: rendering not available on this machine (got $st)"
+    echo "SKIP in-flight render at SIGTERM: rendering not available on this machine (got $st)"
 fi
 check "replica exits 0 after SIGTERM (rc $rc)" [ "$rc" = 0 ]
 check "stopped replica refuses connections" bash -c "! curl -s -o /dev/null --max-time 2 '${RURL[4]}/healthz'"
