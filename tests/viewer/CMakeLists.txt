@@ -35,8 +35,10 @@ if(XVFB_RUN)
     add_test(NAME viewer.${case}
              COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x720x24"
                      ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${case})
+    # RESOURCE_LOCK: `xvfb-run -a` picks a display number by lock files, which
+    # races when two start at once under ctest -j; one Xvfb test at a time.
     set_tests_properties(viewer.${case} PROPERTIES LABELS viewer TIMEOUT 120
-                         ENVIRONMENT "${VIEWER_ENV}")
+                         ENVIRONMENT "${VIEWER_ENV}" RESOURCE_LOCK xvfb)
   endforeach()
 else()
   message(STATUS "tests/viewer: xvfb-run not found, window tests skipped")
