@@ -3,7 +3,7 @@
  * only; `v`, `vt`, `vn`, `f a/b/c`), deterministic (ur_math.h sin/cos, fixed
  * "random" tables). Sizes follow the reference (docs/assets.md):
  *   tree    24 tris, 6.7 m tall, trunk radius 0.3 m at the foot, bark UVs
- *   sapling 27 tris, 0.7 m, thin stem and six twigs, flat colour
+ *   sapling 27 tris, 0.7 m, thin stem (radius 8 mm at the foot) and six twigs, flat colour
  *   bush     6 tris, a low tent 0.2 m wide and 0.09 m high, top-down UVs
  *   shrub    6 tris, three vertical quads 0.3 m wide, 0.2 m tall, sprig UVs
  * Model space: z up, the base at z = 0 (the tree sinks 0.4 m below to hide
@@ -110,7 +110,7 @@ static void cone(mesh *m, const float b[3], const float d[3], float r, float len
 static void sapling(mesh *m)
 {
     /* stem: 3-sided prism 0 -> 0.35 m, then a cone to the tip at 0.7 m */
-    const float r0 = 0.011f, r1 = 0.007f;
+    const float r0 = 0.008f, r1 = 0.005f;
     int ring0 = m->nv;
     for (int k = 0; k < 2; k++)
         for (int s = 0; s < 3; s++) {
@@ -136,7 +136,7 @@ static void sapling(mesh *m)
         float az = 2.0f * UR_PI * tw[i][1], el = tw[i][2];
         float d[3] = {ur_cosf(el) * ur_cosf(az), ur_cosf(el) * ur_sinf(az), ur_sinf(el)};
         float b[3] = {0.0f, 0.0f, tw[i][0]};
-        cone(m, b, d, 0.0045f, tw[i][3]);
+        cone(m, b, d, 0.0032f, tw[i][3]);
     }
 }
 

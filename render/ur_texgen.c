@@ -272,64 +272,101 @@ static void grain(canvas *c, uint32_t seed, float amount)
 
 /* ------------------------------------------------------------ textures */
 
-/* Moss: domed clumps of tiny shoots, dark gaps, olive to yellow-green patches,
- * with pale specks (dead bits, lichen) and a few thin dry grass stalks. */
+/* Moss: a fine mat of shoots (two scales of cellular domes), near-black gaps,
+ * green to yellow and brown patches, grey pebbles with shadows and a few pale
+ * dry stalks. */
+static void pebble(canvas *c, float cx, float cy, float rad, float elong, float ang, const float col[3])
+{
+    float cs = ur_cosf(ang), sn = ur_sinf(ang);
+    int m = (int)(rad * elong) + 4;
+    for (int y = (int)cy - m; y <= (int)cy + m; y++)
+        for (int x = (int)cx - m; x <= (int)cx + m; x++) {
+            if (x < 0 || y < 0 || x >= c->w || y >= c->h) continue;
+            float qx = (float)x + 0.5f - cx, qy = (float)y + 0.5f - cy;
+            float u = (qx * cs + qy * sn) / (rad * elong), v = (-qx * sn + qy * cs) / rad;
+            float r = ur_sqrtf(u * u + v * v);
+            float *p = px_at(c, x, y);
+            /* contact shadow, offset down-right */
+            float su = ((qx - 1.5f) * cs + (qy - 1.5f) * sn) / (rad * elong),
+                  sv = (-(qx - 1.5f) * sn + (qy - 1.5f) * cs) / rad;
+            if (su * su + sv * sv < 1.25f) shade(p, 1.0f, 0.45f);
+            float k = ur_clampf((1.0f - r) * rad + 0.5f, 0.0f, 1.0f);
+            if (k <= 0.0f) continue;
+            /* lit from the top left, darker rim */
+            float lit = 1.0f + 0.25f * ur_clampf(-(qx + qy) / (rad * 1.4f), -1.0f, 1.0f);
+            float rim = 1.0f - 0.35f * r * r;
+            float cc[3];
+            for (int i = 0; i < 3; i++) cc[i] = ur_clampf(col[i] * lit * rim, 0.0f, 1.0f);
+            blend(p, cc, k);
+        }
+}
+
 static void gen_moss(canvas *c)
 {
     const uint32_t seed = 0x6d6f7373u;
-    const float dark[3] = {0.13f, 0.19f, 0.05f}, mid[3] = {0.30f, 0.40f, 0.09f},
-                bright[3] = {0.52f, 0.58f, 0.16f}, yellow[3] = {0.55f, 0.50f, 0.14f};
+    const float gap[3] = {0.03f, 0.05f, 0.015f}, deep[3] = {0.12f, 0.20f, 0.04f}, mid[3] = {0.30f, 0.44f, 0.08f},
+                bright[3] = {0.55f, 0.66f, 0.16f}, yellow[3] = {0.58f, 0.52f, 0.15f}, brown[3] = {0.36f, 0.28f, 0.11f};
     for (int y = 0; y < c->h; y++)
         for (int x = 0; x < c->w; x++) {
             float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
-            float patch = 0.5f + 0.5f * fbm(u, v, 4, 4, seed);          /* colour patches */
-            float yel = ur_smoothstep(0.55f, 0.8f, 0.5f + 0.5f * fbm(u, v, 3, 3, seed + 5u));
-            float f1, f2;
-            uint32_t id;
-            worley(u, v, 40, 40, seed + 11u, &f1, &f2, &id);             /* clumps */
-            float dome = 1.0f - ur_clampf(f1 * 1.15f, 0.0f, 1.0f);
+            float patch = 0.5f + 0.5f * fbm(u, v, 3, 4, seed);                 /* large light/dark areas */
+            float yel = ur_smoothstep(0.52f, 0.75f, 0.5f + 0.5f * fbm(u, v, 5, 3, seed + 5u));
+            float brn = ur_smoothstep(0.6f, 0.8f, 0.5f + 0.5f * fbm(u, v, 6, 3, seed + 6u));
+            float f1, f2, g1, g2, h1, h2;
+            uint32_t id, id2, id3;
+            /* domain-warped cells so the clumps do not read as a honeycomb */
+            float wu = u + 0.012f * fbm(u, v, 16, 2, seed + 31u), wv = v + 0.012f * fbm(u, v, 16, 2, seed + 37u);
+            worley(wu, wv, 40, 40, seed + 11u, &f1, &f2, &id);                 /* clumps ~1.5 cm */
+            worley(wu, wv, 67, 67, seed + 13u, &h1, &h2, &id3);                /* smaller clumps */
+            worley(u, v, 150, 150, seed + 23u, &g1, &g2, &id2);                /* shoots ~4 mm */
+            float sel = ur_unit(ur_hash3(id, 9u, seed)) < 0.5f ? 1.0f : 0.0f;
+            float d1 = ur_mixf(f1, h1, sel), d2 = ur_mixf(f2, h2, sel);
+            float dome = 1.0f - ur_clampf(d1 * 1.05f, 0.0f, 1.0f);
             dome = dome * dome * (3.0f - 2.0f * dome);
-            float gap = ur_smoothstep(0.0f, 0.12f, f2 - f1);             /* dark seams */
-            float g1, g2;
-            uint32_t id2;
-            worley(u, v, 160, 160, seed + 23u, &g1, &g2, &id2);          /* shoots */
-            float tip = 1.0f - ur_clampf(g1 * 1.4f, 0.0f, 1.0f);
-            float col[3], tmp[3];
-            lerp3(tmp, mid, bright, ur_clampf(patch * 1.2f - 0.1f + 0.25f * ur_unit(id) - 0.12f, 0.0f, 1.0f));
-            lerp3(col, tmp, yellow, yel * 0.6f);
-            float lum = (0.35f + 0.65f * dome) * (0.55f + 0.45f * gap) * (0.7f + 0.45f * tip) *
-                        (0.9f + 0.2f * ur_unit(id2));
+            float seam = 0.45f + 0.55f * ur_smoothstep(0.0f, 0.25f, d2 - d1);
+            float tip = 1.0f - ur_clampf(g1 * 1.3f, 0.0f, 1.0f);
+            float tipseam = ur_smoothstep(0.0f, 0.25f, g2 - g1);
+            float col[3];
+            lerp3(col, mid, bright, ur_clampf(0.25f + 0.9f * tip * tipseam + 0.3f * (ur_unit(id2) - 0.5f), 0.0f, 1.0f));
+            lerp3(col, col, yellow, yel * 0.7f * ur_unit(ur_hash3(id, 5u, seed)));
+            lerp3(col, col, brown, brn * 0.8f);
+            float lum = (0.25f + 0.75f * dome) * (0.35f + 0.65f * seam) * (0.55f + 0.6f * patch);
             float *p = px_at(c, x, y);
-            for (int i = 0; i < 3; i++) p[i] = ur_mixf(dark[i], col[i], ur_clampf(lum, 0.0f, 1.2f));
+            float base[3];
+            lerp3(base, gap, deep, ur_clampf(lum * 1.6f, 0.0f, 1.0f));
+            for (int i = 0; i < 3; i++) p[i] = ur_mixf(base[i], col[i], ur_clampf(lum, 0.0f, 1.0f));
             p[3] = 1.0f;
         }
     ur_rng r = {seed};
-    /* pale specks */
-    const float pale[3] = {0.72f, 0.72f, 0.62f}, pale2[3] = {0.62f, 0.60f, 0.50f};
-    for (int i = 0; i < 70; i++) {
-        float cx = ur_rng_range(&r, 0, (float)c->w), cy = ur_rng_range(&r, 0, (float)c->h);
-        float rad = ur_rng_range(&r, 1.2f, 3.2f);
-        float ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI);
-        float col[3];
-        lerp3(col, pale, pale2, ur_rng_float(&r));
-        leaf(c, cx, cy, rad * 1.6f, rad, ur_cosf(ang), ur_sinf(ang), col, 0.25f);
-    }
-    /* dry grass stalks and rootlets */
-    const float dry[3] = {0.62f, 0.58f, 0.42f}, dry2[3] = {0.45f, 0.40f, 0.28f};
-    for (int i = 0; i < 10; i++) {
+    /* pale dry stalks and rootlets, curving */
+    const float dry[3] = {0.70f, 0.68f, 0.56f}, dry2[3] = {0.50f, 0.46f, 0.34f};
+    for (int i = 0; i < 9; i++) {
         float x = ur_rng_range(&r, 0, (float)c->w), y = ur_rng_range(&r, 0, (float)c->h);
-        float ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI);
-        int n = 6 + (int)(ur_rng_float(&r) * 8.0f);
+        float ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI), turn = ur_rng_range(&r, -0.12f, 0.12f);
+        int n = 8 + (int)(ur_rng_float(&r) * 14.0f);
         for (int k = 0; k < n; k++) {
-            float nx = x + 9.0f * ur_cosf(ang), ny = y + 9.0f * ur_sinf(ang);
-            segment(c, x, y, nx, ny, 0.7f, 0.6f, dry, dry2, 1, 0.25f);
-            segment(c, x, y, nx, ny, 0.55f, 0.45f, dry, dry2, 0, 0.0f);
+            float nx = x + 8.0f * ur_cosf(ang), ny = y + 8.0f * ur_sinf(ang);
+            segment(c, x + 1.0f, y + 1.0f, nx + 1.0f, ny + 1.0f, 0.9f, 0.9f, dry, dry2, 1, 0.35f);
+            segment(c, x, y, nx, ny, 0.6f, 0.6f, dry, dry2, 0, 0.0f);
             x = nx;
             y = ny;
-            ang += ur_rng_range(&r, -0.35f, 0.35f);
+            ang += turn + ur_rng_range(&r, -0.15f, 0.15f);
         }
     }
-    grain(c, seed + 99u, 0.06f);
+    /* grey pebbles and pale bits */
+    const float peb[3] = {0.50f, 0.53f, 0.55f}, peb2[3] = {0.66f, 0.67f, 0.66f}, pale[3] = {0.78f, 0.77f, 0.68f};
+    for (int i = 0; i < 60; i++) {
+        float col[3];
+        lerp3(col, peb, peb2, ur_rng_float(&r));
+        pebble(c, ur_rng_range(&r, 0, (float)c->w), ur_rng_range(&r, 0, (float)c->h), ur_rng_range(&r, 2.5f, 6.5f),
+               ur_rng_range(&r, 1.0f, 1.6f), ur_rng_range(&r, 0.0f, UR_PI), col);
+    }
+    for (int i = 0; i < 120; i++) {
+        float cx = ur_rng_range(&r, 0, (float)c->w), cy = ur_rng_range(&r, 0, (float)c->h);
+        float rad = ur_rng_range(&r, 0.9f, 2.0f), ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI);
+        leaf(c, cx, cy, rad * 1.8f, rad, ur_cosf(ang), ur_sinf(ang), pale, 0.3f);
+    }
+    grain(c, seed + 99u, 0.10f);
 }
 
 /* Needle-covered soil: dark humus, then layers of pine needles, old dark
@@ -390,30 +427,31 @@ static void gen_soil(canvas *c)
 static void gen_rock(canvas *c)
 {
     const uint32_t seed = 0x726f636bu;
-    const float stone[3] = {0.46f, 0.46f, 0.44f}, stone2[3] = {0.60f, 0.60f, 0.57f},
-                weather[3] = {0.25f, 0.25f, 0.23f}, lichen[3] = {0.70f, 0.73f, 0.62f},
-                moss[3] = {0.30f, 0.36f, 0.12f};
+    const float stone[3] = {0.44f, 0.45f, 0.46f}, stone2[3] = {0.60f, 0.61f, 0.61f},
+                weather[3] = {0.24f, 0.25f, 0.24f}, lichen[3] = {0.74f, 0.76f, 0.68f},
+                moss[3] = {0.28f, 0.36f, 0.10f};
     for (int y = 0; y < c->h; y++)
         for (int x = 0; x < c->w; x++) {
             float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
-            float n = 0.5f + 0.5f * fbm(u, v, 6, 6, seed);
+            float n = 0.5f + 0.5f * fbm(u, v, 5, 6, seed);
             float w = 0.5f + 0.5f * fbm(u, v, 3, 4, seed + 1u);
             float f1, f2;
-            uint32_t id;
-            worley(u + 0.03f * fbm(u, v, 8, 2, seed + 7u), v, 7, 7, seed + 2u, &f1, &f2, &id);
-            float crack = 1.0f - ur_smoothstep(0.0f, 0.06f, f2 - f1);
-            float lich = ur_smoothstep(0.58f, 0.66f, 0.5f + 0.5f * fbm(u, v, 10, 4, seed + 3u));
-            float mossy = ur_smoothstep(0.62f, 0.75f, 0.5f + 0.5f * fbm(u, v, 5, 4, seed + 4u));
+            worley(u + 0.05f * fbm(u, v, 6, 3, seed + 7u), v + 0.05f * fbm(u, v, 6, 3, seed + 8u), 4, 4, seed + 2u,
+                   &f1, &f2, NULL);
+            float crack = 1.0f - ur_smoothstep(0.0f, 0.03f, f2 - f1);
+            float spk = 0.5f + 0.5f * fbm(u, v, 64, 2, seed + 3u);
+            float lich = ur_smoothstep(0.64f, 0.70f, spk) * ur_smoothstep(0.45f, 0.6f, 0.5f + 0.5f * fbm(u, v, 6, 3, seed + 5u));
+            float mossy = ur_smoothstep(0.64f, 0.78f, 0.5f + 0.5f * fbm(u, v, 5, 4, seed + 4u));
             float col[3];
-            lerp3(col, stone, stone2, ur_clampf(n + 0.2f * (ur_unit(id) - 0.5f), 0.0f, 1.0f));
-            lerp3(col, col, weather, ur_smoothstep(0.35f, 0.8f, w) * 0.7f);
-            lerp3(col, col, lichen, lich * 0.8f);
-            lerp3(col, col, moss, mossy * 0.8f);
+            lerp3(col, stone, stone2, n);
+            lerp3(col, col, weather, ur_smoothstep(0.4f, 0.85f, w) * 0.6f);
+            lerp3(col, col, lichen, lich * 0.85f);
+            lerp3(col, col, moss, mossy * 0.75f);
             float *p = px_at(c, x, y);
-            for (int i = 0; i < 3; i++) p[i] = col[i] * (1.0f - 0.65f * crack);
+            for (int i = 0; i < 3; i++) p[i] = col[i] * (1.0f - 0.5f * crack);
             p[3] = 1.0f;
         }
-    grain(c, seed + 99u, 0.10f);
+    grain(c, seed + 99u, 0.14f);
 }
 
 /* Bark (u around the trunk, v up): vertically elongated plates separated by
@@ -421,9 +459,9 @@ static void gen_rock(canvas *c)
 static void gen_bark(canvas *c)
 {
     const uint32_t seed = 0x6261726bu;
-    const float plate[3] = {0.30f, 0.28f, 0.26f}, plate2[3] = {0.44f, 0.42f, 0.40f},
-                furrow[3] = {0.06f, 0.05f, 0.045f}, flake[3] = {0.70f, 0.69f, 0.66f},
-                brown[3] = {0.33f, 0.25f, 0.19f};
+    const float plate[3] = {0.46f, 0.44f, 0.42f}, plate2[3] = {0.68f, 0.66f, 0.63f},
+                furrow[3] = {0.10f, 0.09f, 0.085f}, flake[3] = {0.88f, 0.87f, 0.84f},
+                brown[3] = {0.36f, 0.29f, 0.23f};
     for (int y = 0; y < c->h; y++)
         for (int x = 0; x < c->w; x++) {
             float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
@@ -431,9 +469,9 @@ static void gen_bark(canvas *c)
             float f1, f2;
             uint32_t id;
             worley(u + wob, v, 12, 4, seed, &f1, &f2, &id);
-            float edge = ur_smoothstep(0.02f, 0.16f, f2 - f1);
+            float edge = ur_smoothstep(0.01f, 0.10f, f2 - f1);
             float n = 0.5f + 0.5f * fbm(u, v, 16, 4, seed + 1u);
-            float fl = ur_smoothstep(0.62f, 0.7f, 0.5f + 0.5f * fbm(u, v, 24, 3, seed + 2u));
+            float fl = ur_smoothstep(0.56f, 0.64f, 0.5f + 0.5f * fbm(u, v, 24, 3, seed + 2u));
             float col[3];
             lerp3(col, plate, plate2, ur_clampf(0.6f * n + 0.5f * ur_unit(id) - 0.1f, 0.0f, 1.0f));
             lerp3(col, col, brown, 0.35f * ur_unit(ur_hash3(id, 3u, seed)));
@@ -455,23 +493,23 @@ static void gen_leaf_bush(canvas *c)
     const float bg[3] = {0.28f, 0.36f, 0.10f};
     canvas_fill(c, bg, 0.0f);
     ur_rng r = {seed};
-    const float g0[3] = {0.22f, 0.38f, 0.08f}, g1[3] = {0.42f, 0.55f, 0.14f},
-                yel[3] = {0.62f, 0.58f, 0.16f}, red[3] = {0.55f, 0.22f, 0.12f},
-                brown[3] = {0.40f, 0.28f, 0.12f};
-    const int cells = 20;
+    const float g0[3] = {0.24f, 0.34f, 0.08f}, g1[3] = {0.46f, 0.50f, 0.14f},
+                yel[3] = {0.64f, 0.56f, 0.16f}, red[3] = {0.56f, 0.22f, 0.10f},
+                brown[3] = {0.42f, 0.28f, 0.10f};
+    const int cells = 22;
     float cs = (float)c->w / (float)cells;
     for (int pass = 0; pass < 2; pass++)
         for (int j = 0; j < cells; j++)
             for (int i = 0; i < cells; i++) {
-                if (pass == 1 && ur_rng_float(&r) < 0.45f) continue;
+                if (pass == 1 && ur_rng_float(&r) < 0.25f) continue;
                 float cx = ((float)i + ur_rng_float(&r)) * cs, cy = ((float)j + ur_rng_float(&r)) * cs;
                 float ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI);
                 float a = ur_rng_range(&r, 9.0f, 13.5f), b = a * ur_rng_range(&r, 0.45f, 0.6f);
                 float t = ur_rng_float(&r), col[3];
                 lerp3(col, g0, g1, ur_rng_float(&r));
-                if (t < 0.10f) lerp3(col, col, red, ur_rng_range(&r, 0.5f, 0.9f));
-                else if (t < 0.2f) lerp3(col, col, yel, ur_rng_range(&r, 0.4f, 0.8f));
-                else if (t < 0.26f) lerp3(col, col, brown, 0.7f);
+                if (t < 0.12f) lerp3(col, col, red, ur_rng_range(&r, 0.5f, 0.9f));
+                else if (t < 0.32f) lerp3(col, col, yel, ur_rng_range(&r, 0.4f, 0.8f));
+                else if (t < 0.42f) lerp3(col, col, brown, 0.7f);
                 leaf(c, cx, cy, a, b, ur_cosf(ang), ur_sinf(ang), col, 0.35f);
             }
 }

@@ -131,12 +131,11 @@ static void test_shaders(void)
 static void test_texture_determinism(void)
 {
     static const char *const golden[6] = {
-        
-        "e84afcedabe5782d0544986230f64f6564a304b7032992abe51ff534aaf45994",
+        "2714476db937662279911fcd304f08f9e726539ebd662a302c69bf0ae701675a",
         "d39e05a3e5be8f1e2eaed9ed64f686ffa46fa0ae465f0c570884d15802f7dab1",
-        "5aba2f348d97bef21c46157a71f42fca7f9ae93a27aae7023d3285a766150d86",
-        "006bf043d955ebdee274316abfcedd233b67ee05e5dc508def1d77b9f057358f",
-        "866d24a0ae4f7edc815d2ebf391caae63841967dcf1da5be9703132e9691463d",
+        "91b26a9ab8d82f22f387910e0c207160fa9c35294e551f50600d6eb269b6e52b",
+        "e6944babf23f3e9be00e451b0137deb714c3c97a82f6858d9e8312508d45edd3",
+        "9813f6b7ce9ef7507395310c34c1ea6c6b083aba7713290a9d6bcb1c3369b7ac",
         "6755c4f873dac55356dbfbd9621fd2c1c46675b27a763a120167ed7ad2ecaa7b",
     };
     for (int i = 0; i < UR_TEXGEN_COUNT; i++) {
