@@ -65,6 +65,11 @@ function showStatus(text, fraction) {
   else $('progress').value = fraction;
 }
 function hideStatus() { $('status').hidden = true; }
+// The shared assets load once, beside the first scene: their own line.
+function showAssetStatus(done, total) {
+  $('status-assets').hidden = done >= total;
+  $('status-assets').textContent = `Loading assets: ${done} / ${total} files`;
+}
 
 function showError(err) {
   const msg = err instanceof Error ? err.message : String(err);
@@ -437,7 +442,7 @@ function start() {
   bindInput();
   // network first: assets and the scene download while the context is made
   const ta = performance.now();
-  const files = fetchAssets(BASE, (done, total) => showStatus(`Loading assets: ${done} / ${total}`, done / total));
+  const files = fetchAssets(BASE, showAssetStatus);
   files.catch(() => {});
   let markAssets;
   assetsReady = new Promise((res, rej) => { markAssets = { res, rej }; });
