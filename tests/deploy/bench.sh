@@ -27,10 +27,7 @@ for n in 1 2 3; do wait_replica $n; done
 A1=${RURL[1]#http://}; A2=${RURL[2]#http://}; A3=${RURL[3]#http://}
 # Wait until rendering is up on every replica (it starts after listening).
 for n in 1 2 3; do
-    for i in $(seq 1 150); do
-        curl -s "${RURL[$n]}/readyz" | grep -q '"render":{"available":true' && break
-        sleep 0.2
-    done
+    render_ready "${RURL[$n]}" || { echo "SKIP: rendering is not available on replica $n"; exit 77; }
 done
 
 # A map made here, uploaded once (shared through Redis).

@@ -78,12 +78,13 @@ redis_stop() {
 
 # ---- Understory replicas and nginx (need $BIN, $REDIS_PORT, $src) --------------------------------------------------------------
 declare -a RURL RPID
+# DEPLOY_SERVE_OPTS: more options for every replica (e.g. "--render-backend none").
 start_replica() {   # N [extra serve options]
     local n=$1; shift
     mkdir -p "$T/r$n"
     rm -f "$T/r$n/ready"
     "$BIN" serve --store "redis://127.0.0.1:$REDIS_PORT" --port 0 --ready-file "$T/r$n/ready" \
-        --data "$T/r$n/data" --threads 4 --render-threads 1 "$@" 2>>"$T/r$n/log" &
+        --data "$T/r$n/data" --threads 4 --render-threads 1 ${DEPLOY_SERVE_OPTS:-} "$@" 2>>"$T/r$n/log" &
     RPID[$n]=$!
     track "${RPID[$n]}"
     # Not a job of this shell (no "Killed" notices), unless we wait for it.
@@ -133,6 +134,21 @@ start_nginx() {
         sleep 0.05
     done
     echo "nginx did not start:"; cat "$T/nginx/error.log"
+    return 1
+}
+
+# render_ready URL: waits while the replica is still "starting" (assets and
+# render contexts come up after it listens); 0 if rendering works then.
+render_ready() {
+    local i j
+    for i in $(seq 1 300); do
+        j=$(curl -s --max-time 5 "$1/readyz" || true)
+        case $j in
+            *'"status":"starting"'*|"") sleep 0.1 ;;
+            *'"render":{"available":true'*) return 0 ;;
+            *) return 1 ;;
+        esac
+    done
     return 1
 }
 

@@ -198,10 +198,7 @@ inflight() {   # requests being processed, besides the /metrics request itself
     echo $(( ${v:-1} - 1 ))
 }
 render_up=0
-for i in $(seq 1 150); do
-    curl -s "${RURL[4]}/readyz" | grep -q '"render":{"available":true' && { render_up=1; break; }
-    sleep 0.2
-done
+render_ready "${RURL[4]}" && render_up=1
 # A render takes seconds on llvmpipe: long enough to be caught in flight.
 curl -s -o "$T/inflight.png" -w '%{http_code}' --max-time 60 \
     "${RURL[4]}/v1/scenes/99/render.png?width=640&height=480" > "$T/inflight.st" &
