@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# tests/render/endpoint.sh - GET /v1/scenes/{seed}/render.png against the real
+# server on a free loopback port: 200 PNG of the requested size + ETag / 304,
+# the 400 paths, 503 with --render-backend none, an uploaded map renders, and
+# `understory render` gives the same bytes as the endpoint (same machine).
+set -u
+HERE=$(cd "$(dirname "$0")" && pwd)
+. "$HERE/../lib/server.sh"
+. "$HERE/../http/common.sh"
+
+png_size() {   # png_size FILE -> "W H" from IHDR, or nothing when not a PNG
+    python3 - "$1" <<'PY'
+import struct, sys
+d = open(sys.argv[1], 'rb').read()
+if d[:8] == b'\x89PNG\r\n\x1a\n' and d[12:16] == b'IHDR':
+    print(*struct.unpack('>II', d[16:24]))
+PY
+}
+
+differ() { ! cmp -s "$1" "$2"; }
+
+start_server || exit 1
+wait_readyz 120 || fail "readyz never 200"
+req GET /readyz
+check "readyz: render available" [ "$(json 'j["render"]["available"]')" = true ]
+
+Q="width=160&height=90"
+req GET "/v1/scenes/13/render.png?$Q"
+expect_code 200 "render"
+expect_header Content-Type '^image/png' "render content type"
+expect_header ETag '^(W/)?".+"$' "render ETag"
+check "render: 160x90 PNG" [ "$(png_size "$BODY")" = "160 90" ]
+cp "$BODY" "$TEST_TMP/endpoint.png"
+ETAG=$(header ETag)
+
+req GET "/v1/scenes/13/render.png?$Q" -H "If-None-Match: $ETAG"
+expect_code 304 "render If-None-Match"
+req GET "/v1/scenes/13/render.png?$Q"
+expect_code 200 "render again"
+check "render again: same bytes" cmp -s "$BODY" "$TEST_TMP/endpoint.png"
+
+# the command line renders the same bytes through the same code path
+"$UNDERSTORY_BIN" render --seed 13 --width 160 --height 90 --out "$TEST_TMP/cli.png" 2>"$TEST_TMP/cli.log"
+check "understory render ran" [ -s "$TEST_TMP/cli.png" ]
+check "understory render bytes == endpoint bytes" cmp -s "$TEST_TMP/cli.png" "$TEST_TMP/endpoint.png"
+req GET "/v1/scenes/13/render.png?width=120&height=80&t=3.5&eye=2,1.5,2.5&target=6,7,0.5&fov=50"
+expect_code 200 "render with a camera"
+cp "$BODY" "$TEST_TMP/endpoint-cam.png"
+"$UNDERSTORY_BIN" render --seed 13 --width 120 --height 80 --t 3.5 --eye 2,1.5,2.5 --target 6,7,0.5 --fov 50 \
+    --out "$TEST_TMP/cli-cam.png" 2>>"$TEST_TMP/cli.log"
+check "camera: understory render bytes == endpoint bytes" cmp -s "$TEST_TMP/cli-cam.png" "$TEST_TMP/endpoint-cam.png"
+check "camera changes the picture" differ "$TEST_TMP/endpoint-cam.png" "$TEST_TMP/endpoint.png"
+
+# default size
+req GET "/v1/scenes/13/render.png"
+expect_code 200 "render default size"
+check "render: default 1280x720" [ "$(png_size "$BODY")" = "1280 720" ]
+
+# an uploaded map renders, and differently from the default map
+make_png "$TEST_TMP/half.png" 64 64 half-red
+req POST /v1/maps --data-binary @"$TEST_TMP/half.png" -H 'Content-Type: image/png'
+MAP=$(json 'j["id"]')
+req GET "/v1/scenes/13/render.png?$Q&map=$MAP"
+expect_code 200 "render an uploaded map"
+check "uploaded map: 160x90" [ "$(png_size "$BODY")" = "160 90" ]
+check "uploaded map: a different picture" differ "$BODY" "$TEST_TMP/endpoint.png"
+
+# 400 paths
+for bad in "width=0" "width=4097" "height=0" "height=4097" "width=abc" "t=abc" "t=nan" "eye=1,2" \
+           "eye=1,2,x" "target=1,2" "fov=0" "fov=200" "eye=1,1,1&target=1,1,1"; do
+    req GET "/v1/scenes/13/render.png?$bad"
+    expect_error 400 "render ?$bad"
+done
+req GET "/v1/scenes/13/render.png?map=0000000000000000000000000000000000000000000000000000000000000000"
+check "unknown map: 404" [ "$CODE" = 404 ]
+expect_healthy "after bad renders"
+stop_server
+
+# no rendering: 503 with a clear message, everything else still served
+unset SERVER_DATA
+start_server --render-backend none || exit 1
+wait_readyz 60 || fail "readyz never 200 (backend none)"
+req GET /readyz
+check "readyz: render unavailable" [ "$(json 'j["render"]["available"]')" = false ]
+req GET "/v1/scenes/13/render.png?$Q"
+expect_error 503 "render with --render-backend none"
+check "503 says why" grep -qi "render" "$BODY"
+req GET "/v1/scenes/13/height.f32"
+expect_code 200 "blobs still served without rendering"
+req GET "/assets/shaders/terrain.vert"
+expect_code 200 "assets still served"
+check "served shader is the source file" cmp -s "$BODY" "$SRC/shaders/terrain.vert"
+stop_server
+
+finish
