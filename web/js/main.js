@@ -346,10 +346,12 @@ function bindInput() {
   $('error-close').addEventListener('click', clearError);
   $('token').value = state.token;
   if (state.token) $('token-row').hidden = false;
-  $('token').addEventListener('change', (e) => {
+  const setToken = (e) => {
     state.token = e.target.value.trim();
     sessionStorage.setItem('understory-token', state.token);
-  });
+  };
+  $('token').addEventListener('input', setToken);
+  $('token').addEventListener('change', setToken);
 
   // free camera: pointer drag / wheel on the canvas
   let drag = null;
