@@ -191,7 +191,5 @@ out:
     free(s.default_recipe_json);
     ug_image_free(&s.default_map);
     pthread_mutex_destroy(&s.init_lock);
-    if (s.cfg.ready_file && rc == 0)
-        unlink(s.cfg.ready_file);
     return rc;
 }
