@@ -29,10 +29,10 @@ if(VW_MISSING AND NOT VIEWER_DEV_STUBS)
   return()
 endif()
 add_library(understory_viewer_core STATIC
-  vw_http.c vw_manifest.c vw_scene.c vw_camera.c vw_options.c)
+  vw_http.c vw_manifest.c vw_scene.c vw_camera.c vw_options.c vw_loader.c)
 target_include_directories(understory_viewer_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(understory_viewer_core PUBLIC understory_render understory_gen
-                      PkgConfig::CURL PkgConfig::CJSON m)
+                      PkgConfig::CURL PkgConfig::CJSON Threads::Threads m)
 if(VIEWER_DEV_STUBS)  # development only: link before the libraries exist
   target_sources(understory_viewer_core PRIVATE ${VIEWER_DEV_STUBS})
 endif()

@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <link.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,16 +22,21 @@
 #include "ur_assets.h"
 #include "vw_camera.h"
 #include "vw_http.h"
+#include "vw_loader.h"
 #include "vw_options.h"
 #include "vw_scene.h"
 #include "vw_err.h"
 
-#define ASSET_MAX_BYTES (64u << 20)  /* per file fetched from /assets/ */
 #define RETRY_SECONDS 3.0            /* interactive retry period after a failure */
 
 /* GLFW reports errors through a callback without a user pointer: keep the
  * last one here so the messages can say why a window did not open. */
 static char glfw_last_error[512];
+
+/* SIGINT / SIGTERM: leave the loop cleanly (the loader's transfer is
+ * cancelled, the window closed). */
+static volatile sig_atomic_t quit_signal;
+static void on_quit_signal(int sig) { quit_signal = sig; }
 
 static void on_glfw_error(int code, const char *desc)
 {
@@ -67,7 +73,9 @@ typedef struct vw_app {
     vw_scene *scene;
     uint32_t seed;           /* wanted */
     int need_load;           /* 1: load `seed` before the next frame */
-    int need_assets;         /* 1: (re)create assets and renderer first */
+    int need_assets;         /* 1: (re)load the assets and the renderer with it */
+    int loading;             /* a request is with the loader */
+    vw_loader *loader;
     char error[UG_ERR_SIZE]; /* last load failure, "" when fine */
     double retry_at;
     /* camera */
@@ -122,32 +130,7 @@ static void pin_gl_libraries(void) {}
 
 static void *getproc(const char *name) { return (void *)glfwGetProcAddress(name); }
 
-/* ------------------------------------------------------------ assets */
-
-/* ur_assets fetch callback: GET <server>/assets/<path>. */
-static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len, char *err)
-{
-    vw_app *app = user;
-    for (const char *p = path; *p; p++) {
-        int ok = (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
-                 *p == '/' || *p == '.' || *p == '_' || *p == '-';
-        if (!ok || (p[0] == '.' && p[1] == '.')) {
-            vw_errf(err, "asset path '%s' has characters outside [A-Za-z0-9/._-]",
-                    path);
-            return -1;
-        }
-    }
-    char url[2048];
-    size_t sl = strlen(app->opt.server);
-    while (sl && app->opt.server[sl - 1] == '/')
-        sl--;
-    int n = snprintf(url, sizeof url, "%.*s/assets/%s", (int)sl, app->opt.server, path);
-    if (n < 0 || (size_t)n >= sizeof url) {
-        vw_errf(err, "asset URL too long");
-        return -1;
-    }
-    return vw_http_get(&app->http, url, ASSET_MAX_BYTES, data, len, NULL, err);
-}
+/* ------------------------------------------------------ scene loading */
 
 static void drop_renderer(vw_app *app)
 {
@@ -157,21 +140,12 @@ static void drop_renderer(vw_app *app)
     app->assets = NULL;
 }
 
-static int make_renderer(vw_app *app, char *err)
+/* Takes ownership of `assets`; the renderer needs the GL context current. */
+static int make_renderer(vw_app *app, ur_assets *assets, char *err)
 {
+    drop_renderer(app);
+    app->assets = assets;
     char e[UG_ERR_SIZE] = "";
-    ur_assets_desc ad = {0};
-    if (app->opt.local) {
-        ad.texture_dir = app->opt.textures;
-    } else {
-        ad.fetch = fetch_asset;
-        ad.fetch_user = app;
-    }
-    app->assets = ur_assets_create(&ad, e);
-    if (!app->assets) {
-        vw_errf(err, "%s", e[0] ? e : "assets: could not be loaded");
-        return -1;
-    }
     ur_desc rd = {.getproc = getproc, .assets = app->assets, .msaa_samples = app->opt.msaa};
     app->renderer = ur_renderer_create(&rd, e);
     if (!app->renderer) {
@@ -182,41 +156,44 @@ static int make_renderer(vw_app *app, char *err)
     return 0;
 }
 
-/* ------------------------------------------------------------- scene */
-
-/* Fetch (or generate) the scene first, so a server that is down is reported
- * by the scene URL; then (re)create assets and renderer when needed. */
-static int load_scene(vw_app *app, char *err)
+/* Ask the loader for the wanted seed (with the assets when there is no
+ * renderer yet or R asked for them). */
+static void request_load(vw_app *app)
 {
-    vw_scene *s = NULL;
-    int rc;
-    if (app->opt.local)
-        rc = vw_scene_generate(app->seed, app->have_map_img ? &app->map_img : NULL,
-                               app->have_recipe ? &app->recipe : NULL, app->opt.map,
-                               app->opt.recipe, &s, err);
-    else
-        rc = vw_scene_fetch(&app->http, app->opt.server, app->seed, app->opt.map, app->opt.recipe,
-                            &s, err);
-    if (rc)
+    vw_loader_request(app->loader, app->seed, app->need_assets || !app->renderer);
+    app->need_assets = 0;
+    app->loading = 1;
+}
+
+/* A finished load on the context thread: renderer from new assets, upload
+ * the scene. Takes ownership of what `r` holds. */
+static int apply_result(vw_app *app, vw_load_result *r, char *err)
+{
+    if (r->err[0] || !r->scene) {
+        vw_errf(err, "%s", r->err[0] ? r->err : "no scene");
+        vw_scene_destroy(r->scene);
+        ur_assets_destroy(r->assets);
         return -1;
-    if (app->need_assets || !app->renderer) {
-        drop_renderer(app);
-        if (make_renderer(app, err)) {
-            vw_scene_destroy(s);
-            return -1;
-        }
-        app->need_assets = 0;
+    }
+    if (r->assets && make_renderer(app, r->assets, err)) {
+        vw_scene_destroy(r->scene);
+        return -1;
+    }
+    if (!app->renderer) {
+        vw_errf(err, "no renderer (the assets were not loaded)");
+        vw_scene_destroy(r->scene);
+        return -1;
     }
     ur_scene_data d;
-    vw_scene_data(s, &d);
+    vw_scene_data(r->scene, &d);
     char e[UG_ERR_SIZE] = "";
     if (ur_renderer_set_scene(app->renderer, &d, e)) {
         vw_errf(err, "renderer: set_scene: %s", e);
-        vw_scene_destroy(s);
+        vw_scene_destroy(r->scene);
         return -1;
     }
     vw_scene_destroy(app->scene);
-    app->scene = s;
+    app->scene = r->scene;
     return 0;
 }
 
@@ -396,10 +373,11 @@ static void update_title(vw_app *app)
     } else {
         snprintf(title, sizeof title,
                  "Understory - seed %u - map %.12s - recipe %.12s - sapling %d bush %d shrub %d "
-                 "tree %d (%d) - %.1f fps%s%s",
+                 "tree %d (%d) - %.1f fps%s%s%s",
                  (unsigned)s->seed, s->map, s->recipe, s->count[UG_SAPLING], s->count[UG_BUSH],
                  s->count[UG_SHRUB], s->count[UG_TREE], vw_scene_instances(s), app->fps,
-                 app->bob ? "" : " - bob off", app->cam.flying ? " - fly" : "");
+                 app->bob ? "" : " - bob off", app->cam.flying ? " - fly" : "",
+                 app->loading ? " - loading..." : "");
     }
     glfwSetWindowTitle(app->win, title);
     snprintf(app->title, sizeof app->title, "%s", title);
@@ -559,7 +537,11 @@ static int run_screenshot(vw_app *app)
 {
     char err[UG_ERR_SIZE];
     for (int attempt = 0;; attempt++) {
-        if (load_scene(app, err) == 0)
+        vw_load_result r;
+        request_load(app);
+        vw_loader_wait(app->loader, &r);
+        app->loading = 0;
+        if (apply_result(app, &r, err) == 0)
             break;
         if (attempt >= app->opt.retries) {
             fprintf(stderr, "understory-viewer: %s\n", err);
@@ -651,19 +633,24 @@ static int run_interactive(vw_app *app)
     double last = now_s();
     app->fps_since = last;
     update_title(app);
-    while (!glfwWindowShouldClose(app->win)) {
+    while (!glfwWindowShouldClose(app->win) && !quit_signal) {
         double now = now_s();
         double dt = now - last;
         last = now;
         if (dt > 0.25)
-            dt = 0.25;  /* after a blocking load: no jump */
-        if (!app->need_load && app->error[0] && now >= app->retry_at)
+            dt = 0.25;  /* after a stall: no jump */
+        if (!app->need_load && !app->loading && app->error[0] && now >= app->retry_at)
             app->need_load = 1;
-        if (app->need_load) {
+        if (app->need_load) {  /* the loader works while we keep drawing */
             app->need_load = 0;
-            char err[UG_ERR_SIZE];
+            request_load(app);
             update_title(app);
-            if (load_scene(app, err)) {
+        }
+        vw_load_result r;
+        if (app->loading && vw_loader_poll(app->loader, &r)) {
+            app->loading = 0;
+            char err[UG_ERR_SIZE];
+            if (apply_result(app, &r, err)) {
                 if (strcmp(err, app->error))
                     fprintf(stderr, "understory-viewer: %s (retrying every %.0f s, or press R)\n",
                             err, RETRY_SECONDS);
@@ -675,9 +662,10 @@ static int run_interactive(vw_app *app)
                 app->error[0] = 0;
             }
             update_title(app);
-            last = now_s();
+            last = now_s();  /* the upload may have taken a while: no jump */
         }
-        if (app->keys_next && *app->keys_next && app->scene && !app->need_load && !app->error[0]) {
+        if (app->keys_next && *app->keys_next && app->scene && !app->need_load && !app->loading &&
+            !app->error[0]) {
             int key = next_script_key(app);
             if (key > 0)
                 on_key(app->win, key, 0, GLFW_PRESS, 0);
@@ -687,6 +675,8 @@ static int run_interactive(vw_app *app)
             app->t += dt;
         draw_frame(app);
         glfwSwapBuffers(app->win);
+        if (!app->scene)
+            sleep_s(0.02);  /* only the sky to show: do not spin */
         app->frames++;
         if (app->opt.quit_after && app->scene && ++app->total_frames >= app->opt.quit_after) {
             glfwSetWindowShouldClose(app->win, GLFW_TRUE);
@@ -699,7 +689,9 @@ static int run_interactive(vw_app *app)
         }
         glfwPollEvents();
     }
-    if (app->opt.keys || app->opt.quit_after)  /* for scripts and tests */
+    if (quit_signal)
+        fprintf(stderr, "understory-viewer: signal %d, quitting\n", (int)quit_signal);
+    if (app->opt.keys || app->opt.quit_after || quit_signal)  /* for scripts and tests */
         fprintf(stderr, "understory-viewer: title at exit: %s\n", app->title);
     return app->script_error ? 2 : 0;
 }
@@ -724,6 +716,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "understory-viewer: %s\n", err);
         return 1;
     }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_quit_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
     glfwSetErrorCallback(on_glfw_error);
     app->win = open_window(app, !app->opt.screenshot, err);
     if (!app->win) {
@@ -747,8 +745,24 @@ int main(int argc, char **argv)
     app->glBindFramebuffer_ = (gl_bind_fb_fn)glfwGetProcAddress("glBindFramebuffer");
     app->glPixelStorei_ = (gl_pixel_store_fn)glfwGetProcAddress("glPixelStorei");
     app->glReadPixels_ = (gl_read_pixels_fn)glfwGetProcAddress("glReadPixels");
+    vw_loader_desc ld = {
+        .local = app->opt.local,
+        .server = app->opt.server,
+        .map = app->opt.map,
+        .recipe = app->opt.recipe,
+        .http = app->http,
+        .map_img = app->have_map_img ? &app->map_img : NULL,
+        .recipe_local = app->have_recipe ? &app->recipe : NULL,
+        .map_name = app->opt.map,
+        .recipe_name = app->opt.recipe,
+        .texture_dir = app->opt.textures,
+    };
+    app->loader = vw_loader_create(&ld, err);
     int rc;
-    if (!app->glClearColor_ || !app->glClear_ || !app->glViewport_ || !app->glBindFramebuffer_ ||
+    if (!app->loader) {
+        fprintf(stderr, "understory-viewer: %s\n", err);
+        rc = 1;
+    } else if (!app->glClearColor_ || !app->glClear_ || !app->glViewport_ || !app->glBindFramebuffer_ ||
         !app->glPixelStorei_ || !app->glReadPixels_) {
         fprintf(stderr, "understory-viewer: the GL context lacks core GLES 3.0 functions\n");
         rc = 1;
@@ -758,6 +772,7 @@ int main(int argc, char **argv)
         app->need_load = 1;
         rc = run_interactive(app);
     }
+    vw_loader_destroy(app->loader);  /* cancels a transfer in flight */
     vw_scene_destroy(app->scene);
     drop_renderer(app);
     glfwDestroyWindow(app->win);

@@ -3,6 +3,7 @@
 
 #include <cjson/cJSON.h>
 #include <curl/curl.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -51,6 +52,17 @@ static size_t sink_write(char *ptr, size_t size, size_t nmemb, void *user)
     memcpy(s->data + s->len, ptr, n);
     s->len += n;
     return n;
+}
+
+static int on_progress(void *user, curl_off_t dltotal, curl_off_t dlnow, curl_off_t ultotal,
+                       curl_off_t ulnow)
+{
+    (void)dltotal;
+    (void)dlnow;
+    (void)ultotal;
+    (void)ulnow;
+    const _Atomic int *cancel = user;
+    return atomic_load(cancel) ? 1 : 0;  /* non-zero aborts the transfer */
 }
 
 int vw_http_error_message(const char *body, size_t len, char *out, size_t size)
@@ -130,6 +142,11 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
     curl_easy_setopt(c, CURLOPT_PROTOCOLS_STR, "http,https");
     curl_easy_setopt(c, CURLOPT_USERAGENT, "understory-viewer/" UG_GENERATOR_VERSION);
     curl_easy_setopt(c, CURLOPT_ACCEPT_ENCODING, "");  /* gzip/deflate when offered */
+    if (desc && desc->cancel) {
+        curl_easy_setopt(c, CURLOPT_XFERINFOFUNCTION, on_progress);
+        curl_easy_setopt(c, CURLOPT_XFERINFODATA, (void *)desc->cancel);
+        curl_easy_setopt(c, CURLOPT_NOPROGRESS, 0L);
+    }
     if (max_bytes <= (size_t)0x7fffffff)
         curl_easy_setopt(c, CURLOPT_MAXFILESIZE, (long)s.max);
 
@@ -141,7 +158,9 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
         *http_status = status;
 
     if (rc != CURLE_OK) {
-        if (s.too_big || rc == CURLE_FILESIZE_EXCEEDED)
+        if (rc == CURLE_ABORTED_BY_CALLBACK)
+            vw_errf(err, "GET %s: cancelled", url);
+        else if (s.too_big || rc == CURLE_FILESIZE_EXCEEDED)
             vw_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
                     max_bytes);
         else

@@ -20,6 +20,9 @@ void vw_http_global_cleanup(void);
 typedef struct vw_http_desc {
     long connect_timeout_ms;  /* 0 = 3000 */
     long timeout_ms;          /* whole request, 0 = 60000 */
+    /* NULL, or a flag another thread may set to abort requests in flight
+     * (checked at least once a second; the request fails with "cancelled"). */
+    const _Atomic int *cancel;
 } vw_http_desc;
 
 /* GET `url`; on success (HTTP 2xx, body <= max_bytes) returns 0 with the body

@@ -30,7 +30,7 @@ endforeach()
 # Cases under Xvfb.
 if(XVFB_RUN)
   foreach(case no_display unreachable server_error screenshot_matches_server bad_blobs custom
-               recovers
+               hanging recovers
                keys)
     add_test(NAME viewer.${case}
              COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x720x24"

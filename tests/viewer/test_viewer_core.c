@@ -5,11 +5,13 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "check.h"
 #include "ug.h"
 #include "vw_camera.h"
 #include "vw_http.h"
+#include "vw_loader.h"
 #include "vw_manifest.h"
 #include "vw_options.h"
 #include "vw_scene.h"
@@ -237,6 +239,40 @@ static void test_camera(void)
     CHECK(!c.flying);
 }
 
+/* The loader delivers only the newest request's result; assets when asked. */
+static void test_loader_supersedes(void)
+{
+    ug_recipe r;
+    ug_recipe_default(&r);
+    r.grid[0] = r.grid[1] = 16;
+    vw_loader_desc d = {.local = 1, .recipe_local = &r, .map_name = "m", .recipe_name = "r"};
+    char err[UG_ERR_SIZE];
+    vw_loader *l = vw_loader_create(&d, err);
+    CHECK(l != NULL);
+    if (!l)
+        return;
+    vw_loader_request(l, 1, 0);
+    vw_loader_request(l, 2, 0);
+    vw_loader_request(l, 3, 0);
+    vw_load_result res;
+    vw_loader_wait(l, &res);
+    CHECK_MSG(res.seed == 3, "got seed %u", (unsigned)res.seed);
+    CHECK(res.scene && res.scene->seed == 3 && res.scene->width == 16 && !res.assets);
+    CHECK_STR(res.err, "");
+    vw_scene_destroy(res.scene);
+    while (vw_loader_busy(l))
+        nanosleep(&(struct timespec){0, 1000000}, NULL);
+    CHECK(vw_loader_poll(l, &res) == 0);  /* nothing older comes later */
+    vw_loader_request(l, 4, 1);
+    vw_loader_wait(l, &res);
+    CHECK(res.seed == 4 && res.scene && res.assets);
+    CHECK(res.assets && ur_assets_count(res.assets) > 0);
+    vw_scene_destroy(res.scene);
+    ur_assets_destroy(res.assets);
+    vw_loader_request(l, 5, 0);  /* in flight at destroy: cancelled, freed */
+    vw_loader_destroy(l);
+}
+
 int main(void)
 {
     RUN(test_manifest_roundtrip);
@@ -246,5 +282,6 @@ int main(void)
     RUN(test_http_refused);
     RUN(test_options);
     RUN(test_camera);
+    RUN(test_loader_supersedes);
     return REPORT();
 }

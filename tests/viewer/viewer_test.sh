@@ -4,7 +4,7 @@
 #   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
 #   IMGCMP          tests/viewer/imgcmp binary
 # Cases: help, no_display, unreachable, server_error, screenshot_matches_server,
-#        bad_blobs, custom, recovers, keys
+#        bad_blobs, custom, hanging, recovers, keys
 # Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
 # within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
 set -uo pipefail
@@ -257,6 +257,37 @@ PY
         fail "the custom scene looks like the default one"
     fi
     ok "uploaded map + recipe: server and --local agree ($n_v), unlike the default scene ($n_d)"
+    ;;
+hanging)
+    # A server that accepts connections and never answers: the window keeps
+    # running while the request hangs (it is made on the loader thread), and
+    # SIGTERM quits at once, cancelling the transfer (the request timeout is
+    # 60 s).
+    python3 - "$T/port" <<'PY' &
+import os, socket, sys
+s = socket.socket(); s.bind(("127.0.0.1", 0)); s.listen(16)
+open(sys.argv[1] + ".tmp", "w").write(str(s.getsockname()[1])); os.rename(sys.argv[1] + ".tmp", sys.argv[1])
+held = []
+while True:
+    held.append(s.accept()[0])
+PY
+    SERVER_PID=$!
+    for _ in $(seq 1 100); do [ -s "$T/port" ] && break; sleep 0.1; done
+    [ -s "$T/port" ] || fail "the silent server did not start"
+    "$VIEWER_BIN" --server "http://127.0.0.1:$(cat "$T/port")" --width 160 --height 90 \
+        2> "$T/viewer.log" &
+    vpid=$!
+    sleep 3
+    kill -0 $vpid 2>/dev/null || { cat "$T/viewer.log"; fail "the viewer exited while waiting"; }
+    kill -TERM $vpid
+    start=$(date +%s)
+    wait $vpid
+    rc=$?
+    cat "$T/viewer.log"
+    [ $rc -eq 0 ] || fail "exit $rc after SIGTERM"
+    [ $(( $(date +%s) - start )) -le 5 ] || fail "took more than 5 s to quit"
+    grep -q "title at exit: .*loading from" "$T/viewer.log" || fail "the title did not say it was loading"
+    ok "a silent server: the window keeps running, SIGTERM quits at once"
     ;;
 recovers)
     # Interactive mode with the server down: the error is reported, the viewer
