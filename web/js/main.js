@@ -255,7 +255,7 @@ function currentCamera(now) {
 let fpsFrames = 0, fpsT0 = performance.now(), frameMsAvg = 0;
 function drawFrame(now) {
   const canvas = renderer.canvas;
-  const dpr = window.devicePixelRatio || 1;
+  const dpr = Math.min(window.devicePixelRatio || 1, 2);   // cap: a 3x phone screen would triple the fill cost
   const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
   const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
