@@ -8,6 +8,7 @@ import { parseObj, ObjError } from '../../web/js/obj.js';
 import { mipChain } from '../../web/js/mips.js';
 import { readManifest, KINDS } from '../../web/js/scene.js';
 import { bobOffset, cameraFromManifest, matrices, referenceAt } from '../../web/js/camera.js';
+import { boundingSphere, cullInstances } from '../../web/js/renderer.js';
 
 let failed = 0, passed = 0;
 async function t(name, fn) {
@@ -96,6 +97,25 @@ await t('camera', () => {
   const p = [3.5, 3.5, 0.3, 1], q = [0, 0, 0, 0];
   for (let row = 0; row < 4; row++) for (let k = 0; k < 4; k++) q[row] += viewProj[k * 4 + row] * p[k];
   check(Math.abs(q[0] / q[3]) < 1e-6 && Math.abs(q[1] / q[3]) < 1e-6, 'the target projects to the screen centre');
+});
+
+await t('culling', () => {
+  // a unit tent: bounding sphere around its box centre
+  const tri = new Float32Array([-0.5, 0, 0, 0, 0, 1, 0, 0, 0.5, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 1, 0.5, 1]);
+  const sp = boundingSphere(tri, 3);
+  check(sp.center[0] === 0 && sp.center[2] === 0.5 && sp.radius > 0.7 && sp.radius < 0.73, `sphere ${JSON.stringify(sp)}`);
+  // instances: in front of the reference camera, behind it, far to the side, in front again (scaled 3x)
+  const at = (x, y, s = 1) => [s, 0, 0, 0, 0, s, 0, 0, 0, 0, s, 0, x, y, 0, 1];
+  const m = new Float32Array([...at(3, 3), ...at(-5, -5), ...at(30, -20), ...at(4, 2, 3)]);
+  const { viewProj } = matrices(referenceAt(cameraFromManifest(null), 0, false), 1280, 720);
+  const out = new Float32Array(m.length);
+  const n = cullInstances(m, 4, sp, viewProj, out);
+  check(n === 2 && out[12] === 3 && out[16 + 12] === 4 && out[16] === 3, `keeps the two in view, in order (${n})`);
+  // an instance just outside the left edge but within its radius is kept
+  const edge = cullInstances(new Float32Array(at(0.2, 4.9)), 1, sp, viewProj, out);
+  check(edge === 1, 'an instance whose centre is just outside the left plane (ndc x -1.12) but whose sphere is not is kept');
+  const gone = cullInstances(new Float32Array(at(-1.2, 6)), 1, sp, viewProj, out);
+  check(gone === 0, 'one further out (ndc x -1.85, > radius from the plane) is dropped');
 });
 
 await t('server models and manifest', async () => {

@@ -38,7 +38,7 @@ function withDefine(src, line) {
  * Model-space bounding sphere of a mesh as ur_renderer.c computes it: centre
  * of the bounding box, radius to the farthest vertex * 1.01 + 1 mm.
  */
-function boundingSphere(vertices, count) {
+export function boundingSphere(vertices, count) {
   const f = Math.fround;
   const lo = [1e30, 1e30, 1e30], hi = [-1e30, -1e30, -1e30];
   for (let v = 0; v < count; v++) {
@@ -64,7 +64,7 @@ function boundingSphere(vertices, count) {
  * frustum into `out`, in their original order, and return how many. Only
  * instances that cannot be seen are dropped: the picture is unchanged.
  */
-function cullInstances(matrices, count, sphere, vp, out) {
+export function cullInstances(matrices, count, sphere, vp, out) {
   const pl = [];
   for (let p = 0; p < 6; p++) {
     const axis = p >> 1, sign = p & 1 ? -1 : 1;
