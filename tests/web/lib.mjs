@@ -42,6 +42,11 @@ export function check(cond, msg) {
   console.log(`ok - ${msg} ${stamp()}`);
 }
 
+// Servers still running when node exits (a test that threw past its
+// cleanup, an uncaught error) are killed, never left behind.
+const running = new Set();
+process.on('exit', () => { for (const p of running) { try { p.kill('SIGKILL'); } catch { /* gone */ } } });
+
 /** Start `understory serve` on port 0; resolves {url, proc, dataDir, log(), stop()}. */
 export async function startServer(extraArgs = []) {
   const bin = process.env.UNDERSTORY_BIN;
@@ -56,7 +61,8 @@ export async function startServer(extraArgs = []) {
   proc.stdout.on('data', (d) => { log += d; });
   proc.stderr.on('data', (d) => { log += d; });
   let exited = null;
-  proc.on('exit', (code, sig) => { exited = { code, sig }; });
+  running.add(proc);
+  proc.on('exit', (code, sig) => { exited = { code, sig }; running.delete(proc); });
   const t0 = Date.now();
   let url = null;
   while (Date.now() - t0 < 30000) {
