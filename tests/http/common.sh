@@ -63,22 +63,42 @@ r=eval(sys.argv[2])
 print(r if not isinstance(r,bool) else ('true' if r else 'false'))" "$BODY" "$1"
 }
 
+# Error bodies are checked in one python3 run at finish (spawning one per
+# case dominates the tier's time on a loaded machine).
+ERRN=0
 expect_error() {
     local want=$1 what=$2
     expect_code "$want" "$what"
-    if python3 - "$BODY" "$want" <<'PY'
-import json, sys
-try:
-    j = json.load(open(sys.argv[1]))
-    e = j["error"]
-    ok = (e["status"] == int(sys.argv[2]) and isinstance(e["code"], str) and e["code"]
-          and isinstance(e["message"], str) and len(e["message"]) > 5 and len(j) == 1)
-except Exception:
-    ok = False
-sys.exit(0 if ok else 1)
-PY
-    then pass; else fail "$what: body is not a JSON error with status $want: $(head -c 300 "$BODY")"; fi
+    ERRN=$((ERRN + 1))
+    mkdir -p "$TEST_TMP/errors"
+    cp "$BODY" "$TEST_TMP/errors/$ERRN.body"
+    printf '%s\t%s\n' "$want" "$what" > "$TEST_TMP/errors/$ERRN.want"
     expect_header Content-Type '^application/json' "$what: error content type"
+}
+
+check_errors() {
+    [ "$ERRN" -gt 0 ] || return 0
+    local out
+    out=$(python3 - "$TEST_TMP/errors" "$ERRN" <<'PY'
+import json, sys
+d, n = sys.argv[1], int(sys.argv[2])
+for i in range(1, n + 1):
+    want, what = open("%s/%d.want" % (d, i)).read().rstrip("\n").split("\t", 1)
+    raw = open("%s/%d.body" % (d, i), "rb").read()
+    try:
+        j = json.loads(raw)
+        e = j["error"]
+        ok = (e["status"] == int(want) and isinstance(e["code"], str) and e["code"]
+              and isinstance(e["message"], str) and len(e["message"]) > 5 and len(j) == 1)
+    except Exception:
+        ok = False
+    print("ok" if ok else "FAIL\t%s: body is not a JSON error with status %s: %r" % (what, want, raw[:300]))
+PY
+)
+    local line
+    while IFS= read -r line; do
+        if [ "$line" = ok ]; then pass; else fail "${line#FAIL?}"; fi
+    done <<< "$out"
 }
 
 expect_healthy() {
@@ -108,6 +128,7 @@ PY
 }
 
 finish() {
+    check_errors
     echo "$(basename "$0"): $PASSES passed, $FAILS failed"
     [ "$FAILS" -eq 0 ]
 }
