@@ -166,11 +166,21 @@ curl -s -o "$T/direct2" -w '%{http_code}' "${RURL[2]}/v1/scenes/11?map=$MAP1" > 
 check "Redis down: replica 2 serves the scene from its own cache ($(cat "$T/direct2.st"))" \
     bash -c "[ \"\$(cat '$T/direct2.st')\" = 200 ] && cmp -s '$T/direct1' '$T/direct2'"
 fails=0
+# Requests that need the store (a map no replica has cached: map3, whose
+# upload just failed) answer 503; they must not make nginx mark the replicas
+# down (no failover on 503), or requests that need no store would get 502
+# "no live upstreams".
+MAPX=$(sha "$T/map3.png")
+fails=0; n503=0
 for s in 21 22 23 24 25 26; do
-    r=$(get "$PROXY/v1/scenes/$s?map=$MAP1" "$T/x")   # needs the store: 503
+    r=$(get "$PROXY/v1/scenes/$s?map=$MAPX" "$T/x")
+    [ "${r%% *}" = 503 ] && n503=$((n503 + 1))
+    r=$(get "$PROXY/v1/scenes/$s/render.png?map=$MAPX&width=16&height=16" "$T/x")
+    [ "${r%% *}" = 503 ] && n503=$((n503 + 1))
     r=$(get "$PROXY/v1/scenes/$s" "$T/x")             # default map: no store needed
     [ "${r%% *}" = 200 ] || { fails=$((fails + 1)); echo "  default-map scene $s: $r"; }
 done
+check "Redis down: scenes and renders of an uncached map give 503 ($n503 of 12)" [ "$n503" = 12 ]
 check "Redis down: default-map scenes keep working through the proxy ($fails failed)" [ "$fails" = 0 ]
 r=$(curl -s -o /dev/null -w '%{http_code}' "${RURL[1]}/readyz")
 echo "     note: /readyz during the outage answers $r"
