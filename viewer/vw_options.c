@@ -1,6 +1,7 @@
 /* vw_options.c - command line of understory-viewer. See vw_options.h. */
 #include "vw_options.h"
 
+#include <curl/curl.h>
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
@@ -69,6 +70,23 @@ void vw_options_usage(FILE *f)
 "title, and the viewer retries every 3 seconds (or on R).\n"
 "Exit status: 0 ok, 1 failure (server, window, rendering), 2 usage error.\n",
             UG_GENERATOR_VERSION);
+}
+
+/* An absolute http(s) URL with a host (libcurl's parser). */
+static int parse_server(const char *v)
+{
+    if (!v || (strncmp(v, "http://", 7) && strncmp(v, "https://", 8)))
+        return -1;
+    CURLU *u = curl_url();
+    if (!u)
+        return -1;
+    int bad = curl_url_set(u, CURLUPART_URL, v, 0) != CURLUE_OK;
+    char *host = NULL;
+    if (!bad && (curl_url_get(u, CURLUPART_HOST, &host, 0) != CURLUE_OK || !host || !*host))
+        bad = 1;
+    curl_free(host);
+    curl_url_cleanup(u);
+    return bad ? -1 : 0;
 }
 
 static int parse_u32(const char *s, uint32_t *out)
@@ -167,7 +185,7 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
             o->bob = 0;
             takes = 0;
         } else if (!strcmp(a, "--server")) {
-            bad = !v || strncmp(v, "http", 4);
+            bad = parse_server(v);
             o->server = v;
         } else if (!strcmp(a, "--seed")) {
             bad = parse_u32(v, &o->seed);

@@ -202,7 +202,9 @@ static void test_options(void)
     CHECK(o.seed == 13 && o.retries == 2 && o.frames == 1 && o.bob == 1);
     CHECK_STR(o.server, "http://127.0.0.1:8080");
     char *bad[][3] = {{"v", "--seed", "x"}, {"v", "--width", "0"}, {"v", "--eye", "1,2"},
-                      {"v", "--frames", "-1"}, {"v", "--server", "ftp://x"}, {"v", "--nope", "1"}};
+                      {"v", "--frames", "-1"}, {"v", "--server", "ftp://x"}, {"v", "--nope", "1"},
+                      {"v", "--server", "http://"}, {"v", "--server", "http://h:99999"},
+                      {"v", "--server", "httpx://h"}};
     for (size_t i = 0; i < sizeof bad / sizeof *bad; i++)
         CHECK_MSG(vw_options_parse(&o, 3, bad[i]) == 2, "%s %s accepted", bad[i][1], bad[i][2]);
     char *a3[] = {"v", "--seed"};
