@@ -18,12 +18,11 @@
  * renderer draws into its own framebuffer objects.
  *
  * Each srv_headless belongs to the thread that created it; the EGL display
- * is shared and reference-counted across threads.
+ * is shared across threads and never terminated.
  */
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <dlfcn.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -75,40 +74,9 @@ struct srv_headless {
     size_t rgba_cap;
 };
 
-/* ------------------------------------------------------------ EGL display sharing */
-
-static pthread_mutex_t dpy_lock = PTHREAD_MUTEX_INITIALIZER;
-static struct {
-    EGLDisplay dpy;
-    int refs;
-} dpys[4];
-
-static void dpy_ref(EGLDisplay d)
-{
-    pthread_mutex_lock(&dpy_lock);
-    int i;
-    for (i = 0; i < 4; i++)
-        if (dpys[i].dpy == d) break;
-    if (i == 4)
-        for (i = 0; i < 4; i++)
-            if (!dpys[i].dpy) break;
-    if (i < 4) {
-        dpys[i].dpy = d;
-        dpys[i].refs++;
-    }
-    pthread_mutex_unlock(&dpy_lock);
-}
-
-static void dpy_unref(EGLDisplay d)
-{
-    pthread_mutex_lock(&dpy_lock);
-    for (int i = 0; i < 4; i++)
-        if (dpys[i].dpy == d && --dpys[i].refs == 0) {
-            dpys[i].dpy = NULL;
-            eglTerminate(d);
-        }
-    pthread_mutex_unlock(&dpy_lock);
-}
+/* The EGL display (one per platform, shared by every thread) is initialised
+ * once and stays so for the life of the process: eglTerminate would pull it
+ * from under other threads' contexts, and Mesa unloads its driver there. */
 
 static int has_ext(const char *list, const char *name)
 {
@@ -195,16 +163,13 @@ static int egl_start(srv_headless *h, EGLenum platform, void *native, const char
         snprintf(err, ERRSZ, "%s: eglInitialize failed (EGL error 0x%04x)", label, (unsigned)eglGetError());
         return -1;
     }
-    dpy_ref(dpy);
     const char *dext = eglQueryString(dpy, EGL_EXTENSIONS);
     if (!has_ext(dext, "EGL_KHR_surfaceless_context")) {
         snprintf(err, ERRSZ, "%s: EGL_KHR_surfaceless_context not supported", label);
-        dpy_unref(dpy);
         return -1;
     }
     if (!eglBindAPI(EGL_OPENGL_ES_API)) {
         snprintf(err, ERRSZ, "%s: OpenGL ES API not available", label);
-        dpy_unref(dpy);
         return -1;
     }
     EGLConfig cfg = (EGLConfig)0; /* EGL_NO_CONFIG_KHR */
@@ -213,8 +178,7 @@ static int egl_start(srv_headless *h, EGLenum platform, void *native, const char
         EGLint nc = 0;
         if (!eglChooseConfig(dpy, cattr, &cfg, 1, &nc) || nc < 1) {
             snprintf(err, ERRSZ, "%s: no GLES 3 config", label);
-            dpy_unref(dpy);
-            return -1;
+                return -1;
         }
     }
     const EGLint attr[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 0, EGL_NONE};
@@ -222,13 +186,11 @@ static int egl_start(srv_headless *h, EGLenum platform, void *native, const char
     if (ctx == EGL_NO_CONTEXT) {
         snprintf(err, ERRSZ, "%s: cannot create a GLES 3.0 context (EGL error 0x%04x)", label,
                  (unsigned)eglGetError());
-        dpy_unref(dpy);
         return -1;
     }
     if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
         snprintf(err, ERRSZ, "%s: eglMakeCurrent failed (EGL error 0x%04x)", label, (unsigned)eglGetError());
         eglDestroyContext(dpy, ctx);
-        dpy_unref(dpy);
         return -1;
     }
     h->kind = HL_EGL;
@@ -304,7 +266,6 @@ static void context_end(srv_headless *h)
     if (h->kind == HL_EGL) {
         eglMakeCurrent(h->dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(h->dpy, h->ctx);
-        dpy_unref(h->dpy);
         eglReleaseThread();
     } else if (h->kind == HL_OSMESA) {
         h->osm.MakeCurrent(NULL, NULL, 0, 0, 0);
