@@ -177,8 +177,13 @@ int cmd_serve(int argc, char **argv)
 out:
     if (init_started)
         pthread_join(init_tid, NULL);   /* parked requests are resumed when it ends */
+    if (http_started)
+        srv_http_quiesce(&s, rc == 0 ? s.cfg.shutdown_timeout : 0);
+    /* Render threads finish their queued jobs (resuming those connections)
+     * before the daemon closes what is left. */
+    srv_render_stop(s.render);
     if (http_started) {
-        srv_http_stop(&s, rc == 0 ? s.cfg.shutdown_timeout : 0);
+        srv_http_stop(&s);
         if (rc == 0)
             fprintf(stderr, "HTTP: stopped\n");
     }

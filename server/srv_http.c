@@ -785,7 +785,7 @@ int srv_http_start(srv_server *s, int *port, char *err)
     return 0;
 }
 
-void srv_http_stop(srv_server *s, int timeout_s)
+void srv_http_quiesce(srv_server *s, int timeout_s)
 {
     if (!s->daemon)
         return;
@@ -801,6 +801,12 @@ void srv_http_stop(srv_server *s, int timeout_s)
     int left = atomic_load(&s->inflight);
     if (left > 0)
         fprintf(stderr, "HTTP: %d request(s) still in flight after %d s, closing them\n", left, timeout_s);
+}
+
+void srv_http_stop(srv_server *s)
+{
+    if (!s->daemon)
+        return;
     MHD_stop_daemon(s->daemon);
     s->daemon = NULL;
 }

@@ -56,8 +56,10 @@ typedef struct srv_request {
 
 /* Start the daemon on cfg host/port; *port receives the bound port. */
 int srv_http_start(srv_server *s, int *port, char *err);
-/* Stop accepting, wait up to timeout for requests in flight, stop. */
-void srv_http_stop(srv_server *s, int timeout_s);
+/* Stop accepting (the listening socket is closed) and wait up to timeout
+ * for the requests in flight; srv_http_stop then closes what is left. */
+void srv_http_quiesce(srv_server *s, int timeout_s);
+void srv_http_stop(srv_server *s);
 
 /* ---- helpers for handlers; each queues a response and returns MHD's result */
 

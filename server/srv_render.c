@@ -128,18 +128,25 @@ srv_render *srv_render_create(const srv_render_desc *desc)
     return r;
 }
 
-void srv_render_destroy(srv_render *r)
+void srv_render_stop(srv_render *r)
 {
     if (!r)
         return;
     pthread_mutex_lock(&r->lock);
+    int already = r->stop;
     r->stop = 1;
     pthread_cond_broadcast(&r->cond);
     pthread_mutex_unlock(&r->lock);
+    if (already)
+        return;
     for (int i = 0; i < r->nthreads; i++)
         pthread_join(r->tids[i], NULL);
     /* Jobs left when no thread could run them: complete them as failures. */
+    pthread_mutex_lock(&r->lock);
     srv_render_job *j = r->head;
+    r->head = r->tail = NULL;
+    r->ready = 0;
+    pthread_mutex_unlock(&r->lock);
     while (j) {
         srv_render_job *n = j->next;
         j->ok = 0;
@@ -147,6 +154,13 @@ void srv_render_destroy(srv_render *r)
         j->done(j);
         j = n;
     }
+}
+
+void srv_render_destroy(srv_render *r)
+{
+    if (!r)
+        return;
+    srv_render_stop(r);
     free(r->tids);
     pthread_cond_destroy(&r->cond);
     pthread_mutex_destroy(&r->lock);
@@ -155,7 +169,7 @@ void srv_render_destroy(srv_render *r)
 
 int srv_render_available(const srv_render *r)
 {
-    return r ? r->ready : 0;
+    return r && !r->stop ? r->ready : 0;
 }
 
 const char *srv_render_backend(const srv_render *r)

@@ -46,7 +46,9 @@ typedef struct srv_render_desc {
 /* Starts the threads and waits until each has its context or has failed.
  * Never NULL unless out of memory; check srv_render_available. */
 srv_render *srv_render_create(const srv_render_desc *desc);
-/* Stops the threads after the queued jobs finish. NULL ok. */
+/* Stops the threads after the queued jobs finish (later submits answer
+ * UNAVAILABLE); destroy stops if needed, then frees. NULL ok. */
+void srv_render_stop(srv_render *r);
 void srv_render_destroy(srv_render *r);
 
 int srv_render_available(const srv_render *r);       /* threads with a context */
