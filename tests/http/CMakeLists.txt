@@ -3,6 +3,15 @@
 # loopback port with a temporary data directory.
 # Bench (label bench, not run in CI's sanitizer pass): tests/bench/http_bench.sh.
 find_program(BASH_PROGRAM bash REQUIRED)
+
+# The cache module on its own (no HTTP): LRU, byte budget, single flight.
+add_executable(test_srv_cache test_srv_cache.c ${CMAKE_SOURCE_DIR}/server/srv_cache.c)
+target_include_directories(test_srv_cache PRIVATE ${CMAKE_SOURCE_DIR}/server)
+target_link_libraries(test_srv_cache PRIVATE Threads::Threads m)
+set_target_properties(test_srv_cache PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME http.cache COMMAND test_srv_cache)
+set_tests_properties(http.cache PROPERTIES LABELS http TIMEOUT 60)
+
 find_program(CURL_PROGRAM curl)
 find_program(PYTHON3_PROGRAM python3)
 if(NOT CURL_PROGRAM OR NOT PYTHON3_PROGRAM)
