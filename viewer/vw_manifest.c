@@ -178,9 +178,14 @@ int vw_manifest_parse(const char *json, size_t len, vw_manifest *m, char *err)
     if (copy_id(doc, "map", m->map, sizeof m->map, err) ||
         copy_id(doc, "recipe", m->recipe, sizeof m->recipe, err))
         goto done;
+    /* Format version (docs/formats.md): any "understory-gen/N" */
     const cJSON *gen = get(doc, "generator");
-    if (cJSON_IsString(gen))
-        snprintf(m->generator, sizeof m->generator, "%s", gen->valuestring);
+    if (!cJSON_IsString(gen) || strncmp(gen->valuestring, "understory-gen/", 15) ||
+        strlen(gen->valuestring) >= sizeof m->generator) {
+        vw_errf(err, "manifest: generator: expected \"understory-gen/<version>\"");
+        goto done;
+    }
+    snprintf(m->generator, sizeof m->generator, "%s", gen->valuestring);
 
     const cJSON *ext = get(doc, "extent");
     if (!cJSON_IsArray(ext) || cJSON_GetArraySize(ext) != 2) {

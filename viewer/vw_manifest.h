@@ -24,7 +24,7 @@ typedef struct vw_manifest_blob {
 
 typedef struct vw_manifest {
     uint32_t seed;
-    char generator[64];          /* e.g. "understory-gen/1" ("" when absent) */
+    char generator[64];          /* "understory-gen/<version>", e.g. "understory-gen/1" */
     char map[80], recipe[80];    /* "default" or 64-hex ids */
     float extent[2];
     int width, height;           /* grid */

@@ -49,6 +49,7 @@ static void test_manifest_roundtrip(void)
         CHECK(m.width == 24 && m.height == 16);
         CHECK_NEAR(m.extent[0], 15.0, 0.0);
         CHECK_STR(m.map, "default");
+        CHECK_STR(m.generator, UG_GENERATOR_VERSION);
         for (int b = UG_BLOB_HEIGHT_F32; b <= UG_BLOB_LEAF_LAYER_F32; b++)
             CHECK(m.blob[b].bytes == 24u * 16u * 4u);
         for (int k = 0; k < UG_KIND_COUNT; k++) {
@@ -109,6 +110,10 @@ static void e_kind_dup(cJSON *d)
 }
 static void e_no_url(cJSON *d) { cJSON_DeleteItemFromObject(kind(d, UG_SAPLING), "url"); }
 static void e_seed(cJSON *d) { set_num(d, "seed", 4294967296.0); }
+static void e_generator(cJSON *d)
+{
+    cJSON_ReplaceItemInObject(d, "generator", cJSON_CreateString("other-gen/1"));
+}
 static void e_extent(cJSON *d) { cJSON_ReplaceItemInObject(d, "extent", cJSON_CreateNumber(15)); }
 
 /* Shapes over the limits, sizes that disagree with the shape and malformed
@@ -132,6 +137,7 @@ static void test_manifest_rejects(void)
     expect_refused(json, e_no_url, "url");
     expect_refused(json, e_seed, "seed");
     expect_refused(json, e_extent, "extent");
+    expect_refused(json, e_generator, "generator");
     vw_manifest m;
     char err[UG_ERR_SIZE];
     CHECK(vw_manifest_parse("[]", 2, &m, err) != 0);
