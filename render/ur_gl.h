@@ -66,6 +66,7 @@
     X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                                       \
     X(PFNGLDRAWELEMENTSPROC, DrawElements)                                               \
     X(PFNGLDRAWARRAYSINSTANCEDPROC, DrawArraysInstanced)                                 \
+    X(PFNGLDRAWELEMENTSINSTANCEDPROC, DrawElementsInstanced)                             \
     X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                                         \
     X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)                                   \
     X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                                         \

@@ -225,12 +225,49 @@ char *ur_model_obj(int kind, size_t *len)
 
 /* ------------------------------------------------------------ parser */
 
+/* Corner (position, texcoord, normal) -> vertex index, open addressing. */
+typedef struct corner_map {
+    size_t cap;          /* power of two */
+    int32_t *keys;       /* 3 per slot; -1 = empty */
+    uint32_t *vals;
+} corner_map;
+
+static int map_grow(corner_map *m)
+{
+    size_t cap = m->cap ? m->cap * 2 : 256;
+    int32_t *k = malloc(cap * 3 * sizeof *k);
+    uint32_t *v = malloc(cap * sizeof *v);
+    if (!k || !v) {
+        free(k);
+        free(v);
+        return -1;
+    }
+    for (size_t i = 0; i < cap * 3; i++) k[i] = -1;
+    for (size_t i = 0; i < m->cap; i++) {
+        if (m->keys[i * 3] < 0) continue;
+        uint32_t h = (uint32_t)m->keys[i * 3] * 0x9e3779b1u ^ (uint32_t)m->keys[i * 3 + 1] * 0x85ebca77u ^
+                     (uint32_t)m->keys[i * 3 + 2] * 0xc2b2ae3du;
+        size_t j = h & (cap - 1);
+        while (k[j * 3] >= 0) j = (j + 1) & (cap - 1);
+        memcpy(k + j * 3, m->keys + i * 3, 3 * sizeof *k);
+        v[j] = m->vals[i];
+    }
+    free(m->keys);
+    free(m->vals);
+    m->keys = k;
+    m->vals = v;
+    m->cap = cap;
+    return 0;
+}
+
 int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t errsz)
 {
     memset(out, 0, sizeof *out);
-    size_t cap_v = 0, cap_t = 0, cap_n = 0, cap_f = 0;
-    size_t nv = 0, nt = 0, nn = 0, nf = 0;
-    float *V = NULL, *T = NULL, *N = NULL, *F = NULL;
+    size_t cap_v = 0, cap_t = 0, cap_n = 0, cap_d = 0, cap_i = 0;
+    size_t nv = 0, nt = 0, nn = 0, nd = 0, ni = 0;
+    float *V = NULL, *T = NULL, *N = NULL, *D = NULL;
+    uint32_t *I = NULL;
+    corner_map cm = {0};
     int ok = 1;
     size_t i = 0;
     int line = 0;
@@ -269,13 +306,8 @@ int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t e
                 goto bad;
             for (const char *t = buf + 2 + used; *t; t++)
                 if (*t != ' ' && *t != '\t') goto bad; /* triangles only */
-            if (nf + 24 > cap_f) { cap_f = cap_f ? cap_f * 2 : 24 * 32; float *p = realloc(F, cap_f * sizeof *F); if (!p) goto nomem; F = p; }
-            if (out->vertex_count >= UR_MESH_MAX_VERTICES - 3) {
-                snprintf(err, errsz, "OBJ: more than %d vertices", UR_MESH_MAX_VERTICES);
-                ok = 0;
-                break;
-            }
-            for (int k = 0; k < 3; k++) {
+            if (ni + 3 > cap_i) { cap_i = cap_i ? cap_i * 2 : 96; uint32_t *p = realloc(I, cap_i * sizeof *I); if (!p) goto nomem; I = p; }
+            for (int k = 0; k < 3 && ok; k++) {
                 int pv = idx[k][0] - 1, pt = idx[k][1] - 1, pn = idx[k][2] - 1;
                 if (pv < 0 || (size_t)pv * 3 >= nv || pt < 0 || (size_t)pt * 2 >= nt || pn < 0 ||
                     (size_t)pn * 3 >= nn) {
@@ -283,12 +315,30 @@ int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t e
                     ok = 0;
                     break;
                 }
-                float *d = F + nf;
-                d[0] = V[pv * 3]; d[1] = V[pv * 3 + 1]; d[2] = V[pv * 3 + 2];
-                d[3] = N[pn * 3]; d[4] = N[pn * 3 + 1]; d[5] = N[pn * 3 + 2];
-                d[6] = T[pt * 2]; d[7] = T[pt * 2 + 1];
-                nf += 8;
-                out->vertex_count++;
+                if ((size_t)out->vertex_count * 2 + 2 > cm.cap && map_grow(&cm)) goto nomem;
+                uint32_t h = (uint32_t)pv * 0x9e3779b1u ^ (uint32_t)pt * 0x85ebca77u ^ (uint32_t)pn * 0xc2b2ae3du;
+                size_t slot = h & (cm.cap - 1);
+                while (cm.keys[slot * 3] >= 0 && !(cm.keys[slot * 3] == pv && cm.keys[slot * 3 + 1] == pt &&
+                                                   cm.keys[slot * 3 + 2] == pn))
+                    slot = (slot + 1) & (cm.cap - 1);
+                if (cm.keys[slot * 3] < 0) {
+                    if (out->vertex_count >= UR_MESH_MAX_VERTICES) {
+                        snprintf(err, errsz, "OBJ: more than %d vertices", UR_MESH_MAX_VERTICES);
+                        ok = 0;
+                        break;
+                    }
+                    if (nd + 8 > cap_d) { cap_d = cap_d ? cap_d * 2 : 8 * 64; float *p = realloc(D, cap_d * sizeof *D); if (!p) goto nomem; D = p; }
+                    float *d = D + nd;
+                    d[0] = V[pv * 3]; d[1] = V[pv * 3 + 1]; d[2] = V[pv * 3 + 2];
+                    d[3] = N[pn * 3]; d[4] = N[pn * 3 + 1]; d[5] = N[pn * 3 + 2];
+                    d[6] = T[pt * 2]; d[7] = T[pt * 2 + 1];
+                    nd += 8;
+                    cm.keys[slot * 3] = pv;
+                    cm.keys[slot * 3 + 1] = pt;
+                    cm.keys[slot * 3 + 2] = pn;
+                    cm.vals[slot] = (uint32_t)out->vertex_count++;
+                }
+                I[ni++] = cm.vals[slot];
             }
         } else if (buf[0] == '#' || buf[0] == 0 || !strncmp(buf, "o ", 2) || !strncmp(buf, "g ", 2) ||
                    !strncmp(buf, "s ", 2)) {
@@ -309,16 +359,21 @@ int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t e
     free(V);
     free(T);
     free(N);
-    if (ok && out->vertex_count == 0) {
+    free(cm.keys);
+    free(cm.vals);
+    if (ok && ni == 0) {
         snprintf(err, errsz, "OBJ: no triangles");
         ok = 0;
     }
     if (!ok) {
-        free(F);
+        free(D);
+        free(I);
         memset(out, 0, sizeof *out);
         return -1;
     }
-    out->data = F;
+    out->data = D;
+    out->indices = I;
+    out->index_count = (int)ni;
     return 0;
 }
 
@@ -326,5 +381,6 @@ void ur_mesh_free(ur_mesh *m)
 {
     if (!m) return;
     free(m->data);
+    free(m->indices);
     memset(m, 0, sizeof *m);
 }

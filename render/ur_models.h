@@ -7,6 +7,7 @@
 #define UR_MODELS_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 /* "sapling", "bush", "shrub", "tree" for kind 0..3 (ug_kind order). */
 const char *ur_model_name(int kind);
@@ -16,11 +17,15 @@ char *ur_model_obj(int kind, size_t *len);
 
 #define UR_MESH_MAX_VERTICES 65536
 
-/* A flattened triangle list: vertex_count * 8 floats, interleaved
- * position xyz, normal xyz, texcoord uv (OBJ convention, v = 0 bottom). */
+/* An indexed triangle list: vertex_count distinct corners (position /
+ * texcoord / normal triples of the OBJ), each 8 floats interleaved: position
+ * xyz, normal xyz, texcoord uv (OBJ convention, v = 0 bottom); index_count =
+ * 3 * triangles indices into them, in the file's order. */
 typedef struct ur_mesh {
     int vertex_count;
     float *data;
+    int index_count;
+    uint32_t *indices;
 } ur_mesh;
 
 /* Parse OBJ text. 0 on success; -1 with a message in err. */

@@ -37,8 +37,8 @@ typedef struct foliage_prog {
 } foliage_prog;
 
 typedef struct kind_gpu {
-    GLuint vao, mesh_vbo, inst_vbo;
-    int vertex_count, instance_count;
+    GLuint vao, mesh_vbo, mesh_ibo, inst_vbo;
+    int vertex_count, index_count, instance_count;
     float *matrices;             /* CPU copy for frustum culling */
     float *visible;              /* scratch: matrices of the instances in view */
     float center[3], radius;     /* model-space bounding sphere */
@@ -260,7 +260,11 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
         gl->GenVertexArrays(1, &kg->vao);
         gl->GenBuffers(1, &kg->mesh_vbo);
         gl->GenBuffers(1, &kg->inst_vbo);
+        gl->GenBuffers(1, &kg->mesh_ibo);
         gl->BindVertexArray(kg->vao);
+        gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, kg->mesh_ibo);
+        gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)m.index_count * sizeof(uint32_t)), m.indices,
+                       GL_STATIC_DRAW);
         gl->BindBuffer(GL_ARRAY_BUFFER, kg->mesh_vbo);
         gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)m.vertex_count * 8 * sizeof(float)), m.data,
                        GL_STATIC_DRAW);
@@ -277,6 +281,7 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
         }
         gl->BindVertexArray(0);
         kg->vertex_count = m.vertex_count;
+        kg->index_count = m.index_count;
         float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
         for (int v = 0; v < m.vertex_count; v++)
             for (int c = 0; c < 3; c++) {
@@ -394,6 +399,7 @@ void ur_renderer_destroy(ur_renderer *r)
             gl->DeleteVertexArrays(1, &r->kinds[k].vao);
             gl->DeleteBuffers(1, &r->kinds[k].mesh_vbo);
             gl->DeleteBuffers(1, &r->kinds[k].inst_vbo);
+            gl->DeleteBuffers(1, &r->kinds[k].mesh_ibo);
         }
         gl->DeleteVertexArrays(1, &r->grid_vao);
         gl->DeleteVertexArrays(1, &r->leaf_vao);
@@ -727,7 +733,7 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind, int a2c)
     gl->Uniform1i(p->a2c, a2c && mat[kind].alpha_test);
     bind_tex(gl, 0, r->tex[mat[kind].tex]);
     gl->BindVertexArray(kg->vao);
-    gl->DrawArraysInstanced(GL_TRIANGLES, 0, kg->vertex_count, visible);
+    gl->DrawElementsInstanced(GL_TRIANGLES, kg->index_count, GL_UNSIGNED_INT, (const void *)0, visible);
 }
 
 static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int height, char *err)

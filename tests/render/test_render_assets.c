@@ -90,7 +90,9 @@ static void test_models(void)
         ur_mesh mesh;
         char err[256];
         CHECK_MSG(ur_obj_parse((const char *)d, len, &mesh, err, sizeof err) == 0, "%s: %s", m[k].path, err);
-        CHECK_MSG(mesh.vertex_count == m[k].tris * 3, "%s: %d vertices", m[k].path, mesh.vertex_count);
+        CHECK_MSG(mesh.index_count == m[k].tris * 3, "%s: %d indices", m[k].path, mesh.index_count);
+        CHECK(mesh.vertex_count > 0 && mesh.vertex_count <= mesh.index_count);
+        for (int q = 0; q < mesh.index_count; q++) CHECK(mesh.indices[q] < (uint32_t)mesh.vertex_count);
         float zmax = -1e9f, zmin = 1e9f, xy = 0.0f;
         for (int v = 0; v < mesh.vertex_count; v++) {
             const float *p = mesh.data + v * 8;
