@@ -144,6 +144,7 @@ int cmd_serve(int argc, char **argv)
         goto out;
     }
 
+    srv_api_init(&s);
     int port = 0;
     if (srv_http_start(&s, &port, err) != 0) {
         fprintf(stderr, "HTTP: %s\n", err);

@@ -320,7 +320,7 @@ srv_headless *srv_headless_create(const char *want, const ur_assets *assets, cha
     if (!ok && try_osm) ok = !osmesa_start(h, backend, backend_size, why[2]);
     if (!ok) {
         if (is_auto)
-            snprintf(err, ERRSZ, "no headless GL backend: device: %.70s; surfaceless: %.70s; osmesa: %.70s", why[0],
+            snprintf(err, ERRSZ, "no headless GL backend: device: %.60s; surfaceless: %.60s; osmesa: %.60s", why[0],
                      why[1], why[2]);
         else
             snprintf(err, ERRSZ, "%s", why[0][0] ? why[0] : why[1][0] ? why[1] : why[2]);

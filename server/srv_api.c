@@ -211,20 +211,18 @@ static enum MHD_Result handle_metrics(srv_request *r)
 
 static enum MHD_Result handle_openapi(srv_request *r)
 {
-    static char etag[40];
-    static int have_etag;   /* benign race: every thread computes the same value */
     if (!is_get(r))
         return srv_reply_method(r, ALLOW_GET);
     if (!srv_check_query(r, no_params))
         return MHD_YES;
-    if (!have_etag) {
-        char t[40];
-        srv_etag_of(srv_openapi_json, srv_openapi_json_len, t);
-        memcpy(etag, t, sizeof t);
-        have_etag = 1;
-    }
     return srv_reply_body(r, 200, "application/json", (void *)srv_openapi_json,
-                          srv_openapi_json_len, SRV_BODY_STATIC, etag, SRV_CC_SHORT, 1);
+                          srv_openapi_json_len, SRV_BODY_STATIC, r->srv->openapi_etag,
+                          SRV_CC_SHORT, 1);
+}
+
+void srv_api_init(srv_server *s)
+{
+    srv_etag_of(srv_openapi_json, srv_openapi_json_len, s->openapi_etag);
 }
 
 /* ------------------------------------------------------------------ maps */

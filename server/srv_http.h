@@ -102,6 +102,8 @@ void srv_etag_of(const void *data, size_t len, char out[40]);
 
 /* Handlers (srv_api.c, srv_static.c). Called with the request fully read. */
 enum MHD_Result srv_api_handle(srv_request *r);
+/* Precomputed values of the API (call once before serving). */
+void srv_api_init(srv_server *s);
 /* Upload limits of a route before reading the body: 0 = no body accepted. */
 size_t srv_api_body_limit(const srv_request *r);
 

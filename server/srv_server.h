@@ -48,6 +48,7 @@ typedef struct srv_server {
     ug_recipe default_recipe;
     char default_recipe_id[65];
     char *default_recipe_json;        /* canonical JSON of the default recipe */
+    char openapi_etag[40];            /* of the embedded OpenAPI document */
 
     atomic_int inflight;              /* requests between first byte and completion */
     atomic_int stopping;
