@@ -25,6 +25,6 @@ foreach(t api badinput durability concurrency render)
 endforeach()
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   add_test(NAME bench.http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
-  set_tests_properties(bench.http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE
+  set_tests_properties(bench.http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
 endif()
