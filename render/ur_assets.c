@@ -73,7 +73,7 @@ static int read_file(const char *path, uint8_t **data, size_t *len, size_t limit
     for (;;) {
         if (n == cap) {
             if (cap >= limit) {
-                snprintf(err, ERRSZ, "assets: %s is over %zu bytes", path, limit);
+                snprintf(err, ERRSZ, "assets: %.180s is over %zu bytes", path, limit);
                 free(buf);
                 fclose(f);
                 return -1;
@@ -81,7 +81,7 @@ static int read_file(const char *path, uint8_t **data, size_t *len, size_t limit
             cap = cap ? cap * 2 : 65536;
             uint8_t *p = realloc(buf, cap);
             if (!p) {
-                snprintf(err, ERRSZ, "assets: out of memory reading %s", path);
+                snprintf(err, ERRSZ, "assets: out of memory reading %.180s", path);
                 free(buf);
                 fclose(f);
                 return -1;
@@ -95,7 +95,7 @@ static int read_file(const char *path, uint8_t **data, size_t *len, size_t limit
     int bad = ferror(f);
     fclose(f);
     if (bad) {
-        snprintf(err, ERRSZ, "assets: cannot read %s", path);
+        snprintf(err, ERRSZ, "assets: cannot read %.200s", path);
         free(buf);
         return -1;
     }
@@ -149,7 +149,7 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
         for (int i = 0; i < FILE_COUNT; i++) {
             char ferr[ERRSZ] = "";
             if (d.fetch(d.fetch_user, a->files[i].path, &a->files[i].data, &a->files[i].len, ferr)) {
-                snprintf(err, ERRSZ, "assets: cannot fetch %s: %s", a->files[i].path, ferr);
+                snprintf(err, ERRSZ, "assets: cannot fetch %.60s: %.160s", a->files[i].path, ferr);
                 ur_assets_destroy(a);
                 return NULL;
             }
@@ -212,7 +212,7 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
         char perr[ERRSZ];
         if (ur_png_decode(a->files[i].data, a->files[i].len, &a->tex[i].rgba, &a->tex[i].width,
                           &a->tex[i].height, perr, sizeof perr)) {
-            snprintf(err, ERRSZ, "assets: %s: %s", a->files[i].path, perr);
+            snprintf(err, ERRSZ, "assets: %.60s: %.160s", a->files[i].path, perr);
             ur_assets_destroy(a);
             return NULL;
         }

@@ -104,7 +104,7 @@ static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, cons
         char log[200];
         log[0] = 0;
         r->gl.GetShaderInfoLog(s, sizeof log, NULL, log);
-        snprintf(err, ERRSZ, "renderer: %s: %s", path, log);
+        snprintf(err, ERRSZ, "renderer: %.60s: %.160s", path, log);
         r->gl.DeleteShader(s);
         return 0;
     }
@@ -133,7 +133,7 @@ static GLuint link(ur_renderer *r, const ur_assets *a, const char *vs_path, cons
         char log[200];
         log[0] = 0;
         r->gl.GetProgramInfoLog(p, sizeof log, NULL, log);
-        snprintf(err, ERRSZ, "renderer: link %s + %s: %s", vs_path, fs_path, log);
+        snprintf(err, ERRSZ, "renderer: link %.30s + %.30s: %.160s", vs_path, fs_path, log);
         r->gl.DeleteProgram(p);
         return 0;
     }
@@ -253,7 +253,7 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
         ur_mesh m;
         char perr[ERRSZ];
         if (ur_obj_parse((const char *)data, len, &m, perr, sizeof perr)) {
-            snprintf(err, ERRSZ, "renderer: %s: %s", path, perr);
+            snprintf(err, ERRSZ, "renderer: %.60s: %.160s", path, perr);
             return -1;
         }
         kind_gpu *kg = &r->kinds[k];
