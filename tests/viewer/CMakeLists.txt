@@ -37,7 +37,9 @@ if(XVFB_RUN)
                      ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${case})
     # RESOURCE_LOCK: `xvfb-run -a` picks a display number by lock files, which
     # races when two start at once under ctest -j; one Xvfb test at a time.
-    set_tests_properties(viewer.${case} PROPERTIES LABELS viewer TIMEOUT 120
+    # TIMEOUT: an upper bound for loaded sanitizer runs; each viewer run in the
+    # script has its own, shorter limit.
+    set_tests_properties(viewer.${case} PROPERTIES LABELS viewer TIMEOUT 300
                          ENVIRONMENT "${VIEWER_ENV}" RESOURCE_LOCK xvfb)
   endforeach()
 else()

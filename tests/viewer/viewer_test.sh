@@ -53,7 +53,10 @@ cleanup() {
 }
 trap cleanup EXIT
 
-viewer() { "$VIEWER_BIN" "$@"; }
+# Every viewer run has its own time limit, below CTest's, so a hang fails the
+# case here and xvfb-run still stops its Xvfb (a CTest kill would orphan it).
+VIEWER_TIMEOUT=${VIEWER_TIMEOUT:-90}
+viewer() { timeout "$VIEWER_TIMEOUT" "$VIEWER_BIN" "$@"; }
 
 case "$CASE" in
 help)
@@ -274,7 +277,8 @@ PY
     SERVER_PID=$!
     for _ in $(seq 1 100); do [ -s "$T/port" ] && break; sleep 0.1; done
     [ -s "$T/port" ] || fail "the silent server did not start"
-    "$VIEWER_BIN" --server "http://127.0.0.1:$(cat "$T/port")" --width 160 --height 90 \
+    timeout "$VIEWER_TIMEOUT" "$VIEWER_BIN" --server "http://127.0.0.1:$(cat "$T/port")" \
+        --width 160 --height 90 \
         2> "$T/viewer.log" &
     vpid=$!
     sleep 3
@@ -293,7 +297,7 @@ recovers)
     # Interactive mode with the server down: the error is reported, the viewer
     # keeps running and retries, and draws the scene once the server is up.
     port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()')
-    timeout 90 "$VIEWER_BIN" --server "http://127.0.0.1:$port" --seed 3 --width 320 --height 180 \
+    timeout "$VIEWER_TIMEOUT" "$VIEWER_BIN" --server "http://127.0.0.1:$port" --seed 3 --width 320 --height 180 \
         --quit-after 3 2> "$T/viewer.log" &
     vpid=$!
     sleep 2
@@ -316,7 +320,7 @@ keys)
     # window, Left goes back, B/C/R run, Esc quits. The title names seed,
     # counts per kind and frame rate.
     # --window-readback: P reads the window's framebuffer (what is on screen).
-    (cd "$T" && "$VIEWER_BIN" --local --seed 5 --width 240 --height 135 --window-readback \
+    (cd "$T" && viewer --local --seed 5 --width 240 --height 135 --window-readback \
         --keys right,p,left,p,b,c,r,p,resize=320x200,p,w,look=40:-10,p,c,p,esc) 2> "$T/viewer.log" \
         || { cat "$T/viewer.log"; fail "exit $?"; }
     cat "$T/viewer.log"
