@@ -108,6 +108,7 @@ int cmd_serve(int argc, char **argv)
     atomic_init(&s.stopping, 0);
     atomic_init(&s.init_done, 0);
     pthread_mutex_init(&s.init_lock, NULL);
+    pthread_mutex_init(&s.render_lock, NULL);
 
     /* Built-in defaults. */
     s.default_map_png = ug_default_map_png(&s.default_map_len);
@@ -197,5 +198,6 @@ out:
     free(s.default_recipe_json);
     ug_image_free(&s.default_map);
     pthread_mutex_destroy(&s.init_lock);
+    pthread_mutex_destroy(&s.render_lock);
     return rc;
 }

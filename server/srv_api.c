@@ -545,20 +545,28 @@ static enum MHD_Result handle_blob(srv_request *r)
 
 /* ---------------------------------------------------------------- render */
 
+/* One render in progress, shared by every request for the same image that
+ * arrives while it runs (they all wait suspended, one job is queued). The
+ * render thread publishes the PNG in the cache and resumes them all; the
+ * last request to answer frees the state. */
 typedef struct render_state {
     srv_render_job job;
+    srv_server *srv;
     srv_cache_entry *scene;     /* held while the job runs */
-    int rejected;               /* submit failed: answer 503 after resuming */
+    srv_cache_entry *result;    /* the PNG in the cache (ok only) */
+    atomic_int refs;            /* requests attached */
+    srv_request *waiters;       /* attached requests, via next_waiter */
+    int rejected;               /* submit failed: 503 */
     int full;
     char key[400];
     char etag[40];
+    struct render_state *next_inflight;
 } render_state;
 
 typedef struct render_png {
     uint8_t *png;
     size_t len;
     struct MHD_Response *resp;
-    char etag[40];
 } render_png;
 
 static void render_png_free(void *v)
@@ -571,10 +579,72 @@ static void render_png_free(void *v)
     free(p);
 }
 
+static srv_cache_entry *publish_png(render_state *rs)
+{
+    srv_server *s = rs->srv;
+    render_png *p = calloc(1, sizeof *p);
+    if (!p) {
+        free(rs->job.png);
+        return NULL;
+    }
+    p->png = rs->job.png;
+    p->len = rs->job.png_len;
+    rs->job.png = NULL;
+    p->resp = MHD_create_response_from_buffer_with_free_callback(p->len, p->png, free);
+    if (!p->resp) {
+        render_png_free(p);
+        return NULL;
+    }
+    srv_add_common_headers(p->resp);
+    MHD_add_response_header(p->resp, "Content-Type", "image/png");
+    MHD_add_response_header(p->resp, "ETag", rs->etag);
+    MHD_add_response_header(p->resp, "Cache-Control", SRV_CC_SHORT);
+    char ms[32];
+    snprintf(ms, sizeof ms, "%.1f", rs->job.seconds * 1e3);
+    MHD_add_response_header(p->resp, "X-Render-Ms", ms);
+    return srv_cache_put(s->cache, rs->key, p, sizeof *p + p->len, render_png_free);
+}
+
+/* The job is over (rendered, failed or refused): resume every request. */
+static void render_finish(render_state *rs)
+{
+    srv_server *s = rs->srv;
+    if (!rs->rejected && rs->job.ok)
+        rs->result = publish_png(rs);
+    else if (!rs->rejected)
+        fprintf(stderr, "RENDER: %s\n", rs->job.err);
+    srv_cache_release(s->cache, rs->scene);
+    rs->scene = NULL;
+    pthread_mutex_lock(&s->render_lock);
+    render_state **pp = (render_state **)&s->renders_inflight;
+    while (*pp && *pp != rs)
+        pp = &(*pp)->next_inflight;
+    if (*pp)
+        *pp = rs->next_inflight;
+    srv_request *w = rs->waiters;
+    rs->waiters = NULL;
+    pthread_mutex_unlock(&s->render_lock);
+    while (w) {
+        srv_request *n = w->next_waiter;
+        w->next_waiter = NULL;
+        MHD_resume_connection(w->conn);   /* w (and rs) may be gone after this */
+        w = n;
+    }
+}
+
 static void render_done(srv_render_job *job)
 {
-    srv_request *r = job->user;
-    MHD_resume_connection(r->conn);
+    render_finish((render_state *)job->user);
+}
+
+static void render_unref(srv_server *s, render_state *rs)
+{
+    if (atomic_fetch_sub(&rs->refs, 1) == 1) {
+        srv_cache_release(s->cache, rs->result);
+        srv_cache_release(s->cache, rs->scene);
+        free(rs->job.png);
+        free(rs);
+    }
 }
 
 static enum MHD_Result reply_render(srv_request *r, srv_cache_entry *e)
@@ -583,6 +653,25 @@ static enum MHD_Result reply_render(srv_request *r, srv_cache_entry *e)
     enum MHD_Result ret = srv_reply_response(r, 200, p->resp);
     srv_cache_release(r->srv->cache, e);
     return ret;
+}
+
+/* Attach r to the render in progress for key, if any (suspends r). */
+static int attach_inflight(srv_server *s, srv_request *r, const char *key)
+{
+    pthread_mutex_lock(&s->render_lock);
+    render_state *x = s->renders_inflight;
+    while (x && strcmp(x->key, key))
+        x = x->next_inflight;
+    if (x) {
+        atomic_fetch_add(&x->refs, 1);
+        r->job = &x->job;
+        r->suspended = 1;
+        MHD_suspend_connection(r->conn);
+        r->next_waiter = x->waiters;
+        x->waiters = r;
+    }
+    pthread_mutex_unlock(&s->render_lock);
+    return x != NULL;
 }
 
 static enum MHD_Result handle_render(srv_request *r)
@@ -614,21 +703,23 @@ static enum MHD_Result handle_render(srv_request *r)
             return srv_reply_error(r, 400, "bad_parameter", "fov '%.40s': expected degrees in 1..179", v);
         cam.fov_y_deg = fov;
     }
-    if (!srv_render_available(srv_server_render(s)))
+    struct srv_render *rd = srv_server_render(s);
+    if (!srv_render_available(rd))
         return srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable on this server: %s",
-                               srv_render_error(srv_server_render(s)));
+                               srv_render_error(rd));
     if (cam.eye[0] == cam.target[0] && cam.eye[1] == cam.target[1] && cam.eye[2] == cam.target[2])
         return srv_reply_error(r, 400, "bad_parameter", "eye and target must differ");
 
     render_state *rs = calloc(1, sizeof *rs);
     if (!rs)
         return srv_reply_error(r, 503, NULL, "out of memory");
+    rs->srv = s;
     snprintf(rs->key, sizeof rs->key,
              "r:%u:%s:%s:%dx%d:t=%.9g:eye=%.9g,%.9g,%.9g:target=%.9g,%.9g,%.9g:fov=%.9g:%s",
              (unsigned)ref.seed, ref.map_id, ref.recipe_id, width, height, (double)t,
              (double)cam.eye[0], (double)cam.eye[1], (double)cam.eye[2], (double)cam.target[0],
              (double)cam.target[1], (double)cam.target[2], (double)cam.fov_y_deg,
-             srv_render_backend(srv_server_render(s)));
+             srv_render_backend(rd));
     char tagin[512];
     int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, rs->key);
     srv_etag_of(tagin, (size_t)n, rs->etag);
@@ -643,6 +734,11 @@ static enum MHD_Result handle_render(srv_request *r)
         srv_metrics_render_cache_hit(s->metrics);
         return reply_render(r, hit);
     }
+    if (attach_inflight(s, r, rs->key)) {
+        free(rs);
+        srv_metrics_render_cache_hit(s->metrics);
+        return MHD_YES;
+    }
     int status = 500;
     char msg[512];
     rs->scene = srv_scene_acquire(s, &ref, &status, msg, sizeof msg);
@@ -650,22 +746,36 @@ static enum MHD_Result handle_render(srv_request *r)
         free(rs);
         return srv_reply_error(r, (unsigned)status, NULL, "%s", msg);
     }
+    /* The scene may have taken a while: another request may have started
+     * the same render meanwhile. */
+    if (attach_inflight(s, r, rs->key)) {
+        srv_cache_release(s->cache, rs->scene);
+        free(rs);
+        srv_metrics_render_cache_hit(s->metrics);
+        return MHD_YES;
+    }
     rs->job.scene = srv_scene_get(rs->scene);
     rs->job.camera = cam;
     rs->job.width = width;
     rs->job.height = height;
     rs->job.done = render_done;
-    rs->job.user = r;
+    rs->job.user = rs;
+    atomic_init(&rs->refs, 1);
+    pthread_mutex_lock(&s->render_lock);
+    rs->next_inflight = s->renders_inflight;
+    s->renders_inflight = rs;
     r->job = &rs->job;
     /* Suspend before submitting: the render may finish (and resume) at once.
      * A refused job resumes right away and is answered in srv_api_resume. */
     r->suspended = 1;
     MHD_suspend_connection(r->conn);
-    int sub = srv_render_submit(srv_server_render(s), &rs->job);
+    rs->waiters = r;
+    pthread_mutex_unlock(&s->render_lock);
+    int sub = srv_render_submit(rd, &rs->job);
     if (sub != SRV_RENDER_QUEUED) {
         rs->rejected = 1;
         rs->full = sub == SRV_RENDER_FULL;
-        MHD_resume_connection(r->conn);
+        render_finish(rs);
     }
     return MHD_YES;
 }
@@ -721,67 +831,36 @@ enum MHD_Result srv_api_resume(srv_request *r)
     if (!rs)
         return srv_reply_error(r, 500, NULL, "resumed without a job");
     r->job = NULL;
-    srv_cache_release(s->cache, rs->scene);
-    rs->scene = NULL;
     enum MHD_Result ret;
     if (rs->rejected) {
-        int full = rs->full;
-        free(rs);
-        if (full) {
+        if (rs->full) {
             srv_metrics_render_rejected(s->metrics);
-            return srv_reply_error(r, 503, "render_queue_full",
-                                   "render queue is full (%zu jobs); retry later",
-                                   srv_render_capacity(srv_server_render(s)));
+            ret = srv_reply_error(r, 503, "render_queue_full", "render queue is full (%zu jobs); retry later",
+                                  srv_render_capacity(srv_server_render(s)));
+        } else {
+            ret = srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable: %s",
+                                  srv_render_error(srv_server_render(s)));
         }
-        return srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable: %s",
-                               srv_render_error(srv_server_render(s)));
-    }
-    if (!rs->job.ok) {
-        fprintf(stderr, "RENDER: %s\n", rs->job.err);
+    } else if (!rs->job.ok) {
         ret = srv_reply_error(r, 500, "render_failed", "render failed: %s", rs->job.err);
-        free(rs->job.png);
-        free(rs);
-        return ret;
+    } else if (!rs->result) {
+        ret = srv_reply_error(r, 503, NULL, "out of memory");
+    } else {
+        render_png *p = srv_cache_value(rs->result);
+        ret = srv_reply_response(r, 200, p->resp);
     }
-    render_png *p = calloc(1, sizeof *p);
-    if (!p) {
-        free(rs->job.png);
-        free(rs);
-        return srv_reply_error(r, 503, NULL, "out of memory");
-    }
-    p->png = rs->job.png;
-    p->len = rs->job.png_len;
-    memcpy(p->etag, rs->etag, sizeof p->etag);
-    p->resp = MHD_create_response_from_buffer_with_free_callback(p->len, p->png, free);
-    if (!p->resp) {
-        render_png_free(p);
-        free(rs);
-        return srv_reply_error(r, 503, NULL, "out of memory");
-    }
-    srv_add_common_headers(p->resp);
-    MHD_add_response_header(p->resp, "Content-Type", "image/png");
-    MHD_add_response_header(p->resp, "ETag", p->etag);
-    MHD_add_response_header(p->resp, "Cache-Control", SRV_CC_SHORT);
-    char ms[32];
-    snprintf(ms, sizeof ms, "%.1f", rs->job.seconds * 1e3);
-    MHD_add_response_header(p->resp, "X-Render-Ms", ms);
-    srv_cache_entry *e = srv_cache_put(s->cache, rs->key, p, sizeof *p + p->len, render_png_free);
-    free(rs);
-    if (!e)
-        return srv_reply_error(r, 503, NULL, "out of memory");
-    return reply_render(r, e);
+    render_unref(s, rs);
+    return ret;
 }
 
 void srv_api_request_done(srv_request *r)
 {
-    /* A job is only ever left here if the connection died while a render
-     * was queued: the render thread resumes it first, so the job is done. */
+    /* Only if the connection was closed while attached to a render (the
+     * shutdown order makes this not happen: render threads finish first). */
     render_state *rs = (render_state *)r->job;
     if (rs) {
-        srv_cache_release(r->srv->cache, rs->scene);
-        free(rs->job.png);
-        free(rs);
         r->job = NULL;
+        render_unref(r->srv, rs);
     }
 }
 

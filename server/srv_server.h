@@ -38,6 +38,8 @@ typedef struct srv_server {
     const ur_assets *assets;          /* NULL when the assets failed to load */
     char assets_error[UG_ERR_SIZE];
     struct srv_render *render;
+    pthread_mutex_t render_lock;      /* renders in progress, for coalescing */
+    void *renders_inflight;
     struct srv_static *statics;
 
     /* The built-in defaults, resolved once. */

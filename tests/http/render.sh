@@ -53,6 +53,26 @@ expect_error 400 "eye = target"
 req GET "/v1/scenes/13/render.png?map=0000000000000000000000000000000000000000000000000000000000000000"
 expect_error 404 "render of an unknown map"
 
+# identical concurrent renders share one job (the queue holds 1: no 503)
+req GET /metrics
+R0=$(sed -n 's/^understory_renders_total \([0-9]*\)$/\1/p' "$BODY")
+PIDS=
+for i in 1 2 3 4 5; do
+    curl -s -o "$TEST_TMP/same$i.png" -w '%{http_code}' \
+         "$URL/v1/scenes/77/render.png?width=200&height=120&t=1.5" > "$TEST_TMP/same$i.code" &
+    PIDS="$PIDS $!"
+done
+wait $PIDS
+ok=1
+for i in 1 2 3 4 5; do
+    [ "$(cat "$TEST_TMP/same$i.code")" = 200 ] || ok=0
+    cmp -s "$TEST_TMP/same1.png" "$TEST_TMP/same$i.png" || ok=0
+done
+check "5 identical concurrent renders: all 200, same bytes" [ "$ok" = 1 ]
+req GET /metrics
+R1=$(sed -n 's/^understory_renders_total \([0-9]*\)$/\1/p' "$BODY")
+check "5 identical concurrent renders: one render ($R0 -> $R1)" [ "$R1" = $((R0 + 1)) ]
+
 # a full queue (1 job) answers 503 + Retry-After; the others render
 PIDS=
 for i in 1 2 3 4 5 6; do
