@@ -37,6 +37,7 @@ static void usage(FILE *f)
             "                    (moss.png, soil.png, rock.png, bark.png, leaf_bush.png, leaf_shrub.png)\n"
             "  --backend B       auto | egl-device | egl-surfaceless | osmesa | none (default auto)\n"
             "  --threads N       generation threads, 1..64 (default 2; output does not depend on it)\n"
+            "  --msaa N          multisampling: 1 (none), 2, 4 (default, as the server) or 8\n"
             "  --bench N         time N runs of: cached-scene render + encode, new scene\n"
             "                    (generate + upload + render + encode), encode alone, and the PNG\n"
             "                    level/filter table; prints median/min/max in ms (no --out needed)\n");
@@ -181,12 +182,12 @@ static void report(const char *what, double *t, int n)
 }
 
 static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *cam, int w, int h, int n,
-                 const char *backend)
+                 int msaa, const char *backend)
 {
     char err[UG_ERR_SIZE];
     double *t = calloc((size_t)n, sizeof *t);
     if (!t) return 1;
-    printf("render benchmark: %dx%d, %d runs, backend %s\n", w, h, n, backend);
+    printf("render benchmark: %dx%d, %d runs, %d samples, backend %s\n", w, h, n, msaa, backend);
     ug_scene *scene = NULL;
     if (ug_scene_generate(gd, &scene, err)) {
         fprintf(stderr, "understory render: %s\n", err);
@@ -279,7 +280,7 @@ int cmd_render(int argc, char **argv)
 {
     const char *out = NULL, *map_path = NULL, *recipe_path = NULL, *tex_dir = NULL, *backend_want = "auto";
     uint32_t seed = 0;
-    int have_seed = 0, width = 1280, height = 720, threads = 2, bench_n = 0;
+    int have_seed = 0, width = 1280, height = 720, threads = 2, bench_n = 0, msaa = 4;
     float t = 0.0f, fov = 0.0f, eye[3], target[3];
     int have_eye = 0, have_target = 0;
     for (int i = 1; i < argc; i++) {
@@ -305,6 +306,7 @@ int cmd_render(int argc, char **argv)
         else if (!strcmp(a, "--height")) bad = parse_int(v, 1, 4096, &height);
         else if (!strcmp(a, "--threads")) bad = parse_int(v, 1, 64, &threads);
         else if (!strcmp(a, "--bench")) bad = parse_int(v, 1, RENDER_MAX_BENCH, &bench_n);
+        else if (!strcmp(a, "--msaa")) bad = parse_int(v, 1, 8, &msaa) || (msaa & (msaa - 1));
         else if (!strcmp(a, "--t")) bad = parse_float(v, &t);
         else if (!strcmp(a, "--fov")) bad = parse_float(v, &fov) || !(fov > 0.0f && fov < 180.0f);
         else if (!strcmp(a, "--eye")) bad = parse_vec3(v, eye), have_eye = 1;
@@ -372,7 +374,7 @@ int cmd_render(int argc, char **argv)
         goto done;
     }
     char backend[256];
-    hl = srv_headless_create(backend_want, assets, backend, sizeof backend, err);
+    hl = srv_headless_create_msaa(backend_want, assets, msaa, backend, sizeof backend, err);
     if (!hl) {
         fprintf(stderr, "RENDER: cannot start a headless GL context: %s\n", err);
         goto done;
@@ -380,7 +382,7 @@ int cmd_render(int argc, char **argv)
     fprintf(stderr, "RENDER: backend %s\n", backend);
     ug_generate_desc gd = {.seed = seed, .map = &map, .recipe = &recipe, .threads = threads};
     if (bench_n) {
-        rc = bench(hl, &gd, &cam, width, height, bench_n, backend);
+        rc = bench(hl, &gd, &cam, width, height, bench_n, msaa, backend);
         goto done;
     }
     if (ug_scene_generate(&gd, &scene, err)) {

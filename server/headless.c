@@ -279,6 +279,12 @@ static void context_end(srv_headless *h)
 srv_headless *srv_headless_create(const char *want, const ur_assets *assets, char *backend, size_t backend_size,
                                   char *err)
 {
+    return srv_headless_create_msaa(want, assets, 0, backend, backend_size, err);
+}
+
+srv_headless *srv_headless_create_msaa(const char *want, const ur_assets *assets, int msaa_samples, char *backend,
+                                       size_t backend_size, char *err)
+{
     if (backend && backend_size) backend[0] = 0;
     if (!want) want = "auto";
     int try_dev = 0, try_sl = 0, try_osm = 0, is_auto = !strcmp(want, "auto");
@@ -327,7 +333,8 @@ srv_headless *srv_headless_create(const char *want, const ur_assets *assets, cha
         free(h);
         return NULL;
     }
-    ur_desc d = {.getproc = h->kind == HL_EGL ? egl_getproc : osm_getproc, .assets = assets, .msaa_samples = 0};
+    ur_desc d = {.getproc = h->kind == HL_EGL ? egl_getproc : osm_getproc, .assets = assets,
+                 .msaa_samples = msaa_samples};
     char rerr[ERRSZ];
     h->renderer = ur_renderer_create(&d, rerr);
     if (!h->renderer) {

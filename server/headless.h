@@ -24,6 +24,10 @@ typedef struct srv_headless srv_headless;
  * Returns NULL with err filled when no backend works. */
 srv_headless *srv_headless_create(const char *want, const ur_assets *assets, char *backend,
                                   size_t backend_size, char *err);
+/* The same with the renderer's multisampling: msaa_samples 0 = the default
+ * 4x, 1 = none, else clamped to what the context supports. */
+srv_headless *srv_headless_create_msaa(const char *want, const ur_assets *assets, int msaa_samples,
+                                       char *backend, size_t backend_size, char *err);
 void srv_headless_destroy(srv_headless *h);   /* NULL ok */
 
 /* Render a scene and encode it as PNG (malloc'd, caller frees). */
