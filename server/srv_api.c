@@ -146,10 +146,13 @@ static enum MHD_Result handle_readyz(srv_request *r)
     int stopping = atomic_load(&s->stopping);
     int starting = !atomic_load(&s->init_done);
     cJSON *root = cJSON_CreateObject();
+    /* A store outage is shared by every replica: taking them all out of a
+     * load balancer would stop the scenes that need no store (default map,
+     * cached ones) too. So it reads "degraded" (200) like a missing renderer;
+     * only starting and stopping are "not ready" (503). */
     cJSON_AddStringToObject(root, "status", stopping ? "stopping"
-                                            : !store_ok ? "unavailable"
                                             : starting ? "starting"
-                                            : render_ok && s->assets ? "ready" : "degraded");
+                                            : store_ok && render_ok && s->assets ? "ready" : "degraded");
     cJSON_AddStringToObject(root, "version", UG_GENERATOR_VERSION);
     cJSON *st = cJSON_AddObjectToObject(root, "store");
     cJSON_AddStringToObject(st, "backend", srv_store_backend(s->store));
@@ -168,7 +171,7 @@ static enum MHD_Result handle_readyz(srv_request *r)
         cJSON_AddStringToObject(as, "error", starting ? "starting" : s->assets_error);
     char *json = cJSON_PrintUnformatted(root);
     cJSON_Delete(root);
-    return srv_reply_json(r, store_ok && !stopping && !starting ? 200 : 503, json, NULL, "no-store");
+    return srv_reply_json(r, !stopping && !starting ? 200 : 503, json, NULL, "no-store");
 }
 
 static enum MHD_Result handle_metrics(srv_request *r)

@@ -182,8 +182,9 @@ for s in 21 22 23 24 25 26; do
 done
 check "Redis down: scenes and renders of an uncached map give 503 ($n503 of 12)" [ "$n503" = 12 ]
 check "Redis down: default-map scenes keep working through the proxy ($fails failed)" [ "$fails" = 0 ]
-r=$(curl -s -o /dev/null -w '%{http_code}' "${RURL[1]}/readyz")
-echo "     note: /readyz during the outage answers $r"
+code=$(curl -s -o "$T/readyz.json" -w '%{http_code}' "${RURL[1]}/readyz")
+check "Redis down: /readyz stays 200 (degraded, store unavailable), so replicas stay in rotation" \
+    python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (sys.argv[2] == "200" and j["status"] == "degraded" and j["store"]["available"] is False))' "$T/readyz.json" "$code"
 
 redis_start   # same port
 log "redis restarted"
