@@ -62,6 +62,12 @@ int srv_store_list(srv_store *s, srv_bucket b, char ***ids, size_t *n, char *err
 int srv_store_stats(srv_store *s, srv_bucket b, size_t *count, uint64_t *bytes, char *err);
 void srv_store_free_list(char **ids, size_t n);
 
+/* The Redis spec parser (srv_store_redis.c; built with or without hiredis):
+ * "redis://HOST:PORT[/DB]" -> host (SRV_REDIS_HOST_MAX + 1 bytes), port,
+ * db. Returns 0, or -1 with err (UG_ERR_SIZE bytes). Exposed for tests/fuzz. */
+#define SRV_REDIS_HOST_MAX 253
+int srv_store_redis_parse_spec(const char *spec, char *host, int *port, int *db, char *err);
+
 /* Backend constructors (srv_store_dir.c, srv_store_redis.c). */
 void *srv_store_dir_open(const srv_store_desc *desc, const srv_store_ops **ops, char *err);
 void *srv_store_redis_open(const srv_store_desc *desc, const srv_store_ops **ops, char *err);

@@ -1,7 +1,7 @@
 /*
  * srv_store_redis.c - the Redis store backend (hiredis), shared by replicas.
  *
- * Spec: "redis://HOST:PORT[/DB]", parsed strictly (see rs_parse_spec): HOST a
+ * Spec: "redis://HOST:PORT[/DB]", parsed strictly (see srv_store_redis_parse_spec): HOST a
  * DNS name or IPv4 address (letters, digits, '.', '-', '_') or a bracketed
  * IPv6 address, PORT 1..65535, DB 0..999999 (decimal, no sign, no leading
  * zeros), nothing else (no user, password, query or trailing slash). A
@@ -41,87 +41,13 @@
  * server/CMakeLists.txt); otherwise srv_store_redis_open() reports that this
  * build has no Redis support.
  */
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include "srv_store.h"
 #include "ug.h"
 
-#ifndef UNDERSTORY_HAVE_HIREDIS
-
-void *srv_store_redis_open(const srv_store_desc *desc, const srv_store_ops **ops, char *err)
-{
-    (void)desc; (void)ops;
-    if (err)
-        snprintf(err, UG_ERR_SIZE, "redis store: this build has no Redis support "
-                 "(install libhiredis-dev and rebuild)");
-    return NULL;
-}
-
-#else
-
-#include <errno.h>
-#include <pthread.h>
-#include <stdarg.h>
-#include <stdatomic.h>
-#include <stdlib.h>
-#include <sys/time.h>
-#include <time.h>
-#include <hiredis/hiredis.h>
-
-#define RS_POOL 8                  /* connections per process */
-#define RS_CONNECT_MS 1000         /* connect timeout */
-#define RS_IO_MS 3000              /* timeout of each socket read / write */
-#define RS_BACKOFF_MIN_MS 50       /* first wait after a failed connect */
-#define RS_BACKOFF_MAX_MS 1000     /* longest wait between connect attempts */
-#define RS_ID_LEN 64               /* ids: lowercase hex SHA-256 */
-#define RS_HOST_MAX 253
-
-static const char *const rs_obj_prefix[SRV_BUCKET_COUNT] = { "understory:map:", "understory:recipe:" };
-static const char *const rs_index_key[SRV_BUCKET_COUNT] = { "understory:maps", "understory:recipes" };
-static const char *const rs_bytes_key[SRV_BUCKET_COUNT] = { "understory:maps:bytes", "understory:recipes:bytes" };
-/* Largest object per bucket, put or read back (as the dir backend). */
-static const size_t rs_max_object[SRV_BUCKET_COUNT] = { UG_MAP_MAX_BYTES, UG_RECIPE_MAX_BYTES };
-
-/* KEYS: object, index, byte counter. ARGV: bytes, id, max count, max bytes
- * (0 = unlimited). Returns 0 created, 1 exists, -2 quota full. */
-static const char rs_put_script[] =
-    "if redis.call('EXISTS', KEYS[1]) == 1 then return 1 end\n"
-    "local n = redis.call('ZCARD', KEYS[2])\n"
-    "local b = tonumber(redis.call('GET', KEYS[3]) or '0')\n"
-    "local len = string.len(ARGV[1])\n"
-    "local mc = tonumber(ARGV[3])\n"
-    "local mb = tonumber(ARGV[4])\n"
-    "if mc > 0 and n + 1 > mc then return -2 end\n"
-    "if mb > 0 and b + len > mb then return -2 end\n"
-    "redis.call('SET', KEYS[1], ARGV[1])\n"
-    "redis.call('ZADD', KEYS[2], 0, ARGV[2])\n"
-    "redis.call('INCRBY', KEYS[3], len)\n"
-    "return 0\n";
-
-/* KEYS: index, byte counter. Returns {count, bytes}, read atomically. */
-static const char rs_stats_script[] =
-    "return {redis.call('ZCARD', KEYS[1]), tonumber(redis.call('GET', KEYS[2]) or '0')}\n";
-
-typedef struct rs_conn {
-    pthread_mutex_t mu;
-    redisContext *c;               /* NULL = not connected */
-} rs_conn;
-
-typedef struct rs_store {
-    char host[RS_HOST_MAX + 1];
-    int port;
-    int db;
-    char *password;                /* NULL = no AUTH */
-    size_t max_count[SRV_BUCKET_COUNT];
-    uint64_t max_bytes[SRV_BUCKET_COUNT];
-    rs_conn conn[RS_POOL];
-    atomic_uint next;              /* round-robin start for acquiring */
-    atomic_int down;               /* Redis marked unreachable (read without the lock) */
-    pthread_mutex_t state_mu;      /* guards the fields below, and writes of down */
-    int backoff_ms;
-    int64_t retry_at_ms;           /* monotonic ms; no connect before this */
-    char last_err[160];
-} rs_store;
+#define RS_HOST_MAX SRV_REDIS_HOST_MAX
 
 static void rs_err(char *err, const char *fmt, ...)
 {
@@ -130,21 +56,6 @@ static void rs_err(char *err, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(err, UG_ERR_SIZE, fmt, ap);
     va_end(ap);
-}
-
-static int64_t rs_now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
-}
-
-static struct timeval rs_tv(int ms)
-{
-    struct timeval tv;
-    tv.tv_sec = ms / 1000;
-    tv.tv_usec = (ms % 1000) * 1000;
-    return tv;
 }
 
 /* Parses a decimal number of 1..maxdigits digits, no sign, no leading zero
@@ -162,8 +73,9 @@ static int rs_parse_uint(const char *p, const char *end, int maxdigits, long *ou
     return 0;
 }
 
-/* "redis://HOST:PORT[/DB]" -> host, port, db. Returns 0, or -1 with err. */
-static int rs_parse_spec(const char *spec, char *host, int *port, int *db, char *err)
+/* "redis://HOST:PORT[/DB]" -> host, port, db. Returns 0, or -1 with err.
+ * Outside the hiredis part: no hiredis needed, so the fuzz tier can test it. */
+int srv_store_redis_parse_spec(const char *spec, char *host, int *port, int *db, char *err)
 {
     static const char scheme[] = "redis://";
     const size_t sl = sizeof scheme - 1;
@@ -236,6 +148,97 @@ static int rs_parse_spec(const char *spec, char *host, int *port, int *db, char 
     memcpy(host, h, (size_t)(hend - h));
     host[hend - h] = '\0';
     return 0;
+}
+
+#ifndef UNDERSTORY_HAVE_HIREDIS
+
+void *srv_store_redis_open(const srv_store_desc *desc, const srv_store_ops **ops, char *err)
+{
+    (void)desc; (void)ops;
+    if (err)
+        snprintf(err, UG_ERR_SIZE, "redis store: this build has no Redis support "
+                 "(install libhiredis-dev and rebuild)");
+    return NULL;
+}
+
+#else
+
+#include <errno.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <sys/time.h>
+#include <time.h>
+#include <hiredis/hiredis.h>
+
+#define RS_POOL 8                  /* connections per process */
+#define RS_CONNECT_MS 1000         /* connect timeout */
+#define RS_IO_MS 3000              /* timeout of each socket read / write */
+#define RS_BACKOFF_MIN_MS 50       /* first wait after a failed connect */
+#define RS_BACKOFF_MAX_MS 1000     /* longest wait between connect attempts */
+#define RS_ID_LEN 64               /* ids: lowercase hex SHA-256 */
+
+static const char *const rs_obj_prefix[SRV_BUCKET_COUNT] = { "understory:map:", "understory:recipe:" };
+static const char *const rs_index_key[SRV_BUCKET_COUNT] = { "understory:maps", "understory:recipes" };
+static const char *const rs_bytes_key[SRV_BUCKET_COUNT] = { "understory:maps:bytes", "understory:recipes:bytes" };
+/* Largest object per bucket, put or read back (as the dir backend). */
+static const size_t rs_max_object[SRV_BUCKET_COUNT] = { UG_MAP_MAX_BYTES, UG_RECIPE_MAX_BYTES };
+
+/* KEYS: object, index, byte counter. ARGV: bytes, id, max count, max bytes
+ * (0 = unlimited). Returns 0 created, 1 exists, -2 quota full. */
+static const char rs_put_script[] =
+    "if redis.call('EXISTS', KEYS[1]) == 1 then return 1 end\n"
+    "local n = redis.call('ZCARD', KEYS[2])\n"
+    "local b = tonumber(redis.call('GET', KEYS[3]) or '0')\n"
+    "local len = string.len(ARGV[1])\n"
+    "local mc = tonumber(ARGV[3])\n"
+    "local mb = tonumber(ARGV[4])\n"
+    "if mc > 0 and n + 1 > mc then return -2 end\n"
+    "if mb > 0 and b + len > mb then return -2 end\n"
+    "redis.call('SET', KEYS[1], ARGV[1])\n"
+    "redis.call('ZADD', KEYS[2], 0, ARGV[2])\n"
+    "redis.call('INCRBY', KEYS[3], len)\n"
+    "return 0\n";
+
+/* KEYS: index, byte counter. Returns {count, bytes}, read atomically. */
+static const char rs_stats_script[] =
+    "return {redis.call('ZCARD', KEYS[1]), tonumber(redis.call('GET', KEYS[2]) or '0')}\n";
+
+typedef struct rs_conn {
+    pthread_mutex_t mu;
+    redisContext *c;               /* NULL = not connected */
+} rs_conn;
+
+typedef struct rs_store {
+    char host[RS_HOST_MAX + 1];
+    int port;
+    int db;
+    char *password;                /* NULL = no AUTH */
+    size_t max_count[SRV_BUCKET_COUNT];
+    uint64_t max_bytes[SRV_BUCKET_COUNT];
+    rs_conn conn[RS_POOL];
+    atomic_uint next;              /* round-robin start for acquiring */
+    atomic_int down;               /* Redis marked unreachable (read without the lock) */
+    pthread_mutex_t state_mu;      /* guards the fields below, and writes of down */
+    int backoff_ms;
+    int64_t retry_at_ms;           /* monotonic ms; no connect before this */
+    char last_err[160];
+} rs_store;
+
+static int64_t rs_now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+static struct timeval rs_tv(int ms)
+{
+    struct timeval tv;
+    tv.tv_sec = ms / 1000;
+    tv.tv_usec = (ms % 1000) * 1000;
+    return tv;
 }
 
 /* Ids are content addresses: 64 lowercase hex digits (SHA-256), exactly as
@@ -619,7 +622,7 @@ void *srv_store_redis_open(const srv_store_desc *desc, const srv_store_ops **ops
         rs_err(err, "redis store: out of memory");
         return NULL;
     }
-    if (rs_parse_spec(desc->spec, s->host, &s->port, &s->db, err) != 0) {
+    if (srv_store_redis_parse_spec(desc->spec, s->host, &s->port, &s->db, err) != 0) {
         free(s);
         return NULL;
     }

@@ -1,6 +1,7 @@
 # Fuzz tier (label fuzz).
 #
-#   understory_fuzz_target(NAME SOURCE [LIBS lib...] [CORPUS dir] [DICT file] [SECONDS n])
+#   understory_fuzz_target(NAME SOURCE [SOURCES file...] [INCLUDES dir...] [LIBS lib...]
+#                          [CORPUS dir] [DICT file] [SECONDS n])
 #
 # defines, for a source with LLVMFuzzerTestOneInput():
 #   - NAME_replay (always): runs every file of the corpus through the target
@@ -11,8 +12,10 @@
 #     SECONDS (default 20) from the committed corpus (new inputs go to a copy
 #     in the build tree, crashes to build/tests/fuzz/NAME-crash-*).
 # LIBS default to understory_gen (in the libFuzzer build, an instrumented copy
-# of the PNG/recipe/serialisation sources, understory_gen_fuzz). CORPUS
-# defaults to corpus/NAME without the "fuzz_" prefix.
+# of the PNG/recipe/serialisation sources, understory_gen_fuzz). SOURCES are
+# the project's .c files under test, compiled into both executables (so they
+# are instrumented in the libFuzzer one); INCLUDES their include directories.
+# CORPUS defaults to corpus/NAME without the "fuzz_" prefix.
 # The server can add its own target the same way, e.g.
 #   understory_fuzz_target(fuzz_query ${CMAKE_SOURCE_DIR}/server/fuzz_query.c
 #                          LIBS srv_query_lib CORPUS ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/query)
@@ -41,7 +44,7 @@ if(UNDERSTORY_FUZZ_LIBFUZZER)
 endif()
 
 function(understory_fuzz_target name src)
-  cmake_parse_arguments(F "" "CORPUS;DICT;SECONDS" "LIBS" ${ARGN})
+  cmake_parse_arguments(F "" "CORPUS;DICT;SECONDS" "LIBS;SOURCES;INCLUDES" ${ARGN})
   string(REGEX REPLACE "^fuzz_" "" short ${name})
   if(NOT F_CORPUS)
     set(F_CORPUS ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/${short})
@@ -54,8 +57,8 @@ function(understory_fuzz_target name src)
     set(libs understory_gen)
   endif()
 
-  add_executable(${name}_replay ${src} ${CMAKE_SOURCE_DIR}/tests/fuzz/replay.c)
-  target_include_directories(${name}_replay PRIVATE ${CMAKE_SOURCE_DIR}/gen)
+  add_executable(${name}_replay ${src} ${F_SOURCES} ${CMAKE_SOURCE_DIR}/tests/fuzz/replay.c)
+  target_include_directories(${name}_replay PRIVATE ${CMAKE_SOURCE_DIR}/gen ${F_INCLUDES})
   target_link_libraries(${name}_replay PRIVATE ${libs})
   set_target_properties(${name}_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_test(NAME fuzz.${name}.replay COMMAND ${name}_replay ${F_CORPUS})
@@ -66,8 +69,8 @@ function(understory_fuzz_target name src)
     if(NOT flibs)
       set(flibs understory_gen_fuzz)
     endif()
-    add_executable(${name} ${src})
-    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/gen)
+    add_executable(${name} ${src} ${F_SOURCES})
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/gen ${F_INCLUDES})
     target_compile_options(${name} PRIVATE ${UNDERSTORY_FUZZ_FLAGS})
     target_link_options(${name} PRIVATE ${UNDERSTORY_FUZZ_FLAGS})
     target_link_libraries(${name} PRIVATE ${flibs})
@@ -90,6 +93,21 @@ endfunction()
 understory_fuzz_target(fuzz_png ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_png.c)
 understory_fuzz_target(fuzz_recipe ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_recipe.c
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/recipe.dict)
+
+# The viewer's decoders of server answers: the manifest, blob URLs, JSON
+# error bodies (vw_http.c for vw_http_error_message; libcurl only linked).
+understory_fuzz_target(fuzz_manifest ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_manifest.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/viewer/vw_manifest.c
+                               ${CMAKE_SOURCE_DIR}/viewer/vw_http.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/viewer
+                       LIBS understory_gen PkgConfig::CJSON PkgConfig::CURL m
+                       DICT ${CMAKE_CURRENT_SOURCE_DIR}/manifest.dict SECONDS 15)
+# The --store redis://HOST:PORT[/DB] spec parser (srv_store_redis.c compiled
+# without UNDERSTORY_HAVE_HIREDIS: the parser and the stub, no hiredis).
+understory_fuzz_target(fuzz_redis_spec ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_redis_spec.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/server/srv_store_redis.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/server
+                       LIBS m SECONDS 15)
 
 # The CLI tests live in tests/cli; registered from here until the "cli" tier
 # is listed in tests/CMakeLists.txt (cli.cmake registers them only once).
