@@ -564,8 +564,19 @@ int srv_headless_camera(ur_camera *cam, float t, const float *eye, const float *
         }
         cam->fov_y_deg = fov_deg;
     }
+    float f[3] = {cam->target[0] - cam->eye[0], cam->target[1] - cam->eye[1], cam->target[2] - cam->eye[2]};
+    if (!(f[0] * f[0] + f[1] * f[1] + f[2] * f[2] > 1e-12f)) {
+        snprintf(err, ERRSZ, "eye (%g,%g,%g) and target (%g,%g,%g) must differ", (double)cam->eye[0],
+                 (double)cam->eye[1], (double)cam->eye[2], (double)cam->target[0], (double)cam->target[1],
+                 (double)cam->target[2]);
+        return -1;
+    }
     if (!ur_camera_valid(cam)) {
-        snprintf(err, ERRSZ, "eye and target must differ and the view must not be vertical");
+        snprintf(err, ERRSZ,
+                 "the view from eye (%g,%g,%g) to target (%g,%g,%g) is vertical (parallel to up +z): "
+                 "move eye or target sideways",
+                 (double)cam->eye[0], (double)cam->eye[1], (double)cam->eye[2], (double)cam->target[0],
+                 (double)cam->target[1], (double)cam->target[2]);
         return -1;
     }
     return 0;

@@ -7,6 +7,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "headless.h"
 #include "srv_http.h"
 #include "srv_render.h"
 #include "srv_scene.h"
@@ -686,9 +687,8 @@ static enum MHD_Result handle_render(srv_request *r)
     if (!scene_ref(r, &ref, render_params))
         return MHD_YES;
     int width = 1280, height = 720;
-    float t = 0.0f, fov = 0.0f;
-    ur_camera cam;
-    memset(&cam, 0, sizeof cam);
+    float t = 0.0f, fov = 0.0f, eye[3], target[3];
+    int have_eye = 0, have_target = 0;
     const char *v;
     if ((v = srv_query(r, "width")) && parse_int(v, 1, 4096, &width))
         return srv_reply_error(r, 400, "bad_parameter", "width '%.40s': expected an integer 1..4096", v);
@@ -696,22 +696,22 @@ static enum MHD_Result handle_render(srv_request *r)
         return srv_reply_error(r, 400, "bad_parameter", "height '%.40s': expected an integer 1..4096", v);
     if ((v = srv_query(r, "t")) && parse_float(v, &t))
         return srv_reply_error(r, 400, "bad_parameter", "t '%.40s': expected a finite number (seconds)", v);
-    ur_camera_reference(&cam, t);
-    if ((v = srv_query(r, "eye")) && parse_vec3(v, cam.eye))
+    if ((v = srv_query(r, "eye")) && (have_eye = 1, parse_vec3(v, eye)))
         return srv_reply_error(r, 400, "bad_parameter", "eye '%.60s': expected x,y,z (finite numbers)", v);
-    if ((v = srv_query(r, "target")) && parse_vec3(v, cam.target))
+    if ((v = srv_query(r, "target")) && (have_target = 1, parse_vec3(v, target)))
         return srv_reply_error(r, 400, "bad_parameter", "target '%.60s': expected x,y,z (finite numbers)", v);
-    if ((v = srv_query(r, "fov"))) {
-        if (parse_float(v, &fov) || !(fov >= 1.0f && fov <= 179.0f))
-            return srv_reply_error(r, 400, "bad_parameter", "fov '%.40s': expected degrees in 1..179", v);
-        cam.fov_y_deg = fov;
-    }
+    if ((v = srv_query(r, "fov")) && (parse_float(v, &fov) || !(fov > 0.0f && fov < 180.0f)))
+        return srv_reply_error(r, 400, "bad_parameter", "fov '%.40s': expected degrees in (0, 180)", v);
+    /* The camera checks of `understory render` (server/headless.c): both
+     * refuse the same cameras (eye == target, a vertical view, ...). */
+    ur_camera cam;
+    char cerr[256];
+    if (srv_headless_camera(&cam, t, have_eye ? eye : NULL, have_target ? target : NULL, fov, cerr))
+        return srv_reply_error(r, 400, "bad_parameter", "camera: %s", cerr);
     struct srv_render *rd = srv_server_render(s);
     if (!srv_render_available(rd))
         return srv_reply_error(r, 503, "render_unavailable", "rendering is unavailable on this server: %s",
                                srv_render_error(rd));
-    if (cam.eye[0] == cam.target[0] && cam.eye[1] == cam.target[1] && cam.eye[2] == cam.target[2])
-        return srv_reply_error(r, 400, "bad_parameter", "eye and target must differ");
 
     render_state *rs = calloc(1, sizeof *rs);
     if (!rs)

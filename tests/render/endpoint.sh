@@ -67,10 +67,30 @@ check "uploaded map: a different picture" differ "$BODY" "$TEST_TMP/endpoint.png
 
 # 400 paths
 for bad in "width=0" "width=4097" "height=0" "height=4097" "width=abc" "t=abc" "t=nan" "eye=1,2" \
-           "eye=1,2,x" "target=1,2" "fov=0" "fov=200" "eye=1,1,1&target=1,1,1"; do
+           "eye=1,2,x" "target=1,2" "fov=0" "fov=200" "eye=1,1,1&target=1,1,1" "eye=2,2,5&target=2,2,0" \
+           "eye=3.5,3.5,4" "t=1e7" "eye=1e6,0,0"; do
     req GET "/v1/scenes/13/render.png?$bad"
     expect_error 400 "render ?$bad"
 done
+# cameras refused by the same check as `understory render`, with a message
+# naming the parameters, and the server still renders afterwards
+req GET "/v1/scenes/13/render.png?eye=2,2,5&target=2,2,0"
+expect_error 400 "vertical view"
+check "vertical view: the message names eye, target and vertical" \
+    python3 -c 'import json,sys; m=json.load(open(sys.argv[1]))["error"]["message"]; sys.exit(not ("eye" in m and "target" in m and "vertical" in m))' "$BODY"
+check "vertical view: the message is not a render failure" bash -c '! grep -qi "render failed" "$1"' _ "$BODY"
+"$UNDERSTORY_BIN" render --seed 13 --width 32 --height 18 --eye 2,2,5 --target 2,2,0 --out "$TEST_TMP/never.png" \
+    2>"$TEST_TMP/cli-vertical.log"
+check "understory render refuses the same vertical view (exit 2)" [ $? = 2 ]
+check "understory render: same message" grep -q "vertical" "$TEST_TMP/cli-vertical.log"
+req GET "/v1/scenes/13/render.png?eye=2,2,2&target=2,2,2"
+expect_error 400 "eye == target"
+check "eye == target: the message names eye and target" \
+    python3 -c 'import json,sys; m=json.load(open(sys.argv[1]))["error"]["message"]; sys.exit(not ("eye" in m and "target" in m and "differ" in m))' "$BODY"
+expect_healthy "after refused cameras"
+req GET "/v1/scenes/13/render.png?$Q"
+expect_code 200 "render after refused cameras"
+check "render after refused cameras: same bytes" cmp -s "$BODY" "$TEST_TMP/endpoint.png"
 req GET "/v1/scenes/13/render.png?map=0000000000000000000000000000000000000000000000000000000000000000"
 check "unknown map: 404" [ "$CODE" = 404 ]
 expect_healthy "after bad renders"
