@@ -376,6 +376,7 @@ typedef struct png_job {
     int level, filter, strategy;
     const char *const *text_kv;
     const uint16_t *gray16;     /* when set: convert rows to big-endian bytes */
+    int strip_alpha;            /* RGBA rows written as RGB (png_set_filler) */
     uint8_t *rowbuf;
 } png_job;
 
@@ -394,6 +395,10 @@ static int encode_libpng(png_writer *w, png_job *job)
         return -1;
     }
     png_set_write_fn(png, w, writer_write, writer_flush);
+    if (job->strip_alpha) {
+        png_set_compression_buffer_size(png, 1u << 20);   /* fewer, larger IDAT chunks */
+        png_set_compression_mem_level(png, 9);            /* larger deflate blocks */
+    }
     png_set_compression_level(png, job->level);
     if (job->strategy >= 0)
         png_set_compression_strategy(png, job->strategy);
@@ -421,6 +426,8 @@ static int encode_libpng(png_writer *w, png_job *job)
             png_set_text(png, info, text, n);
     }
     png_write_info(png, info);
+    if (job->strip_alpha)
+        png_set_filler(png, 0, PNG_FILLER_AFTER);   /* on write: drops the 4th byte */
     for (int y = 0; y < job->height; y++) {
         if (job->gray16) {
             const uint16_t *src = job->gray16 + (size_t)y * (size_t)job->width;
@@ -480,6 +487,13 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
         set_err(err, "png: %s", "out of memory");
         return UG_ERR_NOMEM;
     }
+    if (job->strip_alpha) {
+        /* one allocation in the common case: a render deflates to well under
+         * half its raw RGB size; the writer grows the buffer if not */
+        size_t guess = (size_t)job->width * (size_t)job->height * 3 / 2 + 4096;
+        w->data = malloc(guess);
+        w->cap = w->data ? guess : 0;
+    }
     if (job->gray16) {
         job->rowbuf = malloc((size_t)job->width * 2);
         if (!job->rowbuf) {
@@ -511,9 +525,10 @@ ug_status ug_png_encode_rgba8(const uint8_t *rgba, int width, int height, int st
                                   out, out_len, err);
 }
 
-ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int stride_bytes,
-                                 int level, int filter, int strategy, uint8_t **out,
-                                 size_t *out_len, char *err)
+/* RGBA8 rows, written as RGBA or (strip_alpha) as RGB. */
+static ug_status encode_rgba_rows(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                  int level, int filter, int strategy, int strip_alpha,
+                                  uint8_t **out, size_t *out_len, char *err)
 {
     if (width > 0 && stride_bytes < width * 4) {
         if (err)
@@ -530,13 +545,30 @@ ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int
         .stride = stride_bytes > 0 ? (size_t)stride_bytes : 0,
         .width = width,
         .height = height,
-        .color_type = PNG_COLOR_TYPE_RGBA,
+        .color_type = strip_alpha ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA,
         .bit_depth = 8,
         .level = level,
         .filter = filter,
         .strategy = strategy,
+        .strip_alpha = strip_alpha,
     };
     return encode(&job, out, out_len, err);
+}
+
+ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                 int level, int filter, int strategy, uint8_t **out,
+                                 size_t *out_len, char *err)
+{
+    return encode_rgba_rows(rgba, width, height, stride_bytes, level, filter, strategy, 0, out,
+                            out_len, err);
+}
+
+ug_status ug_png_encode_rgb_from_rgba(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                      int level, int filter, int strategy, uint8_t **out,
+                                      size_t *out_len, char *err)
+{
+    return encode_rgba_rows(rgba, width, height, stride_bytes, level, filter, strategy, 1, out,
+                            out_len, err);
 }
 
 ug_status ug_png_encode_gray16(const uint16_t *px, int width, int height,

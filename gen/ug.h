@@ -95,6 +95,13 @@ ug_status ug_png_encode_rgba8(const uint8_t *rgba, int width, int height, int st
 ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int stride_bytes,
                                  int level, int filter, int strategy,
                                  uint8_t **out, size_t *out_len, char *err);
+/* An opaque RGBA8 image written as an 8-bit RGB PNG (alpha dropped by
+ * libpng's filler transform, no copy), with level / filter / strategy as in
+ * ug_png_encode_rgba8_ex. The server's render PNGs use level 1,
+ * PNG_FILTER_UP, strategy 2 (Z_HUFFMAN_ONLY): docs/rendering.md. */
+ug_status ug_png_encode_rgb_from_rgba(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                      int level, int filter, int strategy,
+                                      uint8_t **out, size_t *out_len, char *err);
 ug_status ug_png_encode_gray16(const uint16_t *px, int width, int height,
                                const char *const *text_kv, /* NULL or key,value,...,NULL */
                                uint8_t **out, size_t *out_len, char *err);

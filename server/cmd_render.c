@@ -242,6 +242,7 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
         if (st) goto fail_img;
     }
     report("encode alone (RGB, up, Huffman only)", t, n);
+    printf("  encoded PNG %zu bytes\n", len);
     static const struct {
         const char *name;
         int filter;

@@ -23,6 +23,7 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <dlfcn.h>
+#include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -430,22 +431,8 @@ int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_cam
 
 /* ------------------------------------------------------------ PNG */
 
-static void put32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)(v >> 24);
-    p[1] = (uint8_t)(v >> 16);
-    p[2] = (uint8_t)(v >> 8);
-    p[3] = (uint8_t)v;
-}
-
-/* Finish a chunk whose length field starts at c: type and data are in place. */
-static void chunk_crc(uint8_t *c, uint32_t data_len)
-{
-    put32(c, data_len);
-    uLong crc = crc32(0L, c + 4, (uInt)(data_len + 4));
-    put32(c + 8 + data_len, (uint32_t)crc);
-}
-
+/* Through libpng (ug_png_encode_rgb_from_rgba): RGB, rows filtered "Up",
+ * zlib level 1 with the Huffman-only strategy (docs/rendering.md). */
 int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t **png, size_t *png_len, char *err)
 {
     *png = NULL;
@@ -454,80 +441,9 @@ int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t 
         snprintf(err, ERRSZ, "png: bad image");
         return -1;
     }
-    size_t row = (size_t)width * 3 + 1;
-    z_stream z;
-    memset(&z, 0, sizeof z);
-    if (deflateInit2(&z, 1, Z_DEFLATED, 15, 9, Z_HUFFMAN_ONLY) != Z_OK) {
-        snprintf(err, ERRSZ, "png: deflateInit failed");
-        return -1;
-    }
-    uLong bound = deflateBound(&z, (uLong)(row * (size_t)height));
-    size_t head = 8 + 25 + 8, total = head + (size_t)bound + 4 + 12;
-    uint8_t *out = malloc(total);
-    uint8_t *line = malloc(row * 2);
-    if (!out || !line) {
-        free(out);
-        free(line);
-        deflateEnd(&z);
-        snprintf(err, ERRSZ, "png: out of memory");
-        return -1;
-    }
-    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    memcpy(out, sig, 8);
-    uint8_t *ihdr = out + 8;
-    memcpy(ihdr + 4, "IHDR", 4);
-    put32(ihdr + 8, (uint32_t)width);
-    put32(ihdr + 12, (uint32_t)height);
-    ihdr[16] = 8; /* bit depth */
-    ihdr[17] = 2; /* colour type: RGB (the frame is opaque) */
-    ihdr[18] = ihdr[19] = ihdr[20] = 0;
-    chunk_crc(ihdr, 13);
-    uint8_t *idat = out + 8 + 25;
-    memcpy(idat + 4, "IDAT", 4);
-    z.next_out = idat + 8;
-    z.avail_out = (uInt)bound;
-    /* filter "up" on RGB rows; rgba rows are top first */
-    uint8_t *cur = line, *prev = line + row;
-    memset(prev, 0, row);
-    int zrc = Z_OK;
-    for (int y = 0; y < height && zrc == Z_OK; y++) {
-        const uint8_t *src = rgba + (size_t)y * (size_t)width * 4;
-        uint8_t *rgb = cur + 1;
-        for (int x = 0; x < width; x++) {
-            rgb[x * 3] = src[x * 4];
-            rgb[x * 3 + 1] = src[x * 4 + 1];
-            rgb[x * 3 + 2] = src[x * 4 + 2];
-        }
-        /* the filtered row goes in prev's filter slot area: compute in place */
-        uint8_t *pr = prev + 1;
-        prev[0] = 2; /* PNG filter type Up */
-        for (size_t i = 0; i + 1 < row; i++) {
-            uint8_t v = rgb[i];
-            pr[i] = (uint8_t)(v - pr[i]);   /* pr holds the previous row's raw bytes */
-        }
-        z.next_in = prev;
-        z.avail_in = (uInt)row;
-        zrc = deflate(&z, y + 1 == height ? Z_FINISH : Z_NO_FLUSH);
-        if (zrc == Z_STREAM_END) zrc = Z_OK;
-        if (z.avail_in != 0) zrc = Z_BUF_ERROR;
-        /* keep this row's raw bytes for the next row */
-        memcpy(prev + 1, rgb, row - 1);
-    }
-    size_t zlen = (size_t)z.total_out;
-    deflateEnd(&z);
-    free(line);
-    if (zrc != Z_OK || zlen > (size_t)bound) {
-        free(out);
-        snprintf(err, ERRSZ, "png: deflate failed");
-        return -1;
-    }
-    chunk_crc(idat, (uint32_t)zlen);
-    uint8_t *iend = idat + 12 + zlen;
-    memcpy(iend + 4, "IEND", 4);
-    chunk_crc(iend, 0);
-    *png = out;
-    *png_len = (size_t)(iend + 12 - out);
-    return 0;
+    return ug_png_encode_rgb_from_rgba(rgba, width, height, width * 4, 1, PNG_FILTER_UP, Z_HUFFMAN_ONLY, png, png_len, err)
+               ? -1
+               : 0;
 }
 
 int srv_headless_camera(ur_camera *cam, float t, const float *eye, const float *target, float fov_deg, char *err)

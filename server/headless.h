@@ -36,8 +36,9 @@ int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_cam
 
 /* The PNG encoder of srv_headless_render_png, for benchmarks and tests: an
  * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
- * filtered "Up", deflated with zlib's Huffman-only strategy (measured the
- * fastest adequate choice: docs/rendering.md). *png malloc'd. 0 or -1. */
+ * filtered "Up", deflated with zlib's Huffman-only strategy, level 1 (measured
+ * the fastest adequate choice: docs/rendering.md), through libpng
+ * (ug_png_encode_rgb_from_rgba). *png malloc'd. 0 or -1. */
 int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t **png, size_t *png_len,
                             char *err);
 
