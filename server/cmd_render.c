@@ -12,8 +12,10 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "cli_scene.h"
 #include "commands.h"
 #include "headless.h"
+#include "srv_fs.h"
 #include "ug.h"
 #include "ur.h"
 
@@ -43,23 +45,10 @@ static void usage(FILE *f)
             "                    level/filter table; prints median/min/max in ms (no --out needed)\n");
 }
 
-static int parse_u32(const char *s, uint32_t *out)
-{
-    if (!s || !*s) return -1;
-    unsigned long long v = 0;
-    for (const char *p = s; *p; p++) {
-        if (*p < '0' || *p > '9') return -1;
-        v = v * 10 + (unsigned)(*p - '0');
-        if (v > 0xffffffffull) return -1;
-    }
-    *out = (uint32_t)v;
-    return 0;
-}
-
 static int parse_int(const char *s, int lo, int hi, int *out)
 {
     uint32_t v;
-    if (parse_u32(s, &v) || v < (uint32_t)lo || v > (uint32_t)hi) return -1;
+    if (cli_parse_u32(s, &v) || v < (uint32_t)lo || v > (uint32_t)hi) return -1;
     *out = (int)v;
     return 0;
 }
@@ -91,33 +80,6 @@ static int parse_vec3(const char *s, float v[3])
     return 0;
 }
 
-static uint8_t *read_file(const char *path, size_t limit, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        fprintf(stderr, "understory render: cannot open %s: %s\n", path, strerror(errno));
-        return NULL;
-    }
-    struct stat st;
-    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode) || (unsigned long long)st.st_size > limit) {
-        fprintf(stderr, "understory render: %s is not a regular file of at most %zu bytes\n", path, limit);
-        fclose(f);
-        return NULL;
-    }
-    uint8_t *buf = malloc((size_t)st.st_size + 2);
-    size_t n = buf ? fread(buf, 1, (size_t)st.st_size + 1, f) : 0;
-    int bad = !buf || ferror(f) || n > limit;
-    fclose(f);
-    if (bad) {
-        fprintf(stderr, "understory render: cannot read %s\n", path);
-        free(buf);
-        return NULL;
-    }
-    buf[n] = 0;
-    *len = n;
-    return buf;
-}
-
 static int write_atomic(const char *path, const uint8_t *data, size_t len)
 {
     if (!strcmp(path, "-")) {
@@ -127,28 +89,13 @@ static int write_atomic(const char *path, const uint8_t *data, size_t len)
         }
         return 0;
     }
-    char tmp[4200];
+    char tmp[4200], err[512];
     if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof tmp) {
         fprintf(stderr, "understory render: output path too long\n");
         return -1;
     }
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) {
-        fprintf(stderr, "understory render: cannot create %s: %s\n", tmp, strerror(errno));
-        return -1;
-    }
-    size_t off = 0;
-    while (off < len) {
-        ssize_t w = write(fd, data + off, len - off);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) break;
-        off += (size_t)w;
-    }
-    int bad = off != len || fsync(fd) != 0;
-    if (close(fd) != 0) bad = 1;
-    if (bad || rename(tmp, path) != 0) {
-        fprintf(stderr, "understory render: cannot write %s: %s\n", path, strerror(errno));
-        unlink(tmp);
+    if (srv_write_file_atomic(path, tmp, data, len, 0, err, sizeof err) != 0) {
+        fprintf(stderr, "understory render: cannot write %s: %s\n", path, err);
         return -1;
     }
     return 0;
@@ -297,7 +244,7 @@ int cmd_render(int argc, char **argv)
         }
         const char *v = argv[++i];
         int bad = 0;
-        if (!strcmp(a, "--seed")) bad = parse_u32(v, &seed), have_seed = 1;
+        if (!strcmp(a, "--seed")) bad = cli_parse_u32(v, &seed), have_seed = 1;
         else if (!strcmp(a, "--out")) out = v;
         else if (!strcmp(a, "--map")) map_path = v;
         else if (!strcmp(a, "--recipe")) recipe_path = v;
@@ -336,38 +283,13 @@ int cmd_render(int argc, char **argv)
     }
 
     int rc = 1;
-    ug_image map = {0};
-    ug_recipe recipe;
-    ug_recipe_default(&recipe);
     ur_assets *assets = NULL;
     srv_headless *hl = NULL;
     ug_scene *scene = NULL;
     uint8_t *png = NULL;
     size_t png_len = 0;
-    if (map_path) {
-        if (ug_png_load(map_path, &map, err)) {
-            fprintf(stderr, "understory render: map %s: %s\n", map_path, err);
-            goto done;
-        }
-    } else {
-        size_t len;
-        const uint8_t *d = ug_default_map_png(&len);
-        if (ug_png_decode(d, len, &map, err)) {
-            fprintf(stderr, "understory render: default map: %s\n", err);
-            goto done;
-        }
-    }
-    if (recipe_path) {
-        size_t len;
-        uint8_t *json = read_file(recipe_path, UG_RECIPE_MAX_BYTES, &len);
-        if (!json) goto done;
-        ug_status st = ug_recipe_parse((const char *)json, len, &recipe, err);
-        free(json);
-        if (st) {
-            fprintf(stderr, "understory render: recipe %s: %s\n", recipe_path, err);
-            goto done;
-        }
-    }
+    cli_scene in;
+    if (cli_scene_load(&in, "understory render", map_path, recipe_path)) return 1;
     ur_assets_desc ad = {.texture_dir = tex_dir};
     assets = ur_assets_create(&ad, err);
     if (!assets) {
@@ -381,7 +303,7 @@ int cmd_render(int argc, char **argv)
         goto done;
     }
     fprintf(stderr, "RENDER: backend %s\n", backend);
-    ug_generate_desc gd = {.seed = seed, .map = &map, .recipe = &recipe, .threads = threads};
+    ug_generate_desc gd = {.seed = seed, .map = &in.map, .recipe = &in.recipe, .threads = threads};
     if (bench_n) {
         rc = bench(hl, &gd, &cam, width, height, bench_n, msaa, backend);
         goto done;
@@ -401,6 +323,6 @@ done:
     ug_scene_destroy(scene);
     srv_headless_destroy(hl);
     ur_assets_destroy(assets);
-    ug_image_free(&map);
+    cli_scene_free(&in);
     return rc;
 }

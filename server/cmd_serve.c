@@ -15,26 +15,23 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "srv_fs.h"
 #include "srv_http.h"
 #include "srv_render.h"
 #include "srv_static.h"
 
 static int write_ready_file(const char *path, const char *url, char *err)
 {
-    char tmp[4200];
+    char tmp[4200], line[512];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        snprintf(err, UG_ERR_SIZE, "cannot write %.200s: %s", tmp, strerror(errno));
+    int n = snprintf(line, sizeof line, "%s\n", url);
+    if (n < 0 || (size_t)n >= sizeof line) {
+        snprintf(err, UG_ERR_SIZE, "cannot write %.200s: URL too long", path);
         return -1;
     }
-    int bad = fprintf(f, "%s\n", url) < 0;
-    bad |= fflush(f) != 0;
-    bad |= fsync(fileno(f)) != 0;
-    bad |= fclose(f) != 0;
-    if (bad || rename(tmp, path) != 0) {
-        snprintf(err, UG_ERR_SIZE, "cannot write %.200s: %s", path, strerror(errno));
-        unlink(tmp);
+    char e[UG_ERR_SIZE - 32];
+    if (srv_write_file_atomic(path, tmp, line, (size_t)n, 0, e, sizeof e) != 0) {
+        snprintf(err, UG_ERR_SIZE, "ready file: %s", e);
         return -1;
     }
     return 0;

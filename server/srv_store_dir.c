@@ -18,6 +18,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "srv_fs.h"
 #include "srv_store.h"
 #include "ug.h"
 
@@ -92,16 +93,6 @@ static int mkdir_p(const char *path, char *err)
     return 0;
 }
 
-static int fsync_dir(const char *path)
-{
-    int fd = open(path, O_RDONLY | O_DIRECTORY);
-    if (fd < 0)
-        return -1;
-    int rc = fsync(fd);
-    close(fd);
-    return rc;
-}
-
 /* Scan a bucket: remove stale temporaries, total the objects. */
 static int scan_bucket(dir_bucket *bk, srv_bucket b, char *err)
 {
@@ -134,7 +125,7 @@ static int scan_bucket(dir_bucket *bk, srv_bucket b, char *err)
     }
     closedir(d);
     if (removed)
-        fsync_dir(bk->path);
+        srv_fsync_dir(bk->path);
     return 0;
 }
 
@@ -168,53 +159,19 @@ static int dir_put(void *self, srv_bucket b, const char *id, const void *data, s
         return SRV_STORE_FULL;
     }
     snprintf(tmp, sizeof tmp, "%s/.tmp.%s.%ld.%lu", bk->path, id, (long)getpid(), ++s->tmp_counter);
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0) {
-        snprintf(err, ERRSZ, "store: cannot create %.200s: %s", tmp, strerror(errno));
+    char e[ERRSZ - 8];
+    int rc = srv_write_file_atomic(final, tmp, data, len, 1, e, sizeof e);
+    if (rc < 0) {
+        snprintf(err, ERRSZ, "store: %s", e);
         pthread_mutex_unlock(&s->lock);
         return SRV_STORE_IO;
     }
-    const uint8_t *p = data;
-    size_t left = len;
-    while (left) {
-        ssize_t w = write(fd, p, left);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0) {
-            snprintf(err, ERRSZ, "store: write %.200s: %s", tmp, strerror(errno));
-            goto fail;
-        }
-        p += w;
-        left -= (size_t)w;
-    }
-    if (fsync(fd) != 0) {
-        snprintf(err, ERRSZ, "store: fsync %.200s: %s", tmp, strerror(errno));
-        goto fail;
-    }
-    if (close(fd) != 0) {
-        fd = -1;
-        snprintf(err, ERRSZ, "store: close %.200s: %s", tmp, strerror(errno));
-        goto fail;
-    }
-    fd = -1;
-    if (rename(tmp, final) != 0) {
-        snprintf(err, ERRSZ, "store: rename to %.200s: %s", final, strerror(errno));
-        goto fail;
-    }
-    if (fsync_dir(bk->path) != 0) {
-        /* The object is in place; durability of the rename is uncertain. */
-        fprintf(stderr, "STORE: fsync of directory %s failed: %s\n", bk->path, strerror(errno));
-    }
+    if (rc > 0) /* The object is in place; durability of the rename is uncertain. */
+        fprintf(stderr, "STORE: %s\n", e);
     bk->count++;
     bk->bytes += len;
     pthread_mutex_unlock(&s->lock);
     return SRV_STORE_OK;
-fail:
-    if (fd >= 0)
-        close(fd);
-    unlink(tmp);
-    pthread_mutex_unlock(&s->lock);
-    return SRV_STORE_IO;
 }
 
 static int dir_get(void *self, srv_bucket b, const char *id, uint8_t **data, size_t *len, char *err)

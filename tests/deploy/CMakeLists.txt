@@ -6,7 +6,8 @@ find_program(BASH_PROGRAM bash REQUIRED)
 if(HIREDIS_FOUND)
   # The store modules linked straight into their test (no HTTP server).
   add_executable(test_store_redis test_store_redis.c ${CMAKE_SOURCE_DIR}/server/srv_store_redis.c
-                 ${CMAKE_SOURCE_DIR}/server/srv_store.c ${CMAKE_SOURCE_DIR}/server/srv_store_dir.c)
+                 ${CMAKE_SOURCE_DIR}/server/srv_store.c ${CMAKE_SOURCE_DIR}/server/srv_store_dir.c
+                 ${CMAKE_SOURCE_DIR}/server/srv_fs.c)
   target_include_directories(test_store_redis PRIVATE ${CMAKE_SOURCE_DIR}/server ${CMAKE_SOURCE_DIR}/gen)
   target_compile_definitions(test_store_redis PRIVATE UNDERSTORY_HAVE_HIREDIS=1)
   target_link_libraries(test_store_redis PRIVATE PkgConfig::HIREDIS Threads::Threads m)
