@@ -355,18 +355,52 @@ static enum MHD_Result handle_map_upload(srv_request *r)
     return reply_created(r, st == SRV_STORE_EXISTS, root, url);
 }
 
+/* The start of GET /v1/{maps,recipes}/{id}: the route's shape, the method,
+ * no query, the id's syntax. 1 = go on with *id; 0 = answered (*ret). */
+static int object_id(srv_request *r, const char *what, const char **id, enum MHD_Result *ret)
+{
+    *ret = MHD_YES;
+    if (r->nsegs != 3 || r->trailing_slash) {
+        *ret = srv_reply_error(r, 404, NULL, "not found");
+        return 0;
+    }
+    if (!is_get(r)) {
+        *ret = srv_reply_method(r, ALLOW_GET);
+        return 0;
+    }
+    if (!srv_check_query(r, no_params))
+        return 0;
+    *id = r->segs[2];
+    if (!srv_valid_id(*id)) {
+        *ret = srv_reply_error(r, 404, NULL, "%s '%.80s' not found (expected 'default' or a 64-hex id)", what,
+                               *id);
+        return 0;
+    }
+    return 1;
+}
+
+/* A stored object by id: 200 with its bytes, 404, or the store's error. */
+static enum MHD_Result reply_stored(srv_request *r, srv_bucket b, const char *what, const char *id,
+                                    const char *type, const char *etag, const char *cc, int compress)
+{
+    uint8_t *data = NULL;
+    size_t len = 0;
+    char err[UG_ERR_SIZE] = "";
+    int st = srv_store_get(r->srv->store, b, id, &data, &len, err);
+    if (st == SRV_STORE_NOTFOUND)
+        return srv_reply_error(r, 404, NULL, "%s '%s' not found", what, id);
+    if (st != SRV_STORE_OK)
+        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
+    return srv_reply_body(r, 200, type, data, len, SRV_BODY_FREE, etag, cc, compress);
+}
+
 static enum MHD_Result handle_map_get(srv_request *r)
 {
     srv_server *s = r->srv;
-    if (r->nsegs != 3 || r->trailing_slash)
-        return srv_reply_error(r, 404, NULL, "not found");
-    if (!is_get(r))
-        return srv_reply_method(r, ALLOW_GET);
-    if (!srv_check_query(r, no_params))
-        return MHD_YES;
-    const char *id = r->segs[2];
-    if (!srv_valid_id(id))
-        return srv_reply_error(r, 404, NULL, "map '%.80s' not found (expected 'default' or a 64-hex id)", id);
+    const char *id;
+    enum MHD_Result ret;
+    if (!object_id(r, "map", &id, &ret))
+        return ret;
     char etag[40];
     if (!strcmp(id, "default")) {
         snprintf(etag, sizeof etag, "\"%.32s\"", s->default_map_id);
@@ -379,15 +413,7 @@ static enum MHD_Result handle_map_get(srv_request *r)
     if (!strcmp(id, s->default_map_id))
         return srv_reply_body(r, 200, "image/png", (void *)s->default_map_png, s->default_map_len,
                               SRV_BODY_STATIC, etag, SRV_CC_IMMUTABLE, 0);
-    uint8_t *data = NULL;
-    size_t len = 0;
-    char err[UG_ERR_SIZE] = "";
-    int st = srv_store_get(s->store, SRV_BUCKET_MAPS, id, &data, &len, err);
-    if (st == SRV_STORE_NOTFOUND)
-        return srv_reply_error(r, 404, NULL, "map '%s' not found", id);
-    if (st != SRV_STORE_OK)
-        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
-    return srv_reply_body(r, 200, "image/png", data, len, SRV_BODY_FREE, etag, SRV_CC_IMMUTABLE, 0);
+    return reply_stored(r, SRV_BUCKET_MAPS, "map", id, "image/png", etag, SRV_CC_IMMUTABLE, 0);
 }
 
 /* --------------------------------------------------------------- recipes */
@@ -423,15 +449,10 @@ static enum MHD_Result handle_recipe_upload(srv_request *r)
 static enum MHD_Result handle_recipe_get(srv_request *r)
 {
     srv_server *s = r->srv;
-    if (r->nsegs != 3 || r->trailing_slash)
-        return srv_reply_error(r, 404, NULL, "not found");
-    if (!is_get(r))
-        return srv_reply_method(r, ALLOW_GET);
-    if (!srv_check_query(r, no_params))
-        return MHD_YES;
-    const char *id = r->segs[2];
-    if (!srv_valid_id(id))
-        return srv_reply_error(r, 404, NULL, "recipe '%.80s' not found (expected 'default' or a 64-hex id)", id);
+    const char *id;
+    enum MHD_Result ret;
+    if (!object_id(r, "recipe", &id, &ret))
+        return ret;
     char etag[40];
     int is_default = !strcmp(id, "default");
     snprintf(etag, sizeof etag, "\"%.32s\"", is_default ? s->default_recipe_id : id);
@@ -441,15 +462,7 @@ static enum MHD_Result handle_recipe_get(srv_request *r)
                               strlen(s->default_recipe_json), SRV_BODY_STATIC, etag, cc, 1);
     if (srv_etag_matches(r, etag))
         return srv_reply_not_modified(r, etag, cc, 1);
-    uint8_t *data = NULL;
-    size_t len = 0;
-    char err[UG_ERR_SIZE] = "";
-    int st = srv_store_get(s->store, SRV_BUCKET_RECIPES, id, &data, &len, err);
-    if (st == SRV_STORE_NOTFOUND)
-        return srv_reply_error(r, 404, NULL, "recipe '%s' not found", id);
-    if (st != SRV_STORE_OK)
-        return srv_reply_error(r, (unsigned)store_http(st), store_code(st), "%s", err);
-    return srv_reply_body(r, 200, "application/json", data, len, SRV_BODY_FREE, etag, cc, 1);
+    return reply_stored(r, SRV_BUCKET_RECIPES, "recipe", id, "application/json", etag, cc, 1);
 }
 
 /* ---------------------------------------------------------------- scenes */
