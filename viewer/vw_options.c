@@ -168,7 +168,7 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         int takes = 1, bad = 0;
-        double d;
+        double d = 0.0;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             vw_options_usage(stdout);
             return 1;
