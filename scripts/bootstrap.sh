@@ -69,6 +69,9 @@ case "$mode" in
         (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
             UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
             ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench|once') || rc=1
+        # gcc sees other warnings than clang (e.g. -Wmaybe-uninitialized at -O3):
+        # build everything with it too (its outputs are tested by golden.determinism).
+        build build-gcc -DUNDERSTORY_WERROR=$werror -DCMAKE_C_COMPILER=gcc -DCMAKE_BUILD_TYPE=Release || rc=1
         [ $rc -eq 0 ] && log "all tests passed" || log "some tests FAILED"
         exit $rc
         ;;
