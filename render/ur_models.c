@@ -300,7 +300,13 @@ int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t e
             if (nn + 3 > cap_n) { cap_n = cap_n ? cap_n * 2 : 96; float *p = realloc(N, cap_n * sizeof *N); if (!p) goto nomem; N = p; }
             N[nn++] = a; N[nn++] = b; N[nn++] = c;
         } else if (!strncmp(buf, "f ", 2)) {
-            int idx[3][3], used = 0;
+            int idx[3][3], used = 0, digits = 0;
+            /* sscanf's %d is undefined beyond int (glibc wraps 4294967297 to 1):
+             * an index of more than 9 digits is malformed */
+            for (const char *t = buf + 2; *t; t++) {
+                digits = *t >= '0' && *t <= '9' ? digits + 1 : 0;
+                if (digits > 9) goto bad;
+            }
             if (sscanf(buf + 2, "%d/%d/%d %d/%d/%d %d/%d/%d%n", &idx[0][0], &idx[0][1], &idx[0][2], &idx[1][0],
                        &idx[1][1], &idx[1][2], &idx[2][0], &idx[2][1], &idx[2][2], &used) != 9)
                 goto bad;
@@ -308,7 +314,9 @@ int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t e
                 if (*t != ' ' && *t != '\t') goto bad; /* triangles only */
             if (ni + 3 > cap_i) { cap_i = cap_i ? cap_i * 2 : 96; uint32_t *p = realloc(I, cap_i * sizeof *I); if (!p) goto nomem; I = p; }
             for (int k = 0; k < 3 && ok; k++) {
-                int pv = idx[k][0] - 1, pt = idx[k][1] - 1, pn = idx[k][2] - 1;
+                /* 1-based; <= 0 (INT_MIN included: no overflow) is out of range */
+                int pv = idx[k][0] > 0 ? idx[k][0] - 1 : -1, pt = idx[k][1] > 0 ? idx[k][1] - 1 : -1,
+                    pn = idx[k][2] > 0 ? idx[k][2] - 1 : -1;
                 if (pv < 0 || (size_t)pv * 3 >= nv || pt < 0 || (size_t)pt * 2 >= nt || pn < 0 ||
                     (size_t)pn * 3 >= nn) {
                     snprintf(err, errsz, "OBJ line %d: index out of range", line);

@@ -46,6 +46,21 @@ int ur_png_decode(const uint8_t *data, size_t len, uint8_t **rgba, int *w, int *
         snprintf(err, errsz, "PNG: file over %u bytes", UR_PNG_MAX_BYTES);
         return -1;
     }
+    /* Every chunk must fit in the file: libpng allocates an ancillary
+     * chunk's declared length before reading it (a 2 GB tEXt in a 300 byte
+     * file). */
+    for (size_t at = 8; len >= 8 && at + 8 <= len;) {
+        const uint8_t *c = data + at;
+        size_t n = (size_t)c[0] << 24 | (size_t)c[1] << 16 | (size_t)c[2] << 8 | c[3];
+        if (n > len - at - 8 || len - at - 8 - n < 4) {
+            snprintf(err, errsz, "PNG: %.4s chunk at offset %zu runs past the end of the file",
+                     (const char *)c + 4, at);
+            return -1;
+        }
+        if (!memcmp(c + 4, "IEND", 4))
+            break;
+        at += 12 + n;
+    }
     png_image im;
     memset(&im, 0, sizeof im);
     im.version = PNG_IMAGE_VERSION;
