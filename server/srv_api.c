@@ -9,6 +9,7 @@
 
 #include "headless.h"
 #include "srv_http.h"
+#include "srv_parse.h"
 #include "srv_render.h"
 #include "srv_scene.h"
 #include "srv_static.h"
@@ -40,81 +41,7 @@ static int is_get(const srv_request *r)
     return r->method == SRV_GET || r->method == SRV_HEAD;
 }
 
-/* -------------------------------------------------------------- parsing */
-
-/* Decimal uint32: digits only, no sign, no leading zero (except "0"). */
-static int parse_seed(const char *s, uint32_t *out)
-{
-    size_t n = strlen(s);
-    if (n == 0 || n > 10)
-        return -1;
-    if (n > 1 && s[0] == '0')
-        return -1;
-    uint64_t v = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (s[i] < '0' || s[i] > '9')
-            return -1;
-        v = v * 10 + (uint64_t)(s[i] - '0');
-    }
-    if (v > 4294967295u)
-        return -1;
-    *out = (uint32_t)v;
-    return 0;
-}
-
-/* Finite float, plain decimal (strtof syntax without hex/inf/nan). */
-static int parse_float(const char *s, float *out)
-{
-    if (!*s)
-        return -1;
-    for (const char *p = s; *p; p++)
-        if (!strchr("0123456789+-.eE", *p))
-            return -1;
-    char *end;
-    float v = strtof(s, &end);
-    if (*end || !isfinite(v))
-        return -1;
-    *out = v;
-    return 0;
-}
-
-static int parse_int(const char *s, int lo, int hi, int *out)
-{
-    if (!*s || strlen(s) > 9)
-        return -1;
-    long v = 0;
-    for (const char *p = s; *p; p++) {
-        if (*p < '0' || *p > '9')
-            return -1;
-        v = v * 10 + (*p - '0');
-    }
-    if (v < lo || v > hi)
-        return -1;
-    *out = (int)v;
-    return 0;
-}
-
-static int parse_vec3(const char *s, float v[3])
-{
-    char buf[128];
-    if (strlen(s) >= sizeof buf)
-        return -1;
-    strcpy(buf, s);
-    char *p = buf;
-    for (int i = 0; i < 3; i++) {
-        char *c = strchr(p, ',');
-        if (i < 2 && !c)
-            return -1;
-        if (i == 2 && c)
-            return -1;
-        if (c)
-            *c = 0;
-        if (parse_float(p, &v[i]) != 0)
-            return -1;
-        p = c ? c + 1 : p;
-    }
-    return 0;
-}
+/* Values are parsed by srv_parse_seed/int/float/vec3 (srv_parse.c). */
 
 /* ------------------------------------------------------------ health etc */
 
@@ -477,7 +404,7 @@ static int scene_ref(srv_request *r, srv_scene_ref *ref, const char *const *allo
     if (!srv_check_query(r, allowed))
         return 0;
     memset(ref, 0, sizeof *ref);
-    if (parse_seed(r->segs[2], &ref->seed) != 0) {
+    if (srv_parse_seed(r->segs[2], &ref->seed) != 0) {
         srv_reply_error(r, 400, "bad_seed",
                         "seed '%.40s': expected a decimal integer 0..4294967295 without sign, "
                         "spaces or leading zeros", r->segs[2]);
@@ -703,17 +630,17 @@ static enum MHD_Result handle_render(srv_request *r)
     float t = 0.0f, fov = 0.0f, eye[3], target[3];
     int have_eye = 0, have_target = 0;
     const char *v;
-    if ((v = srv_query(r, "width")) && parse_int(v, 1, 4096, &width))
+    if ((v = srv_query(r, "width")) && srv_parse_int(v, 1, 4096, &width))
         return srv_reply_error(r, 400, "bad_parameter", "width '%.40s': expected an integer 1..4096", v);
-    if ((v = srv_query(r, "height")) && parse_int(v, 1, 4096, &height))
+    if ((v = srv_query(r, "height")) && srv_parse_int(v, 1, 4096, &height))
         return srv_reply_error(r, 400, "bad_parameter", "height '%.40s': expected an integer 1..4096", v);
-    if ((v = srv_query(r, "t")) && parse_float(v, &t))
+    if ((v = srv_query(r, "t")) && srv_parse_float(v, &t))
         return srv_reply_error(r, 400, "bad_parameter", "t '%.40s': expected a finite number (seconds)", v);
-    if ((v = srv_query(r, "eye")) && (have_eye = 1, parse_vec3(v, eye)))
+    if ((v = srv_query(r, "eye")) && (have_eye = 1, srv_parse_vec3(v, eye)))
         return srv_reply_error(r, 400, "bad_parameter", "eye '%.60s': expected x,y,z (finite numbers)", v);
-    if ((v = srv_query(r, "target")) && (have_target = 1, parse_vec3(v, target)))
+    if ((v = srv_query(r, "target")) && (have_target = 1, srv_parse_vec3(v, target)))
         return srv_reply_error(r, 400, "bad_parameter", "target '%.60s': expected x,y,z (finite numbers)", v);
-    if ((v = srv_query(r, "fov")) && (parse_float(v, &fov) || !(fov > 0.0f && fov < 180.0f)))
+    if ((v = srv_query(r, "fov")) && (srv_parse_float(v, &fov) || !(fov > 0.0f && fov < 180.0f)))
         return srv_reply_error(r, 400, "bad_parameter", "fov '%.40s': expected degrees in (0, 180)", v);
     /* The camera checks of `understory render` (server/headless.c): both
      * refuse the same cameras (eye == target, a vertical view, ...). */

@@ -102,6 +102,25 @@ understory_fuzz_target(fuzz_manifest ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_manifest.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/viewer
                        LIBS understory_gen PkgConfig::CJSON PkgConfig::CURL m
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/manifest.dict SECONDS 15)
+# OBJ models (render/ur_models.c: the parser and the generated models only).
+understory_fuzz_target(fuzz_obj ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_obj.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/render/ur_models.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/render
+                       LIBS m DICT ${CMAKE_CURRENT_SOURCE_DIR}/obj.dict SECONDS 15)
+# Textures (render/ur_png.c: ur_png_decode, fetched by the viewer from
+# /assets/textures/ or read by --textures DIR).
+understory_fuzz_target(fuzz_texture ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_texture.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/render/ur_png.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/render
+                       LIBS PNG::PNG ZLIB::ZLIB SECONDS 15)
+# The server's request parsing (server/srv_parse.c: request target, path
+# segments, percent-decoding, query, If-None-Match, Accept-Encoding, seed and
+# render values); srv_http.h needs libmicrohttpd's header only.
+understory_fuzz_target(fuzz_request ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_request.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/server/srv_parse.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/server ${CMAKE_SOURCE_DIR}/render
+                       LIBS PkgConfig::MHD m
+                       DICT ${CMAKE_CURRENT_SOURCE_DIR}/request.dict SECONDS 15)
 # The --store redis://HOST:PORT[/DB] spec parser (srv_store_redis.c compiled
 # without UNDERSTORY_HAVE_HIREDIS: the parser and the stub, no hiredis).
 understory_fuzz_target(fuzz_redis_spec ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_redis_spec.c

@@ -1,0 +1,240 @@
+/* fuzz_request.c - libFuzzer target for the server's request parsing
+ * (server/srv_parse.h): the request target (path segments, percent-decoding,
+ * query string), the If-None-Match and Accept-Encoding headers, and the API
+ * values taken from it (seed, width/height, t, eye/target, fov).
+ *
+ * Input: "TARGET\nIF-NONE-MATCH\nACCEPT-ENCODING" (later parts optional).
+ * Properties: no crash, leak or undefined behaviour; a rejected target has a
+ * status 400/414 and a reason; an accepted one has at most SRV_MAX_SEGS
+ * non-empty segments without '/', '\\', control characters, "." or "..", at
+ * most SRV_MAX_QUERY distinct keys, and written back fully percent-encoded
+ * it parses to the same segments and query; an accepted seed is the
+ * canonical decimal of its value and every canonical decimal is accepted;
+ * accepted integers, floats and vectors are in range and finite. */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "srv_parse.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+static const char ETAG[] = "\"0123456789abcdef0123456789abcdef\"";
+
+static void request_clear(srv_request *r)
+{
+    for (int i = 0; i < r->nsegs; i++)
+        free(r->segs[i]);
+    for (int i = 0; i < r->nquery; i++) {
+        free(r->query[i].key);
+        free(r->query[i].val);
+    }
+    memset(r, 0, sizeof *r);
+}
+
+/* srv_query's lookup (srv_http.c is not linked: it needs the daemon) */
+static const char *query_value(const srv_request *r, const char *key)
+{
+    for (int i = 0; i < r->nquery; i++)
+        if (!strcmp(r->query[i].key, key))
+            return r->query[i].val;
+    return NULL;
+}
+
+static int plain_text(const char *s)
+{
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++)
+        if (*p < 0x20 || *p == 0x7f)
+            return 0;
+    return 1;
+}
+
+/* Percent-encode everything but RFC 3986 unreserved characters. */
+static size_t encode(char *out, size_t o, size_t cap, const char *s)
+{
+    static const char hex[] = "0123456789ABCDEF";
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        int keep = (*p >= 'A' && *p <= 'Z') || (*p >= 'a' && *p <= 'z') ||
+                   (*p >= '0' && *p <= '9') || *p == '-' || *p == '_' || *p == '.' || *p == '~';
+        if (o + 4 >= cap)
+            return cap;
+        if (keep) {
+            out[o++] = (char)*p;
+        } else {
+            out[o++] = '%';
+            out[o++] = hex[*p >> 4];
+            out[o++] = hex[*p & 15];
+        }
+    }
+    return o;
+}
+
+static void check_seed(const char *s)
+{
+    uint32_t v = 0;
+    int ok = srv_parse_seed(s, &v) == 0;
+    size_t n = strlen(s);
+    int canonical = n >= 1 && n <= 10 && (n == 1 || s[0] != '0');
+    for (size_t i = 0; canonical && i < n; i++)
+        canonical = s[i] >= '0' && s[i] <= '9';
+    if (canonical && strtoull(s, NULL, 10) > 4294967295ull)
+        canonical = 0;
+    if (ok != canonical)
+        abort();
+    if (ok) {
+        char back[16];
+        snprintf(back, sizeof back, "%u", (unsigned)v);
+        if (strcmp(back, s))
+            abort();
+    }
+}
+
+static void check_values(const char *s)
+{
+    check_seed(s);
+    int iv = -1;
+    if (srv_parse_int(s, 1, 4096, &iv) == 0 &&
+        (iv < 1 || iv > 4096 || (long)iv != strtol(s, NULL, 10)))
+        abort();
+    float f = NAN;
+    if (srv_parse_float(s, &f) == 0 && (!isfinite(f) || strspn(s, "0123456789+-.eE") != strlen(s)))
+        abort();
+    float v[3] = {NAN, NAN, NAN};
+    if (srv_parse_vec3(s, v) == 0) {
+        int commas = 0;
+        for (const char *p = s; *p; p++)
+            commas += *p == ',';
+        if (commas != 2 || !isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]))
+            abort();
+    }
+}
+
+static void check_target(const char *target)
+{
+    srv_request r, back;
+    memset(&r, 0, sizeof r);
+    r.raw = (char *)target;
+    const char *why = NULL;
+    unsigned st = srv_parse_target(&r, &why);
+    if (st != 0) {
+        if ((st != 400 && st != 414) || !why || !why[0])
+            abort();
+        request_clear(&r);
+        return;
+    }
+    if (r.nsegs < 0 || r.nsegs > SRV_MAX_SEGS || r.nquery < 0 || r.nquery > SRV_MAX_QUERY)
+        abort();
+    for (int i = 0; i < r.nsegs; i++) {
+        const char *s = r.segs[i];
+        if (!s[0] || strchr(s, '/') || strchr(s, '\\') || !plain_text(s) || !strcmp(s, ".") ||
+            !strcmp(s, ".."))
+            abort();
+        check_values(s);
+    }
+    for (int i = 0; i < r.nquery; i++) {
+        if (!plain_text(r.query[i].key) || !plain_text(r.query[i].val))
+            abort();
+        for (int j = 0; j < i; j++)
+            if (!strcmp(r.query[i].key, r.query[j].key))
+                abort();
+        check_values(r.query[i].val);
+    }
+    /* the same values at the API: the render endpoint's queries */
+    int w;
+    float fov;
+    const char *v;
+    if ((v = query_value(&r, "width")) && srv_parse_int(v, 1, 4096, &w) == 0 && (w < 1 || w > 4096))
+        abort();
+    if ((v = query_value(&r, "fov")) && srv_parse_float(v, &fov) == 0 && !isfinite(fov))
+        abort();
+
+    /* written back percent-encoded: the same request */
+    char path[SRV_MAX_PATH * 4], query[8192];
+    size_t o = 0;
+    path[o++] = '/';
+    for (int i = 0; i < r.nsegs; i++) {
+        if (i)
+            path[o++] = '/';
+        o = encode(path, o, sizeof path, r.segs[i]);
+        if (o >= sizeof path - 2)
+            break;
+    }
+    if (o < sizeof path - 2 && r.nsegs && r.trailing_slash)
+        path[o++] = '/';
+    size_t qo = 0;
+    for (int i = 0; i < r.nquery && qo < sizeof query - 2; i++) {
+        if (i)
+            query[qo++] = '&';
+        qo = encode(query, qo, sizeof query, r.query[i].key);
+        if (qo < sizeof query - 2)
+            query[qo++] = '=';
+        if (qo < sizeof query - 2)
+            qo = encode(query, qo, sizeof query, r.query[i].val);
+    }
+    if (o <= SRV_MAX_PATH && qo <= 4096 && o < sizeof path - 2 && qo < sizeof query - 2) {
+        char again[SRV_MAX_PATH + 4096 + 4];
+        snprintf(again, sizeof again, "%.*s%s%.*s", (int)o, path, r.nquery ? "?" : "", (int)qo,
+                 query);
+        memset(&back, 0, sizeof back);
+        back.raw = again;
+        if (srv_parse_target(&back, &why) != 0 || back.nsegs != r.nsegs ||
+            back.nquery != r.nquery || back.trailing_slash != (r.nsegs ? r.trailing_slash : 0))
+            abort();
+        for (int i = 0; i < r.nsegs; i++)
+            if (strcmp(back.segs[i], r.segs[i]))
+                abort();
+        for (int i = 0; i < r.nquery; i++)
+            if (strcmp(back.query[i].key, r.query[i].key) ||
+                strcmp(back.query[i].val, r.query[i].val))
+                abort();
+        request_clear(&back);
+    }
+    request_clear(&r);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if (size > 16384)
+        return 0;
+    char *buf = malloc(size + 1);
+    if (!buf)
+        return 0;
+    memcpy(buf, data, size);
+    buf[size] = 0;
+    /* NUL-terminated parts split on '\n' (an embedded NUL ends a part early,
+     * as it would in a C string from libmicrohttpd) */
+    char *part[3] = {buf, NULL, NULL};
+    for (int k = 1; k < 3; k++) {
+        char *nl = strchr(part[k - 1], '\n');
+        if (!nl)
+            break;
+        *nl = 0;
+        part[k] = nl + 1;
+    }
+    check_target(part[0]);
+    check_values(part[0]);
+
+    const char *inm = part[1];
+    int m = srv_parse_etag_match(inm, ETAG);
+    if (inm && !strcmp(inm, ETAG) && !m)
+        abort();
+    if (inm && !strcmp(inm, "*") && !m)
+        abort();
+    if (srv_parse_etag_match(NULL, ETAG) || !srv_parse_etag_match(ETAG, ETAG))
+        abort();
+    if (inm && inm[0] == '"' && strchr(inm + 1, '"'))
+        (void)srv_parse_etag_match(ETAG, inm);
+
+    const char *ae = part[2];
+    int gz = srv_parse_accepts_gzip(ae);
+    if (ae && (!strcmp(ae, "gzip") || !strcmp(ae, "x-gzip")) && !gz)
+        abort();
+    if (ae && !strcmp(ae, "identity") && gz)
+        abort();
+    if (srv_parse_accepts_gzip(NULL))
+        abort();
+    free(buf);
+    return 0;
+}
