@@ -203,6 +203,9 @@ int srv_parse_accepts_gzip(const char *ae)
 {
     if (!ae)
         return 0;
+    /* RFC 9110 12.5.3: an explicit gzip (or x-gzip) entry decides; "*" only
+     * speaks for codings not named ("*;q=1, gzip;q=0" refuses gzip). */
+    int named = -1, star = -1;   /* -1 = not present, else q > 0 */
     const char *p = ae;
     while (*p) {
         while (*p == ' ' || *p == '\t' || *p == ',')
@@ -212,7 +215,8 @@ int srv_parse_accepts_gzip(const char *ae)
             p++;
         size_t tl = (size_t)(p - tok);
         int is_gzip = (tl == 4 && !strncasecmp(tok, "gzip", 4)) ||
-                      (tl == 6 && !strncasecmp(tok, "x-gzip", 6)) || (tl == 1 && *tok == '*');
+                      (tl == 6 && !strncasecmp(tok, "x-gzip", 6));
+        int is_star = tl == 1 && *tok == '*';
         double qv = 1.0;
         while (*p && *p != ',') {
             if (*p == ';') {
@@ -226,10 +230,12 @@ int srv_parse_accepts_gzip(const char *ae)
                 p++;
             }
         }
-        if (is_gzip && qv > 0.0)
-            return 1;
+        if (is_gzip && named != 1)
+            named = qv > 0.0;
+        else if (is_star && star != 1)
+            star = qv > 0.0;
     }
-    return 0;
+    return named >= 0 ? named : star > 0;
 }
 
 /* ------------------------------------------------------------ API values */

@@ -163,6 +163,10 @@ check "gzip blob decodes to the bytes" sh -c "gzip -dc < '$BODY' | cmp -s - '$TE
 check "gzip ETag differs" [ "$(header ETag)" != "$BETAG" ]
 req GET /v1/scenes/13/height.f32 -H 'Accept-Encoding: gzip;q=0, identity'
 expect_no_header Content-Encoding "q=0 refuses gzip"
+req GET /v1/scenes/13/height.f32 -H 'Accept-Encoding: *;q=1, gzip;q=0'
+expect_no_header Content-Encoding "explicit gzip;q=0 wins over *"
+req GET /v1/scenes/13/height.f32 -H 'Accept-Encoding: *'
+expect_header Content-Encoding '^gzip$' "* accepts gzip"
 req GET /v1/scenes/13/height.png -H 'Accept-Encoding: gzip'
 expect_no_header Content-Encoding "PNG is not gzipped again"
 req GET /v1/scenes/13 -H 'Accept-Encoding: br, gzip'
