@@ -13,10 +13,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ug.h"
 #include "ur_assets.h"
 #include "ur_assets_priv.h"
 #include "ur_models.h"
-#include "ur_png.h"
 #include "ur_texgen.h"
 
 #define ERRSZ 256
@@ -40,7 +40,7 @@ static const struct {
 #define SHADER_COUNT ((int)(sizeof shaders / sizeof shaders[0]))
 
 #define FILE_COUNT (UR_TEXGEN_COUNT + 4 + SHADER_COUNT)
-#define TEXTURE_FILE_MAX (32u << 20)
+#define TEXTURE_FILE_MAX UG_MAP_MAX_BYTES  /* ug_png_decode's limit */
 
 typedef struct asset_file {
     char path[64];
@@ -122,7 +122,8 @@ static void *gen_thread(void *arg)
         snprintf(j->err, ERRSZ, "assets: cannot generate texture %s", ur_texgen_name(j->index));
         return NULL;
     }
-    if (ur_png_encode(j->rgba, j->w, j->h, 6, &j->png, &j->png_len, j->err, ERRSZ)) return NULL;
+    if (ug_png_encode_rgba8(j->rgba, j->w, j->h, j->w * 4, 6, -1, &j->png, &j->png_len, j->err) != UG_OK)
+        return NULL;
     j->status = 0;
     return NULL;
 }
@@ -210,12 +211,16 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
     for (int i = 0; i < UR_TEXGEN_COUNT; i++) {
         if (a->tex[i].rgba) continue;
         char perr[ERRSZ];
-        if (ur_png_decode(a->files[i].data, a->files[i].len, &a->tex[i].rgba, &a->tex[i].width,
-                          &a->tex[i].height, perr, sizeof perr)) {
+        /* the same hardened decoder (and limits) as uploaded scene maps */
+        ug_image img;
+        if (ug_png_decode(a->files[i].data, a->files[i].len, &img, perr) != UG_OK) {
             snprintf(err, ERRSZ, "assets: %.60s: %.160s", a->files[i].path, perr);
             ur_assets_destroy(a);
             return NULL;
         }
+        a->tex[i].rgba = img.rgba;
+        a->tex[i].width = img.width;
+        a->tex[i].height = img.height;
     }
     return a;
 }

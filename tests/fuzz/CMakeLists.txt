@@ -107,12 +107,9 @@ understory_fuzz_target(fuzz_obj ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_obj.c
                        SOURCES ${CMAKE_SOURCE_DIR}/render/ur_models.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/render
                        LIBS m DICT ${CMAKE_CURRENT_SOURCE_DIR}/obj.dict SECONDS 15)
-# Textures (render/ur_png.c: ur_png_decode, fetched by the viewer from
-# /assets/textures/ or read by --textures DIR).
-understory_fuzz_target(fuzz_texture ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_texture.c
-                       SOURCES ${CMAKE_SOURCE_DIR}/render/ur_png.c
-                       INCLUDES ${CMAKE_SOURCE_DIR}/render
-                       LIBS PNG::PNG ZLIB::ZLIB SECONDS 15)
+# Textures fetched by the viewer or read by --textures DIR go through
+# ug_png_decode, the same decoder as scene maps: fuzz_png covers them (the
+# regression inputs of the former texture decoder are in corpus/png/).
 # The server's request parsing (server/srv_parse.c: request target, path
 # segments, percent-decoding, query, If-None-Match, Accept-Encoding, seed and
 # render values); srv_http.h needs libmicrohttpd's header only.
