@@ -73,6 +73,10 @@ int ur_renderer_draw(ur_renderer *r, const ur_camera *cam, int width, int height
 int ur_renderer_draw_rgba(ur_renderer *r, const ur_camera *cam, int width, int height,
                           uint8_t *rgba, char *err);
 
+/* Flip an RGBA8 image in place, top row <-> bottom row (GL reads rows
+ * bottom first; images and PNGs are top first). Needs no allocation. */
+void ur_flip_rows_rgba(uint8_t *rgba, int width, int height);
+
 #ifdef __cplusplus
 }
 #endif

@@ -828,19 +828,19 @@ int ur_renderer_draw_rgba(ur_renderer *r, const ur_camera *cam, int width, int h
     gl->ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
     gl->BindFramebuffer(GL_FRAMEBUFFER, 0);
     if (gl_check(r, "read back", err)) return -1;
-    /* GL rows are bottom first: flip to top row first */
+    ur_flip_rows_rgba(rgba, width, height);   /* GL rows are bottom first */
+    return 0;
+}
+
+void ur_flip_rows_rgba(uint8_t *rgba, int width, int height)
+{
     size_t stride = (size_t)width * 4;
-    uint8_t *tmp = malloc(stride);
-    if (!tmp) {
-        snprintf(err, ERRSZ, "renderer: out of memory");
-        return -1;
-    }
     for (int y = 0; y < height / 2; y++) {
         uint8_t *a = rgba + (size_t)y * stride, *b = rgba + (size_t)(height - 1 - y) * stride;
-        memcpy(tmp, a, stride);
-        memcpy(a, b, stride);
-        memcpy(b, tmp, stride);
+        for (size_t i = 0; i < stride; i++) {
+            uint8_t t = a[i];
+            a[i] = b[i];
+            b[i] = t;
+        }
     }
-    free(tmp);
-    return 0;
 }

@@ -327,20 +327,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         }
         app->glPixelStorei_(VW_GL_PACK_ALIGNMENT, 1);
         app->glReadPixels_(0, 0, w, h, VW_GL_RGBA, VW_GL_UNSIGNED_BYTE, rgba);
-        size_t row = (size_t)w * 4u;
-        uint8_t *tmp = malloc(row);
-        if (!tmp) {
-            vw_errf(err, "out of memory");
-            free(rgba);
-            return -1;
-        }
-        for (int y = 0; y < h / 2; y++) {
-            uint8_t *a = rgba + (size_t)y * row, *b = rgba + (size_t)(h - 1 - y) * row;
-            memcpy(tmp, a, row);
-            memcpy(a, b, row);
-            memcpy(b, tmp, row);
-        }
-        free(tmp);
+        ur_flip_rows_rgba(rgba, w, h);
     } else if (ur_renderer_draw_rgba(app->renderer, &c, w, h, rgba, e)) {
         vw_errf(err, "render: %s", e);
         free(rgba);
