@@ -358,8 +358,14 @@ static void gen_moss(canvas *c)
     for (int i = 0; i < 60; i++) {
         float col[3];
         lerp3(col, peb, peb2, ur_rng_float(&r));
-        pebble(c, ur_rng_range(&r, 0, (float)c->w), ur_rng_range(&r, 0, (float)c->h), ur_rng_range(&r, 2.5f, 6.5f),
-               ur_rng_range(&r, 1.0f, 1.6f), ur_rng_range(&r, 0.0f, UR_PI), col);
+        /* one draw per statement: the order in which a call's arguments are
+         * evaluated is unspecified (gcc and clang differ) */
+        float px = ur_rng_range(&r, 0, (float)c->w);
+        float py = ur_rng_range(&r, 0, (float)c->h);
+        float pr = ur_rng_range(&r, 2.5f, 6.5f);
+        float pe = ur_rng_range(&r, 1.0f, 1.6f);
+        float pa = ur_rng_range(&r, 0.0f, UR_PI);
+        pebble(c, px, py, pr, pe, pa, col);
     }
     for (int i = 0; i < 120; i++) {
         float cx = ur_rng_range(&r, 0, (float)c->w), cy = ur_rng_range(&r, 0, (float)c->h);

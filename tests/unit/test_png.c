@@ -205,7 +205,7 @@ static int check_decode(int color_type, int d, int interlace, int trns)
     }
     for (int y = 0; y < H; y++)
         for (int x = 0; x < W; x++) {
-            uint8_t e[4];
+            uint8_t e[4] = {0, 0, 0, 0};
             expected(color_type, d, trns, x, y, e);
             const uint8_t *p = img.rgba + ((size_t)y * W + (size_t)x) * 4;
             if (memcmp(p, e, 4) != 0 && !bad++)
