@@ -12,6 +12,7 @@
  * UG_MAP_MAX_DIM^2 * 4 bytes.
  */
 #include <errno.h>
+#include <pthread.h>
 #include <inttypes.h>
 #include <png.h>
 #include <setjmp.h>
@@ -378,6 +379,8 @@ typedef struct png_job {
     const uint16_t *gray16;     /* when set: convert rows to big-endian bytes */
     int strip_alpha;            /* RGBA rows written as RGB (png_set_filler) */
     uint8_t *rowbuf;
+    const uint8_t *idat;        /* when set: the whole zlib stream, rows already filtered */
+    size_t idat_len;
 } png_job;
 
 /* All mutable state lives in *w / *job (see decode_libpng). */
@@ -426,6 +429,16 @@ static int encode_libpng(png_writer *w, png_job *job)
             png_set_text(png, info, text, n);
     }
     png_write_info(png, info);
+    if (job->idat) {
+        /* compressed by ug_png_encode_rgb_up_bands: libpng frames it */
+        for (size_t o = 0; o < job->idat_len; o += 1u << 20) {
+            size_t n = job->idat_len - o < (1u << 20) ? job->idat_len - o : (1u << 20);
+            png_write_chunk(png, (png_const_bytep) "IDAT", job->idat + o, n);
+        }
+        png_write_chunk(png, (png_const_bytep) "IEND", NULL, 0);
+        png_destroy_write_struct(&png, &info);
+        return 0;
+    }
     if (job->strip_alpha)
         png_set_filler(png, 0, PNG_FILLER_AFTER);   /* on write: drops the 4th byte */
     for (int y = 0; y < job->height; y++) {
@@ -454,7 +467,7 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
         *out = NULL;
     if (out_len)
         *out_len = 0;
-    if (!out || !out_len || (!job->pixels && !job->gray16)) {
+    if (!out || !out_len || (!job->pixels && !job->gray16 && !job->idat)) {
         set_err(err, "png: %s", "missing pixels or output");
         return UG_ERR_INVALID;
     }
@@ -487,7 +500,11 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
         set_err(err, "png: %s", "out of memory");
         return UG_ERR_NOMEM;
     }
-    if (job->strip_alpha) {
+    if (job->idat) {
+        size_t guess = job->idat_len + 4096;
+        w->data = malloc(guess);
+        w->cap = w->data ? guess : 0;
+    } else if (job->strip_alpha) {
         /* one allocation in the common case: a render deflates to well under
          * half its raw RGB size; the writer grows the buffer if not */
         size_t guess = (size_t)job->width * (size_t)job->height * 3 / 2 + 4096;
@@ -587,4 +604,168 @@ ug_status ug_png_encode_gray16(const uint16_t *px, int width, int height,
         .text_kv = text_kv,
     };
     return encode(&job, out, out_len, err);
+}
+
+/* ------------------------------------------------ banded (parallel) RGB */
+
+typedef struct band_job {
+    const uint8_t *rgba;
+    size_t stride;
+    int width, y0, y1, level, strategy, last, one_row;
+    uint8_t *out;               /* raw deflate data of this band's rows */
+    size_t len;
+    uLong adler;                /* adler32 of this band's filtered rows */
+    size_t raw_len;
+    int rc;                     /* 0, -1 zlib error, -2 out of memory */
+} band_job;
+
+/* Rows y0..y1-1 filtered "Up" (each row minus the image row above it, the
+ * first image row minus zero) and deflated as one raw stream, ended by a
+ * sync flush (byte-aligned, not final) or, for the last band, Z_FINISH. */
+static void *band_run(void *arg)
+{
+    band_job *b = arg;
+    size_t rowlen = 1 + (size_t)b->width * 3;
+    b->raw_len = rowlen * (size_t)(b->y1 - b->y0);
+    b->adler = adler32(0L, Z_NULL, 0);
+    uint8_t *row = malloc(rowlen);
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    if (!row || deflateInit2(&zs, b->level, Z_DEFLATED, -15, 9, b->strategy) != Z_OK) {
+        free(row);
+        b->rc = -2;
+        return NULL;
+    }
+    size_t cap = deflateBound(&zs, (uLong)b->raw_len) + 64;
+    b->out = malloc(cap);
+    if (!b->out) {
+        deflateEnd(&zs);
+        free(row);
+        b->rc = -2;
+        return NULL;
+    }
+    zs.next_out = b->out;
+    zs.avail_out = (uInt)cap;
+    for (int y = b->y0; y < b->y1 && b->rc == 0; y++) {
+        const uint8_t *cur = b->rgba + (size_t)y * b->stride;
+        const uint8_t *up = y > 0 ? cur - b->stride : NULL;
+        /* PNG filter type Up (the first row minus zero); a one-row image
+         * None, as libpng writes them */
+        row[0] = b->one_row ? 0 : 2;
+        uint8_t *o = row + 1;
+        if (up && !b->one_row)
+            for (int x = 0; x < b->width; x++, cur += 4, up += 4, o += 3) {
+                o[0] = (uint8_t)(cur[0] - up[0]);
+                o[1] = (uint8_t)(cur[1] - up[1]);
+                o[2] = (uint8_t)(cur[2] - up[2]);
+            }
+        else
+            for (int x = 0; x < b->width; x++, cur += 4, o += 3) {
+                o[0] = cur[0];
+                o[1] = cur[1];
+                o[2] = cur[2];
+            }
+        b->adler = adler32(b->adler, row, (uInt)rowlen);
+        zs.next_in = row;
+        zs.avail_in = (uInt)rowlen;
+        int flush = y + 1 < b->y1 ? Z_NO_FLUSH : (b->last ? Z_FINISH : Z_SYNC_FLUSH);
+        int zr = deflate(&zs, flush);
+        if (zr == Z_STREAM_ERROR || zs.avail_in != 0 || (flush == Z_FINISH && zr != Z_STREAM_END))
+            b->rc = -1;
+    }
+    b->len = cap - zs.avail_out;
+    deflateEnd(&zs);
+    free(row);
+    return NULL;
+}
+
+ug_status ug_png_encode_rgb_up_bands(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                     int level, int strategy, int bands, uint8_t **out,
+                                     size_t *out_len, char *err)
+{
+    if (out)
+        *out = NULL;
+    if (out_len)
+        *out_len = 0;
+    if (!rgba || !out || !out_len || width < 1 || height < 1 || width > UG_PNG_ENCODE_MAX_DIM ||
+        height > UG_PNG_ENCODE_MAX_DIM || stride_bytes < width * 4 || level < 0 || level > 9 ||
+        strategy < 0 || strategy > Z_FIXED || bands < 1 || bands > UG_PNG_MAX_BANDS) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE,
+                     "png: banded encode needs an image of 1..%d pixels a side, stride >= width * 4, "
+                     "level 0..9, strategy 0..%d and 1..%d bands",
+                     UG_PNG_ENCODE_MAX_DIM, Z_FIXED, UG_PNG_MAX_BANDS);
+        return UG_ERR_INVALID;
+    }
+    if (bands > height)
+        bands = height;
+    band_job job[UG_PNG_MAX_BANDS];
+    pthread_t tid[UG_PNG_MAX_BANDS];
+    int started[UG_PNG_MAX_BANDS] = {0};
+    memset(job, 0, sizeof job);
+    for (int i = 0; i < bands; i++) {
+        job[i] = (band_job){.rgba = rgba, .stride = (size_t)stride_bytes, .width = width,
+                            .y0 = (int)((int64_t)height * i / bands),
+                            .y1 = (int)((int64_t)height * (i + 1) / bands), .level = level,
+                            .strategy = strategy, .last = i == bands - 1, .one_row = height == 1};
+    }
+    /* band 0 on this thread, the others on their own (the bytes do not
+     * depend on which thread ran a band, only on the band count) */
+    for (int i = 1; i < bands; i++)
+        started[i] = pthread_create(&tid[i], NULL, band_run, &job[i]) == 0;
+    band_run(&job[0]);
+    for (int i = 1; i < bands; i++) {
+        if (started[i])
+            pthread_join(tid[i], NULL);
+        else
+            band_run(&job[i]);
+    }
+    ug_status st = UG_OK;
+    size_t total = 2 + 4;
+    for (int i = 0; i < bands; i++) {
+        if (job[i].rc)
+            st = job[i].rc == -2 ? UG_ERR_NOMEM : UG_ERR_INVALID;
+        total += job[i].len;
+    }
+    uint8_t *z = st == UG_OK ? malloc(total) : NULL;
+    if (st == UG_OK && !z)
+        st = UG_ERR_NOMEM;
+    if (st == UG_OK) {
+        /* zlib header (RFC 1950): deflate, 32 KiB window, FLEVEL as zlib sets it */
+        unsigned flevel = (strategy >= Z_HUFFMAN_ONLY || level < 2) ? 0u : level < 6 ? 1u : level == 6 ? 2u : 3u;
+        unsigned cmf = 0x78, flg = flevel << 6;
+        flg += 31u - ((cmf * 256u + flg) % 31u);
+        z[0] = (uint8_t)cmf;
+        z[1] = (uint8_t)flg;
+        size_t o = 2;
+        uLong adler = job[0].adler;
+        for (int i = 0; i < bands; i++) {
+            memcpy(z + o, job[i].out, job[i].len);
+            o += job[i].len;
+            if (i > 0)
+                adler = adler32_combine(adler, job[i].adler, (z_off_t)job[i].raw_len);
+        }
+        z[o++] = (uint8_t)(adler >> 24);
+        z[o++] = (uint8_t)(adler >> 16);
+        z[o++] = (uint8_t)(adler >> 8);
+        z[o++] = (uint8_t)adler;
+        png_job pj = {
+            .width = width,
+            .height = height,
+            .color_type = PNG_COLOR_TYPE_RGB,
+            .bit_depth = 8,
+            .level = level,
+            .filter = -1,
+            .strategy = -1,
+            .idat = z,
+            .idat_len = o,
+        };
+        st = encode(&pj, out, out_len, err);
+    } else if (err) {
+        snprintf(err, UG_ERR_SIZE, "png: %s", st == UG_ERR_NOMEM ? "out of memory" : "deflate failed");
+    }
+    free(z);
+    for (int i = 0; i < bands; i++)
+        free(job[i].out);
+    return st;
 }

@@ -102,6 +102,16 @@ ug_status ug_png_encode_rgba8_ex(const uint8_t *rgba, int width, int height, int
 ug_status ug_png_encode_rgb_from_rgba(const uint8_t *rgba, int width, int height, int stride_bytes,
                                       int level, int filter, int strategy,
                                       uint8_t **out, size_t *out_len, char *err);
+/* The same file format as ug_png_encode_rgb_from_rgba with PNG_FILTER_UP,
+ * compressed in `bands` horizontal bands at once (band i on its own
+ * thread): each band is a raw deflate stream ended by a sync flush, the
+ * last by Z_FINISH, joined into one zlib stream (adler32_combine) and
+ * framed by libpng. The bytes depend on the band count, not on the number
+ * of cores; any PNG decoder reads them. 1..UG_PNG_MAX_BANDS bands. */
+#define UG_PNG_MAX_BANDS 8
+ug_status ug_png_encode_rgb_up_bands(const uint8_t *rgba, int width, int height, int stride_bytes,
+                                     int level, int strategy, int bands,
+                                     uint8_t **out, size_t *out_len, char *err);
 ug_status ug_png_encode_gray16(const uint16_t *px, int width, int height,
                                const char *const *text_kv, /* NULL or key,value,...,NULL */
                                uint8_t **out, size_t *out_len, char *err);

@@ -188,8 +188,18 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
         png = NULL;
         if (st) goto fail_img;
     }
-    report("encode alone (RGB, up, Huffman only)", t, n);
+    report("encode alone (RGB, up, Huffman, 2 bands)", t, n);
     printf("  encoded PNG %zu bytes\n", len);
+    for (int i = 0; i < n; i++) {
+        double t0 = now_ms();
+        ug_status st = ug_png_encode_rgb_from_rgba(img.rgba, img.width, img.height, img.width * 4, 1, 0x20, 2, &png,
+                                                   &len, err);
+        t[i] = now_ms() - t0;
+        free(png);
+        png = NULL;
+        if (st) goto fail_img;
+    }
+    report("  the same in one band (libpng alone)", t, n);
     static const struct {
         const char *name;
         int filter;

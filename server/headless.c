@@ -431,8 +431,11 @@ int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_cam
 
 /* ------------------------------------------------------------ PNG */
 
-/* Through libpng (ug_png_encode_rgb_from_rgba): RGB, rows filtered "Up",
- * zlib level 1 with the Huffman-only strategy (docs/rendering.md). */
+/* RGB, rows filtered "Up", zlib level 1 with the Huffman-only strategy, in
+ * SRV_PNG_BANDS bands compressed at once (ug_png_encode_rgb_up_bands, framed
+ * by libpng; docs/rendering.md). The band count is fixed, so the bytes are
+ * the same on every machine whatever its core count. */
+#define SRV_PNG_BANDS 2
 int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t **png, size_t *png_len, char *err)
 {
     *png = NULL;
@@ -441,7 +444,8 @@ int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t 
         snprintf(err, ERRSZ, "png: bad image");
         return -1;
     }
-    return ug_png_encode_rgb_from_rgba(rgba, width, height, width * 4, 1, PNG_FILTER_UP, Z_HUFFMAN_ONLY, png, png_len, err)
+    return ug_png_encode_rgb_up_bands(rgba, width, height, width * 4, 1, Z_HUFFMAN_ONLY, SRV_PNG_BANDS, png, png_len,
+                                      err)
                ? -1
                : 0;
 }
