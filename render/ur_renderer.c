@@ -18,6 +18,7 @@
 #include "ur_assets_priv.h"
 #include "ur_camera.h"
 #include "ur_gl.h"
+#include "ur_lod.h"
 #include "ur_models.h"
 
 #define ERRSZ 256
@@ -28,13 +29,23 @@ static const char *const tex_names[TEX_WHITE] = {"moss", "soil", "rock", "bark",
 
 typedef struct terrain_prog {
     GLuint prog;
-    GLint view_proj, height, variant, grid, extent, moss, soil, rock, leaf, layer, a2c;
+    GLint view_proj, height, variant, grid, extent, moss, soil, rock, leaf;
 } terrain_prog;
 
 typedef struct foliage_prog {
     GLuint prog;
-    GLint view_proj, uv_world, albedo, color, alpha_test, a2c;
+    GLint view_proj, uv_world, albedo, color;
 } foliage_prog;
+
+/* foliage.frag variants: the per-material choices are compile-time constants
+ * so a software rasteriser runs no dead texture fetches or alpha code */
+enum { FP_TEXTURED, FP_FLAT, FP_ALPHA_TEST, FP_ALPHA_TO_COVERAGE, FP_COUNT };
+static const char *const fp_defines[FP_COUNT] = {
+    "#define UR_OPAQUE 1\n",
+    "#define UR_OPAQUE 1\n#define UR_FLAT 1\n",
+    "#define UR_ALPHA_TEST 1\n",
+    "#define UR_ALPHA_TO_COVERAGE 1\n",
+};
 
 typedef struct kind_gpu {
     GLuint vao, mesh_vbo, mesh_ibo, inst_vbo;
@@ -47,12 +58,15 @@ typedef struct kind_gpu {
 struct ur_renderer {
     ur_gl gl;
     terrain_prog tp[2];          /* [0] ground (UR_GROUND), [1] leaf layer */
-    foliage_prog fp;
+    foliage_prog fp[FP_COUNT];   /* variants of foliage.frag, see fp_defines */
     GLuint tex[TEX_COUNT];
     /* scene */
     GLuint height_tex, variant_tex, leaf_tex;
     GLuint grid_vao, grid_vbo, grid_ibo, leaf_vao, leaf_ibo;
     GLsizei leaf_index_count;
+    uint32_t *lod_idx;           /* per-frame index scratch, (W+1)(H+1)*6 */
+    uint32_t *lod_lines;         /* x lines then y lines, (W+2)+(H+2) */
+    uint32_t *leaf_sum;          /* ur_lod_cell_sums of the leaf cells, (W+2)(H+2) */
     int grid_w, grid_h;          /* size the grid buffers were built for */
     GLsizei index_count;
     float extent[2];
@@ -216,7 +230,10 @@ static void upload_texture(ur_renderer *r, GLuint tex, const uint8_t *rgba, int 
     }
     free(prev);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, level);
-    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    /* bilinear within the nearest level: trilinear filtering doubles the
+     * fetches, and a software rasteriser pays for every one (the mip
+     * boundaries do not show under the -1.5 LOD bias; docs/rendering.md) */
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_NEAREST);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_MIRRORED_REPEAT);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_MIRRORED_REPEAT);
@@ -332,21 +349,24 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
 
     for (int l = 0; l < 2; l++) {
         terrain_prog *tp = &r->tp[l];
-        tp->prog = link(r, desc->assets, "shaders/terrain.vert", "shaders/terrain.frag",
-                        l == 0 ? "#define UR_GROUND 1\n" : NULL, err);
+        const char *def = l == 0              ? "#define UR_GROUND 1\n"
+                          : r->samples > 1 ? "#define UR_LEAF_LAYER 1\n#define UR_ALPHA_TO_COVERAGE 1\n"
+                                           : "#define UR_LEAF_LAYER 1\n";
+        tp->prog = link(r, desc->assets, "shaders/terrain.vert", "shaders/terrain.frag", def, err);
         if (!tp->prog) goto fail;
 #define TU(f, n) tp->f = gl->GetUniformLocation(tp->prog, n)
         TU(view_proj, "u_view_proj"); TU(height, "u_height"); TU(variant, "u_variant"); TU(grid, "u_grid");
         TU(extent, "u_extent"); TU(moss, "u_moss"); TU(soil, "u_soil"); TU(rock, "u_rock"); TU(leaf, "u_leaf");
-        TU(layer, "u_layer"); TU(a2c, "u_alpha_to_coverage");
 #undef TU
     }
-    r->fp.prog = link(r, desc->assets, "shaders/foliage.vert", "shaders/foliage.frag", NULL, err);
-    if (!r->fp.prog) goto fail;
-#define FU(f, n) r->fp.f = gl->GetUniformLocation(r->fp.prog, n)
-    FU(view_proj, "u_view_proj"); FU(uv_world, "u_uv_world"); FU(albedo, "u_albedo"); FU(color, "u_color");
-    FU(alpha_test, "u_alpha_test"); FU(a2c, "u_alpha_to_coverage");
+    for (int v = 0; v < FP_COUNT; v++) {
+        foliage_prog *fp = &r->fp[v];
+        fp->prog = link(r, desc->assets, "shaders/foliage.vert", "shaders/foliage.frag", fp_defines[v], err);
+        if (!fp->prog) goto fail;
+#define FU(f, n) fp->f = gl->GetUniformLocation(fp->prog, n)
+        FU(view_proj, "u_view_proj"); FU(uv_world, "u_uv_world"); FU(albedo, "u_albedo"); FU(color, "u_color");
 #undef FU
+    }
 
     gl->GenTextures(TEX_COUNT, r->tex);
     for (int i = 0; i < TEX_WHITE; i++) {
@@ -390,7 +410,8 @@ void ur_renderer_destroy(ur_renderer *r)
     if (gl->DeleteProgram) {
         for (int l = 0; l < 2; l++)
             if (r->tp[l].prog) gl->DeleteProgram(r->tp[l].prog);
-        if (r->fp.prog) gl->DeleteProgram(r->fp.prog);
+        for (int v = 0; v < FP_COUNT; v++)
+            if (r->fp[v].prog) gl->DeleteProgram(r->fp[v].prog);
         gl->DeleteTextures(TEX_COUNT, r->tex);
         gl->DeleteTextures(1, &r->height_tex);
         gl->DeleteTextures(1, &r->variant_tex);
@@ -412,6 +433,9 @@ void ur_renderer_destroy(ur_renderer *r)
         free(r->kinds[k].matrices);
         free(r->kinds[k].visible);
     }
+    free(r->lod_idx);
+    free(r->lod_lines);
+    free(r->leaf_sum);
     free(r);
 }
 
@@ -439,17 +463,17 @@ void ur_scene_data_from_ug(ur_scene_data *d, const ug_scene *s)
  * those cells changes no pixel and saves shading them. */
 #define UR_LEAF_MASK_MIN 0.42f
 
-static int leaf_indices(ur_renderer *r, const ur_scene_data *s, char *err)
+/* Per scene: which grid cells show leaves (ur_lod_cell_sums over them), so
+ * each frame's leaf-layer list keeps only coarse cells containing one. */
+static int leaf_cells(ur_renderer *r, const ur_scene_data *s, char *err)
 {
     int w = s->width, h = s->height;
-    size_t vw = (size_t)w + 2;
-    size_t cap = ((size_t)w + 1) * ((size_t)h + 1) * 6;
-    uint32_t *idx = malloc(cap * sizeof(uint32_t));
-    if (!idx) {
+    size_t cells = ((size_t)w + 1) * ((size_t)h + 1);
+    uint8_t *flag = malloc(cells);
+    if (!flag) {
         snprintf(err, ERRSZ, "renderer: out of memory for the leaf layer");
         return -1;
     }
-    size_t o = 0;
     for (int b = 0; b <= h; b++)
         for (int a = 0; a <= w; a++) {
             float mx = 0.0f;
@@ -460,17 +484,10 @@ static int leaf_indices(ur_renderer *r, const ur_scene_data *s, char *err)
                 float v = s->variant_map[(size_t)j * (size_t)w + (size_t)i];
                 if (v > mx) mx = v;
             }
-            if (!(mx >= UR_LEAF_MASK_MIN)) continue;
-            uint32_t v00 = (uint32_t)((size_t)b * vw + (size_t)a), v10 = v00 + 1;
-            uint32_t v01 = (uint32_t)((size_t)(b + 1) * vw + (size_t)a), v11 = v01 + 1;
-            idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
-            idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
+            flag[(size_t)b * ((size_t)w + 1) + (size_t)a] = mx >= UR_LEAF_MASK_MIN;
         }
-    r->gl.BindVertexArray(r->leaf_vao);
-    r->gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((o ? o : 1) * sizeof(uint32_t)), idx, GL_STATIC_DRAW);
-    r->gl.BindVertexArray(0);
-    free(idx);
-    r->leaf_index_count = (GLsizei)o;
+    ur_lod_cell_sums(flag, w, h, r->leaf_sum);
+    free(flag);
     return 0;
 }
 
@@ -481,24 +498,26 @@ static int build_grid(ur_renderer *r, int w, int h, char *err)
     float *v = malloc(vw * vh * 2 * sizeof(float));
     size_t ni = ((size_t)w + 1) * ((size_t)h + 1) * 6;
     uint32_t *idx = malloc(ni * sizeof(uint32_t));
-    if (!v || !idx) {
+    uint32_t *lines = malloc((vw + vh) * sizeof(uint32_t));
+    uint32_t *sum = malloc(vw * vh * sizeof(uint32_t));
+    if (!v || !idx || !lines || !sum) {
         free(v);
         free(idx);
+        free(lines);
+        free(sum);
         snprintf(err, ERRSZ, "renderer: out of memory for the terrain grid");
         return -1;
     }
+    free(r->lod_idx);
+    free(r->lod_lines);
+    free(r->leaf_sum);
+    r->lod_idx = idx;
+    r->lod_lines = lines;
+    r->leaf_sum = sum;
     for (size_t b = 0; b < vh; b++)
         for (size_t a = 0; a < vw; a++) {
             v[(b * vw + a) * 2] = (float)a;
             v[(b * vw + a) * 2 + 1] = (float)b;
-        }
-    size_t o = 0;
-    for (size_t b = 0; b + 1 < vh; b++)
-        for (size_t a = 0; a + 1 < vw; a++) {
-            uint32_t v00 = (uint32_t)(b * vw + a), v10 = v00 + 1, v01 = (uint32_t)((b + 1) * vw + a), v11 = v01 + 1;
-            /* split on the diagonal (i, j)-(i+1, j+1); counter-clockwise seen from above */
-            idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
-            idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
         }
     if (!r->grid_vao) {
         gl->GenVertexArrays(1, &r->grid_vao);
@@ -511,8 +530,7 @@ static int build_grid(ur_renderer *r, int w, int h, char *err)
     gl->EnableVertexAttribArray(0);
     gl->VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 8, (const void *)0);
     gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->grid_ibo);
-    gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(ni * sizeof(uint32_t)), idx, GL_STATIC_DRAW);
-    /* the leaf layer: same vertices, its own (per-scene) index buffer */
+    /* the leaf layer: same vertices, its own index buffer (both per frame) */
     if (!r->leaf_vao) {
         gl->GenVertexArrays(1, &r->leaf_vao);
         gl->GenBuffers(1, &r->leaf_ibo);
@@ -524,10 +542,8 @@ static int build_grid(ur_renderer *r, int w, int h, char *err)
     gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r->leaf_ibo);
     gl->BindVertexArray(0);
     free(v);
-    free(idx);
     r->grid_w = w;
     r->grid_h = h;
-    r->index_count = (GLsizei)ni;
     return gl_check(r, "terrain grid", err);
 }
 
@@ -560,7 +576,7 @@ int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
     float_texture(r, r->height_tex, s->width, s->height, s->height_map);
     float_texture(r, r->variant_tex, s->width, s->height, s->variant_map);
     float_texture(r, r->leaf_tex, s->width, s->height, s->leaf_layer_map);
-    if (leaf_indices(r, s, err)) return -1;
+    if (leaf_cells(r, s, err)) return -1;
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         kind_gpu *kg = &r->kinds[k];
         size_t n = (size_t)s->foliage[k].count;
@@ -627,13 +643,39 @@ static int ensure_targets(ur_renderer *r, int w, int h, char *err)
     return gl_check(r, "framebuffer", err);
 }
 
+/* Largest on-screen size, in pixels, of one terrain cell span (ur_lod.h).
+ * A coarse cell never spans more than this at its nearest point. */
+#define UR_LOD_MAX_PX 16.0f
+
+/* This frame's ground and leaf-layer index lists (ur_lod.h): the tensor
+ * grid of the lines kept along x and y for this camera and image height. */
+static void terrain_lists(ur_renderer *r, const ur_camera *cam, int height)
+{
+    ur_gl *gl = &r->gl;
+    int w = r->grid_w, h = r->grid_h;
+    float focal = (float)height / (2.0f * tanf(cam->fov_y_deg * 0.5f * 3.14159265f / 180.0f));
+    float max_px = UR_LOD_MAX_PX;
+    uint32_t *xl = r->lod_lines, *yl = r->lod_lines + w + 2;
+    int nx = ur_lod_lines(w, r->extent[0], cam->eye[0], focal, max_px, xl);
+    int ny = ur_lod_lines(h, r->extent[1], cam->eye[1], focal, max_px, yl);
+    size_t n = ur_lod_ground(xl, nx, yl, ny, w, r->lod_idx);
+    gl->BindVertexArray(r->grid_vao);
+    gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((n ? n : 1) * sizeof(uint32_t)), r->lod_idx, GL_STREAM_DRAW);
+    r->index_count = (GLsizei)n;
+    n = ur_lod_leaf(xl, nx, yl, ny, w, r->leaf_sum, r->lod_idx);
+    gl->BindVertexArray(r->leaf_vao);
+    gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((n ? n : 1) * sizeof(uint32_t)), r->lod_idx, GL_STREAM_DRAW);
+    r->leaf_index_count = (GLsizei)n;
+    gl->BindVertexArray(0);
+}
+
 static void bind_tex(ur_gl *gl, GLenum unit, GLuint tex)
 {
     gl->ActiveTexture(GL_TEXTURE0 + unit);
     gl->BindTexture(GL_TEXTURE_2D, tex);
 }
 
-static void draw_terrain(ur_renderer *r, const float vp[16], int layer, int a2c)
+static void draw_terrain(ur_renderer *r, const float vp[16], int layer)
 {
     ur_gl *gl = &r->gl;
     terrain_prog *p = &r->tp[layer];
@@ -648,8 +690,6 @@ static void draw_terrain(ur_renderer *r, const float vp[16], int layer, int a2c)
     gl->Uniform1i(p->soil, 3);
     gl->Uniform1i(p->rock, 4);
     gl->Uniform1i(p->leaf, 5);
-    gl->Uniform1i(p->layer, layer);
-    gl->Uniform1i(p->a2c, a2c);
     bind_tex(gl, 0, layer ? r->leaf_tex : r->height_tex);
     bind_tex(gl, 1, r->variant_tex);
     bind_tex(gl, 2, r->tex[TEX_MOSS]);
@@ -702,18 +742,18 @@ static int cull(kind_gpu *kg, const float m[16])
     return n;
 }
 
-static void draw_kind(ur_renderer *r, const float vp[16], int kind, int a2c)
+static void draw_kind(ur_renderer *r, const float vp[16], int kind)
 {
     static const struct {
         int tex;
         float color[4];
-        int alpha_test;
+        int variant;             /* FP_*; alpha-tested leaves switch to a2c when multisampled */
         float uv_world;
     } mat[UG_KIND_COUNT] = {
-        [UG_SAPLING] = {TEX_WHITE, {92.0f / 255.0f, 63.0f / 255.0f, 83.0f / 255.0f, 1.0f}, 0, 0.0f},
-        [UG_BUSH] = {TEX_LEAF_BUSH, {1.0f, 1.0f, 1.0f, 1.0f}, 1, 1.6f},
-        [UG_SHRUB] = {TEX_LEAF_SHRUB, {1.0f, 1.0f, 1.0f, 1.0f}, 1, 0.0f},
-        [UG_TREE] = {TEX_BARK, {1.0f, 1.0f, 1.0f, 1.0f}, 0, 0.0f},
+        [UG_SAPLING] = {TEX_WHITE, {92.0f / 255.0f, 63.0f / 255.0f, 83.0f / 255.0f, 1.0f}, FP_FLAT, 0.0f},
+        [UG_BUSH] = {TEX_LEAF_BUSH, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 1.6f},
+        [UG_SHRUB] = {TEX_LEAF_SHRUB, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 0.0f},
+        [UG_TREE] = {TEX_BARK, {1.0f, 1.0f, 1.0f, 1.0f}, FP_TEXTURED, 0.0f},
     };
     kind_gpu *kg = &r->kinds[kind];
     if (kg->instance_count <= 0) return;
@@ -723,14 +763,14 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind, int a2c)
     gl->BindBuffer(GL_ARRAY_BUFFER, kg->inst_vbo);
     gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)visible * 64), kg->visible, GL_STREAM_DRAW);
     gl->BindBuffer(GL_ARRAY_BUFFER, 0);
-    foliage_prog *p = &r->fp;
+    int v = mat[kind].variant;
+    if (v == FP_ALPHA_TEST && r->samples > 1) v = FP_ALPHA_TO_COVERAGE;
+    foliage_prog *p = &r->fp[v];
     gl->UseProgram(p->prog);
     gl->UniformMatrix4fv(p->view_proj, 1, GL_FALSE, vp);
     gl->Uniform1f(p->uv_world, mat[kind].uv_world);
     gl->Uniform1i(p->albedo, 0);
     gl->Uniform4f(p->color, mat[kind].color[0], mat[kind].color[1], mat[kind].color[2], mat[kind].color[3]);
-    gl->Uniform1i(p->alpha_test, mat[kind].alpha_test);
-    gl->Uniform1i(p->a2c, a2c && mat[kind].alpha_test);
     bind_tex(gl, 0, r->tex[mat[kind].tex]);
     gl->BindVertexArray(kg->vao);
     gl->DrawElementsInstanced(GL_TRIANGLES, kg->index_count, GL_UNSIGNED_INT, (const void *)0, visible);
@@ -776,21 +816,22 @@ static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int heigh
     gl->CullFace(GL_BACK);
     gl->Disable(GL_SAMPLE_ALPHA_TO_COVERAGE);
 
-    /* opaque: trees and saplings (closed meshes, no culling: cheap), ground */
-    gl->Disable(GL_CULL_FACE);
-    draw_kind(r, vp, UG_TREE, 0);
-    draw_kind(r, vp, UG_SAPLING, 0);
+    terrain_lists(r, cam, height);
+    /* opaque, back faces culled: trees and saplings (closed meshes, wound
+     * counter-clockwise seen from outside), then the ground */
     gl->Enable(GL_CULL_FACE);
-    draw_terrain(r, vp, 0, 0);
+    draw_kind(r, vp, UG_TREE);
+    draw_kind(r, vp, UG_SAPLING);
+    draw_terrain(r, vp, 0);
     gl->Disable(GL_CULL_FACE);
     /* alpha-masked: leaf layer, bushes, shrubs */
     /* the alpha written by these draws is coverage, not opacity: keep the
      * frame's alpha at the cleared 1 */
     gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
     if (ms) gl->Enable(GL_SAMPLE_ALPHA_TO_COVERAGE);
-    draw_terrain(r, vp, 1, ms);
-    draw_kind(r, vp, UG_BUSH, ms);
-    draw_kind(r, vp, UG_SHRUB, ms);
+    draw_terrain(r, vp, 1);
+    draw_kind(r, vp, UG_BUSH);
+    draw_kind(r, vp, UG_SHRUB);
     gl->Disable(GL_SAMPLE_ALPHA_TO_COVERAGE);
     gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     gl->BindVertexArray(0);

@@ -1,13 +1,23 @@
 #version 300 es
 // foliage.frag - albedo (texture times u_color), alpha test or sharpened
 // alpha-to-coverage, half-Lambert light and the height darkening.
+// The consumer inserts the material's variant right after the #version line
+// (docs/rendering.md), exactly one of
+//   #define UR_OPAQUE 1              trunks and saplings: no alpha code
+//   #define UR_ALPHA_TEST 1          leaves, single-sampled: discard alpha <= 0.5
+//   #define UR_ALPHA_TO_COVERAGE 1   leaves, multisampled: sharpened alpha
+// and for an untextured material also "#define UR_FLAT 1" (albedo = u_color).
+// Compile-time variants rather than uniforms: a software rasteriser
+// (llvmpipe) runs both sides of every branch, so dead fetches cost time.
 precision highp float;
 precision highp int;
 
-uniform sampler2D u_albedo;       // bark, leaf_bush, leaf_shrub, or 1x1 white (sapling)
+#if !defined(UR_OPAQUE) && !defined(UR_ALPHA_TEST) && !defined(UR_ALPHA_TO_COVERAGE)
+#error "foliage.frag: define UR_OPAQUE, UR_ALPHA_TEST or UR_ALPHA_TO_COVERAGE"
+#endif
+
+uniform sampler2D u_albedo;       // bark, leaf_bush, leaf_shrub (not read with UR_FLAT)
 uniform vec4 u_color;             // multiplies the albedo: sapling (92, 63, 83) / 255
-uniform int u_alpha_test;         // 1: leaves (discard alpha <= 0.5), 0: opaque
-uniform int u_alpha_to_coverage;  // 1: output sharpened alpha for GL_SAMPLE_ALPHA_TO_COVERAGE
 
 in vec3 v_world;
 in vec3 v_normal;
@@ -21,16 +31,18 @@ const vec3 LIGHT = vec3(0.40824829, 0.40824829, 0.81649658);  // normalize(0.5, 
 
 void main()
 {
+#ifdef UR_FLAT
+    vec4 c = u_color;
+#else
     vec4 c = texture(u_albedo, v_uv, LOD_BIAS) * u_color;
+#endif
     float a = 1.0;
-    if (u_alpha_test == 1) {
-        if (u_alpha_to_coverage == 1) {
-            a = clamp((c.a - ALPHA_CUT) / max(fwidth(c.a), 1e-4) + 0.5, 0.0, 1.0);
-            if (a <= 0.0) discard;
-        } else if (c.a <= ALPHA_CUT) {
-            discard;
-        }
-    }
+#if defined(UR_ALPHA_TO_COVERAGE)
+    a = clamp((c.a - ALPHA_CUT) / max(fwidth(c.a), 1e-4) + 0.5, 0.0, 1.0);
+    if (a <= 0.0) discard;
+#elif defined(UR_ALPHA_TEST)
+    if (c.a <= ALPHA_CUT) discard;
+#endif
     vec3 n = normalize(v_normal);
     // two-sided leaves: the back face mirrors the horizontal part only, so
     // upward-leaning card normals stay upward

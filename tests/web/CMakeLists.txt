@@ -13,7 +13,7 @@ endif()
 add_test(NAME web_modules COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_modules.mjs)
 set_tests_properties(web_modules PROPERTIES
   LABELS web
-  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_LOD_BIN=$<TARGET_FILE:test_render_lod>"
   TIMEOUT 60)
 
 set(web_cases load seed view upload recipe errors)

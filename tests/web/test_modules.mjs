@@ -9,6 +9,8 @@ import { mipChain } from '../../web/js/mips.js';
 import { readManifest, KINDS } from '../../web/js/scene.js';
 import { bobOffset, cameraFromManifest, matrices, referenceAt } from '../../web/js/camera.js';
 import { boundingSphere, cullInstances } from '../../web/js/renderer.js';
+import { LOD_MAX_STEP, lodCellSums, lodGround, lodLeaf, lodLines } from '../../web/js/lod.js';
+import { execFileSync } from 'node:child_process';
 
 let failed = 0, passed = 0;
 async function t(name, fn) {
@@ -33,6 +35,39 @@ await t('obj', () => {
   throws(() => parseObj('v 0 0 0\nf 0 1 1\n'), /bad vertex index "0"/, 'zero index');
   throws(() => parseObj('# nothing\n'), /no faces/, 'no faces');
   check(ObjError.prototype instanceof Error, 'ObjError is an Error');
+});
+
+await t('lod', () => {
+  // every line kept with the bound off; ends, order and power-of-two steps otherwise
+  const l = new Uint32Array(258);
+  check(lodLines(256, 15, 1, 565, 0, l) === 258 && l[257] === 257, 'bound 0 keeps all 258 lines');
+  const n = lodLines(256, 15, 1.08, 565.09, 16, l);
+  check(n > 2 && n < 258 && l[0] === 0 && l[n - 1] === 257, `reference camera: ${n} lines, ends kept`);
+  for (let i = 0; i + 1 < n; i++) {
+    const s = l[i + 1] - l[i];
+    check(s >= 1 && s <= LOD_MAX_STEP && ((s & (s - 1)) === 0 || l[i + 1] === 257), `step ${s} at ${l[i]}`);
+  }
+  // tensor grid: (nx-1)(ny-1) cells; leaf cells from prefix sums
+  const idx = new Uint32Array(257 * 257 * 6);
+  check(lodGround(l, n, l, n, 256, idx) === (n - 1) * (n - 1) * 6, 'ground index count');
+  const flag = new Uint8Array(257 * 257); flag[3 * 257 + 5] = 1;
+  const sum = new Uint32Array(258 * 258);
+  lodCellSums(flag, 256, 256, sum);
+  check(lodLeaf(l, n, l, n, 256, sum, idx) === 6, 'one flagged cell: one coarse leaf cell');
+  check(idx[0] <= 3 * 258 + 5 && idx[2] >= 4 * 258 + 6, 'the coarse cell encloses the flagged one');
+  // the same lines as render/ur_lod.c (binary32 arithmetic on both sides)
+  const bin = process.env.UNDERSTORY_LOD_BIN;
+  if (bin) {
+    const cases = [[256, 15, 1.0841471, 565.0883, 16], [256, 15, 1.0272790, 565.0883, 16], [256, 15, -3, 800, 8],
+      [256, 15, 7.5, 300, 32], [256, 15, 20, 1131.2, 16], [100, 3.7, 0.3, 565, 16], [1, 1, 5, 565, 16],
+      [512, 15, 14.99, 2000, 12]];
+    for (const c of cases) {
+      const want = execFileSync(bin, ['--lines', ...c.map(String)], { encoding: 'utf8' }).trim();
+      const buf = new Uint32Array(c[0] + 2);
+      const got = Array.from(buf.subarray(0, lodLines(c[0], c[1], c[2], c[3], c[4], buf))).join(' ');
+      check(got === want, `lodLines(${c.join(', ')}) = ur_lod_lines: ${got.slice(0, 60)}... vs ${want.slice(0, 60)}...`);
+    }
+  }
 });
 
 await t('mips', () => {

@@ -8,6 +8,7 @@ import { fetchArrayBuffer, fetchText } from './api.js';
 import { GLError, decodePng, floatTexture, makeProgram, solidTexture, textureFromBitmap } from './gl.js';
 import { OBJ_FLOATS_PER_VERTEX, parseObj } from './obj.js';
 import { KINDS } from './scene.js';
+import { LOD_MAX_PX, lodCellSums, lodGround, lodLeaf, lodLines } from './lod.js';
 
 export const SKY = [186 / 255, 219 / 255, 222 / 255];
 
@@ -15,12 +16,23 @@ const TEXTURES = ['moss', 'soil', 'rock', 'bark', 'leaf_bush', 'leaf_shrub'];
 const SHADERS = ['terrain.vert', 'terrain.frag', 'foliage.vert', 'foliage.frag'];
 
 // Per kind, as draw_kind in render/ur_renderer.c (docs/rendering.md):
-// albedo texture (null = 1x1 white), colour, alpha test, uv shift by world xy.
+// albedo texture (null: untextured), colour, foliage.frag variant (alpha
+// tested leaves use the alpha-to-coverage variant when multisampled), uv
+// shift by world xy.
 const KIND_LOOK = {
-  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], alphaTest: 0, uvWorld: 0 },
-  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], alphaTest: 1, uvWorld: 1.6 },
-  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], alphaTest: 1, uvWorld: 0 },
-  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], alphaTest: 0, uvWorld: 0 },
+  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], variant: 'flat', uvWorld: 0 },
+  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 1.6 },
+  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 0 },
+  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], variant: 'textured', uvWorld: 0 },
+};
+
+// The compile-time variants of the shaders (fp_defines and the terrain
+// defines in ur_renderer.c), inserted after the #version line.
+const FOLIAGE_DEFINES = {
+  textured: '#define UR_OPAQUE 1',
+  flat: '#define UR_OPAQUE 1\n#define UR_FLAT 1',
+  alphaTest: '#define UR_ALPHA_TEST 1',
+  alphaToCoverage: '#define UR_ALPHA_TO_COVERAGE 1',
 };
 
 // Leaf-layer cells drawn: those with a corner variant >= this (the start of
@@ -136,14 +148,18 @@ export class Renderer {
   async loadAssets(files) {
     const gl = this.gl;
     const { shaderSrc, texBytes, objText } = await files;
-    // The ground is compiled with "#define UR_GROUND 1" after the #version
-    // line (no discard: early depth test), the leaf layer without, as the C
-    // renderer does; shaders that do not know the define ignore it.
+    // Compile-time variants, as the C renderer builds them: the ground
+    // (UR_GROUND: no discard, early depth test), the leaf layer (alpha to
+    // coverage when multisampled), one foliage program per material kind.
+    const leafDefine = this.samples > 1 ? '#define UR_LEAF_LAYER 1\n#define UR_ALPHA_TO_COVERAGE 1' : '#define UR_LEAF_LAYER 1';
     const progs = {
       ground: makeProgram(gl, shaderSrc['terrain.vert'], withDefine(shaderSrc['terrain.frag'], '#define UR_GROUND 1'), 'terrain (ground)'),
-      leaf: makeProgram(gl, shaderSrc['terrain.vert'], shaderSrc['terrain.frag'], 'terrain (leaf layer)'),
-      foliage: makeProgram(gl, shaderSrc['foliage.vert'], shaderSrc['foliage.frag'], 'foliage'),
+      leaf: makeProgram(gl, shaderSrc['terrain.vert'], withDefine(shaderSrc['terrain.frag'], leafDefine), 'terrain (leaf layer)'),
+      foliage: {},
     };
+    for (const [v, def] of Object.entries(FOLIAGE_DEFINES)) {
+      progs.foliage[v] = makeProgram(gl, shaderSrc['foliage.vert'], withDefine(shaderSrc['foliage.frag'], def), `foliage (${v})`);
+    }
     const textures = {};
     for (const t of TEXTURES) {
       textures[t] = textureFromBitmap(gl, texBytes[t], { alphaMask: t === 'leaf_bush' || t === 'leaf_shrub' }).texture;
@@ -200,15 +216,9 @@ export class Renderer {
     const nx = w + 2, ny = h + 2;
     const grid = new Float32Array(nx * ny * 2);
     for (let b = 0; b < ny; b++) for (let a = 0; a < nx; a++) { grid[(b * nx + a) * 2] = a; grid[(b * nx + a) * 2 + 1] = b; }
+    // index lists are built per frame (_terrainLists): the full grid's cells,
+    // coarser where they are small on screen
     const idx = new Uint32Array((nx - 1) * (ny - 1) * 6);
-    let k = 0;
-    for (let b = 0; b + 1 < ny; b++) {
-      for (let a = 0; a + 1 < nx; a++) {
-        const v00 = b * nx + a, v10 = v00 + 1, v11 = v00 + nx + 1, v01 = v00 + nx;
-        idx[k++] = v00; idx[k++] = v10; idx[k++] = v11;   // below the diagonal (a,b)-(a+1,b+1)
-        idx[k++] = v00; idx[k++] = v11; idx[k++] = v01;   // above it
-      }
-    }
     const vao = gl.createVertexArray();
     gl.bindVertexArray(vao);
     const vbo = gl.createBuffer();
@@ -218,8 +228,7 @@ export class Renderer {
     gl.vertexAttribPointer(LOC.position, 2, gl.FLOAT, false, 8, 0);
     const ibo = gl.createBuffer();
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, ibo);
-    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, idx, gl.STATIC_DRAW);
-    // the leaf layer: same vertices, its own per-scene index buffer (_leafIndices)
+    // the leaf layer: same vertices, its own index buffer
     const leafVao = gl.createVertexArray();
     gl.bindVertexArray(leafVao);
     gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
@@ -229,19 +238,20 @@ export class Renderer {
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, leafIbo);
     gl.bindVertexArray(null);
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
-    return { vao, vbo, ibo, indexCount: idx.length, leafVao, leafIbo, leafIndexCount: 0, w, h, ex, ey };
+    return {
+      vao, vbo, ibo, indexCount: 0, leafVao, leafIbo, leafIndexCount: 0, w, h, ex, ey,
+      idx, lines: new Uint32Array(nx + ny), leafSum: new Uint32Array(nx * ny),
+    };
   }
 
   /**
-   * Leaf-layer cells: only those where some corner (clamped to the grid) has
-   * variant >= LEAF_MASK_MIN, in the ground mesh's cell order, as
-   * leaf_indices() in ur_renderer.c. Skipped cells would be fully transparent.
+   * Leaf-layer cells: those where some corner (clamped to the grid) has
+   * variant >= LEAF_MASK_MIN, as leaf_cells() in ur_renderer.c, kept as
+   * prefix sums (lodCellSums) so each frame's coarse cells test in O(1).
+   * Skipped cells would be fully transparent.
    */
-  _leafIndices(mesh, variant, w, h) {
-    const gl = this.gl;
-    const vw = w + 2;
-    const idx = new Uint32Array((w + 1) * (h + 1) * 6);
-    let o = 0;
+  _leafCells(mesh, variant, w, h) {
+    const flag = new Uint8Array((w + 1) * (h + 1));
     for (let b = 0; b <= h; b++) {
       for (let a = 0; a <= w; a++) {
         let mx = 0;
@@ -251,16 +261,33 @@ export class Renderer {
           const v = variant[j * w + i];
           if (v > mx) mx = v;
         }
-        if (!(mx >= LEAF_MASK_MIN)) continue;
-        const v00 = b * vw + a, v10 = v00 + 1, v01 = (b + 1) * vw + a, v11 = v01 + 1;
-        idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
-        idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
+        flag[b * (w + 1) + a] = mx >= LEAF_MASK_MIN ? 1 : 0;
       }
     }
+    lodCellSums(flag, w, h, mesh.leafSum);
+  }
+
+  /**
+   * This frame's ground and leaf-layer index lists (terrain_lists in
+   * ur_renderer.c): the tensor grid of the lines lodLines keeps along x and
+   * y for this eye, field of view and drawing-buffer height.
+   */
+  _terrainLists(cam, height) {
+    const gl = this.gl;
+    const sc = this.scene, mesh = sc.mesh, w = sc.width, h = sc.height;
+    const focal = Math.fround(height / (2 * Math.tan(Math.fround(cam.fov_y_deg * 0.5 * Math.fround(3.14159265) / 180))));
+    const xl = mesh.lines.subarray(0, w + 2), yl = mesh.lines.subarray(w + 2);
+    const nx = lodLines(w, sc.extent[0], cam.eye[0], focal, LOD_MAX_PX, xl);
+    const ny = lodLines(h, sc.extent[1], cam.eye[1], focal, LOD_MAX_PX, yl);
+    let n = lodGround(xl, nx, yl, ny, w, mesh.idx);
+    gl.bindVertexArray(mesh.vao);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, n ? mesh.idx.subarray(0, n) : new Uint32Array(1), gl.STREAM_DRAW);
+    mesh.indexCount = n;
+    n = lodLeaf(xl, nx, yl, ny, w, mesh.leafSum, mesh.idx);
     gl.bindVertexArray(mesh.leafVao);
-    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, o ? idx.subarray(0, o) : new Uint32Array(1), gl.STATIC_DRAW);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, n ? mesh.idx.subarray(0, n) : new Uint32Array(1), gl.STREAM_DRAW);
+    mesh.leafIndexCount = n;
     gl.bindVertexArray(null);
-    mesh.leafIndexCount = o;
   }
 
   /** Upload a scene (grids to R32F textures, instances to buffers). */
@@ -279,7 +306,7 @@ export class Renderer {
     tex.height = floatTexture(gl, s.height_map, s.width, s.height, tex.height);
     tex.variant = floatTexture(gl, s.variant_map, s.width, s.height, tex.variant);
     tex.leaf = floatTexture(gl, s.leaf_layer_map, s.width, s.height, tex.leaf);
-    this._leafIndices(mesh, s.variant_map, s.width, s.height);
+    this._leafCells(mesh, s.variant_map, s.width, s.height);
     for (const k of KINDS) {
       // kept on the CPU: each frame uploads the instances in view (cullInstances)
       const f = this.foliageVaos[k];
@@ -296,7 +323,7 @@ export class Renderer {
     gl.bindTexture(gl.TEXTURE_2D, tex);
   }
 
-  _drawTerrain(viewProj, layer, a2c) {
+  _drawTerrain(viewProj, layer) {
     const gl = this.gl;
     const sc = this.scene;
     const { progs, textures } = this.assets;
@@ -313,8 +340,6 @@ export class Renderer {
     gl.uniform1i(u.u_soil, 3);
     gl.uniform1i(u.u_rock, 4);
     gl.uniform1i(u.u_leaf, 5);
-    if (u.u_layer) gl.uniform1i(u.u_layer, layer);   // a constant in the UR_GROUND variant
-    gl.uniform1i(u.u_alpha_to_coverage, a2c);
     this._bindTex(0, layer ? sc.tex.leaf : sc.tex.height);
     this._bindTex(1, sc.tex.variant);
     this._bindTex(2, textures.moss);
@@ -325,7 +350,7 @@ export class Renderer {
     gl.drawElements(gl.TRIANGLES, layer ? sc.mesh.leafIndexCount : sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
   }
 
-  _drawKind(viewProj, kind, a2c) {
+  _drawKind(viewProj, kind) {
     const f = this.foliageVaos[kind];
     this.stats[kind] = 0;
     if (f.count <= 0) return;
@@ -338,14 +363,14 @@ export class Renderer {
     gl.bindBuffer(gl.ARRAY_BUFFER, f.inst);
     gl.bufferData(gl.ARRAY_BUFFER, f.visible.subarray(0, visible * 16), gl.STREAM_DRAW);
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
-    const u = progs.foliage.uniforms;
-    gl.useProgram(progs.foliage.program);
+    const variant = look.variant === 'alphaTest' && this.samples > 1 ? 'alphaToCoverage' : look.variant;
+    const prog = progs.foliage[variant];
+    const u = prog.uniforms;
+    gl.useProgram(prog.program);
     gl.uniformMatrix4fv(u.u_view_proj, false, viewProj);
     gl.uniform1f(u.u_uv_world, look.uvWorld);
     gl.uniform1i(u.u_albedo, 0);
     gl.uniform4fv(u.u_color, look.color);
-    gl.uniform1i(u.u_alpha_test, look.alphaTest);
-    gl.uniform1i(u.u_alpha_to_coverage, a2c && look.alphaTest ? 1 : 0);
     this._bindTex(0, look.texture ? textures[look.texture] : this.white);
     gl.bindVertexArray(f.vao);
     gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, visible);
@@ -353,9 +378,10 @@ export class Renderer {
 
   /**
    * Draw one frame, pass for pass as draw_frame in render/ur_renderer.c:
-   * clear to the sky; opaque trees and saplings (no culling); the ground
-   * (back faces culled, CCW front); then with alpha writes off and
-   * SAMPLE_ALPHA_TO_COVERAGE on: the leaf layer, bushes, shrubs.
+   * clear to the sky; this frame's terrain lists; with back faces culled
+   * (CCW front) the opaque trees, saplings and the ground; then, culling
+   * off, alpha writes off and SAMPLE_ALPHA_TO_COVERAGE on: the leaf layer,
+   * bushes, shrubs.
    * Returns true when it was a complete frame (assets and scene present).
    */
   draw(cam, width, height) {
@@ -379,17 +405,17 @@ export class Renderer {
     gl.cullFace(gl.BACK);
     gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
 
-    gl.disable(gl.CULL_FACE);
-    this._drawKind(viewProj, 'tree', 0);
-    this._drawKind(viewProj, 'sapling', 0);
+    this._terrainLists(cam, height);
     gl.enable(gl.CULL_FACE);
-    this._drawTerrain(viewProj, 0, 0);
+    this._drawKind(viewProj, 'tree');
+    this._drawKind(viewProj, 'sapling');
+    this._drawTerrain(viewProj, 0);
     gl.disable(gl.CULL_FACE);
     gl.colorMask(true, true, true, false);
     if (ms) gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE);
-    this._drawTerrain(viewProj, 1, ms);
-    this._drawKind(viewProj, 'bush', ms);
-    this._drawKind(viewProj, 'shrub', ms);
+    this._drawTerrain(viewProj, 1);
+    this._drawKind(viewProj, 'bush');
+    this._drawKind(viewProj, 'shrub');
     gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
     gl.colorMask(true, true, true, true);
     gl.bindVertexArray(null);
