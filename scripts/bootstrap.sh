@@ -70,8 +70,12 @@ case "$mode" in
             UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
             ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench|once') || rc=1
         # gcc sees other warnings than clang (e.g. -Wmaybe-uninitialized at -O3):
-        # build everything with it too (its outputs are tested by golden.determinism).
+        # build everything with it too, and run the fast tiers whose outputs must
+        # not depend on the compiler (generated textures and models, LOD, PNG,
+        # unit digests; golden.determinism compares the scenes themselves).
         build build-gcc -DUNDERSTORY_WERROR=$werror -DCMAKE_C_COMPILER=gcc -DCMAKE_BUILD_TYPE=Release || rc=1
+        log "running the compiler-independence tests (gcc, -O3)"
+        (cd build-gcc && ctest --output-on-failure -j2 --timeout 300 -R '^(unit\..*|render\.(assets|lod|camera))$') || rc=1
         [ $rc -eq 0 ] && log "all tests passed" || log "some tests FAILED"
         exit $rc
         ;;
