@@ -66,7 +66,8 @@ export async function decodePng(bytes, name) {
  * row 0 (as the C renderer uploads decoded PNG rows), with the C renderer's
  * own mip chain (mips.js): level 0 is read back through a framebuffer to get
  * the decoded bytes, levels 1.. are computed and uploaded.
- * Mirrored repeat, trilinear. Returns {texture, rgba, width, height}.
+ * Mirrored repeat, bilinear within the nearest level (as ur_renderer.c).
+ * Returns {texture, rgba, width, height}.
  */
 export function textureFromBitmap(gl, bmp, { alphaMask = false } = {}) {
   const w = bmp.width, h = bmp.height;
