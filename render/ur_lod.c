@@ -27,18 +27,33 @@ int ur_lod_lines(int texels, float extent, float eye, float focal_px, float max_
     return n;
 }
 
-size_t ur_lod_ground(const uint32_t *xl, int nx, const uint32_t *yl, int ny, int w, uint32_t *idx)
+/* Flagged grid cells a in [a0, a1), b in [b0, b1): four prefix-sum terms. */
+static uint32_t flagged(const uint32_t *sum, size_t sw, uint32_t a0, uint32_t a1, uint32_t b0, uint32_t b1)
+{
+    return sum[(size_t)b1 * sw + a1] - sum[(size_t)b0 * sw + a1] - sum[(size_t)b1 * sw + a0] + sum[(size_t)b0 * sw + a0];
+}
+
+/* The tensor grid's cells, two triangles each; with `sum`, only the cells
+ * holding at least one flagged grid cell. */
+static size_t cells(const uint32_t *xl, int nx, const uint32_t *yl, int ny, int w, const uint32_t *sum,
+                    uint32_t *idx)
 {
     uint32_t vw = (uint32_t)w + 2;
-    size_t o = 0;
+    size_t sw = (size_t)w + 2, o = 0;
     for (int j = 0; j + 1 < ny; j++)
         for (int i = 0; i + 1 < nx; i++) {
+            if (sum && !flagged(sum, sw, xl[i], xl[i + 1], yl[j], yl[j + 1])) continue;
             uint32_t v00 = yl[j] * vw + xl[i], v10 = yl[j] * vw + xl[i + 1];
             uint32_t v01 = yl[j + 1] * vw + xl[i], v11 = yl[j + 1] * vw + xl[i + 1];
             idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
             idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
         }
     return o;
+}
+
+size_t ur_lod_ground(const uint32_t *xl, int nx, const uint32_t *yl, int ny, int w, uint32_t *idx)
+{
+    return cells(xl, nx, yl, ny, w, NULL, idx);
 }
 
 void ur_lod_cell_sums(const uint8_t *cell_flag, int w, int h, uint32_t *sum)
@@ -58,18 +73,5 @@ void ur_lod_cell_sums(const uint8_t *cell_flag, int w, int h, uint32_t *sum)
 size_t ur_lod_leaf(const uint32_t *xl, int nx, const uint32_t *yl, int ny, int w, const uint32_t *sum,
                    uint32_t *idx)
 {
-    uint32_t vw = (uint32_t)w + 2;
-    size_t sw = (size_t)w + 2, o = 0;
-    for (int j = 0; j + 1 < ny; j++)
-        for (int i = 0; i + 1 < nx; i++) {
-            /* cells a in [xl[i], xl[i+1]), b in [yl[j], yl[j+1]) */
-            uint32_t n = sum[(size_t)yl[j + 1] * sw + xl[i + 1]] - sum[(size_t)yl[j] * sw + xl[i + 1]] -
-                         sum[(size_t)yl[j + 1] * sw + xl[i]] + sum[(size_t)yl[j] * sw + xl[i]];
-            if (!n) continue;
-            uint32_t v00 = yl[j] * vw + xl[i], v10 = yl[j] * vw + xl[i + 1];
-            uint32_t v01 = yl[j + 1] * vw + xl[i], v11 = yl[j + 1] * vw + xl[i + 1];
-            idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
-            idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
-        }
-    return o;
+    return cells(xl, nx, yl, ny, w, sum, idx);
 }

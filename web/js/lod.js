@@ -43,12 +43,15 @@ export function lodLines(texels, extent, eye, focalPx, maxPx, lines) {
   return n;
 }
 
-/** Ground triangles of the tensor grid (ur_lod_ground); returns the index count. */
-export function lodGround(xl, nx, yl, ny, w, idx) {
-  const vw = w + 2;
+// The tensor grid's cells, two triangles each; with `sum`, only the cells
+// holding at least one flagged grid cell (cells in C's static cells()).
+function cells(xl, nx, yl, ny, w, sum, idx) {
+  const vw = w + 2, sw = w + 2;
   let o = 0;
   for (let j = 0; j + 1 < ny; j++) {
     for (let i = 0; i + 1 < nx; i++) {
+      if (sum && sum[yl[j + 1] * sw + xl[i + 1]] - sum[yl[j] * sw + xl[i + 1]]
+        - sum[yl[j + 1] * sw + xl[i]] + sum[yl[j] * sw + xl[i]] === 0) continue;
       const v00 = yl[j] * vw + xl[i], v10 = yl[j] * vw + xl[i + 1];
       const v01 = yl[j + 1] * vw + xl[i], v11 = yl[j + 1] * vw + xl[i + 1];
       idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
@@ -56,6 +59,11 @@ export function lodGround(xl, nx, yl, ny, w, idx) {
     }
   }
   return o;
+}
+
+/** Ground triangles of the tensor grid (ur_lod_ground); returns the index count. */
+export function lodGround(xl, nx, yl, ny, w, idx) {
+  return cells(xl, nx, yl, ny, w, null, idx);
 }
 
 /** Prefix sums of a flag per grid cell, (w + 2) x (h + 2) (ur_lod_cell_sums). */
@@ -74,18 +82,5 @@ export function lodCellSums(flag, w, h, sum) {
 
 /** Leaf-layer triangles: the coarse cells holding a flagged cell (ur_lod_leaf). */
 export function lodLeaf(xl, nx, yl, ny, w, sum, idx) {
-  const vw = w + 2, sw = w + 2;
-  let o = 0;
-  for (let j = 0; j + 1 < ny; j++) {
-    for (let i = 0; i + 1 < nx; i++) {
-      const n = sum[yl[j + 1] * sw + xl[i + 1]] - sum[yl[j] * sw + xl[i + 1]]
-        - sum[yl[j + 1] * sw + xl[i]] + sum[yl[j] * sw + xl[i]];
-      if (!n) continue;
-      const v00 = yl[j] * vw + xl[i], v10 = yl[j] * vw + xl[i + 1];
-      const v01 = yl[j + 1] * vw + xl[i], v11 = yl[j + 1] * vw + xl[i + 1];
-      idx[o++] = v00; idx[o++] = v10; idx[o++] = v11;
-      idx[o++] = v00; idx[o++] = v11; idx[o++] = v01;
-    }
-  }
-  return o;
+  return cells(xl, nx, yl, ny, w, sum, idx);
 }
