@@ -136,6 +136,46 @@ static int mkmap_disks(mkmap_disk *d)
     return n;
 }
 
+/* ------------------------------------------------------------ rock */
+
+/* Terraces: t in [0, 1] -> ledges joined by steep risers (each step is flat
+ * for its first 70 % and climbs in the last 30 %), so the ground's walls show
+ * rock faces (the renderer's triplanar rock needs slopes past ~50 degrees). */
+static double mkmap_terrace(double t, int steps)
+{
+    double s = mkmap_clamp01(t) * steps;
+    double k = mkmap_floor(s);
+    if (k >= steps)
+        return 1.0;
+    return (k + mkmap_smooth(0.7, 1.0, s - k)) / steps;
+}
+
+/* Outcrops: flat-topped rocks with steep, ragged sides in the open middle
+ * and far part of the square (centre x, centre y, radius, rise of red). */
+static const double mkmap_crags[][4] = {
+    {9.0, 6.2, 0.9, 0.30}, {6.2, 10.2, 1.1, 0.28}, {11.6, 8.4, 0.7, 0.26},
+    {4.6, 8.0, 0.6, 0.24}, {8.4, 11.8, 0.8, 0.30}, {12.4, 3.6, 0.8, 0.28},
+    {3.2, 12.6, 0.9, 0.28}, {6.0, 4.4, 0.55, 0.22}, {3.9, 6.1, 0.45, 0.20},
+};
+
+static double mkmap_crag(double x, double y)
+{
+    double best = 0.0;
+    for (size_t i = 0; i < sizeof mkmap_crags / sizeof mkmap_crags[0]; i++) {
+        double dx = x - mkmap_crags[i][0], dy = y - mkmap_crags[i][1];
+        double d2 = dx * dx + dy * dy, r = mkmap_crags[i][2];
+        if (d2 > 4.0 * r * r)
+            continue;
+        /* ragged outline: the radius varies with a noise field around it */
+        double rr = r * (1.0 + 0.35 * mkmap_fbm(MKMAP_SEED + 7u + (uint32_t)i, x, y, 3, 1.3));
+        double inner = 0.82 * rr;
+        double h = mkmap_crags[i][3] * (1.0 - mkmap_smooth(inner * inner, rr * rr, d2));
+        if (h > best)
+            best = h;
+    }
+    return best;
+}
+
 /* ------------------------------------------------------------ map */
 
 static uint8_t mkmap_byte(double v)
@@ -156,12 +196,15 @@ static void mkmap_render(uint8_t *rgba)
             /* open clearing before the camera corner: 0 at the corner, 1 past ~6 m */
             double dist = x * x + y * y;
             double open = mkmap_smooth(2.5 * 2.5, 6.5 * 6.5, dist);
-            /* far edges: 0 inside, 1 at x or y = 15 */
-            double far = mkmap_smooth(10.5, 14.6, x > y ? x : y);
+            /* far edges: 0 inside, 1 at x or y = 15, in terraces with a ragged
+             * line (the walls behind the square show rock ledges) */
+            double edge = (x > y ? x : y) + 0.5 * mkmap_fbm(MKMAP_SEED + 3u, x, y, 3, 0.9);
+            double far = mkmap_terrace(mkmap_smooth(10.8, 14.4, edge), 3);
 
-            /* red: gentle rolling ground, flat in the clearing, walls at the far edges */
+            /* red: gentle rolling ground, flat in the clearing, rock outcrops
+             * in the open part, walls at the far edges */
             double roll = 0.35 + 0.3 * mkmap_fbm(MKMAP_SEED + 1u, x, y, 3, 0.16);
-            double red = 0.18 + (roll - 0.18) * open;
+            double red = 0.18 + (roll - 0.18) * open + mkmap_crag(x, y) * open;
             red = red + (1.0 - red) * far;
 
             /* green: patches of dense small foliage, thinned in the clearing */
