@@ -51,7 +51,10 @@ typedef struct kind_gpu {
     GLuint vao, mesh_vbo, mesh_ibo, inst_vbo;
     int vertex_count, index_count, instance_count;
     float *matrices;             /* CPU copy for frustum culling */
-    float *visible;              /* scratch: matrices of the instances in view */
+    float *visible;              /* scratch: matrices of the instances in view (near ones with a LOD) */
+    float *visible_far;          /* scratch: those drawn at the far LOD (kinds with one) */
+    int lod_index_count;         /* > 0: indices drawn for far instances (a prefix of the mesh) */
+    float lod_detail;            /* m: the detail the far LOD drops (sapling twig width) */
     float center[3], radius;     /* model-space bounding sphere */
 } kind_gpu;
 
@@ -253,6 +256,13 @@ static void float_texture(ur_renderer *r, GLuint tex, int w, int h, const float 
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
 }
 
+/* Distant saplings draw only their stem: the first UR_SAPLING_STEM_TRIANGLES
+ * triangles of the model (ur_models.c writes the stem first). A sapling is
+ * distant when its twigs (2 * 3.2 mm across, times the instance's scale)
+ * would be under UR_FOLIAGE_LOD_PX pixels wide at its distance. */
+#define UR_FOLIAGE_LOD_PX 0.5f
+#define UR_SAPLING_TWIG_WIDTH 0.0064f
+
 /* ------------------------------------------------------------ create */
 
 static int load_models(ur_renderer *r, const ur_assets *a, char *err)
@@ -299,6 +309,10 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
         gl->BindVertexArray(0);
         kg->vertex_count = m.vertex_count;
         kg->index_count = m.index_count;
+        if (k == UG_SAPLING && m.index_count > UR_SAPLING_STEM_TRIANGLES * 3) {
+            kg->lod_index_count = UR_SAPLING_STEM_TRIANGLES * 3;
+            kg->lod_detail = UR_SAPLING_TWIG_WIDTH;
+        }
         float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
         for (int v = 0; v < m.vertex_count; v++)
             for (int c = 0; c < 3; c++) {
@@ -432,6 +446,7 @@ void ur_renderer_destroy(ur_renderer *r)
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         free(r->kinds[k].matrices);
         free(r->kinds[k].visible);
+        free(r->kinds[k].visible_far);
     }
     free(r->lod_idx);
     free(r->lod_lines);
@@ -581,17 +596,21 @@ int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
         kind_gpu *kg = &r->kinds[k];
         size_t n = (size_t)s->foliage[k].count;
         float *m = n ? malloc(n * 64) : NULL, *vis = n ? malloc(n * 64) : NULL;
-        if (n && (!m || !vis)) {
+        float *far = n && kg->lod_index_count ? malloc(n * 64) : NULL;
+        if (n && (!m || !vis || (kg->lod_index_count && !far))) {
             free(m);
             free(vis);
+            free(far);
             snprintf(err, ERRSZ, "renderer: out of memory for %zu instances", n);
             return -1;
         }
         if (n) memcpy(m, s->foliage[k].matrices, n * 64);
         free(kg->matrices);
         free(kg->visible);
+        free(kg->visible_far);
         kg->matrices = m;
         kg->visible = vis;
+        kg->visible_far = far;
         kg->instance_count = (int)n;
     }
     r->extent[0] = s->extent[0];
@@ -643,6 +662,13 @@ static int ensure_targets(ur_renderer *r, int w, int h, char *err)
     return gl_check(r, "framebuffer", err);
 }
 
+/* Pixels per unit of tangent at the image centre: the image height over
+ * 2 tan(fov_y / 2). Both levels of detail measure on-screen sizes with it. */
+static float focal_px(const ur_camera *cam, int height)
+{
+    return (float)height / (2.0f * tanf(cam->fov_y_deg * 0.5f * 3.14159265f / 180.0f));
+}
+
 /* Largest on-screen size, in pixels, of one terrain cell span (ur_lod.h).
  * A coarse cell never spans more than this at its nearest point. */
 #define UR_LOD_MAX_PX 16.0f
@@ -653,7 +679,7 @@ static void terrain_lists(ur_renderer *r, const ur_camera *cam, int height)
 {
     ur_gl *gl = &r->gl;
     int w = r->grid_w, h = r->grid_h;
-    float focal = (float)height / (2.0f * tanf(cam->fov_y_deg * 0.5f * 3.14159265f / 180.0f));
+    float focal = focal_px(cam, height);
     float max_px = UR_LOD_MAX_PX;
     uint32_t *xl = r->lod_lines, *yl = r->lod_lines + w + 2;
     int nx = ur_lod_lines(w, r->extent[0], cam->eye[0], focal, max_px, xl);
@@ -704,7 +730,7 @@ static void draw_terrain(ur_renderer *r, const float vp[16], int layer)
  * sphere touches the view frustum (planes from the view-projection matrix,
  * Gribb & Hartmann) into kg->visible, in their original order. Only what
  * cannot be seen is dropped, so the picture is unchanged. */
-static int cull(kind_gpu *kg, const float m[16])
+static int cull(kind_gpu *kg, const float m[16], const float eye[3], float lod_k, int *n_far)
 {
     float pl[6][4];
     for (int i = 0; i < 4; i++) {
@@ -721,7 +747,7 @@ static int cull(kind_gpu *kg, const float m[16])
         if (l > 0.0f)
             for (int i = 0; i < 4; i++) pl[p][i] /= l;
     }
-    int n = 0;
+    int n = 0, nf = 0;
     for (int k = 0; k < kg->instance_count; k++) {
         const float *a = kg->matrices + (size_t)k * 16;
         float c[3];
@@ -737,12 +763,28 @@ static int cull(kind_gpu *kg, const float m[16])
         int in = 1;
         for (int p = 0; p < 6 && in; p++)
             if (pl[p][0] * c[0] + pl[p][1] * c[1] + pl[p][2] * c[2] + pl[p][3] < -rad) in = 0;
-        if (in) memcpy(kg->visible + (size_t)n++ * 16, a, 64);
+        if (!in) continue;
+        if (lod_k > 0.0f) {
+            float dx = a[12] - eye[0], dy = a[13] - eye[1], dz = a[14] - eye[2];
+            float detail = lod_k * sqrtf(s2);   /* on-screen px of the detail at 1 m */
+            if (detail * detail < dx * dx + dy * dy + dz * dz) {
+                memcpy(kg->visible_far + (size_t)nf++ * 16, a, 64);
+                continue;
+            }
+        }
+        memcpy(kg->visible + (size_t)n++ * 16, a, 64);
     }
+    *n_far = nf;
     return n;
 }
 
-static void draw_kind(ur_renderer *r, const float vp[16], int kind)
+static void instance_offset(ur_gl *gl, size_t first)
+{
+    for (GLuint c = 0; c < 4; c++)
+        gl->VertexAttribPointer(3 + c, 4, GL_FLOAT, GL_FALSE, 64, (const void *)(first * 64 + c * 16));
+}
+
+static void draw_kind(ur_renderer *r, const float vp[16], int kind, const ur_camera *cam, float focal)
 {
     static const struct {
         int tex;
@@ -757,12 +799,15 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind)
     };
     kind_gpu *kg = &r->kinds[kind];
     if (kg->instance_count <= 0) return;
-    int visible = cull(kg, vp);
-    if (visible == 0) return;
+    float lod_k = kg->lod_index_count > 0 ? kg->lod_detail * focal / UR_FOLIAGE_LOD_PX : 0.0f;
+    int far = 0;
+    int visible = cull(kg, vp, cam->eye, lod_k, &far);
+    if (visible + far == 0) return;
     ur_gl *gl = &r->gl;
+    /* one upload: the near instances, then the far ones */
+    if (far) memcpy(kg->visible + (size_t)visible * 16, kg->visible_far, (size_t)far * 64);
     gl->BindBuffer(GL_ARRAY_BUFFER, kg->inst_vbo);
-    gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)visible * 64), kg->visible, GL_STREAM_DRAW);
-    gl->BindBuffer(GL_ARRAY_BUFFER, 0);
+    gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)(visible + far) * 64), kg->visible, GL_STREAM_DRAW);
     int v = mat[kind].variant;
     if (v == FP_ALPHA_TEST && r->samples > 1) v = FP_ALPHA_TO_COVERAGE;
     foliage_prog *p = &r->fp[v];
@@ -773,7 +818,14 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind)
     gl->Uniform4f(p->color, mat[kind].color[0], mat[kind].color[1], mat[kind].color[2], mat[kind].color[3]);
     bind_tex(gl, 0, r->tex[mat[kind].tex]);
     gl->BindVertexArray(kg->vao);
-    gl->DrawElementsInstanced(GL_TRIANGLES, kg->index_count, GL_UNSIGNED_INT, (const void *)0, visible);
+    if (visible) gl->DrawElementsInstanced(GL_TRIANGLES, kg->index_count, GL_UNSIGNED_INT, (const void *)0, visible);
+    if (far) {
+        /* GLES 3.0 has no base instance: point the instance attributes past the near ones */
+        instance_offset(gl, (size_t)visible);
+        gl->DrawElementsInstanced(GL_TRIANGLES, kg->lod_index_count, GL_UNSIGNED_INT, (const void *)0, far);
+        instance_offset(gl, 0);
+    }
+    gl->BindBuffer(GL_ARRAY_BUFFER, 0);
 }
 
 static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int height, char *err)
@@ -820,8 +872,9 @@ static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int heigh
     /* opaque, back faces culled: trees and saplings (closed meshes, wound
      * counter-clockwise seen from outside), then the ground */
     gl->Enable(GL_CULL_FACE);
-    draw_kind(r, vp, UG_TREE);
-    draw_kind(r, vp, UG_SAPLING);
+    float focal = focal_px(cam, height);
+    draw_kind(r, vp, UG_TREE, cam, focal);
+    draw_kind(r, vp, UG_SAPLING, cam, focal);
     draw_terrain(r, vp, 0);
     gl->Disable(GL_CULL_FACE);
     /* alpha-masked: leaf layer, bushes, shrubs */
@@ -830,8 +883,8 @@ static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int heigh
     gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_FALSE);
     if (ms) gl->Enable(GL_SAMPLE_ALPHA_TO_COVERAGE);
     draw_terrain(r, vp, 1);
-    draw_kind(r, vp, UG_BUSH);
-    draw_kind(r, vp, UG_SHRUB);
+    draw_kind(r, vp, UG_BUSH, cam, focal);
+    draw_kind(r, vp, UG_SHRUB, cam, focal);
     gl->Disable(GL_SAMPLE_ALPHA_TO_COVERAGE);
     gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     gl->BindVertexArray(0);

@@ -118,6 +118,40 @@ static void test_models(void)
     CHECK(ur_obj_parse("", 0, &bad, err, sizeof err) == -1);
 }
 
+/* The far level of detail draws the sapling's first UR_SAPLING_STEM_TRIANGLES
+ * triangles: they must be the whole stem (within its 8 mm radius, from the
+ * foot to the 0.7 m tip) and no twig, and every later triangle a twig (some
+ * vertex off the stem axis by more than the stem radius). */
+static void test_sapling_stem_first(void)
+{
+    size_t len = 0;
+    char *obj = ur_model_obj(0, &len);
+    CHECK(obj != NULL && !strcmp(ur_model_name(0), "sapling"));
+    ur_mesh m;
+    char err[256];
+    CHECK(obj && ur_obj_parse(obj, len, &m, err, sizeof err) == 0);
+    if (!obj) return;
+    CHECK(m.index_count == 27 * 3 && m.index_count > UR_SAPLING_STEM_TRIANGLES * 3);
+    float top = 0.0f;
+    int stem_bad = 0, twig_bad = 0;
+    for (int t = 0; t < m.index_count / 3; t++) {
+        float rmax = 0.0f;
+        for (int k = 0; k < 3; k++) {
+            const float *p = m.data + (size_t)m.indices[t * 3 + k] * 8;
+            float r2 = p[0] * p[0] + p[1] * p[1];
+            if (r2 > rmax) rmax = r2;
+            if (t < UR_SAPLING_STEM_TRIANGLES && p[2] > top) top = p[2];
+        }
+        if (t < UR_SAPLING_STEM_TRIANGLES) stem_bad += rmax > 0.0081f * 0.0081f;
+        else twig_bad += rmax <= 0.0081f * 0.0081f;
+    }
+    CHECK_MSG(stem_bad == 0, "%d of the first %d triangles leave the stem", stem_bad, UR_SAPLING_STEM_TRIANGLES);
+    CHECK_MSG(twig_bad == 0, "%d later triangles stay on the stem", twig_bad);
+    CHECK_NEAR(top, 0.7, 1e-4);
+    ur_mesh_free(&m);
+    free(obj);
+}
+
 static void test_shaders(void)
 {
     for (size_t i = 10; i < NEXPECTED; i++) {
@@ -261,6 +295,7 @@ int main(void)
     RUN(test_all_files_present);
     RUN(test_pngs_decode);
     RUN(test_models);
+    RUN(test_sapling_stem_first);
     RUN(test_shaders);
     RUN(test_texture_determinism);
     RUN(test_texture_dir_override);

@@ -151,6 +151,14 @@ await t('culling', () => {
   check(edge === 1, 'an instance whose centre is just outside the left plane (ndc x -1.12) but whose sphere is not is kept');
   const gone = cullInstances(new Float32Array(at(-1.2, 6)), 1, sp, viewProj, out);
   check(gone === 0, 'one further out (ndc x -1.85, > radius from the plane) is dropped');
+  // level of detail: with lod {eye, k}, instances farther than k * scale go to lod.out, in order
+  const cam = referenceAt(cameraFromManifest(null), 0, false);
+  const lm = new Float32Array([...at(3, 3), ...at(8, 8), ...at(4, 2, 3), ...at(9, 6)]);
+  const lod = { eye: cam.eye, k: 5, out: new Float32Array(lm.length), count: 0 };
+  const near = cullInstances(lm, 4, sp, viewProj, out, lod);
+  // distances from the eye (about 1.08, 1.03, 2.06): 3.4, 10, 3.6, 9.3; the scaled one is "near" up to 15
+  check(near === 2 && out[12] === 3 && out[16 + 12] === 4, `near: the two within 5 m per unit of scale (${near})`);
+  check(lod.count === 2 && lod.out[12] === 8 && lod.out[16 + 12] === 9, `far: the other two, in order (${lod.count})`);
 });
 
 await t('server models and manifest', async () => {

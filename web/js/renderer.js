@@ -20,11 +20,17 @@ const SHADERS = ['terrain.vert', 'terrain.frag', 'foliage.vert', 'foliage.frag']
 // tested leaves use the alpha-to-coverage variant when multisampled), uv
 // shift by world xy.
 const KIND_LOOK = {
-  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], variant: 'flat', uvWorld: 0 },
+  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], variant: 'flat', uvWorld: 0, lod: { triangles: 9, detail: 0.0064 } },
   bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 1.6 },
   shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 0 },
   tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], variant: 'textured', uvWorld: 0 },
 };
+
+// Foliage level of detail (UR_FOLIAGE_LOD_PX, UR_SAPLING_STEM_TRIANGLES and
+// UR_SAPLING_TWIG_WIDTH in ur_renderer.c): a distant sapling, whose twigs
+// (6.4 mm across times its scale) would be under half a pixel wide, draws
+// only its stem, the model's first 9 triangles.
+const FOLIAGE_LOD_PX = 0.5;
 
 // The compile-time variants of the shaders (fp_defines and the terrain
 // defines in ur_renderer.c), inserted after the #version line.
@@ -39,6 +45,11 @@ const FOLIAGE_DEFINES = {
 // terrain.frag's smoothstep(0.42, 0.62, variant) mask; UR_LEAF_MASK_MIN in
 // ur_renderer.c). Elsewhere the layer is fully transparent.
 const LEAF_MASK_MIN = Math.fround(0.42);
+
+/** Pixels per unit of tangent: drawing-buffer height / (2 tan(fov_y / 2)), as focal_px in ur_renderer.c. */
+function focalPx(cam, height) {
+  return Math.fround(height / (2 * Math.tan(Math.fround(cam.fov_y_deg * 0.5 * Math.fround(3.14159265) / 180))));
+}
 
 /** GLSL source with a line inserted after the #version line. */
 function withDefine(src, line) {
@@ -76,7 +87,7 @@ export function boundingSphere(vertices, count) {
  * frustum into `out`, in their original order, and return how many. Only
  * instances that cannot be seen are dropped: the picture is unchanged.
  */
-export function cullInstances(matrices, count, sphere, vp, out) {
+export function cullInstances(matrices, count, sphere, vp, out, lod = null) {
   const pl = [];
   for (let p = 0; p < 6; p++) {
     const axis = p >> 1, sign = p & 1 ? -1 : 1;
@@ -102,7 +113,13 @@ export function cullInstances(matrices, count, sphere, vp, out) {
     for (let p = 0; p < 6 && inside; p++) {
       if (pl[p][0] * x + pl[p][1] * y + pl[p][2] * z + pl[p][3] < -rad) inside = false;
     }
-    if (inside) out.set(a.subarray(o, o + 16), 16 * n++);
+    if (!inside) continue;
+    if (lod) {
+      const dx = a[o + 12] - lod.eye[0], dy = a[o + 13] - lod.eye[1], dz = a[o + 14] - lod.eye[2];
+      const detail = lod.k * Math.sqrt(s2);
+      if (detail * detail < dx * dx + dy * dy + dz * dz) { lod.out.set(a.subarray(o, o + 16), 16 * lod.count++); continue; }
+    }
+    out.set(a.subarray(o, o + 16), 16 * n++);
   }
   return n;
 }
@@ -270,12 +287,11 @@ export class Renderer {
   /**
    * This frame's ground and leaf-layer index lists (terrain_lists in
    * ur_renderer.c): the tensor grid of the lines lodLines keeps along x and
-   * y for this eye, field of view and drawing-buffer height.
+   * y for this eye and focal length in pixels (focalPx).
    */
-  _terrainLists(cam, height) {
+  _terrainLists(cam, focal) {
     const gl = this.gl;
     const sc = this.scene, mesh = sc.mesh, w = sc.width, h = sc.height;
-    const focal = Math.fround(height / (2 * Math.tan(Math.fround(cam.fov_y_deg * 0.5 * Math.fround(3.14159265) / 180))));
     const xl = mesh.lines.subarray(0, w + 2), yl = mesh.lines.subarray(w + 2);
     const nx = lodLines(w, sc.extent[0], cam.eye[0], focal, LOD_MAX_PX, xl);
     const ny = lodLines(h, sc.extent[1], cam.eye[1], focal, LOD_MAX_PX, yl);
@@ -313,6 +329,7 @@ export class Renderer {
       f.count = s.foliage[k].count;
       f.matrices = s.foliage[k].matrices;
       f.visible = new Float32Array(f.count * 16);
+      f.visibleFar = KIND_LOOK[k].lod ? new Float32Array(f.count * 16) : null;
     }
     this.scene = { mesh, tex, width: s.width, height: s.height, extent: s.extent.slice() };
   }
@@ -350,19 +367,27 @@ export class Renderer {
     gl.drawElements(gl.TRIANGLES, layer ? sc.mesh.leafIndexCount : sc.mesh.indexCount, gl.UNSIGNED_INT, 0);
   }
 
-  _drawKind(viewProj, kind) {
+  _instanceOffset(first) {
+    const gl = this.gl;
+    for (let c = 0; c < 4; c++) gl.vertexAttribPointer(LOC.model + c, 4, gl.FLOAT, false, 64, first * 64 + c * 16);
+  }
+
+  _drawKind(viewProj, kind, cam, focal) {
     const f = this.foliageVaos[kind];
     this.stats[kind] = 0;
     if (f.count <= 0) return;
     const gl = this.gl;
     const { progs, textures, models } = this.assets;
     const look = KIND_LOOK[kind];
-    const visible = cullInstances(f.matrices, f.count, models[kind].sphere, viewProj, f.visible);
-    this.stats[kind] = visible;
-    if (visible === 0) return;
+    const lod = look.lod ? { eye: cam.eye, k: look.lod.detail * focal / FOLIAGE_LOD_PX, out: f.visibleFar, count: 0 } : null;
+    const visible = cullInstances(f.matrices, f.count, models[kind].sphere, viewProj, f.visible, lod);
+    const far = lod ? lod.count : 0;
+    this.stats[kind] = visible + far;
+    if (visible + far === 0) return;
+    // one upload: the near instances, then the far ones
+    if (far) f.visible.set(f.visibleFar.subarray(0, far * 16), visible * 16);
     gl.bindBuffer(gl.ARRAY_BUFFER, f.inst);
-    gl.bufferData(gl.ARRAY_BUFFER, f.visible.subarray(0, visible * 16), gl.STREAM_DRAW);
-    gl.bindBuffer(gl.ARRAY_BUFFER, null);
+    gl.bufferData(gl.ARRAY_BUFFER, f.visible.subarray(0, (visible + far) * 16), gl.STREAM_DRAW);
     const variant = look.variant === 'alphaTest' && this.samples > 1 ? 'alphaToCoverage' : look.variant;
     const prog = progs.foliage[variant];
     const u = prog.uniforms;
@@ -373,7 +398,14 @@ export class Renderer {
     gl.uniform4fv(u.u_color, look.color);
     this._bindTex(0, look.texture ? textures[look.texture] : this.white);
     gl.bindVertexArray(f.vao);
-    gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, visible);
+    if (visible) gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, visible);
+    if (far) {
+      // no base instance in WebGL2: point the instance attributes past the near ones
+      this._instanceOffset(visible);
+      gl.drawArraysInstanced(gl.TRIANGLES, 0, look.lod.triangles * 3, far);
+      this._instanceOffset(0);
+    }
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
   }
 
   /**
@@ -405,17 +437,18 @@ export class Renderer {
     gl.cullFace(gl.BACK);
     gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
 
-    this._terrainLists(cam, height);
+    const focal = focalPx(cam, height);
+    this._terrainLists(cam, focal);
     gl.enable(gl.CULL_FACE);
-    this._drawKind(viewProj, 'tree');
-    this._drawKind(viewProj, 'sapling');
+    this._drawKind(viewProj, 'tree', cam, focal);
+    this._drawKind(viewProj, 'sapling', cam, focal);
     this._drawTerrain(viewProj, 0);
     gl.disable(gl.CULL_FACE);
     gl.colorMask(true, true, true, false);
     if (ms) gl.enable(gl.SAMPLE_ALPHA_TO_COVERAGE);
     this._drawTerrain(viewProj, 1);
-    this._drawKind(viewProj, 'bush');
-    this._drawKind(viewProj, 'shrub');
+    this._drawKind(viewProj, 'bush', cam, focal);
+    this._drawKind(viewProj, 'shrub', cam, focal);
     gl.disable(gl.SAMPLE_ALPHA_TO_COVERAGE);
     gl.colorMask(true, true, true, true);
     gl.bindVertexArray(null);
