@@ -5,12 +5,14 @@
  */
 #include <errno.h>
 #include <fcntl.h>
+#include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include "cli_scene.h"
 #include "commands.h"
@@ -192,8 +194,8 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
     printf("  encoded PNG %zu bytes\n", len);
     for (int i = 0; i < n; i++) {
         double t0 = now_ms();
-        ug_status st = ug_png_encode_rgb_from_rgba(img.rgba, img.width, img.height, img.width * 4, 1, 0x20, 2, &png,
-                                                   &len, err);
+        ug_status st = ug_png_encode_rgb_from_rgba(img.rgba, img.width, img.height, img.width * 4, 1, PNG_FILTER_UP,
+                                                   Z_HUFFMAN_ONLY, &png, &len, err);
         t[i] = now_ms() - t0;
         free(png);
         png = NULL;
@@ -203,7 +205,8 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
     static const struct {
         const char *name;
         int filter;
-    } filters[] = {{"none", 0x08}, {"sub", 0x10}, {"up", 0x20}, {"avg", 0x40}, {"paeth", 0x80}, {"all", 0xf8}};
+    } filters[] = {{"none", PNG_FILTER_NONE}, {"sub", PNG_FILTER_SUB},     {"up", PNG_FILTER_UP},
+                   {"avg", PNG_FILTER_AVG},   {"paeth", PNG_FILTER_PAETH}, {"all", PNG_ALL_FILTERS}};
     int m = n < 5 ? n : 5;
     printf("ug_png_encode_rgba8 (RGBA) level/filter table, median of %d:\n", m);
     for (int level = 1; level <= 3; level++)
