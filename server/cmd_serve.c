@@ -182,6 +182,8 @@ out:
      * before the daemon closes what is left. */
     srv_render_stop(s.render);
     if (http_started) {
+        if (rc == 0)
+            srv_http_settle(&s, 2.0);
         srv_http_stop(&s);
         if (rc == 0)
             fprintf(stderr, "HTTP: stopped\n");

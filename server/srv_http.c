@@ -76,6 +76,13 @@ enum MHD_Result srv_reply_response(srv_request *r, unsigned status, struct MHD_R
 {
     r->status = status;
     r->phase = 2;
+    /* Draining (SIGTERM): the connection closes after this answer instead
+     * of waiting idle for a next request that would race with the close.
+     * Set on the request, since the response may be a cached, shared one;
+     * libmicrohttpd decides keep-alive from the request's Connection
+     * tokens and then sends "Connection: close" itself. */
+    if (atomic_load(&r->srv->stopping))
+        MHD_set_connection_value(r->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONNECTION, "close");
     return MHD_queue_response(r->conn, status, resp);
 }
 
@@ -578,6 +585,22 @@ int srv_http_start(srv_server *s, int *port, char *err)
     return 0;
 }
 
+static unsigned open_connections(srv_server *s)
+{
+    const union MHD_DaemonInfo *i = MHD_get_daemon_info(s->daemon, MHD_DAEMON_INFO_CURRENT_CONNECTIONS);
+    return i ? i->num_connections : 0;
+}
+
+/* Drain, in order:
+ * 1. no new connections (the listening socket is closed);
+ * 2. every answer from now on closes its connection (srv_reply_response),
+ *    so a keep-alive connection carries at most one more request;
+ * 3. wait until no connection is open, or until no request has been in
+ *    flight for SRV_DRAIN_QUIET_S (what is left are idle keep-alive
+ *    connections, closed by srv_http_stop: a proxy resends a request that
+ *    crosses that close), or until timeout_s. */
+#define SRV_DRAIN_QUIET_S 0.5
+
 void srv_http_quiesce(srv_server *s, int timeout_s)
 {
     if (!s->daemon)
@@ -586,14 +609,32 @@ void srv_http_quiesce(srv_server *s, int timeout_s)
     MHD_socket ls = MHD_quiesce_daemon(s->daemon);
     if (ls != MHD_INVALID_SOCKET)
         close(ls);
-    double deadline = srv_now() + timeout_s;
-    while (atomic_load(&s->inflight) > 0 && srv_now() < deadline) {
+    double now = srv_now(), deadline = now + timeout_s, quiet_since = now;
+    for (;;) {
+        if (atomic_load(&s->inflight) > 0)
+            quiet_since = now;
+        else if (open_connections(s) == 0 || now - quiet_since >= SRV_DRAIN_QUIET_S)
+            break;
+        if (now >= deadline)
+            break;
         struct timespec ts = {0, 10 * 1000 * 1000};
         nanosleep(&ts, NULL);
+        now = srv_now();
     }
     int left = atomic_load(&s->inflight);
     if (left > 0)
         fprintf(stderr, "HTTP: %d request(s) still in flight after %d s, closing them\n", left, timeout_s);
+}
+
+void srv_http_settle(srv_server *s, double max_s)
+{
+    if (!s->daemon)
+        return;
+    double deadline = srv_now() + max_s;
+    while (atomic_load(&s->inflight) > 0 && srv_now() < deadline) {
+        struct timespec ts = {0, 5 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
 }
 
 void srv_http_stop(srv_server *s)

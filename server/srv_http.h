@@ -56,9 +56,14 @@ typedef struct srv_request {
 
 /* Start the daemon on cfg host/port; *port receives the bound port. */
 int srv_http_start(srv_server *s, int *port, char *err);
-/* Stop accepting (the listening socket is closed) and wait up to timeout
- * for the requests in flight; srv_http_stop then closes what is left. */
+/* Drain: stop accepting (the listening socket is closed), make every
+ * further answer close its connection, and wait up to timeout for the
+ * requests in flight and for the connections to close (or to sit idle with
+ * nothing in flight for half a second). srv_http_settle waits up to max_s
+ * for requests that came in on a connection still open since (e.g. while
+ * the render threads stopped); srv_http_stop then closes what is left. */
 void srv_http_quiesce(srv_server *s, int timeout_s);
+void srv_http_settle(srv_server *s, double max_s);
 void srv_http_stop(srv_server *s);
 
 /* ---- helpers for handlers; each queues a response and returns MHD's result */

@@ -276,9 +276,18 @@ run_loop_kill() {   # SIGNAL REPLICA FIRST_SEED UPLOAD_FIRST
     wait "$lp" || true
     wait "$up" || true
     { wait "${RPID[$2]}"; } 2>/dev/null || true
-    local u201
-    u201=$(grep -c '^201$' "$T/uploads.$2" || true)
-    check "SIG$1 replica $2 during 20 uploads through the proxy: $((20 - u201)) not stored" [ "$u201" = 20 ]
+    # Stored: answered 201, or 200 when nginx resent an upload the dying
+    # replica had stored but not answered (a second put of an id is 200);
+    # and each map then reads back by its id (the SHA-256 of its bytes).
+    local uok nread v id
+    uok=$(grep -c '^20[01]$' "$T/uploads.$2" || true)
+    nread=0
+    for v in $(seq "$4" $(($4 + 19))); do
+        id=$(sha256sum "$T/up$(printf %02d "$v").png" | cut -c1-64)
+        [ "$(get "$PROXY/v1/maps/$id" "$T/upget")" = "200 MISS image/png" ] && nread=$((nread + 1))
+    done
+    check "SIG$1 replica $2 during 20 uploads through the proxy: $((20 - uok)) not stored ($(sort "$T/uploads.$2" | uniq -c | tr -s ' \n' ' '))" [ "$uok" = 20 ]
+    check "SIG$1 replica $2: the 20 uploaded maps read back by id through the proxy ($nread)" [ "$nread" = 20 ]
     check "replica $2 got SIG$1 while the loop was running" [ "$running" = 1 ]
     total=$(wc -l < "$T/loop.$2")
     n200=$(grep -c '^200$' "$T/loop.$2" || true)

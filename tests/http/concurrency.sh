@@ -61,6 +61,30 @@ raw = b''.join(b'\0' + os.urandom(w * 4) for _ in range(h))
 open(sys.argv[1], 'wb').write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', w, h, 8, 6, 0, 0, 0))
                               + chunk(b'IDAT', zlib.compress(raw, 0)) + chunk(b'IEND', b''))
 PY
+# A client with a keep-alive connection opened before the SIGTERM: its next
+# request is still answered during the drain, but with "Connection: close"
+# (so a proxy never sends a request into a connection the server is about
+# to close), and the one after that finds no listener.
+python3 - "$URL" "$TEST_TMP" > "$TEST_TMP/ka.out" 2>&1 <<'PY' &
+import http.client, os, sys, time, urllib.parse
+u = urllib.parse.urlparse(sys.argv[1]); tmp = sys.argv[2]
+c = http.client.HTTPConnection(u.hostname, u.port, timeout=10)
+c.request("GET", "/healthz"); r = c.getresponse(); r.read()
+first = "%d %s" % (r.status, r.getheader("Connection") or "keep-alive")
+open(os.path.join(tmp, "ka.ready"), "w").close()
+for _ in range(1000):
+    if os.path.exists(os.path.join(tmp, "ka.go")): break
+    time.sleep(0.01)
+c.request("GET", "/healthz"); r = c.getresponse(); r.read()
+second = "%d %s" % (r.status, r.getheader("Connection") or "keep-alive")
+try:
+    c.request("GET", "/healthz"); r = c.getresponse(); r.read(); third = "answered %d" % r.status
+except (ConnectionError, OSError) as e:
+    third = "refused"
+print(first, "|", second, "|", third)
+PY
+KA_PID=$!
+for i in $(seq 1 200); do [ -f "$TEST_TMP/ka.ready" ] && break; sleep 0.02; done
 curl -s -o "$TEST_TMP/slow.out" -w '%{http_code}' --limit-rate 100K --data-binary @"$TEST_TMP/slow.png" \
      "$URL/v1/maps" > "$TEST_TMP/slow.code" &
 CURL_PID=$!
@@ -70,6 +94,11 @@ kill -TERM "$SERVER_PID"
 sleep 0.3
 check "no new connections after SIGTERM" \
       [ "$(curl -s -o /dev/null -w '%{http_code}' --max-time 2 "$OLD_URL/healthz")" = 000 ]
+touch "$TEST_TMP/ka.go"
+wait "$KA_PID"
+KA=$(cat "$TEST_TMP/ka.out")
+check "keep-alive connection during the drain: answered once more, then closed ($KA)" \
+      [ "$KA" = "200 keep-alive | 200 close | refused" ]
 wait "$CURL_PID"
 check "upload in flight completed with 201 ($(cat "$TEST_TMP/slow.code"))" [ "$(cat "$TEST_TMP/slow.code")" = 201 ]
 stop_server
