@@ -37,7 +37,7 @@ extern "C" {
 #endif
 
 /* Bumped whenever any output changes on purpose. Part of every output. */
-#define UG_GENERATOR_VERSION "understory-gen/2"
+#define UG_GENERATOR_VERSION "understory-gen/3"
 
 typedef enum ug_status {
     UG_OK = 0,

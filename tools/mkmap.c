@@ -201,10 +201,14 @@ static void mkmap_render(uint8_t *rgba)
             double edge = (x > y ? x : y) + 0.5 * mkmap_fbm(MKMAP_SEED + 3u, x, y, 3, 0.9);
             double far = mkmap_terrace(mkmap_smooth(10.8, 14.4, edge), 3);
 
-            /* red: gentle rolling ground, flat in the clearing, rock outcrops
-             * in the open part, walls at the far edges */
-            double roll = 0.35 + 0.3 * mkmap_fbm(MKMAP_SEED + 1u, x, y, 3, 0.16);
-            double red = 0.18 + (roll - 0.18) * open + mkmap_crag(x, y) * open;
+            /* red: gentle rolling ground, flat and lowest in the clearing,
+             * rock outcrops in the open part, walls at the far edges. The
+             * open ground stays low (R about 0.2, 8 cm) so that, with the
+             * terrain's own rocks and detail, it straddles the renderer's
+             * height darkening (it starts below 0.35 m): hollows shade
+             * darker than mounds, as in the reference. */
+            double roll = 0.2 + 0.25 * mkmap_fbm(MKMAP_SEED + 1u, x, y, 3, 0.16);
+            double red = roll * open + 1.25 * mkmap_crag(x, y) * open;
             red = red + (1.0 - red) * far;
 
             /* green: patches of dense small foliage, thinned in the clearing */
