@@ -270,6 +270,18 @@ static void grain(canvas *c, uint32_t seed, float amount)
         }
 }
 
+/* Mix every pixel's colour towards its own luma by k (0 keeps it). */
+static void desaturate(canvas *c, float k)
+{
+    size_t n = (size_t)c->w * (size_t)c->h;
+    for (size_t i = 0; i < n; i++) {
+        float *p = c->px + i * 4;
+        float l = 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+        for (int j = 0; j < 3; j++)
+            p[j] += (l - p[j]) * k;
+    }
+}
+
 /* ------------------------------------------------------------ textures */
 
 /* Moss: a fine mat of shoots (two scales of cellular domes), near-black gaps,
@@ -373,6 +385,9 @@ static void gen_moss(canvas *c)
         leaf(c, cx, cy, rad * 1.8f, rad, ur_cosf(ang), ur_sinf(ang), pale, 0.3f);
     }
     grain(c, seed + 99u, 0.10f);
+    /* the shade of moss under a canopy: muted, olive rather than lime (next
+     * to the reference's ground, the full-saturation greens read as lurid) */
+    desaturate(c, 0.3f);
 }
 
 /* Needle-covered soil: dark humus, then layers of pine needles, old dark

@@ -167,7 +167,7 @@ static void test_shaders(void)
 static void test_texture_determinism(void)
 {
     static const char *const golden[6] = {
-        "2714476db937662279911fcd304f08f9e726539ebd662a302c69bf0ae701675a",
+        "283f1f73942239a9850da0dac7ea83959a853a1284e4e4ea5c7cf714b4b8f1ff",
         "d39e05a3e5be8f1e2eaed9ed64f686ffa46fa0ae465f0c570884d15802f7dab1",
         "91b26a9ab8d82f22f387910e0c207160fa9c35294e551f50600d6eb269b6e52b",
         "e6944babf23f3e9be00e451b0137deb714c3c97a82f6858d9e8312508d45edd3",
