@@ -19,7 +19,7 @@
 #include "ug.h"
 #include "ug_fmt.h"
 
-typedef enum ftype { F_FLOAT, F_INT, F_CHANNEL } ftype;
+typedef enum ftype { F_FLOAT, F_INT, F_CHANNEL, F_AXES } ftype;
 typedef enum fcheck { C_NONE, C_MINMAX, C_BOUNDS } fcheck;
 
 typedef struct field {
@@ -71,6 +71,9 @@ static const field fields[] = {
     {"extent", F_FLOAT, 2, OFF(extent), 1, 1000, C_NONE, "m", "size of the square along x and y"},
     {"grid", F_INT, 2, OFF(grid), 2, UG_MAX_GRID, C_NONE, "",
      "grid samples along x and y (height, variant and leaf-layer maps)"},
+    {"map.axes", F_AXES, 1, OFF(map.axes), 0, 0, C_NONE, "",
+     "how the scene map lies on the square: top-down (column = +x, top row = far edge y = extent; "
+     "corner (0, 0) bottom-left) or row-x (row from the top = +x, column = +y; corner (0, 0) top-left)"},
     {"height.base.channel", F_CHANNEL, 1, OFF(base.channel), 0, 0, C_NONE, "",
      "scene-map channel C of the base height"},
     {"height.base.amplitude", F_FLOAT, 1, OFF(base.amplitude), -100, 100, C_NONE, "m",
@@ -114,6 +117,22 @@ static const field fields[] = {
 #define RECIPE_VERSION 1
 
 static const char *const channel_names[] = {"none", "red", "green", "blue", "alpha"};
+static const char *const axes_names[] = {"top-down", "row-x"};
+
+/* The names of an enumerated field's values (channel, axes); NULL for numbers. */
+static const char *const *enum_names(const field *f, int *count)
+{
+    if (f->type == F_CHANNEL) {
+        *count = UG_CH_ALPHA + 1;
+        return channel_names;
+    }
+    if (f->type == F_AXES) {
+        *count = UG_AXES_ROW_X + 1;
+        return axes_names;
+    }
+    *count = 0;
+    return NULL;
+}
 
 /* ------------------------------------------------------------ access */
 
@@ -141,12 +160,25 @@ static ug_channel cget(const ug_recipe *r, const field *f)
 {
     return *cptr((ug_recipe *)(uintptr_t)r, f);
 }
+static ug_axes *aptr(ug_recipe *r, const field *f)
+{
+    return (ug_axes *)(void *)((char *)r + f->offset);
+}
+/* The value of an enumerated field as an index into enum_names. */
+static int eget(const ug_recipe *r, const field *f)
+{
+    return f->type == F_AXES ? (int)*aptr((ug_recipe *)(uintptr_t)r, f) : (int)cget(r, f);
+}
 
 
 static void fmt_range(const field *f, char *out, size_t n)
 {
-    if (f->type == F_CHANNEL) {
-        snprintf(out, n, "none, red, green, blue, alpha");
+    int ne;
+    const char *const *names = enum_names(f, &ne);
+    if (names) {
+        size_t at = 0;
+        for (int i = 0; i < ne && at < n; i++)
+            at += (size_t)snprintf(out + at, n - at, "%s%s", i ? ", " : "", names[i]);
         return;
     }
     char a[32], b[32];
@@ -205,9 +237,10 @@ static ug_status check_element(const ug_recipe *r, const field *f, int i, char *
             return UG_ERR_INVALID;
         }
     } else {
-        ug_channel c = cget(r, f);
-        if ((unsigned)c > UG_CH_ALPHA) {
-            set_err(err, "%s: expected one of %s, got %d", name, range, (int)c);
+        int ne, c = eget(r, f);
+        enum_names(f, &ne);
+        if (c < 0 || c >= ne) {
+            set_err(err, "%s: expected one of %s, got %d", name, range, c);
             return UG_ERR_INVALID;
         }
     }
@@ -314,11 +347,16 @@ static ug_status parse_element(ug_recipe *r, const field *f, int i, const cJSON 
     elem_name(f, i, name, sizeof name);
     fmt_range(f, range, sizeof range);
     fmt_got(v, got, sizeof got);
-    if (f->type == F_CHANNEL) {
+    int ne;
+    const char *const *names = enum_names(f, &ne);
+    if (names) {
         if (cJSON_IsString(v))
-            for (int c = 0; c <= UG_CH_ALPHA; c++)
-                if (!strcmp(v->valuestring, channel_names[c])) {
-                    *cptr(r, f) = (ug_channel)c;
+            for (int c = 0; c < ne; c++)
+                if (!strcmp(v->valuestring, names[c])) {
+                    if (f->type == F_AXES)
+                        *aptr(r, f) = (ug_axes)c;
+                    else
+                        *cptr(r, f) = (ug_channel)c;
                     return UG_OK;
                 }
         set_err(err, "%s: expected one of %s, got %s", name, range, got);
@@ -530,10 +568,12 @@ static cJSON *field_value(const ug_recipe *r, const field *f)
 {
     char txt[256], num[32];
     size_t at = 0;
-    if (f->type == F_CHANNEL)
-        return cJSON_CreateString(channel_names[(unsigned)cget(r, f) <= UG_CH_ALPHA
-                                                    ? cget(r, f)
-                                                    : 0]);
+    int ne;
+    const char *const *names = enum_names(f, &ne);
+    if (names) {
+        int c = eget(r, f);
+        return cJSON_CreateString(names[c >= 0 && c < ne ? c : 0]);
+    }
     if (f->count > 1)
         txt[at++] = '[';
     for (int i = 0; i < f->count; i++) {
@@ -557,6 +597,7 @@ static void field_comment(const field *f, char *out, size_t n)
     const char *leaf = strrchr(f->path, '.');
     leaf = leaf ? leaf + 1 : f->path;
     const char *kind = f->type == F_CHANNEL ? "channel"
+                       : f->type == F_AXES  ? "axes"
                        : f->type == F_INT   ? (f->count > 1 ? "integers" : "integer")
                                             : (f->count > 1 ? "numbers" : "number");
     snprintf(out, n, "%s: %s%s%s%s %s; %s", leaf, kind, *f->unit ? " (" : "", f->unit,
@@ -698,8 +739,10 @@ char *ug_recipe_doc_markdown(void)
         fmt_range(f, range, sizeof range);
         cJSON *v = field_value(&def, f);
         char *vs = v ? cJSON_PrintUnformatted(v) : NULL;
-        const char *type = f->type == F_CHANNEL ? "channel" : f->type == F_INT ? "integer"
-                                                                               : "number";
+        const char *type = f->type == F_CHANNEL ? "channel"
+                           : f->type == F_AXES  ? "axes"
+                           : f->type == F_INT   ? "integer"
+                                                : "number";
         if (f->count > 1)
             sb_printf(&b, "| `%s` | %d %ss | %s | %s | `%s` | %s |\n", f->path, f->count, type,
                       f->unit, range, vs ? vs : "?", f->doc);

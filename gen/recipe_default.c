@@ -58,15 +58,17 @@ void ug_recipe_default(ug_recipe *r)
     r->rocks.mask_threshold = 0.5f;
     r->rocks.mask_gain = 3.0f;
     r->variant.channel = UG_CH_GREEN;
-    r->variant.channel_gain = 0.3f;
+    r->variant.channel_gain = 0.6f;
     r->variant.noise_amp = 0.5f;
     r->variant.offset = 0.5f;
     r->variant.noise = fbm(6, 0.2f, 2.0f, 0.5f);
     r->leaf_layer.min = 0.02f;
     r->leaf_layer.range = 0.08f;
     r->leaf_layer.noise = fbm(6, 0.8f, 2.0f, 0.5f);
-    r->foliage[UG_SAPLING] = kind(50.0f, UG_CH_GREEN, 1.0f, 1.0f, 0.4f, 1.2f, 0, 15.0f, 15.0f);
-    r->foliage[UG_BUSH] = kind(30.0f, UG_CH_NONE, 1.0f, 1.0f, 0.9f, 1.0f, 0, 15.0f, 15.0f);
+    r->foliage[UG_SAPLING] = kind(22.0f, UG_CH_GREEN, 1.0f, 1.0f, 0.4f, 1.2f, 0, 15.0f, 15.0f);
+    r->foliage[UG_SAPLING].channel_bias = 0.02f;
+    r->foliage[UG_BUSH] = kind(30.0f, UG_CH_GREEN, 1.0f, 1.0f, 0.9f, 1.0f, 0, 15.0f, 15.0f);
+    r->foliage[UG_BUSH].channel_bias = 0.05f;
     r->foliage[UG_SHRUB] = kind(5.0f, UG_CH_GREEN, 1.5f, 3.0f, 0.7f, 1.0f, 0, 15.0f, 15.0f);
     r->foliage[UG_TREE] = kind(1.0f, UG_CH_BLUE, 0.5f, 1.0f, 1.0f, 1.0f, 60, 22.5f, 22.5f);
 }

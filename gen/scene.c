@@ -279,7 +279,32 @@ void ug_scene_destroy(ug_scene *s)
     free(s);
 }
 
+static ug_status generate(const ug_generate_desc *desc, ug_scene **out, char *err);
+
+/* The recipe's map.axes: a row-x map is turned top-down (ug_map_top_down)
+ * before anything reads it. A bad map or recipe goes through unchanged and
+ * generate() reports it. */
 ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *err)
+{
+    const ug_image *map = desc ? desc->map : NULL;
+    if (!desc || !desc->recipe || desc->recipe->map.axes != UG_AXES_ROW_X || !map || !map->rgba ||
+        map->width < 1 || map->height < 1 || map->width > UG_MAP_MAX_DIM || map->height > UG_MAP_MAX_DIM)
+        return generate(desc, out, err);
+    ug_image top;
+    ug_status st = ug_map_top_down(map, UG_AXES_ROW_X, &top, err);
+    if (st != UG_OK) {
+        if (out)
+            *out = NULL;
+        return st;
+    }
+    ug_generate_desc d = *desc;
+    d.map = &top;
+    st = generate(&d, out, err);
+    ug_image_free(&top);
+    return st;
+}
+
+static ug_status generate(const ug_generate_desc *desc, ug_scene **out, char *err)
 {
     if (err)
         err[0] = '\0';

@@ -52,6 +52,39 @@ float ug_map_sample(const ug_image *map, ug_channel ch, const float extent[2], f
     return ug_map_value(map, ch, &ax, &ay);
 }
 
+ug_status ug_map_top_down(const ug_image *map, ug_axes axes, ug_image *out, char *err)
+{
+    if (out)
+        memset(out, 0, sizeof *out);
+    if (!map || !out || !map->rgba || map->width < 1 || map->height < 1 || map->width > UG_MAP_MAX_DIM ||
+        map->height > UG_MAP_MAX_DIM || (axes != UG_AXES_TOP_DOWN && axes != UG_AXES_ROW_X)) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "map: no image or unknown axes");
+        return UG_ERR_INVALID;
+    }
+    const size_t w = (size_t)map->width, h = (size_t)map->height;
+    uint8_t *px = malloc(w * h * 4);
+    if (!px) {
+        if (err)
+            snprintf(err, UG_ERR_SIZE, "out of memory for a %zux%zu map", w, h);
+        return UG_ERR_NOMEM;
+    }
+    if (axes == UG_AXES_TOP_DOWN) {
+        memcpy(px, map->rgba, w * h * 4);
+        out->width = map->width;
+        out->height = map->height;
+    } else {
+        /* out is h wide and w high: out(u, v) = in(column w - 1 - v, row u) */
+        for (size_t v = 0; v < w; v++)
+            for (size_t u = 0; u < h; u++)
+                memcpy(px + (v * h + u) * 4, map->rgba + (u * w + (w - 1 - v)) * 4, 4);
+        out->width = map->height;
+        out->height = map->width;
+    }
+    out->rgba = px;
+    return UG_OK;
+}
+
 /* ug_map_value for a whole grid row (same float operations, so the same bits):
  * out[i] = channel at (xs[i], y) through the precomputed column lookups. */
 static void map_row(const ug_terrain *t, ug_channel ch, const ug_map_axis *ay, float *restrict out)

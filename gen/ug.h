@@ -12,11 +12,12 @@
  *  - Grids are row-major float32: sample (i, j), i the column along world x,
  *    j the row along world y, is at index j * width + i and sits at the texel
  *    centre ((i + 0.5) * extent[0] / width, (j + 0.5) * extent[1] / height).
- *  - Scene maps are RGBA8, row-major, top row first, "seen from above":
- *    column u runs along +x (left to right), the top row is the far edge
- *    y = extent[1] and the bottom row is y = 0. The camera corner (0, 0) is
- *    the image's bottom-left. Maps are sampled bilinearly at texel centres,
- *    clamped to the edge.
+ *  - Scene maps are RGBA8, row-major, top row first, "seen from above"
+ *    (recipe map.axes "top-down", the default; "row-x" maps are turned into
+ *    this first, ug_map_top_down): column u runs along +x (left to right),
+ *    the top row is the far edge y = extent[1] and the bottom row is y = 0.
+ *    The camera corner (0, 0) is the image's bottom-left. Maps are sampled
+ *    bilinearly at texel centres, clamped to the edge.
  *  - The ground surface between samples is the renderer's triangle mesh: see
  *    ug_ground_height().
  *
@@ -37,7 +38,7 @@ extern "C" {
 #endif
 
 /* Bumped whenever any output changes on purpose. Part of every output. */
-#define UG_GENERATOR_VERSION "understory-gen/3"
+#define UG_GENERATOR_VERSION "understory-gen/4"
 
 typedef enum ug_status {
     UG_OK = 0,
@@ -124,6 +125,25 @@ const uint8_t *ug_default_map_png(size_t *len);
 typedef enum ug_channel { UG_CH_NONE = 0, UG_CH_RED, UG_CH_GREEN, UG_CH_BLUE, UG_CH_ALPHA } ug_channel;
 
 typedef enum ug_kind { UG_SAPLING = 0, UG_BUSH, UG_SHRUB, UG_TREE, UG_KIND_COUNT } ug_kind;
+
+/* How a scene map's pixels lie on the square (recipe field map.axes,
+ * docs/recipe.md):
+ *  - UG_AXES_TOP_DOWN ("top-down", the default): seen from above, column u
+ *    along +x, the top row the far edge y = extent[1], so the corner (0, 0)
+ *    is the image's bottom-left;
+ *  - UG_AXES_ROW_X ("row-x", the original demo's artist maps): the pixel row
+ *    (from the top) along +x, the column along +y, so the corner (0, 0) is
+ *    the image's top-left.
+ * Generation turns a row-x map into the top-down one first
+ * (ug_map_top_down); everything after reads top-down. */
+typedef enum ug_axes { UG_AXES_TOP_DOWN = 0, UG_AXES_ROW_X } ug_axes;
+
+/* The same map in the top-down convention: for UG_AXES_ROW_X, a W x H
+ * row-x map becomes the H x W image whose pixel (column u, row v) is the
+ * source's (column W - 1 - v, row u) (a transpose and a flip: a rotation).
+ * out is malloc'd (ug_image_free); UG_ERR_INVALID for another axes value or
+ * a bad image, UG_ERR_NOMEM. */
+ug_status ug_map_top_down(const ug_image *map, ug_axes axes, ug_image *out, char *err);
 /* "sapling", "bush", "shrub", "tree"; NULL when out of range. */
 const char *ug_kind_name(ug_kind k);
 /* -1 when unknown. */
@@ -155,6 +175,9 @@ typedef struct ug_foliage_recipe {
 typedef struct ug_recipe {
     float extent[2];     /* square size, metres. Default 15 x 15 */
     int grid[2];         /* grid samples along x, y. Default 256 x 256 */
+    struct {
+        ug_axes axes;    /* how the scene map lies on the square. Default UG_AXES_TOP_DOWN */
+    } map;
     struct {
         ug_channel channel; float amplitude;           /* base = amplitude * C^2; RED, 2 */
     } base;

@@ -5,5 +5,5 @@ set_target_properties(bin2c PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_D
 # (assets/default-map.png; docs/default-map.md). Run by hand:
 #   build/tools/mkmap assets/default-map.png
 add_executable(mkmap mkmap.c)
-target_link_libraries(mkmap PRIVATE PNG::PNG)
+target_link_libraries(mkmap PRIVATE PNG::PNG m)
 set_target_properties(mkmap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)

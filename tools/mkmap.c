@@ -5,8 +5,9 @@
  *                               mkmap would write, 1 otherwise
  *
  * Build-time tool only (never part of the library). It owns a small
- * integer-hash value noise; everything is IEEE double arithmetic (+, -, *, /,
- * sqrt: all correctly rounded) with no libm transcendentals, so the pixels are
+ * integer-hash value noise and cellular noise; everything is IEEE double
+ * arithmetic (+, -, *, /, sqrt: all correctly rounded) with no libm
+ * transcendentals, so the pixels are
  * identical on every machine and optimisation level. The algorithm and the
  * look of the result are described in docs/default-map.md.
  *
@@ -138,41 +139,41 @@ static int mkmap_disks(mkmap_disk *d)
 
 /* ------------------------------------------------------------ rock */
 
-/* Terraces: t in [0, 1] -> ledges joined by steep risers (each step is flat
- * for its first 70 % and climbs in the last 30 %), so the ground's walls show
- * rock faces (the renderer's triplanar rock needs slopes past ~50 degrees). */
-static double mkmap_terrace(double t, int steps)
+static double mkmap_sqrt(double v)
 {
-    double s = mkmap_clamp01(t) * steps;
-    double k = mkmap_floor(s);
-    if (k >= steps)
-        return 1.0;
-    return (k + mkmap_smooth(0.7, 1.0, s - k)) / steps;
+    return v > 0.0 ? __builtin_sqrt(v) : 0.0;
 }
 
-/* Outcrops: flat-topped rocks with steep, ragged sides in the open middle
- * and far part of the square (centre x, centre y, radius, rise of red). */
-static const double mkmap_crags[][4] = {
-    {9.0, 6.2, 0.9, 0.30}, {6.2, 10.2, 1.1, 0.28}, {11.6, 8.4, 0.7, 0.26},
-    {4.6, 8.0, 0.6, 0.24}, {8.4, 11.8, 0.8, 0.30}, {12.4, 3.6, 0.8, 0.28},
-    {3.2, 12.6, 0.9, 0.28}, {6.0, 4.4, 0.55, 0.22}, {3.9, 6.1, 0.45, 0.20},
-};
-
-static double mkmap_crag(double x, double y)
+/* Boulders: masked Worley (cellular) noise. Each cell of a `cell`-metre
+ * lattice holds one feature point; around it a boulder of radius rho
+ * (0.35-1 of the cell's half width, from the cell's hash) rises as
+ * 1 - (1 - t)^2, t = 1 - d / rho (d the distance to the point): steep at
+ * the foot, rounded on top, so its flanks are steep enough for the
+ * renderer's rock texture and its top carries moss. The result is the
+ * largest boulder over the 3 x 3 cells around (x, y), each scaled by its
+ * cell's weight in [0.4, 1]. */
+static double mkmap_boulders(uint32_t seed, double x, double y, double cell)
 {
+    double gx = x / cell, gy = y / cell;
+    double fx = mkmap_floor(gx), fy = mkmap_floor(gy);
     double best = 0.0;
-    for (size_t i = 0; i < sizeof mkmap_crags / sizeof mkmap_crags[0]; i++) {
-        double dx = x - mkmap_crags[i][0], dy = y - mkmap_crags[i][1];
-        double d2 = dx * dx + dy * dy, r = mkmap_crags[i][2];
-        if (d2 > 4.0 * r * r)
-            continue;
-        /* ragged outline: the radius varies with a noise field around it */
-        double rr = r * (1.0 + 0.35 * mkmap_fbm(MKMAP_SEED + 7u + (uint32_t)i, x, y, 3, 1.3));
-        double inner = 0.82 * rr;
-        double h = mkmap_crags[i][3] * (1.0 - mkmap_smooth(inner * inner, rr * rr, d2));
-        if (h > best)
-            best = h;
-    }
+    for (int dy = -1; dy <= 1; dy++)
+        for (int dx = -1; dx <= 1; dx++) {
+            double cx = fx + dx, cy = fy + dy;
+            uint32_t ix = (uint32_t)(int32_t)(long long)cx, iy = (uint32_t)(int32_t)(long long)cy;
+            uint32_t hsh = mkmap_hash3(seed, ix, iy);
+            double px = cx + 0.15 + 0.7 * mkmap_unit(hsh), py = cy + 0.15 + 0.7 * mkmap_unit(mkmap_hash3(hsh, 1u, seed));
+            double rho = 0.5 * (0.35 + 0.65 * mkmap_unit(mkmap_hash3(hsh, 2u, seed)));
+            double wgt = 0.4 + 0.6 * mkmap_unit(mkmap_hash3(hsh, 3u, seed));
+            double ex = gx - px, ey = gy - py;
+            double d = mkmap_sqrt(ex * ex + ey * ey);
+            if (d >= rho)
+                continue;
+            double t = 1.0 - d / rho;
+            double b = wgt * (1.0 - (1.0 - t) * (1.0 - t));
+            if (b > best)
+                best = b;
+        }
     return best;
 }
 
@@ -193,28 +194,44 @@ static void mkmap_render(uint8_t *rgba)
         double y = MKMAP_EXTENT - (v + 0.5) * px;
         for (int u = 0; u < MKMAP_SIZE; u++) {
             double x = (u + 0.5) * px;
-            /* open clearing before the camera corner: 0 at the corner, 1 past ~6 m */
+            /* open ground beyond the camera corner: 0 at the corner, 1 past ~5 m */
             double dist = x * x + y * y;
-            double open = mkmap_smooth(2.5 * 2.5, 6.5 * 6.5, dist);
-            /* far edges: 0 inside, 1 at x or y = 15, in terraces with a ragged
-             * line (the walls behind the square show rock ledges) */
-            double edge = (x > y ? x : y) + 0.5 * mkmap_fbm(MKMAP_SEED + 3u, x, y, 3, 0.9);
-            double far = mkmap_terrace(mkmap_smooth(10.8, 14.4, edge), 3);
+            double open = mkmap_smooth(1.5 * 1.5, 5.0 * 5.0, dist);
+            /* far edges: 0 inside, 1 at x or y = 15, rising along a ragged line */
+            double edge = (x > y ? x : y) + 0.8 * mkmap_fbm(MKMAP_SEED + 3u, x, y, 3, 0.45);
+            double far = mkmap_smooth(10.0, 14.6, edge);
 
-            /* red: gentle rolling ground, flat and lowest in the clearing,
-             * rock outcrops in the open part, walls at the far edges. The
-             * open ground stays low (R about 0.2, 8 cm) so that, with the
-             * terrain's own rocks and detail, it straddles the renderer's
-             * height darkening (it starts below 0.35 m): hollows shade
-             * darker than mounds, as in the reference. */
-            double roll = 0.2 + 0.25 * mkmap_fbm(MKMAP_SEED + 1u, x, y, 3, 0.16);
-            double red = roll * open + 1.25 * mkmap_crag(x, y) * open;
-            red = red + (1.0 - red) * far;
+            /* red: rolling ground at three scales (mounds of 6-8 m, 2-3 m and
+             * about 1 m) with hollows between them; boulders break through
+             * on the crests and slopes (where the ground rises above its
+             * mean) and on the far rise. Designed as a base height H in
+             * metres (the default recipe's base = 2 R^2), then
+             * R = sqrt(H / 2). */
+            double m1 = mkmap_fbm(MKMAP_SEED + 1u, x, y, 3, 0.14);
+            double m2 = mkmap_fbm(MKMAP_SEED + 4u, x, y, 3, 0.36);
+            double m3 = mkmap_fbm(MKMAP_SEED + 6u, x, y, 2, 0.9);
+            double roll = 0.45 + 1.05 * m1 + 0.42 * m2 + 0.08 * m3;
+            double crest = mkmap_smooth(0.35, 0.75, roll);
+            double rmask = mkmap_smooth(0.0, 0.3, mkmap_fbm(MKMAP_SEED + 5u, x, y, 3, 0.22));
+            double rocky = mkmap_clamp01(rmask * (0.3 + 0.7 * crest) + 0.7 * far);
+            double rock = 0.45 * rocky * mkmap_boulders(MKMAP_SEED + 8u, x, y, 1.8) +
+                          0.18 * rocky * mkmap_boulders(MKMAP_SEED + 9u, x, y, 0.8);
+            /* a soft floor: below 0.3 m the hollows keep sinking, ever more
+             * gently (t^2 / (2t - roll): value and slope continuous at t),
+             * never flat */
+            const double t = 0.3;
+            double hb = roll >= t ? roll : t * t / (2.0 * t - roll);
+            hb = hb * (0.75 + 0.25 * open) + rock * open;
+            hb = hb + (1.7 - hb) * far;
+            hb += 0.35 * far * mkmap_boulders(MKMAP_SEED + 10u, x, y, 1.3);
+            double red = mkmap_sqrt(mkmap_clamp01(hb * 0.5));
 
             /* green: patches of dense small foliage, thinned in the clearing */
-            double gn = mkmap_fbm(MKMAP_SEED + 2u, x, y, 3, 0.24);
-            double green = 0.1 + 0.9 * mkmap_smooth(0.0, 0.4, gn);
-            green *= 0.1 + 0.9 * open;
+            double gn = mkmap_fbm(MKMAP_SEED + 2u, x, y, 3, 0.33);
+            /* two patches in the foreground of the reference camera */
+            double p1 = (x - 3.4) * (x - 3.4) + (y - 2.1) * (y - 2.1), p2 = (x - 1.9) * (x - 1.9) + (y - 4.4) * (y - 4.4);
+            gn += 0.7 * (1.0 - mkmap_smooth(0.3, 1.6, p1)) + 0.6 * (1.0 - mkmap_smooth(0.2, 1.2, p2));
+            double green = 0.1 + 0.9 * mkmap_smooth(-0.3, 0.45, gn);
 
             /* blue: tree disks with a soft 12 cm rim */
             double blue = 0.0;

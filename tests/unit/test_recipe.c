@@ -26,7 +26,9 @@ static void test_defaults(void)
     CHECK_MSG(ug_recipe_validate(&r, err) == UG_OK, "%s", err);
     CHECK(r.extent[0] == 15.0f && r.grid[1] == 256);
     CHECK(r.foliage[UG_TREE].limit == 60 && r.foliage[UG_TREE].bounds[2] == 22.5f);
-    CHECK(r.foliage[UG_SAPLING].density == 50.0f && r.foliage[UG_SAPLING].channel == UG_CH_GREEN);
+    CHECK(r.foliage[UG_SAPLING].density == 22.0f && r.foliage[UG_SAPLING].channel == UG_CH_GREEN);
+    CHECK(r.foliage[UG_BUSH].channel == UG_CH_GREEN && r.foliage[UG_BUSH].channel_bias == 0.05f);
+    CHECK(r.map.axes == UG_AXES_TOP_DOWN);
     CHECK(ug_recipe_validate(NULL, err) == UG_ERR_INVALID);
     /* An empty object is the default recipe. */
     ug_recipe p;
@@ -48,6 +50,7 @@ static void test_round_trip(void)
     r.foliage[UG_BUSH].channel = UG_CH_ALPHA;
     r.foliage[UG_TREE].bounds[0] = -2.5f;
     r.grid[0] = 100;
+    r.map.axes = UG_AXES_ROW_X;
     for (int documented = 0; documented < 2; documented++) {
         char *j = ug_recipe_to_json(&r, documented);
         CHECK(j != NULL);
@@ -58,8 +61,9 @@ static void test_round_trip(void)
             CHECK(strstr(j, "limit: integer [0, 200000]") != NULL);
         } else {
             CHECK(strstr(j, "$comment") == NULL);
-            CHECK(!strncmp(j, "{\"version\":1,\"extent\":[15, 15],\"grid\":[100, 256],\"height\":",
-                           58));
+            static const char head[] =
+                "{\"version\":1,\"extent\":[15, 15],\"grid\":[100, 256],\"map\":{\"axes\":\"row-x\"},\"height\":";
+            CHECK(!strncmp(j, head, sizeof head - 1));
         }
         free(j);
     }
@@ -133,6 +137,11 @@ static void test_errors(void)
            "height.base.channel: expected one of none, red, green, blue, alpha, got \"purple\"");
     expect("{\"variant\":{\"channel\":2}}", UG_ERR_INVALID,
            "variant.channel: expected one of none, red, green, blue, alpha, got 2");
+    expect("{\"map\":{\"axes\":\"sideways\"}}", UG_ERR_INVALID,
+           "map.axes: expected one of top-down, row-x, got \"sideways\"");
+    expect("{\"map\":{\"axes\":1}}", UG_ERR_INVALID, "map.axes: expected one of top-down, row-x, got 1");
+    expect("{\"map\":\"row-x\"}", UG_ERR_INVALID, "map: expected an object, got \"row-x\"");
+    expect("{\"map\":{\"orientation\":\"row-x\"}}", UG_ERR_INVALID, "map.orientation: unknown key");
     expect("{\"extent\":[15]}", UG_ERR_INVALID,
            "extent: expected an array of 2 numbers in [1, 1000], got an array of 1");
     expect("{\"extent\":15}", UG_ERR_INVALID,
@@ -154,7 +163,7 @@ static void test_errors(void)
     expect("{\"version\":2}", UG_ERR_INVALID, "version: expected 1, got 2");
     expect("{\"grid\":[8,8],\"grid\":[9,9]}", UG_ERR_INVALID, "grid: duplicate key");
     /* allocation limits: density * area * (gain + bias) + chunks */
-    expect("{\"foliage\":{\"bush\":{\"density\":1000}}}", UG_ERR_LIMIT,
+    expect("{\"foliage\":{\"bush\":{\"density\":1000,\"channel\":\"none\"}}}", UG_ERR_LIMIT,
            "foliage.bush: up to 235000 instances could be drawn (density * bounds area * "
            "(channel_gain + channel_bias) + chunks[0] * chunks[1]), the limit is 200000");
     expect("{\"foliage\":{\"sapling\":{\"density\":0,\"chunks\":[1000,1000]}}}", UG_ERR_LIMIT,
@@ -199,6 +208,10 @@ static void test_errors(void)
     r.variant.noise.frequency = (float)NAN;
     CHECK(ug_recipe_validate(&r, err) == UG_ERR_INVALID);
     CHECK_STR(err, "variant.noise.frequency: expected a finite number in [0, 1000]");
+    ug_recipe_default(&r);
+    r.map.axes = (ug_axes)2;
+    CHECK(ug_recipe_validate(&r, err) == UG_ERR_INVALID);
+    CHECK_STR(err, "map.axes: expected one of top-down, row-x, got 2");
 }
 
 static void test_id(void)
@@ -213,6 +226,13 @@ static void test_id(void)
     /* whitespace, key order, comments and number spelling do not matter */
     CHECK(parse("{ \"grid\" : [ 256 , 256.0 ],\n\t\"extent\": [1.5e1, 15], \"$comment\": \"x\" }",
                 &p, err) == UG_OK);
+    ug_recipe_id(&p, b);
+    CHECK_STR(a, b);
+    /* the map's orientation is part of the id */
+    CHECK(parse("{\"map\": {\"axes\": \"row-x\"}}", &p, err) == UG_OK);
+    ug_recipe_id(&p, b);
+    CHECK(strcmp(a, b) != 0);
+    CHECK(parse("{\"map\": {\"axes\": \"top-down\"}}", &p, err) == UG_OK);
     ug_recipe_id(&p, b);
     CHECK_STR(a, b);
     char *doc = ug_recipe_to_json(&r, 1);
