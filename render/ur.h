@@ -39,15 +39,33 @@ typedef struct ur_scene_data {
 /* View the same grids and buffers from a generated scene (no copy). */
 void ur_scene_data_from_ug(ur_scene_data *d, const ug_scene *s);
 
+/* The ground rule of the default camera (docs/rendering.md, "Camera"):
+ * bits of ur_camera.fit. */
+#define UR_FIT_EYE 1u       /* eye z raised to >= ground under it + UR_EYE_CLEARANCE */
+#define UR_FIT_TARGET 2u    /* target z raised to >= ground under it + UR_TARGET_CLEARANCE */
+#define UR_EYE_CLEARANCE 1.2f     /* metres */
+#define UR_TARGET_CLEARANCE 0.1f  /* metres */
+
 typedef struct ur_camera {
     float eye[3], target[3], up[3];
     float fov_y_deg, near_z, far_z;
+    unsigned fit;   /* UR_FIT_* bits: what the renderer keeps above the scene's ground
+                       (0 = eye and target drawn exactly as given) */
 } ur_camera;
 
 /* The reference camera at bob time t (seconds): eye (1,1,2) plus
  * (0.1 sin(0.32t+1), 0.03 sin(0.33t+2), 0.05 sin(0.34t+3)), target
- * (3.5,3.5,0.3), up +z, fov 65, near 0.1, far 50. */
+ * (3.5,3.5,0.3), up +z, fov 65, near 0.1, far 50, fit = UR_FIT_EYE |
+ * UR_FIT_TARGET (a caller that sets eye or target itself clears its bit). */
 void ur_camera_reference(ur_camera *c, float t);
+
+/* The camera rule, the one implementation (web/js/camera.js fitGround is its
+ * binary32 twin): with UR_FIT_EYE, eye[2] = max(eye[2], g(eye) +
+ * UR_EYE_CLEARANCE); with UR_FIT_TARGET, target[2] = max(target[2],
+ * g(target) + UR_TARGET_CLEARANCE); g = ug_ground_height of the given grid
+ * (the drawn ground) at the point's x, y. Other fields are untouched. */
+void ur_camera_fit_ground(ur_camera *c, const float *height_map, int width, int height,
+                          const float extent[2]);
 
 typedef struct ur_desc {
     ur_getproc_fn getproc;      /* required */
@@ -60,11 +78,21 @@ typedef struct ur_renderer ur_renderer;
 ur_renderer *ur_renderer_create(const ur_desc *desc, char *err);
 void ur_renderer_destroy(ur_renderer *r);  /* NULL ok; needs the context current */
 
-/* Upload a scene (grids to textures, instances to buffers). */
+/* Upload a scene (grids to textures, instances to buffers) and compute its
+ * ambient occlusion (ur_ao.h). */
 int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *scene, char *err);
 
+/* Ambient occlusion on (1, the default) or off (0) for the next draws
+ * (docs/rendering.md, "Ambient occlusion"). */
+void ur_renderer_set_ao(ur_renderer *r, int on);
+
+/* The camera as the draw calls use it: `in` with the ground rule of its
+ * `fit` bits applied to the uploaded scene (ur_camera_fit_ground); `in`
+ * itself when no scene is uploaded. in == out is fine. */
+void ur_renderer_camera(const ur_renderer *r, const ur_camera *in, ur_camera *out);
+
 /* Draw one frame of width x height into framebuffer `fbo` (0 = default),
- * resolving MSAA internally. */
+ * resolving MSAA internally, with the camera ur_renderer_camera gives. */
 int ur_renderer_draw(ur_renderer *r, const ur_camera *cam, int width, int height,
                      unsigned fbo, char *err);
 

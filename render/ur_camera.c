@@ -1,4 +1,5 @@
-/* ur_camera.c - the reference camera and its bob (REFERENCE.md), and the
+/* ur_camera.c - the reference camera and its bob (REFERENCE.md), the camera
+ * rule that keeps the default camera above the ground, and the
  * view-projection matrix the shaders take (column-major, GL clip space). */
 #include <math.h>
 
@@ -19,6 +20,21 @@ void ur_camera_reference(ur_camera *c, float t)
     c->fov_y_deg = 65.0f;
     c->near_z = 0.1f;
     c->far_z = 50.0f;
+    c->fit = UR_FIT_EYE | UR_FIT_TARGET;
+}
+
+void ur_camera_fit_ground(ur_camera *c, const float *height_map, int width, int height, const float extent[2])
+{
+    if (!c || !height_map || width < 1 || height < 1) return;
+    if (c->fit & UR_FIT_EYE) {
+        float g = ug_ground_height(height_map, width, height, extent, c->eye[0], c->eye[1]) + UR_EYE_CLEARANCE;
+        if (c->eye[2] < g) c->eye[2] = g;
+    }
+    if (c->fit & UR_FIT_TARGET) {
+        float g = ug_ground_height(height_map, width, height, extent, c->target[0], c->target[1]) +
+                  UR_TARGET_CLEARANCE;
+        if (c->target[2] < g) c->target[2] = g;
+    }
 }
 
 static void normalize3(float v[3])

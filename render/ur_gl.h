@@ -62,6 +62,7 @@
     X(PFNGLUNIFORM1FPROC, Uniform1f)                                                     \
     X(PFNGLUNIFORM2IPROC, Uniform2i)                                                     \
     X(PFNGLUNIFORM2FPROC, Uniform2f)                                                     \
+    X(PFNGLUNIFORM3FPROC, Uniform3f)                                                     \
     X(PFNGLUNIFORM4FPROC, Uniform4f)                                                     \
     X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                                       \
     X(PFNGLDRAWELEMENTSPROC, DrawElements)                                               \

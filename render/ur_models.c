@@ -3,8 +3,9 @@
  * only; `v`, `vt`, `vn`, `f a/b/c`), deterministic (ur_math.h sin/cos, fixed
  * "random" tables). Sizes follow the reference (docs/assets.md):
  *   tree    24 tris, 6.7 m tall, trunk radius 0.3 m at the foot, bark UVs
- *   sapling 27 tris, 0.7 m, thin stem (radius 8 mm at the foot) and six twigs, flat colour
- *   bush     6 tris, a low tent 0.2 m wide and 0.09 m high, top-down UVs
+ *   sapling 27 tris, 0.7 m, a bent stem (radius 7.5 mm at the foot), three twigs and
+ *            three leaves, two flat colours (stem u = 0, leaves u = 1)
+ *   bush     6 tris, a low hexagonal dome 0.32 m across and 0.09 m high, top-down UVs
  *   shrub    6 tris, three vertical quads 0.3 m wide, 0.2 m tall, sprig UVs
  * Model space: z up, the base at z = 0 (the tree sinks 0.4 m below to hide
  * the gap on slopes). OBJ vt v = 0 is the image's bottom row.
@@ -107,57 +108,103 @@ static void cone(mesh *m, const float b[3], const float d[3], float r, float len
     for (int s = 0; s < 3; s++) tri(m, first + s, first + (s + 1) % 3, tip);
 }
 
-static void sapling(mesh *m)
+/* A horizontal ring of 3 vertices around centre c (radius r, texture u),
+ * for a stem that bends only slightly (so horizontal rings stay closed). */
+static void ring3(mesh *m, const float c[3], float r, float u, int *first)
 {
-    /* stem: 3-sided prism 0 -> 0.35 m, then a cone to the tip at 0.7 m */
-    const float r0 = 0.008f, r1 = 0.005f;
-    int ring0 = m->nv;
-    for (int k = 0; k < 2; k++)
-        for (int s = 0; s < 3; s++) {
-            float a = 2.0f * UR_PI * (float)s / 3.0f;
-            float r = k ? r1 : r0;
-            vert(m, r * ur_cosf(a), r * ur_sinf(a), k ? 0.35f : 0.0f, ur_cosf(a), ur_sinf(a), 0.0f, 0.5f, 0.5f);
-        }
+    *first = m->nv;
     for (int s = 0; s < 3; s++) {
-        int a = ring0 + s, b = ring0 + (s + 1) % 3, c = ring0 + 3 + (s + 1) % 3, d = ring0 + 3 + s;
+        float a = 2.0f * UR_PI * (float)s / 3.0f;
+        float cs = ur_cosf(a), sn = ur_sinf(a);
+        vert(m, c[0] + r * cs, c[1] + r * sn, c[2], cs, sn, 0.0f, u, 0.5f);
+    }
+}
+
+static void prism(mesh *m, int r0, int r1)
+{
+    for (int s = 0; s < 3; s++) {
+        int a = r0 + s, b = r0 + (s + 1) % 3, c = r1 + (s + 1) % 3, d = r1 + s;
         tri(m, a, b, c);
         tri(m, a, c, d);
     }
-    {
-        float b[3] = {0.0f, 0.0f, 0.35f}, d[3] = {0.0f, 0.0f, 1.0f};
-        cone(m, b, d, r1, 0.35f);
-    }
-    /* six twigs: height, azimuth (turns), elevation from horizontal, length */
-    static const float tw[6][4] = {
-        {0.22f, 0.05f, 0.70f, 0.10f}, {0.31f, 0.43f, 0.80f, 0.14f}, {0.40f, 0.78f, 0.75f, 0.16f},
-        {0.48f, 0.21f, 0.90f, 0.15f}, {0.56f, 0.60f, 0.95f, 0.12f}, {0.63f, 0.95f, 1.05f, 0.09f},
+}
+
+static void sapling(mesh *m)
+{
+    /* stem: a 3-sided prism bending away from +z along +x in two segments
+     * (rings at 0, 0.26 and 0.48 m), then a cone to the tip at 0.7 m:
+     * UR_SAPLING_STEM_TRIANGLES = 15 triangles, first in the file (distant
+     * saplings draw only these). u = 0 everywhere on stem and twigs (the
+     * material's stem colour), u = 1 on the leaves (its leaf colour). */
+    static const float rc[3][4] = {
+        /* centre x, y, z, radius */
+        {0.000f, 0.000f, 0.00f, 0.0075f},
+        {0.018f, 0.004f, 0.26f, 0.0058f},
+        {0.055f, 0.010f, 0.48f, 0.0042f},
     };
-    for (int i = 0; i < 6; i++) {
+    int ring[3];
+    for (int k = 0; k < 3; k++) ring3(m, rc[k], rc[k][3], 0.0f, &ring[k]);
+    prism(m, ring[0], ring[1]);
+    prism(m, ring[1], ring[2]);
+    {
+        float tip[3] = {0.115f, 0.016f, 0.70f};
+        int t = vert(m, tip[0], tip[1], tip[2], 0.3f, 0.0f, 1.0f, 0.0f, 0.5f);
+        for (int s = 0; s < 3; s++) tri(m, ring[2] + s, ring[2] + (s + 1) % 3, t);
+    }
+    /* three side twigs (cones from the stem, leaning up and out): height on
+     * the stem, azimuth (turns), elevation from horizontal, length */
+    static const float tw[3][4] = {
+        {0.30f, 0.58f, 0.55f, 0.16f}, {0.42f, 0.15f, 0.70f, 0.13f}, {0.55f, 0.84f, 0.80f, 0.11f},
+    };
+    float tips[3][3];
+    for (int i = 0; i < 3; i++) {
         float az = 2.0f * UR_PI * tw[i][1], el = tw[i][2];
         float d[3] = {ur_cosf(el) * ur_cosf(az), ur_cosf(el) * ur_sinf(az), ur_sinf(el)};
-        float b[3] = {0.0f, 0.0f, tw[i][0]};
-        cone(m, b, d, 0.0032f, tw[i][3]);
+        /* the stem's centre at that height (linear between its rings) */
+        float z = tw[i][0], t = z < 0.26f ? z / 0.26f : (z - 0.26f) / 0.22f;
+        const float *a = z < 0.26f ? rc[0] : rc[1], *b = z < 0.26f ? rc[1] : rc[2];
+        float base[3] = {ur_mixf(a[0], b[0], t), ur_mixf(a[1], b[1], t), z};
+        cone(m, base, d, 0.0026f, tw[i][3]);
+        for (int k = 0; k < 3; k++) tips[i][k] = base[k] + d[k] * tw[i][3];
+    }
+    for (int k = 0; k < m->nv; k++) m->t[k][0] = 0.0f;   /* cone() writes u = 0.5 */
+    /* a leaf at each twig's end: one triangle facing up and out (seen from
+     * above, as the camera sees the floor), 4-5 cm long */
+    for (int i = 0; i < 3; i++) {
+        float az = 2.0f * UR_PI * tw[i][1];
+        float ox = ur_cosf(az), oy = ur_sinf(az);
+        float *p = tips[i];
+        float n[3] = {0.35f * ox, 0.35f * oy, 1.0f};
+        int a = vert(m, p[0], p[1], p[2], n[0], n[1], n[2], 1.0f, 0.5f);
+        int b = vert(m, p[0] + 0.045f * ox - 0.012f * oy, p[1] + 0.045f * oy + 0.012f * ox, p[2] - 0.012f, n[0], n[1],
+                     n[2], 1.0f, 0.5f);
+        int c = vert(m, p[0] + 0.030f * ox + 0.016f * oy, p[1] + 0.030f * oy - 0.016f * ox, p[2] - 0.006f, n[0], n[1],
+                     n[2], 1.0f, 0.5f);
+        /* counter-clockwise seen from above */
+        float e1x = m->p[b][0] - m->p[a][0], e1y = m->p[b][1] - m->p[a][1];
+        float e2x = m->p[c][0] - m->p[a][0], e2y = m->p[c][1] - m->p[a][1];
+        if (e1x * e2y - e1y * e2x > 0.0f) tri(m, a, b, c);
+        else tri(m, a, c, b);
     }
 }
 
 static void bush(mesh *m)
 {
-    /* Tent: ridge along x at 0.09 m, base square 0.2 x 0.2. Normals point
-     * away from a centre below the ground (a soft dome); UVs are top-down,
-     * 0.32 texture repeats across (1.6 repeats per metre, as the leaf layer). */
-    const float h = 0.09f, w = 0.1f, rx = 0.075f;
-    const float P[6][3] = {{-w, -w, 0}, {w, -w, 0}, {w, w, 0}, {-w, w, 0}, {-rx, 0, h}, {rx, 0, h}};
-    int v[6];
-    for (int i = 0; i < 6; i++)
-        v[i] = vert(m, P[i][0], P[i][1], P[i][2], P[i][0], P[i][1], P[i][2] + 0.12f,
-                    (P[i][0] + w) * 1.6f, (P[i][1] + w) * 1.6f);
-    /* A B C D = 0 1 2 3, R0 = 4 (x-), R1 = 5 (x+); CCW seen from outside */
-    tri(m, v[0], v[1], v[5]);
-    tri(m, v[0], v[5], v[4]);
-    tri(m, v[2], v[3], v[4]);
-    tri(m, v[2], v[4], v[5]);
-    tri(m, v[1], v[2], v[5]);
-    tri(m, v[3], v[0], v[4]);
+    /* A low dome of leaves: a hexagonal cone, rim of radius 0.16 m on the
+     * ground, apex 0.09 m up, 6 triangles; round from above, and its rim
+     * meets the ground, so neighbours merge into a carpet where bushes are
+     * dense. Normals point away from a centre below the ground (a soft
+     * dome); UVs are top-down at 1.6 texture repeats per metre (as the
+     * leaf layer), offset so they stay positive. */
+    const float r = 0.16f, h = 0.09f;
+    int apex = vert(m, 0.0f, 0.0f, h, 0.0f, 0.0f, 1.0f, r * 1.6f, r * 1.6f);
+    int rim[6];
+    for (int i = 0; i < 6; i++) {
+        float a = 2.0f * UR_PI * (float)i / 6.0f;
+        float x = r * ur_cosf(a), y = r * ur_sinf(a);
+        rim[i] = vert(m, x, y, 0.0f, x, y, 0.16f, (x + r) * 1.6f, (y + r) * 1.6f);
+    }
+    for (int i = 0; i < 6; i++) tri(m, rim[i], rim[(i + 1) % 6], apex);   /* CCW seen from above */
 }
 
 static void shrub(mesh *m)

@@ -15,10 +15,11 @@ const char *ur_model_name(int kind);
  * Deterministic. NULL for an unknown kind or no memory. */
 char *ur_model_obj(int kind, size_t *len);
 
-/* The sapling's stem (a 3-sided prism and its tip cone) is the first
- * UR_SAPLING_STEM_TRIANGLES triangles of sapling.obj, the twigs follow:
- * distant saplings draw only the stem (docs/rendering.md, "Foliage"). */
-#define UR_SAPLING_STEM_TRIANGLES 9
+/* The sapling's stem (a bent 3-sided prism in two segments and its tip
+ * cone) is the first UR_SAPLING_STEM_TRIANGLES triangles of sapling.obj,
+ * the twigs and leaves follow: distant saplings draw only the stem
+ * (docs/rendering.md, "Foliage"). */
+#define UR_SAPLING_STEM_TRIANGLES 15
 
 #define UR_MESH_MAX_VERTICES 65536
 

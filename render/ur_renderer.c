@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "ur.h"
+#include "ur_ao.h"
 #include "ur_assets_priv.h"
 #include "ur_camera.h"
 #include "ur_gl.h"
@@ -29,12 +30,12 @@ static const char *const tex_names[TEX_WHITE] = {"moss", "soil", "rock", "bark",
 
 typedef struct terrain_prog {
     GLuint prog;
-    GLint view_proj, height, variant, grid, extent, moss, soil, rock, leaf;
+    GLint view_proj, height, variant, grid, extent, moss, soil, rock, leaf, ao, ao_on;
 } terrain_prog;
 
 typedef struct foliage_prog {
     GLuint prog;
-    GLint view_proj, uv_world, albedo, color;
+    GLint view_proj, uv_world, albedo, color, color2, ao, ao_on, ao_kind, grid, extent;
 } foliage_prog;
 
 /* foliage.frag variants: the per-material choices are compile-time constants
@@ -64,7 +65,9 @@ struct ur_renderer {
     foliage_prog fp[FP_COUNT];   /* variants of foliage.frag, see fp_defines */
     GLuint tex[TEX_COUNT];
     /* scene */
-    GLuint height_tex, variant_tex, leaf_tex;
+    GLuint height_tex, variant_tex, leaf_tex, ao_tex;
+    float *height_cpu;           /* the height grid, for the camera rule (ur_renderer_camera) */
+    int ao_on;                   /* ur_renderer_set_ao */
     GLuint grid_vao, grid_vbo, grid_ibo, leaf_vao, leaf_ibo;
     GLsizei leaf_index_count;
     uint32_t *lod_idx;           /* per-frame index scratch, (W+1)(H+1)*6 */
@@ -258,10 +261,10 @@ static void float_texture(ur_renderer *r, GLuint tex, int w, int h, const float 
 
 /* Distant saplings draw only their stem: the first UR_SAPLING_STEM_TRIANGLES
  * triangles of the model (ur_models.c writes the stem first). A sapling is
- * distant when its twigs (2 * 3.2 mm across, times the instance's scale)
+ * distant when its twigs (2 * 2.6 mm across, times the instance's scale)
  * would be under UR_FOLIAGE_LOD_PX pixels wide at its distance. */
 #define UR_FOLIAGE_LOD_PX 0.5f
-#define UR_SAPLING_TWIG_WIDTH 0.0064f
+#define UR_SAPLING_TWIG_WIDTH 0.0052f
 
 /* ------------------------------------------------------------ create */
 
@@ -371,6 +374,7 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
 #define TU(f, n) tp->f = gl->GetUniformLocation(tp->prog, n)
         TU(view_proj, "u_view_proj"); TU(height, "u_height"); TU(variant, "u_variant"); TU(grid, "u_grid");
         TU(extent, "u_extent"); TU(moss, "u_moss"); TU(soil, "u_soil"); TU(rock, "u_rock"); TU(leaf, "u_leaf");
+        TU(ao, "u_ao"); TU(ao_on, "u_ao_on");
 #undef TU
     }
     for (int v = 0; v < FP_COUNT; v++) {
@@ -379,6 +383,8 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
         if (!fp->prog) goto fail;
 #define FU(f, n) fp->f = gl->GetUniformLocation(fp->prog, n)
         FU(view_proj, "u_view_proj"); FU(uv_world, "u_uv_world"); FU(albedo, "u_albedo"); FU(color, "u_color");
+        FU(color2, "u_color2"); FU(ao, "u_ao"); FU(ao_on, "u_ao_on"); FU(ao_kind, "u_ao_kind"); FU(grid, "u_grid");
+        FU(extent, "u_extent");
 #undef FU
     }
 
@@ -398,6 +404,8 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
     gl->GenTextures(1, &r->height_tex);
     gl->GenTextures(1, &r->variant_tex);
     gl->GenTextures(1, &r->leaf_tex);
+    gl->GenTextures(1, &r->ao_tex);
+    r->ao_on = 1;
     if (gl_check(r, "texture upload", err)) goto fail;
     if (load_models(r, desc->assets, err)) goto fail;
     return r;
@@ -430,6 +438,7 @@ void ur_renderer_destroy(ur_renderer *r)
         gl->DeleteTextures(1, &r->height_tex);
         gl->DeleteTextures(1, &r->variant_tex);
         gl->DeleteTextures(1, &r->leaf_tex);
+        gl->DeleteTextures(1, &r->ao_tex);
         for (int k = 0; k < UG_KIND_COUNT; k++) {
             gl->DeleteVertexArrays(1, &r->kinds[k].vao);
             gl->DeleteBuffers(1, &r->kinds[k].mesh_vbo);
@@ -451,6 +460,7 @@ void ur_renderer_destroy(ur_renderer *r)
     free(r->lod_idx);
     free(r->lod_lines);
     free(r->leaf_sum);
+    free(r->height_cpu);
     free(r);
 }
 
@@ -473,10 +483,10 @@ void ur_scene_data_from_ug(ur_scene_data *d, const ug_scene *s)
 }
 
 /* Leaf layer cells: only those where some corner has variant >= the
- * shader's mask start (terrain.frag: smoothstep(0.42, ...)). Elsewhere the
+ * shader's mask start (terrain.frag: smoothstep(0.55, ...)). Elsewhere the
  * layer's alpha is exactly 0 (variant is interpolated linearly), so skipping
  * those cells changes no pixel and saves shading them. */
-#define UR_LEAF_MASK_MIN 0.42f
+#define UR_LEAF_MASK_MIN 0.55f
 
 /* Per scene: which grid cells show leaves (ur_lod_cell_sums over them), so
  * each frame's leaf-layer list keeps only coarse cells containing one. */
@@ -592,6 +602,21 @@ int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
     float_texture(r, r->variant_tex, s->width, s->height, s->variant_map);
     float_texture(r, r->leaf_tex, s->width, s->height, s->leaf_layer_map);
     if (leaf_cells(r, s, err)) return -1;
+    {
+        size_t n = (size_t)s->width * (size_t)s->height;
+        float *ao = malloc(n * sizeof *ao), *hc = malloc(n * sizeof *hc);
+        if (!ao || !hc || ur_ao_ground(s, ao)) {
+            free(ao);
+            free(hc);
+            snprintf(err, ERRSZ, "renderer: out of memory for the ambient occlusion");
+            return -1;
+        }
+        float_texture(r, r->ao_tex, s->width, s->height, ao);
+        free(ao);
+        memcpy(hc, s->height_map, n * sizeof *hc);
+        free(r->height_cpu);
+        r->height_cpu = hc;
+    }
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         kind_gpu *kg = &r->kinds[k];
         size_t n = (size_t)s->foliage[k].count;
@@ -716,6 +741,9 @@ static void draw_terrain(ur_renderer *r, const float vp[16], int layer)
     gl->Uniform1i(p->soil, 3);
     gl->Uniform1i(p->rock, 4);
     gl->Uniform1i(p->leaf, 5);
+    gl->Uniform1i(p->ao, 6);
+    gl->Uniform1f(p->ao_on, r->ao_on ? 1.0f : 0.0f);
+    bind_tex(gl, 6, r->ao_tex);
     bind_tex(gl, 0, layer ? r->leaf_tex : r->height_tex);
     bind_tex(gl, 1, r->variant_tex);
     bind_tex(gl, 2, r->tex[TEX_MOSS]);
@@ -786,16 +814,25 @@ static void instance_offset(ur_gl *gl, size_t first)
 
 static void draw_kind(ur_renderer *r, const float vp[16], int kind, const ur_camera *cam, float focal)
 {
+    /* docs/rendering.md, "Foliage": albedo texture, colour (and the flat
+     * material's second colour, chosen by u), shader variant, uv shift by
+     * world xy, ambient occlusion (foot darkening, fade height in m, share
+     * of the ground's occlusion kept at the top) */
     static const struct {
         int tex;
-        float color[4];
+        float color[4], color2[4];
         int variant;             /* FP_*; alpha-tested leaves switch to a2c when multisampled */
         float uv_world;
+        float ao[3];
     } mat[UG_KIND_COUNT] = {
-        [UG_SAPLING] = {TEX_WHITE, {92.0f / 255.0f, 63.0f / 255.0f, 83.0f / 255.0f, 1.0f}, FP_FLAT, 0.0f},
-        [UG_BUSH] = {TEX_LEAF_BUSH, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 1.6f},
-        [UG_SHRUB] = {TEX_LEAF_SHRUB, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 0.0f},
-        [UG_TREE] = {TEX_BARK, {1.0f, 1.0f, 1.0f, 1.0f}, FP_TEXTURED, 0.0f},
+        [UG_SAPLING] = {TEX_WHITE, {92.0f / 255.0f, 63.0f / 255.0f, 83.0f / 255.0f, 1.0f},
+                        {96.0f / 255.0f, 104.0f / 255.0f, 52.0f / 255.0f, 1.0f}, FP_FLAT, 0.0f, {0.7f, 0.35f, 0.5f}},
+        [UG_BUSH] = {TEX_LEAF_BUSH, {1.0f, 1.0f, 1.0f, 1.0f}, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 1.6f,
+                     {0.7f, 0.12f, 0.8f}},
+        [UG_SHRUB] = {TEX_LEAF_SHRUB, {1.0f, 1.0f, 1.0f, 1.0f}, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 0.0f,
+                      {0.7f, 0.3f, 0.6f}},
+        [UG_TREE] = {TEX_BARK, {1.0f, 1.0f, 1.0f, 1.0f}, {1.0f, 1.0f, 1.0f, 1.0f}, FP_TEXTURED, 0.0f,
+                     {0.75f, 0.5f, 0.0f}},
     };
     kind_gpu *kg = &r->kinds[kind];
     if (kg->instance_count <= 0) return;
@@ -816,6 +853,13 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind, const ur_cam
     gl->Uniform1f(p->uv_world, mat[kind].uv_world);
     gl->Uniform1i(p->albedo, 0);
     gl->Uniform4f(p->color, mat[kind].color[0], mat[kind].color[1], mat[kind].color[2], mat[kind].color[3]);
+    gl->Uniform4f(p->color2, mat[kind].color2[0], mat[kind].color2[1], mat[kind].color2[2], mat[kind].color2[3]);
+    gl->Uniform1i(p->ao, 1);
+    gl->Uniform1f(p->ao_on, r->ao_on ? 1.0f : 0.0f);
+    gl->Uniform3f(p->ao_kind, mat[kind].ao[0], mat[kind].ao[1], mat[kind].ao[2]);
+    gl->Uniform2i(p->grid, r->grid_w, r->grid_h);
+    gl->Uniform2f(p->extent, r->extent[0], r->extent[1]);
+    bind_tex(gl, 1, r->ao_tex);
     bind_tex(gl, 0, r->tex[mat[kind].tex]);
     gl->BindVertexArray(kg->vao);
     if (visible) gl->DrawElementsInstanced(GL_TRIANGLES, kg->index_count, GL_UNSIGNED_INT, (const void *)0, visible);
@@ -828,8 +872,27 @@ static void draw_kind(ur_renderer *r, const float vp[16], int kind, const ur_cam
     gl->BindBuffer(GL_ARRAY_BUFFER, 0);
 }
 
-static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int height, char *err)
+void ur_renderer_set_ao(ur_renderer *r, int on)
 {
+    if (r) r->ao_on = on != 0;
+}
+
+void ur_renderer_camera(const ur_renderer *r, const ur_camera *in, ur_camera *out)
+{
+    if (!in || !out) return;
+    if (out != in) *out = *in;
+    if (r && r->have_scene && out->fit)
+        ur_camera_fit_ground(out, r->height_cpu, r->grid_w, r->grid_h, r->extent);
+}
+
+static int draw_frame(ur_renderer *r, const ur_camera *cam_in, int width, int height, char *err)
+{
+    ur_camera fitted;
+    const ur_camera *cam = cam_in;
+    if (r && cam_in && r->have_scene && cam_in->fit) {
+        ur_renderer_camera(r, cam_in, &fitted);
+        cam = &fitted;
+    }
     if (!r || !cam) {
         snprintf(err, ERRSZ, "renderer: no renderer or camera");
         return -1;

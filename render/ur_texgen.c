@@ -270,23 +270,55 @@ static void grain(canvas *c, uint32_t seed, float amount)
         }
 }
 
-/* Mix every pixel's colour towards its own luma by k (0 keeps it). */
-static void desaturate(canvas *c, float k)
+/* The texture's grade: every pixel's colour mixed towards its own luma by
+ * `desat` (0 keeps it), then multiplied by `gain` (clamped when rounded).
+ * The renderer's light, height darkening and ambient occlusion take
+ * about 40 % off the ground, so the albedos are kept bright. */
+static void grade(canvas *c, float desat, float gain)
 {
     size_t n = (size_t)c->w * (size_t)c->h;
     for (size_t i = 0; i < n; i++) {
         float *p = c->px + i * 4;
         float l = 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
         for (int j = 0; j < 3; j++)
-            p[j] += (l - p[j]) * k;
+            p[j] = (p[j] + (l - p[j]) * desat) * gain;
     }
 }
 
 /* ------------------------------------------------------------ textures */
 
-/* Moss: a fine mat of shoots (two scales of cellular domes), near-black gaps,
- * green to yellow and brown patches, grey pebbles with shadows and a few pale
- * dry stalks. */
+/* Value noise with separate tiling periods along u and v (lattice cells per
+ * texture), for stretched patterns (bark furrows). Roughly [-1, 1]. */
+static float vnoise2(float x, float y, uint32_t seed, int px, int py)
+{
+    float fx = ur_floorf(x), fy = ur_floorf(y);
+    int ix = (int)fx, iy = (int)fy;
+    float tx = quintic(x - fx), ty = quintic(y - fy);
+    int x0 = ((ix % px) + px) % px, x1 = ((ix + 1) % px + px) % px;
+    int y0 = ((iy % py) + py) % py, y1 = ((iy + 1) % py + py) % py;
+    float a = ur_unit(ur_hash3((uint32_t)x0, (uint32_t)y0, seed));
+    float b = ur_unit(ur_hash3((uint32_t)x1, (uint32_t)y0, seed));
+    float c = ur_unit(ur_hash3((uint32_t)x0, (uint32_t)y1, seed));
+    float d = ur_unit(ur_hash3((uint32_t)x1, (uint32_t)y1, seed));
+    return ur_mixf(ur_mixf(a, b, tx), ur_mixf(c, d, tx), ty) * 2.0f - 1.0f;
+}
+
+/* fbm of vnoise2: base periods fu x fv, doubled per octave. */
+static float fbm2(float u, float v, int fu, int fv, int octaves, uint32_t seed)
+{
+    float sum = 0.0f, amp = 0.5f, norm = 0.0f;
+    for (int o = 0; o < octaves; o++) {
+        sum += amp * vnoise2(u * (float)fu, v * (float)fv, seed + (uint32_t)o * 7919u, fu, fv);
+        norm += amp;
+        amp *= 0.5f;
+        fu *= 2;
+        fv *= 2;
+    }
+    return sum / norm;
+}
+
+/* A small flat stone: an ellipse lit from the top left with a darker rim
+ * and a contact shadow down-right. */
 static void pebble(canvas *c, float cx, float cy, float rad, float elong, float ang, const float col[3])
 {
     float cs = ur_cosf(ang), sn = ur_sinf(ang);
@@ -298,104 +330,113 @@ static void pebble(canvas *c, float cx, float cy, float rad, float elong, float 
             float u = (qx * cs + qy * sn) / (rad * elong), v = (-qx * sn + qy * cs) / rad;
             float r = ur_sqrtf(u * u + v * v);
             float *p = px_at(c, x, y);
-            /* contact shadow, offset down-right */
-            float su = ((qx - 1.5f) * cs + (qy - 1.5f) * sn) / (rad * elong),
-                  sv = (-(qx - 1.5f) * sn + (qy - 1.5f) * cs) / rad;
-            if (su * su + sv * sv < 1.25f) shade(p, 1.0f, 0.45f);
+            float su = ((qx - 1.2f) * cs + (qy - 1.2f) * sn) / (rad * elong),
+                  sv = (-(qx - 1.2f) * sn + (qy - 1.2f) * cs) / rad;
+            if (su * su + sv * sv < 1.2f) shade(p, 1.0f, 0.4f);
             float k = ur_clampf((1.0f - r) * rad + 0.5f, 0.0f, 1.0f);
             if (k <= 0.0f) continue;
-            /* lit from the top left, darker rim */
-            float lit = 1.0f + 0.25f * ur_clampf(-(qx + qy) / (rad * 1.4f), -1.0f, 1.0f);
-            float rim = 1.0f - 0.35f * r * r;
+            float lit = 1.0f + 0.2f * ur_clampf(-(qx + qy) / (rad * 1.4f), -1.0f, 1.0f);
+            float rim = 1.0f - 0.3f * r * r;
             float cc[3];
             for (int i = 0; i < 3; i++) cc[i] = ur_clampf(col[i] * lit * rim, 0.0f, 1.0f);
             blend(p, cc, k);
         }
 }
 
+/* A thin curving line (pale rootlet, dry stalk) from (x, y) in n steps. */
+static void strand(canvas *c, ur_rng *r, float x, float y, int n, float step, float hw, const float ca[3],
+                   const float cb[3], float shadow)
+{
+    float ang = ur_rng_range(r, 0.0f, 2.0f * UR_PI), turn = ur_rng_range(r, -0.15f, 0.15f);
+    for (int k = 0; k < n; k++) {
+        float nx = x + step * ur_cosf(ang), ny = y + step * ur_sinf(ang);
+        if (shadow > 0.0f) segment(c, x + 1.0f, y + 1.0f, nx + 1.0f, ny + 1.0f, hw + 0.3f, hw + 0.3f, ca, cb, 1, shadow);
+        segment(c, x, y, nx, ny, hw, hw, ca, cb, 0, 0.0f);
+        x = nx;
+        y = ny;
+        ang += turn + ur_rng_range(r, -0.25f, 0.25f);
+    }
+}
+
+/* Moss: a mat of small shoots (cellular noise, about 5 mm) with bright tips
+ * and near-black gaps, grouped in domed clumps (about 2 cm) of green,
+ * olive or yellow moss; large light and dark patches and dry brown areas
+ * (several scales of variation); many pale flat pebbles and rootlets
+ * (the reference's speckle). */
 static void gen_moss(canvas *c)
 {
     const uint32_t seed = 0x6d6f7373u;
-    const float gap[3] = {0.03f, 0.05f, 0.015f}, deep[3] = {0.12f, 0.20f, 0.04f}, mid[3] = {0.30f, 0.44f, 0.08f},
-                bright[3] = {0.55f, 0.66f, 0.16f}, yellow[3] = {0.58f, 0.52f, 0.15f}, brown[3] = {0.36f, 0.28f, 0.11f};
+    const float gap[3] = {0.045f, 0.045f, 0.02f};
+    const float green[3] = {0.33f, 0.50f, 0.15f}, olive[3] = {0.435f, 0.465f, 0.175f}, yellow[3] = {0.54f, 0.52f, 0.22f},
+                brown[3] = {0.36f, 0.28f, 0.14f}, deep[3] = {0.16f, 0.18f, 0.07f};
     for (int y = 0; y < c->h; y++)
         for (int x = 0; x < c->w; x++) {
             float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
-            float patch = 0.5f + 0.5f * fbm(u, v, 3, 4, seed);                 /* large light/dark areas */
-            float yel = ur_smoothstep(0.52f, 0.75f, 0.5f + 0.5f * fbm(u, v, 5, 3, seed + 5u));
-            float brn = ur_smoothstep(0.6f, 0.8f, 0.5f + 0.5f * fbm(u, v, 6, 3, seed + 6u));
-            float f1, f2, g1, g2, h1, h2;
-            uint32_t id, id2, id3;
-            /* domain-warped cells so the clumps do not read as a honeycomb */
-            float wu = u + 0.012f * fbm(u, v, 16, 2, seed + 31u), wv = v + 0.012f * fbm(u, v, 16, 2, seed + 37u);
-            worley(wu, wv, 40, 40, seed + 11u, &f1, &f2, &id);                 /* clumps ~1.5 cm */
-            worley(wu, wv, 67, 67, seed + 13u, &h1, &h2, &id3);                /* smaller clumps */
-            worley(u, v, 150, 150, seed + 23u, &g1, &g2, &id2);                /* shoots ~4 mm */
-            float sel = ur_unit(ur_hash3(id, 9u, seed)) < 0.5f ? 1.0f : 0.0f;
-            float d1 = ur_mixf(f1, h1, sel), d2 = ur_mixf(f2, h2, sel);
-            float dome = 1.0f - ur_clampf(d1 * 1.05f, 0.0f, 1.0f);
+            /* light / dark areas and dry patches within one repeat (0.6 m);
+             * larger ones come from the shader, which does not repeat */
+            float patch = 0.5f + 0.5f * fbm(u, v, 4, 3, seed);
+            float dry = ur_smoothstep(0.62f, 0.8f, 0.5f + 0.5f * fbm(u, v, 6, 3, seed + 6u));
+            float wu = u + 0.022f * fbm(u, v, 12, 3, seed + 31u), wv = v + 0.022f * fbm(u, v, 12, 3, seed + 37u);
+            float f1, f2, g1, g2;
+            uint32_t id, id2;
+            worley(wu, wv, 28, 28, seed + 11u, &f1, &f2, &id);              /* clumps, about 2 cm */
+            worley(u, v, 110, 110, seed + 23u, &g1, &g2, &id2);             /* shoots, about 6 mm */
+            float dome = 1.0f - ur_clampf(f1 * 0.95f, 0.0f, 1.0f);
             dome = dome * dome * (3.0f - 2.0f * dome);
-            float seam = 0.45f + 0.55f * ur_smoothstep(0.0f, 0.25f, d2 - d1);
-            float tip = 1.0f - ur_clampf(g1 * 1.3f, 0.0f, 1.0f);
-            float tipseam = ur_smoothstep(0.0f, 0.25f, g2 - g1);
+            float seam = 0.35f + 0.65f * ur_smoothstep(0.0f, 0.14f, f2 - f1);
+            float tip = 1.0f - ur_clampf(g1 * 1.25f, 0.0f, 1.0f);
+            float tipseam = ur_smoothstep(0.0f, 0.22f, g2 - g1);
+            /* the clump's moss: green, olive or yellow */
+            float hsel = ur_unit(ur_hash3(id, 9u, seed));
             float col[3];
-            lerp3(col, mid, bright, ur_clampf(0.25f + 0.9f * tip * tipseam + 0.3f * (ur_unit(id2) - 0.5f), 0.0f, 1.0f));
-            lerp3(col, col, yellow, yel * 0.7f * ur_unit(ur_hash3(id, 5u, seed)));
-            lerp3(col, col, brown, brn * 0.8f);
-            float lum = (0.25f + 0.75f * dome) * (0.35f + 0.65f * seam) * (0.55f + 0.6f * patch);
+            if (hsel < 0.37f) lerp3(col, green, olive, hsel / 0.37f * 0.6f);
+            else if (hsel < 0.8f) lerp3(col, olive, yellow, (hsel - 0.37f) / 0.43f);
+            else lerp3(col, yellow, green, (hsel - 0.8f) / 0.2f * 0.5f);
+            lerp3(col, col, brown, dry * (0.5f + 0.5f * ur_unit(ur_hash3(id, 5u, seed))));
+            /* shoot tips bright, their gaps dark; clumps domed, seams dark */
+            float lum = (0.30f + 0.85f * tip * (0.55f + 0.45f * tipseam)) * (0.45f + 0.55f * dome) * (0.35f + 0.65f * seam);
+            lum *= 0.72f + 0.56f * patch;
+            lum *= 0.85f + 0.3f * ur_unit(id2);
             float *p = px_at(c, x, y);
             float base[3];
-            lerp3(base, gap, deep, ur_clampf(lum * 1.6f, 0.0f, 1.0f));
-            for (int i = 0; i < 3; i++) p[i] = ur_mixf(base[i], col[i], ur_clampf(lum, 0.0f, 1.0f));
+            lerp3(base, gap, deep, ur_clampf(lum * 1.4f, 0.0f, 1.0f));
+            float k = ur_clampf(lum, 0.0f, 1.3f);
+            for (int i = 0; i < 3; i++) p[i] = k <= 1.0f ? ur_mixf(base[i], col[i], k) : col[i] * (1.0f + (k - 1.0f) * 0.8f);
             p[3] = 1.0f;
         }
     ur_rng r = {seed};
-    /* pale dry stalks and rootlets, curving */
-    const float dry[3] = {0.70f, 0.68f, 0.56f}, dry2[3] = {0.50f, 0.46f, 0.34f};
-    for (int i = 0; i < 9; i++) {
+    /* pale rootlets and dry stalks */
+    const float root[3] = {0.78f, 0.77f, 0.70f}, root2[3] = {0.60f, 0.58f, 0.50f};
+    for (int i = 0; i < 22; i++) {
         float x = ur_rng_range(&r, 0, (float)c->w), y = ur_rng_range(&r, 0, (float)c->h);
-        float ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI), turn = ur_rng_range(&r, -0.12f, 0.12f);
-        int n = 8 + (int)(ur_rng_float(&r) * 14.0f);
-        for (int k = 0; k < n; k++) {
-            float nx = x + 8.0f * ur_cosf(ang), ny = y + 8.0f * ur_sinf(ang);
-            segment(c, x + 1.0f, y + 1.0f, nx + 1.0f, ny + 1.0f, 0.9f, 0.9f, dry, dry2, 1, 0.35f);
-            segment(c, x, y, nx, ny, 0.6f, 0.6f, dry, dry2, 0, 0.0f);
-            x = nx;
-            y = ny;
-            ang += turn + ur_rng_range(&r, -0.15f, 0.15f);
-        }
+        int n = 6 + (int)(ur_rng_float(&r) * 16.0f);
+        strand(c, &r, x, y, n, 6.0f, 0.55f, root, root2, 0.3f);
     }
-    /* grey pebbles and pale bits */
-    const float peb[3] = {0.50f, 0.53f, 0.55f}, peb2[3] = {0.66f, 0.67f, 0.66f}, pale[3] = {0.78f, 0.77f, 0.68f};
-    for (int i = 0; i < 60; i++) {
+    /* pale flat pebbles, blue-grey to white, and crumbs */
+    const float peb[3] = {0.48f, 0.51f, 0.55f}, peb2[3] = {0.66f, 0.68f, 0.70f};
+    for (int i = 0; i < 420; i++) {
         float col[3];
         lerp3(col, peb, peb2, ur_rng_float(&r));
         /* one draw per statement: the order in which a call's arguments are
          * evaluated is unspecified (gcc and clang differ) */
         float px = ur_rng_range(&r, 0, (float)c->w);
         float py = ur_rng_range(&r, 0, (float)c->h);
-        float pr = ur_rng_range(&r, 2.5f, 6.5f);
-        float pe = ur_rng_range(&r, 1.0f, 1.6f);
+        float pr = ur_rng_range(&r, 1.8f, 5.0f);
+        float pe = ur_rng_range(&r, 1.0f, 1.8f);
         float pa = ur_rng_range(&r, 0.0f, UR_PI);
         pebble(c, px, py, pr, pe, pa, col);
     }
-    for (int i = 0; i < 120; i++) {
-        float cx = ur_rng_range(&r, 0, (float)c->w), cy = ur_rng_range(&r, 0, (float)c->h);
-        float rad = ur_rng_range(&r, 0.9f, 2.0f), ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI);
-        leaf(c, cx, cy, rad * 1.8f, rad, ur_cosf(ang), ur_sinf(ang), pale, 0.3f);
-    }
-    grain(c, seed + 99u, 0.10f);
-    /* the shade of moss under a canopy: muted, olive rather than lime (next
-     * to the reference's ground, the full-saturation greens read as lurid) */
-    desaturate(c, 0.3f);
+    grain(c, seed + 99u, 0.12f);
+    grade(c, 0.2f, 1.62f);
 }
 
-/* Needle-covered soil: dark humus, then layers of pine needles, old dark
- * ones first and fresh tan ones on top, each casting a soft shadow. */
+/* Needle litter: dark humus under layers of pine needles, old grey-brown
+ * ones first, fresh tan and yellow-brown ones on top, each with a soft
+ * shadow; a few twigs and moss crumbs. */
 static void gen_soil(canvas *c)
 {
     const uint32_t seed = 0x736f696cu;
-    const float humus[3] = {0.16f, 0.11f, 0.07f}, humus2[3] = {0.28f, 0.20f, 0.12f};
+    const float humus[3] = {0.13f, 0.10f, 0.06f}, humus2[3] = {0.26f, 0.20f, 0.12f};
     for (int y = 0; y < c->h; y++)
         for (int x = 0; x < c->w; x++) {
             float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
@@ -408,10 +449,10 @@ static void gen_soil(canvas *c)
             p[3] = 1.0f;
         }
     ur_rng r = {seed};
-    const float old_a[3] = {0.30f, 0.20f, 0.11f}, old_b[3] = {0.40f, 0.28f, 0.15f};
-    const float fresh_a[3] = {0.62f, 0.42f, 0.21f}, fresh_b[3] = {0.78f, 0.58f, 0.32f};
-    const float green_a[3] = {0.42f, 0.42f, 0.18f};
-    const int layers = 4, per_layer = 900;
+    const float old_a[3] = {0.36f, 0.30f, 0.20f}, old_b[3] = {0.46f, 0.38f, 0.26f};
+    const float fresh_a[3] = {0.66f, 0.50f, 0.26f}, fresh_b[3] = {0.80f, 0.66f, 0.38f};
+    const float green_a[3] = {0.46f, 0.46f, 0.20f};
+    const int layers = 4, per_layer = 1000;
     for (int l = 0; l < layers; l++) {
         float age = (float)(layers - 1 - l) / (float)(layers - 1); /* 1 = old (bottom) */
         for (int i = 0; i < per_layer; i++) {
@@ -431,7 +472,7 @@ static void gen_soil(canvas *c)
             segment(c, cx - dx, cy - dy, cx + dx, cy + dy, hw, hw * 0.6f, ca, cb, 0, 0.0f);
         }
     }
-    /* a few small twigs and cone scales */
+    /* a few small twigs */
     const float twig[3] = {0.30f, 0.22f, 0.15f}, twig2[3] = {0.42f, 0.32f, 0.22f};
     for (int i = 0; i < 6; i++) {
         float cx = ur_rng_range(&r, 0, (float)c->w), cy = ur_rng_range(&r, 0, (float)c->h);
@@ -440,144 +481,161 @@ static void gen_soil(canvas *c)
         segment(c, cx - dx + 1.5f, cy - dy + 1.5f, cx + dx + 1.5f, cy + dy + 1.5f, 2.0f, 1.4f, twig, twig2, 1, 0.4f);
         segment(c, cx - dx, cy - dy, cx + dx, cy + dy, 1.8f, 1.1f, twig, twig2, 0, 0.0f);
     }
-    grain(c, seed + 99u, 0.07f);
+    grain(c, seed + 99u, 0.08f);
+    grade(c, 0.2f, 1.6f);
 }
 
-/* Rock: grey granite-like stone, mottled, with cracks, dark weathering and
- * pale lichen crusts. */
+/* Rock: pale grey stone, softly mottled at two scales, with dark cracks and
+ * weathering streaks, pale and yellow-grey lichen rosettes and moss in the
+ * hollows. */
 static void gen_rock(canvas *c)
 {
     const uint32_t seed = 0x726f636bu;
-    const float stone[3] = {0.44f, 0.45f, 0.46f}, stone2[3] = {0.60f, 0.61f, 0.61f},
-                weather[3] = {0.24f, 0.25f, 0.24f}, lichen[3] = {0.74f, 0.76f, 0.68f},
-                moss[3] = {0.28f, 0.36f, 0.10f};
+    const float stone[3] = {0.46f, 0.47f, 0.47f}, stone2[3] = {0.66f, 0.67f, 0.66f},
+                weather[3] = {0.30f, 0.31f, 0.30f}, lichen[3] = {0.78f, 0.80f, 0.74f},
+                lichen2[3] = {0.64f, 0.64f, 0.46f}, moss[3] = {0.34f, 0.38f, 0.16f};
     for (int y = 0; y < c->h; y++)
         for (int x = 0; x < c->w; x++) {
             float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
-            float n = 0.5f + 0.5f * fbm(u, v, 5, 6, seed);
-            float w = 0.5f + 0.5f * fbm(u, v, 3, 4, seed + 1u);
+            float n = 0.5f + 0.5f * fbm(u, v, 4, 6, seed);
+            float w = 0.5f + 0.5f * fbm2(u, v, 6, 2, 4, seed + 1u);     /* streaks down the face */
             float f1, f2;
             worley(u + 0.05f * fbm(u, v, 6, 3, seed + 7u), v + 0.05f * fbm(u, v, 6, 3, seed + 8u), 4, 4, seed + 2u,
                    &f1, &f2, NULL);
-            float crack = 1.0f - ur_smoothstep(0.0f, 0.03f, f2 - f1);
-            float spk = 0.5f + 0.5f * fbm(u, v, 64, 2, seed + 3u);
-            float lich = ur_smoothstep(0.64f, 0.70f, spk) * ur_smoothstep(0.45f, 0.6f, 0.5f + 0.5f * fbm(u, v, 6, 3, seed + 5u));
-            float mossy = ur_smoothstep(0.64f, 0.78f, 0.5f + 0.5f * fbm(u, v, 5, 4, seed + 4u));
-            float col[3];
+            float crack = (1.0f - ur_smoothstep(0.0f, 0.04f, f2 - f1)) * (0.4f + 0.6f * ur_smoothstep(0.3f, 0.7f, n));
+            float lmask = ur_smoothstep(0.42f, 0.6f, 0.5f + 0.5f * fbm(u, v, 5, 3, seed + 5u));
+            float spk = 0.5f + 0.5f * fbm(u, v, 40, 3, seed + 3u);
+            float rosette = ur_smoothstep(0.58f, 0.66f, spk) * lmask;
+            float lsel = 0.5f + 0.5f * fbm(u, v, 7, 2, seed + 6u);
+            float mossy = ur_smoothstep(0.62f, 0.80f, 0.5f + 0.5f * fbm(u, v, 4, 4, seed + 4u));
+            float col[3], lc[3];
             lerp3(col, stone, stone2, n);
-            lerp3(col, col, weather, ur_smoothstep(0.4f, 0.85f, w) * 0.6f);
-            lerp3(col, col, lichen, lich * 0.85f);
-            lerp3(col, col, moss, mossy * 0.75f);
+            lerp3(col, col, weather, ur_smoothstep(0.45f, 0.9f, w) * 0.55f);
+            lerp3(lc, lichen, lichen2, lsel);
+            lerp3(col, col, lc, rosette * 0.8f);
+            lerp3(col, col, moss, mossy * 0.7f);
             float *p = px_at(c, x, y);
-            for (int i = 0; i < 3; i++) p[i] = col[i] * (1.0f - 0.5f * crack);
-            p[3] = 1.0f;
-        }
-    grain(c, seed + 99u, 0.14f);
-}
-
-/* Bark (u around the trunk, v up): vertically elongated plates separated by
- * deep furrows, grey-brown with pale flakes and lichen specks. */
-static void gen_bark(canvas *c)
-{
-    const uint32_t seed = 0x6261726bu;
-    const float plate[3] = {0.46f, 0.44f, 0.42f}, plate2[3] = {0.68f, 0.66f, 0.63f},
-                furrow[3] = {0.10f, 0.09f, 0.085f}, flake[3] = {0.88f, 0.87f, 0.84f},
-                brown[3] = {0.36f, 0.29f, 0.23f};
-    for (int y = 0; y < c->h; y++)
-        for (int x = 0; x < c->w; x++) {
-            float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
-            float wob = 0.04f * fbm(u, v, 4, 3, seed + 9u);
-            float f1, f2;
-            uint32_t id;
-            worley(u + wob, v, 12, 4, seed, &f1, &f2, &id);
-            float edge = ur_smoothstep(0.01f, 0.10f, f2 - f1);
-            float n = 0.5f + 0.5f * fbm(u, v, 16, 4, seed + 1u);
-            float fl = ur_smoothstep(0.56f, 0.64f, 0.5f + 0.5f * fbm(u, v, 24, 3, seed + 2u));
-            float col[3];
-            lerp3(col, plate, plate2, ur_clampf(0.6f * n + 0.5f * ur_unit(id) - 0.1f, 0.0f, 1.0f));
-            lerp3(col, col, brown, 0.35f * ur_unit(ur_hash3(id, 3u, seed)));
-            lerp3(col, col, flake, fl * 0.75f);
-            /* plates are lit on their upper part (rounded) */
-            float lit = 0.75f + 0.25f * ur_clampf(1.0f - f1, 0.0f, 1.0f);
-            float *p = px_at(c, x, y);
-            for (int i = 0; i < 3; i++) p[i] = ur_mixf(furrow[i], col[i] * lit, edge);
+            for (int i = 0; i < 3; i++) p[i] = col[i] * (1.0f - 0.45f * crack);
             p[3] = 1.0f;
         }
     grain(c, seed + 99u, 0.12f);
 }
 
+/* Bark (u around the trunk, v up): rough, vertically furrowed. A ridged
+ * noise stretched along v makes long ridges and deep furrows that wander
+ * and merge; the ridges are pale grey, broken across into short plates by
+ * a second noise; grey-brown in the furrows' walls, near black at their
+ * bottom; lichen-pale flecks. No outlines: every edge is a gradient. */
+static void gen_bark(canvas *c)
+{
+    const uint32_t seed = 0x6261726bu;
+    const float ridge_c[3] = {0.41f, 0.39f, 0.36f}, ridge2[3] = {0.58f, 0.56f, 0.52f},
+                wall[3] = {0.26f, 0.22f, 0.19f}, furrow[3] = {0.09f, 0.08f, 0.07f},
+                fleck[3] = {0.86f, 0.86f, 0.82f}, algae[3] = {0.40f, 0.50f, 0.26f};
+    for (int y = 0; y < c->h; y++)
+        for (int x = 0; x < c->w; x++) {
+            float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
+            float wob = 0.04f * fbm2(u, v, 4, 3, 3, seed + 9u);
+            float rn = fbm2(u + wob, v, 12, 3, 4, seed);               /* along u: ~12 furrows */
+            float rn2 = fbm2(u + wob, v, 28, 6, 2, seed + 5u);         /* finer, shallower ones */
+            float ridge = ur_smoothstep(0.01f, 0.22f, ur_fabsf(rn));    /* 0 in the furrows */
+            ridge = ridge * (0.6f + 0.4f * ur_smoothstep(0.0f, 0.2f, ur_fabsf(rn2)));
+            float plates = 0.5f + 0.5f * fbm2(u, v, 10, 14, 3, seed + 1u);  /* across-breaks */
+            float rough = 0.5f + 0.5f * fbm(u, v, 48, 3, seed + 2u);
+            float h = ridge * (0.55f + 0.45f * ur_smoothstep(0.3f, 0.6f, plates)) * (0.8f + 0.4f * rough);
+            float fl = ur_smoothstep(0.62f, 0.72f, 0.5f + 0.5f * fbm(u, v, 20, 3, seed + 3u));
+            float col[3];
+            if (h < 0.35f) lerp3(col, furrow, wall, ur_smoothstep(0.0f, 0.35f, h));
+            else lerp3(col, wall, ridge_c, ur_smoothstep(0.35f, 0.75f, h));
+            lerp3(col, col, ridge2, ur_smoothstep(0.7f, 1.0f, h) * rough);
+            lerp3(col, col, fleck, fl * 0.55f * ur_smoothstep(0.4f, 0.8f, h));
+            /* green algae and lichen on the plates, in patches */
+            float alg = ur_smoothstep(0.56f, 0.7f, 0.5f + 0.5f * fbm2(u, v, 6, 4, 4, seed + 4u));
+            lerp3(col, col, algae, alg * 0.75f * ur_smoothstep(0.3f, 0.7f, h));
+            float *p = px_at(c, x, y);
+            float shadeu = 0.85f + 0.3f * rough;
+            for (int i = 0; i < 3; i++) p[i] = col[i] * shadeu;
+            p[3] = 1.0f;
+        }
+    grain(c, seed + 99u, 0.10f);
+    grade(c, -0.3f, 1.5f);
+}
+
 /* Berry-bush leaves (bilberry/lingonberry-like): small oval leaves scattered
- * densely on transparency, mostly green, some yellowing and red-brown. */
+ * densely on transparency: olive and yellow-green, many brown, some red-brown
+ * (the reference's carpet reads olive-brown). */
 static void gen_leaf_bush(canvas *c)
 {
     const uint32_t seed = 0x6c656166u;
-    const float bg[3] = {0.28f, 0.36f, 0.10f};
+    const float bg[3] = {0.30f, 0.30f, 0.13f};
     canvas_fill(c, bg, 0.0f);
     ur_rng r = {seed};
-    const float g0[3] = {0.24f, 0.34f, 0.08f}, g1[3] = {0.46f, 0.50f, 0.14f},
-                yel[3] = {0.64f, 0.56f, 0.16f}, red[3] = {0.56f, 0.22f, 0.10f},
-                brown[3] = {0.42f, 0.28f, 0.10f};
-    const int cells = 22;
+    const float g0[3] = {0.25f, 0.34f, 0.10f}, g1[3] = {0.40f, 0.51f, 0.15f},
+                yel[3] = {0.62f, 0.54f, 0.18f}, red[3] = {0.50f, 0.22f, 0.10f},
+                brown[3] = {0.40f, 0.28f, 0.12f};
+    const int cells = 24;
     float cs = (float)c->w / (float)cells;
     for (int pass = 0; pass < 2; pass++)
         for (int j = 0; j < cells; j++)
             for (int i = 0; i < cells; i++) {
-                if (pass == 1 && ur_rng_float(&r) < 0.25f) continue;
+                if (pass == 1 && ur_rng_float(&r) < 0.3f) continue;
                 float cx = ((float)i + ur_rng_float(&r)) * cs, cy = ((float)j + ur_rng_float(&r)) * cs;
                 float ang = ur_rng_range(&r, 0.0f, 2.0f * UR_PI);
-                float a = ur_rng_range(&r, 9.0f, 13.5f), b = a * ur_rng_range(&r, 0.45f, 0.6f);
+                float a = ur_rng_range(&r, 8.0f, 12.5f), b = a * ur_rng_range(&r, 0.45f, 0.6f);
                 float t = ur_rng_float(&r), col[3];
                 lerp3(col, g0, g1, ur_rng_float(&r));
-                if (t < 0.12f) lerp3(col, col, red, ur_rng_range(&r, 0.5f, 0.9f));
-                else if (t < 0.32f) lerp3(col, col, yel, ur_rng_range(&r, 0.4f, 0.8f));
-                else if (t < 0.42f) lerp3(col, col, brown, 0.7f);
+                if (t < 0.10f) lerp3(col, col, red, ur_rng_range(&r, 0.5f, 0.9f));
+                else if (t < 0.28f) lerp3(col, col, yel, ur_rng_range(&r, 0.4f, 0.8f));
+                else if (t < 0.44f) lerp3(col, col, brown, ur_rng_range(&r, 0.5f, 0.85f));
                 leaf(c, cx, cy, a, b, ur_cosf(ang), ur_sinf(ang), col, 0.35f);
             }
+    grade(c, 0.25f, 1.45f);
 }
 
-/* A shrub sprig (for vertical cross quads): stems fanning up from the bottom
- * centre, with small leaves; alpha mask. u across, v = 0 at the bottom
- * (the canvas is drawn top row first, so the base is the last row). */
+/* A shrub sprig (for vertical cross quads): many thin twiggy stems fanning
+ * up from the bottom centre, branching, red-brown to grey-brown, with a few
+ * small leaves; alpha mask. u across, v = 0 at the bottom (the canvas is
+ * drawn top row first, so the base is the last row). */
 static void gen_leaf_shrub(canvas *c)
 {
     const uint32_t seed = 0x73687262u;
-    const float bg[3] = {0.33f, 0.22f, 0.18f};
+    const float bg[3] = {0.33f, 0.24f, 0.18f};
     canvas_fill(c, bg, 0.0f);
     ur_rng r = {seed};
-    const float stem_a[3] = {0.30f, 0.17f, 0.16f}, stem_b[3] = {0.45f, 0.27f, 0.22f};
-    const float l0[3] = {0.30f, 0.36f, 0.10f}, l1[3] = {0.50f, 0.46f, 0.15f},
-                red[3] = {0.52f, 0.20f, 0.14f}, brown[3] = {0.45f, 0.30f, 0.15f};
+    const float stem_a[3] = {0.28f, 0.17f, 0.15f}, stem_b[3] = {0.46f, 0.32f, 0.26f};
+    const float l0[3] = {0.34f, 0.36f, 0.12f}, l1[3] = {0.52f, 0.46f, 0.16f},
+                red[3] = {0.50f, 0.22f, 0.14f}, brown[3] = {0.46f, 0.32f, 0.16f};
     float W = (float)c->w, H = (float)c->h;
-    const int stems = 13;
+    const int stems = 17;
     for (int s = 0; s < stems; s++) {
-        float bx = W * 0.5f + ur_rng_range(&r, -18.0f, 18.0f), by = H - 2.0f;
+        float bx = W * 0.5f + ur_rng_range(&r, -24.0f, 24.0f), by = H - 2.0f;
         float lean = ((float)s + 0.5f) / (float)stems * 2.0f - 1.0f;  /* -1 .. 1 */
         lean = lean * 0.95f + ur_rng_range(&r, -0.08f, 0.08f);
         float len = H * ur_rng_range(&r, 0.55f, 0.95f) * (1.0f - 0.25f * lean * lean);
-        float ang = lean * 1.0f;            /* radians from vertical */
+        float ang = lean * 1.05f;            /* radians from vertical */
         float bend = ur_rng_range(&r, -0.5f, 0.5f) + lean * 0.35f;
         const int seg = 14;
         float x = bx, y = by;
         for (int k = 0; k < seg; k++) {
             float t0 = (float)k / (float)seg, t1 = (float)(k + 1) / (float)seg;
-            float a = ang + bend * t1;
+            float a = ang + bend * t1 + ur_rng_range(&r, -0.12f, 0.12f);
             float nx = x + len / (float)seg * ur_sinf(a), ny = y - len / (float)seg * ur_cosf(a);
-            float hw0 = ur_mixf(3.2f, 0.8f, t0), hw1 = ur_mixf(3.2f, 0.8f, t1);
+            float hw0 = ur_mixf(3.0f, 0.7f, t0), hw1 = ur_mixf(3.0f, 0.7f, t1);
             segment(c, x, y, nx, ny, hw0, hw1, stem_a, stem_b, 0, 0.0f);
-            /* leaves along the upper part, alternating sides */
-            if (t0 > 0.25f) {
-                for (int q = 0; q < 2; q++) {
-                    if (ur_rng_float(&r) < 0.25f) continue;
-                    float side = (k + q) % 2 ? 1.0f : -1.0f;
-                    float la = a + side * ur_rng_range(&r, 0.5f, 1.1f);
-                    float ll = ur_rng_range(&r, 8.0f, 13.0f) * (1.1f - 0.4f * t0);
-                    float lx = x + (nx - x) * 0.5f * (float)q + ll * ur_sinf(la);
-                    float ly = y + (ny - y) * 0.5f * (float)q - ll * ur_cosf(la);
+            /* side twigs, alternating */
+            if (t0 > 0.2f && ur_rng_float(&r) < 0.55f) {
+                float side = k % 2 ? 1.0f : -1.0f;
+                float ta = a + side * ur_rng_range(&r, 0.5f, 1.0f);
+                float tl = ur_rng_range(&r, 14.0f, 34.0f) * (1.1f - 0.5f * t0);
+                float tx = x + tl * ur_sinf(ta), ty = y - tl * ur_cosf(ta);
+                segment(c, x, y, tx, ty, hw0 * 0.55f, 0.5f, stem_a, stem_b, 0, 0.0f);
+                if (ur_rng_float(&r) < 0.5f) {
                     float col[3], t = ur_rng_float(&r);
                     lerp3(col, l0, l1, ur_rng_float(&r));
-                    if (t < 0.35f) lerp3(col, col, red, ur_rng_range(&r, 0.4f, 0.9f));
-                    else if (t < 0.5f) lerp3(col, col, brown, 0.6f);
-                    leaf(c, lx, ly, ll, ll * 0.42f, ur_sinf(la), -ur_cosf(la), col, 0.0f);
+                    if (t < 0.4f) lerp3(col, col, red, ur_rng_range(&r, 0.4f, 0.9f));
+                    else if (t < 0.7f) lerp3(col, col, brown, 0.7f);
+                    float ll = ur_rng_range(&r, 6.0f, 10.0f);
+                    leaf(c, tx, ty, ll, ll * 0.45f, ur_sinf(ta), -ur_cosf(ta), col, 0.0f);
                 }
             }
             x = nx;

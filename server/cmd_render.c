@@ -34,9 +34,11 @@ static void usage(FILE *f)
             "  --width W         image width, 1..4096 (default 1280)\n"
             "  --height H        image height, 1..4096 (default 720)\n"
             "  --t T             camera bob time in seconds (default 0)\n"
-            "  --eye x,y,z       camera position (default: the reference camera at time t)\n"
+            "  --eye x,y,z       camera position (default: the reference camera at time t,\n"
+            "                    kept 1.2 m above the ground under it)\n"
             "  --target x,y,z    point looked at (default 3.5,3.5,0.3)\n"
             "  --fov F           vertical field of view in degrees, (0, 180) (default 65)\n"
+            "  --ao 0|1          ambient occlusion off or on (default 1)\n"
             "  --textures DIR    PNG files that replace generated textures by name\n"
             "                    (moss.png, soil.png, rock.png, bark.png, leaf_bush.png, leaf_shrub.png)\n"
             "  --backend B       auto | egl-device | egl-surfaceless | osmesa | none (default auto)\n"
@@ -130,13 +132,14 @@ static void report(const char *what, double *t, int n)
     printf("%-44s median %8.1f ms   min %8.1f   max %8.1f   (n=%d)\n", what, med, t[0], t[n - 1], n);
 }
 
-static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *cam, int w, int h, int n,
+static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *cam, int w, int h, int ao, int n,
                  int msaa, const char *backend)
 {
     char err[UG_ERR_SIZE];
     double *t = calloc((size_t)n, sizeof *t);
     if (!t) return 1;
-    printf("render benchmark: %dx%d, %d runs, %d samples, backend %s\n", w, h, n, msaa, backend);
+    printf("render benchmark: %dx%d, %d runs, %d samples, ambient occlusion %s, backend %s\n", w, h, n, msaa,
+           ao ? "on" : "off", backend);
     ug_scene *scene = NULL;
     if (ug_scene_generate(gd, &scene, err)) {
         fprintf(stderr, "understory render: %s\n", err);
@@ -146,13 +149,13 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
     uint8_t *png = NULL;
     size_t len = 0;
     /* warm-up: first upload, shader and framebuffer creation */
-    if (srv_headless_render_png(hl, scene, cam, w, h, &png, &len, err)) goto fail;
+    if (srv_headless_render_png(hl, scene, cam, w, h, ao, &png, &len, err)) goto fail;
     free(png);
     png = NULL;
     double c0 = cpu_ms();
     for (int i = 0; i < n; i++) {
         double t0 = now_ms();
-        if (srv_headless_render_png(hl, scene, cam, w, h, &png, &len, err)) goto fail;
+        if (srv_headless_render_png(hl, scene, cam, w, h, ao, &png, &len, err)) goto fail;
         t[i] = now_ms() - t0;
         if (i + 1 < n) {
             free(png);
@@ -174,7 +177,7 @@ static int bench(srv_headless *hl, const ug_generate_desc *gd, const ur_camera *
         ug_scene *s2 = NULL;
         double t0 = now_ms();
         if (ug_scene_generate(&d, &s2, err)) goto fail_img;
-        int rc = srv_headless_render_png(hl, s2, cam, w, h, &png, &len, err);
+        int rc = srv_headless_render_png(hl, s2, cam, w, h, ao, &png, &len, err);
         t[i] = now_ms() - t0;
         ug_scene_destroy(s2);
         free(png);
@@ -241,7 +244,7 @@ int cmd_render(int argc, char **argv)
 {
     const char *out = NULL, *map_path = NULL, *recipe_path = NULL, *tex_dir = NULL, *backend_want = "auto";
     uint32_t seed = 0;
-    int have_seed = 0, width = 1280, height = 720, threads = 2, bench_n = 0, msaa = 4;
+    int have_seed = 0, width = 1280, height = 720, threads = 2, bench_n = 0, msaa = 4, ao = 1;
     float t = 0.0f, fov = 0.0f, eye[3], target[3];
     int have_eye = 0, have_target = 0;
     for (int i = 1; i < argc; i++) {
@@ -269,6 +272,7 @@ int cmd_render(int argc, char **argv)
         else if (!strcmp(a, "--bench")) bad = parse_int(v, 1, RENDER_MAX_BENCH, &bench_n);
         else if (!strcmp(a, "--msaa")) bad = parse_int(v, 1, 8, &msaa) || (msaa & (msaa - 1));
         else if (!strcmp(a, "--t")) bad = parse_float(v, &t);
+        else if (!strcmp(a, "--ao")) bad = parse_int(v, 0, 1, &ao);
         else if (!strcmp(a, "--fov")) bad = parse_float(v, &fov) || !(fov > 0.0f && fov < 180.0f);
         else if (!strcmp(a, "--eye")) bad = parse_vec3(v, eye), have_eye = 1;
         else if (!strcmp(a, "--target")) bad = parse_vec3(v, target), have_target = 1;
@@ -318,14 +322,14 @@ int cmd_render(int argc, char **argv)
     fprintf(stderr, "RENDER: backend %s\n", backend);
     ug_generate_desc gd = {.seed = seed, .map = &in.map, .recipe = &in.recipe, .threads = threads};
     if (bench_n) {
-        rc = bench(hl, &gd, &cam, width, height, bench_n, msaa, backend);
+        rc = bench(hl, &gd, &cam, width, height, ao, bench_n, msaa, backend);
         goto done;
     }
     if (ug_scene_generate(&gd, &scene, err)) {
         fprintf(stderr, "understory render: %s\n", err);
         goto done;
     }
-    if (srv_headless_render_png(hl, scene, &cam, width, height, &png, &png_len, err)) {
+    if (srv_headless_render_png(hl, scene, &cam, width, height, ao, &png, &png_len, err)) {
         fprintf(stderr, "understory render: %s\n", err);
         goto done;
     }

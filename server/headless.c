@@ -393,7 +393,7 @@ static uint64_t scene_digest(const ug_scene *s)
 }
 
 int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_camera *cam, int width, int height,
-                            uint8_t **png, size_t *png_len, char *err)
+                            int ao, uint8_t **png, size_t *png_len, char *err)
 {
     *png = NULL;
     *png_len = 0;
@@ -425,6 +425,7 @@ int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_cam
         h->rgba = p;
         h->rgba_cap = need;
     }
+    ur_renderer_set_ao(h->renderer, ao);
     if (ur_renderer_draw_rgba(h->renderer, cam, width, height, h->rgba, err)) return -1;
     return srv_headless_encode_png(h->rgba, width, height, png, png_len, err);
 }
@@ -461,6 +462,8 @@ int srv_headless_camera(ur_camera *cam, float t, const float *eye, const float *
         return -1;
     }
     ur_camera_reference(cam, t);
+    if (eye) cam->fit &= ~UR_FIT_EYE;         /* explicit: drawn as given */
+    if (target) cam->fit &= ~UR_FIT_TARGET;
     for (int i = 0; i < 3; i++) {
         if (eye) {
             if (!(eye[i] >= -1e5f && eye[i] <= 1e5f)) {

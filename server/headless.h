@@ -30,9 +30,10 @@ srv_headless *srv_headless_create_msaa(const char *want, const ur_assets *assets
                                        char *backend, size_t backend_size, char *err);
 void srv_headless_destroy(srv_headless *h);   /* NULL ok */
 
-/* Render a scene and encode it as PNG (malloc'd, caller frees). */
+/* Render a scene and encode it as PNG (malloc'd, caller frees); ao: ambient
+ * occlusion on (1) or off (0) (ur_renderer_set_ao). */
 int srv_headless_render_png(srv_headless *h, const ug_scene *scene, const ur_camera *cam,
-                            int width, int height, uint8_t **png, size_t *png_len, char *err);
+                            int width, int height, int ao, uint8_t **png, size_t *png_len, char *err);
 
 /* The PNG encoder of srv_headless_render_png, for benchmarks and tests: an
  * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
@@ -43,7 +44,9 @@ int srv_headless_encode_png(const uint8_t *rgba, int width, int height, uint8_t 
                             char *err);
 
 /* The camera of a render request: the reference camera at bob time t
- * (ur_camera_reference), then eye / target replaced when not NULL and the
+ * (ur_camera_reference: kept above the scene's ground when drawn), then
+ * eye / target replaced, exactly as given (their UR_FIT_* bit cleared),
+ * when not NULL and the
  * vertical field of view when fov_deg != 0 (0 = the reference 65 degrees). Returns 0, or -1 with err filled
  * when the request is not a usable camera: t not finite or |t| > 1e6, a
  * coordinate not finite or beyond 1e5 m, eye == target, a view direction

@@ -23,7 +23,7 @@ extern const unsigned long srv_openapi_json_len;
 static const char *const no_params[] = {NULL};
 static const char *const scene_params[] = {"map", "recipe", NULL};
 static const char *const render_params[] = {"map", "recipe", "width", "height", "t",
-                                            "eye", "target", "fov", NULL};
+                                            "eye", "target", "fov", "ao", NULL};
 
 size_t srv_api_body_limit(const srv_request *r)
 {
@@ -628,8 +628,10 @@ static enum MHD_Result handle_render(srv_request *r)
         return MHD_YES;
     int width = 1280, height = 720;
     float t = 0.0f, fov = 0.0f, eye[3], target[3];
-    int have_eye = 0, have_target = 0;
+    int have_eye = 0, have_target = 0, ao = 1;
     const char *v;
+    if ((v = srv_query(r, "ao")) && srv_parse_int(v, 0, 1, &ao))
+        return srv_reply_error(r, 400, "bad_parameter", "ao '%.40s': expected 0 or 1", v);
     if ((v = srv_query(r, "width")) && srv_parse_int(v, 1, 4096, &width))
         return srv_reply_error(r, 400, "bad_parameter", "width '%.40s': expected an integer 1..4096", v);
     if ((v = srv_query(r, "height")) && srv_parse_int(v, 1, 4096, &height))
@@ -658,10 +660,10 @@ static enum MHD_Result handle_render(srv_request *r)
         return srv_reply_error(r, 503, NULL, "out of memory");
     rs->srv = s;
     snprintf(rs->key, sizeof rs->key,
-             "r:%u:%s:%s:%dx%d:t=%.9g:eye=%.9g,%.9g,%.9g:target=%.9g,%.9g,%.9g:fov=%.9g:%s",
+             "r:%u:%s:%s:%dx%d:t=%.9g:eye=%.9g,%.9g,%.9g:target=%.9g,%.9g,%.9g:fov=%.9g:fit=%u:ao=%d:%s",
              (unsigned)ref.seed, ref.map_id, ref.recipe_id, width, height, (double)t,
              (double)cam.eye[0], (double)cam.eye[1], (double)cam.eye[2], (double)cam.target[0],
-             (double)cam.target[1], (double)cam.target[2], (double)cam.fov_y_deg,
+             (double)cam.target[1], (double)cam.target[2], (double)cam.fov_y_deg, cam.fit, ao,
              srv_render_backend(rd));
     char tagin[512];
     int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, rs->key);
@@ -701,6 +703,7 @@ static enum MHD_Result handle_render(srv_request *r)
     rs->job.camera = cam;
     rs->job.width = width;
     rs->job.height = height;
+    rs->job.ao = ao;
     rs->job.done = render_done;
     rs->job.user = rs;
     atomic_init(&rs->refs, 1);

@@ -69,7 +69,7 @@ static void *render_main(void *arg)
         job->err[0] = 0;
         job->png = NULL;
         job->png_len = 0;
-        job->ok = srv_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
+        job->ok = srv_headless_render_png(h, job->scene, &job->camera, job->width, job->height, job->ao,
                                           &job->png, &job->png_len, job->err) == 0;
         job->seconds = now_s() - t0;
         if (!job->ok && !job->err[0])

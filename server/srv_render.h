@@ -24,6 +24,7 @@ typedef struct srv_render_job {
     const ug_scene *scene;
     ur_camera camera;
     int width, height;
+    int ao;                    /* ambient occlusion on (1) or off (0) */
     void (*done)(struct srv_render_job *job);   /* on the render thread; last access to job */
     void *user;
     /* outputs */

@@ -6,7 +6,8 @@
 //   #define UR_OPAQUE 1              trunks and saplings: no alpha code
 //   #define UR_ALPHA_TEST 1          leaves, single-sampled: discard alpha <= 0.5
 //   #define UR_ALPHA_TO_COVERAGE 1   leaves, multisampled: sharpened alpha
-// and for an untextured material also "#define UR_FLAT 1" (albedo = u_color).
+// and for an untextured material also "#define UR_FLAT 1" (albedo = u_color,
+// or u_color2 where the model's u is 1).
 // Compile-time variants rather than uniforms: a software rasteriser
 // (llvmpipe) runs both sides of every branch, so dead fetches cost time.
 precision highp float;
@@ -17,11 +18,13 @@ precision highp int;
 #endif
 
 uniform sampler2D u_albedo;       // bark, leaf_bush, leaf_shrub (not read with UR_FLAT)
-uniform vec4 u_color;             // multiplies the albedo: sapling (92, 63, 83) / 255
+uniform vec4 u_color;             // multiplies the albedo; with UR_FLAT the albedo itself
+uniform vec4 u_color2;            // UR_FLAT only: the albedo where u = 1 (sapling leaves)
 
 in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
+in float v_ao;                    // ambient occlusion, 1 = open (foliage.vert)
 
 out vec4 o_color;
 
@@ -32,7 +35,7 @@ const vec3 LIGHT = vec3(0.40824829, 0.40824829, 0.81649658);  // normalize(0.5, 
 void main()
 {
 #ifdef UR_FLAT
-    vec4 c = u_color;
+    vec4 c = mix(u_color, u_color2, v_uv.x);   // u = 0: stem, u = 1: leaf
 #else
     vec4 c = texture(u_albedo, v_uv, LOD_BIAS) * u_color;
 #endif
@@ -49,5 +52,6 @@ void main()
     if (!gl_FrontFacing) n = vec3(-n.xy, n.z);
     vec3 col = c.rgb * (0.5 * clamp(dot(n, LIGHT), 0.0, 1.0) + 0.5);
     col *= clamp(0.3 + 2.0 * v_world.z, 0.0, 1.0);
+    col *= v_ao;
     o_color = vec4(col, a);
 }

@@ -23,6 +23,8 @@ uniform sampler2D u_leaf;    // leaf layer top-down, 1.6 repeats / m (alpha mask
 in vec3 v_world;
 in vec3 v_normal;
 in float v_variant;
+in float v_ao;               // ambient occlusion, 1 = open (terrain.vert)
+in vec2 v_tint;              // large-scale patches: brightness, dryness (terrain.vert)
 
 out vec4 o_color;
 
@@ -39,10 +41,11 @@ float quintic(float t)
 void main()
 {
     vec3 n = normalize(v_normal);
-    vec3 w = n * n;
-    w *= w;
-    w *= w;                    // |n|^8
-    w /= (w.x + w.y + w.z);
+    // the top-down textures on slopes up to about 28 degrees, rock from
+    // about 42 (REFERENCE.md's |n|^8 weights show rock only past 45: too
+    // few of the floor's slopes)
+    float top_w = smoothstep(0.74, 0.88, n.z);
+    vec3 w = vec3(0.5 * (1.0 - top_w), 0.5 * (1.0 - top_w), top_w);
     vec2 xy = v_world.xy;
     float variant = clamp(v_variant, 0.0, 1.0);
     vec4 top, side;
@@ -51,7 +54,10 @@ void main()
         vec4 moss = texture(u_moss, 1.6 * xy, LOD_BIAS);
         vec2 r45 = vec2(xy.x - xy.y, xy.x + xy.y) * 0.70710678;
         vec4 soil = texture(u_soil, 1.5 * r45, LOD_BIAS);
-        top = mix(moss, soil, quintic(variant));
+        // large-scale patches the textures' repeats cannot show: lighter
+        // and darker moss, dry yellow-brown moss
+        moss.rgb = mix(moss.rgb, moss.rgb * vec3(1.12, 0.94, 0.62), v_tint.y) * v_tint.x;
+        top = mix(moss, soil, quintic(clamp((variant - 0.25) * 2.5, 0.0, 1.0)));
         // one rock fetch, from the side plane the normal faces most; its
         // gradients are those of that plane's own continuous mapping, so the
         // switch along |n.x| = |n.y| leaves no mip seam (textureGrad takes no
@@ -66,9 +72,9 @@ void main()
 #else
     {
         vec4 leaf = texture(u_leaf, 1.6 * xy, LOD_BIAS);
-        // leaves only where variant > 0.42 (the renderer skips cells whose
+        // leaves only where variant > 0.55 (the renderer skips cells whose
         // corners are all below: keep UR_LEAF_MASK_MIN in ur_renderer.c equal)
-        float mask = smoothstep(0.42, 0.62, variant);
+        float mask = smoothstep(0.55, 0.75, variant);
         top = vec4(leaf.rgb, leaf.a * mask);
         side = vec4(0.0);
     }
@@ -89,5 +95,6 @@ void main()
     vec3 col = c.rgb;
     col *= clamp(0.5 * dot(LIGHT, n) + 0.5, 0.0, 1.0);
     col *= clamp(0.3 + 2.0 * v_world.z, 0.0, 1.0);
+    col *= v_ao;
     o_color = vec4(col, a);
 }

@@ -16,12 +16,39 @@ layout(location = 0) in vec2 a_grid;   // (a, b): 0 .. W+1, 0 .. H+1
 uniform mat4 u_view_proj;
 uniform highp sampler2D u_height;      // R32F, W x H, metres: ground or leaf layer
 uniform highp sampler2D u_variant;     // R32F, W x H, [0, 1]
+uniform highp sampler2D u_ao;          // R32F, W x H, [0, 1]: the ground's ambient occlusion
+uniform float u_ao_on;                 // 1: ambient occlusion applied, 0: off
 uniform ivec2 u_grid;                  // W, H
 uniform vec2 u_extent;                 // metres
 
 out vec3 v_world;
 out vec3 v_normal;
 out float v_variant;
+out float v_ao;
+out vec2 v_tint;                       // large-scale patches: brightness, dryness
+
+// value noise on the integer lattice (lowbias32 hash), smooth interpolation,
+// in [0, 1]: the ground's large-scale patches, per vertex
+float lattice(ivec2 p)
+{
+    uint h = uint(p.x) * 0x8da6b343u ^ uint(p.y) * 0xd8163841u;
+    h ^= h >> 16;
+    h *= 0x7feb352du;
+    h ^= h >> 15;
+    h *= 0x846ca68bu;
+    h ^= h >> 16;
+    return float(h >> 8) * (1.0 / 16777216.0);
+}
+
+float vnoise(vec2 p)
+{
+    vec2 fl = floor(p), t = p - fl;
+    t = t * t * (3.0 - 2.0 * t);
+    ivec2 i = ivec2(fl);
+    float a = mix(lattice(i), lattice(i + ivec2(1, 0)), t.x);
+    float b = mix(lattice(i + ivec2(0, 1)), lattice(i + ivec2(1, 1)), t.x);
+    return mix(a, b, t.y);
+}
 
 float fetch_h(ivec2 i)
 {
@@ -50,6 +77,10 @@ void main()
     v_normal = vec3((fetch_h(l) - fetch_h(r)) / dx, (fetch_h(d) - fetch_h(u)) / dy, 1.0);
 
     v_variant = texelFetch(u_variant, i, 0).r;
+    v_ao = mix(1.0, texelFetch(u_ao, i, 0).r, u_ao_on);
+    float bright = smoothstep(0.2, 0.8, 0.45 * vnoise(xy * 0.55 + 3.7) + 0.35 * vnoise(xy * 1.7 + 11.3) +
+                                          0.2 * vnoise(xy * 4.3 + 5.9));
+    v_tint = vec2(0.85 + 0.4 * bright, 0.8 * smoothstep(0.5, 0.8, vnoise(xy * 0.45 + 23.1)));
     v_world = vec3(xy, z);
     gl_Position = u_view_proj * vec4(v_world, 1.0);
 }

@@ -81,6 +81,7 @@ typedef struct vw_app {
     /* camera */
     vw_camera cam;
     int bob;
+    int ao;                  /* ambient occlusion (O key, --no-ao) */
     double t;                /* bob time */
     int dragging;
     double drag_x, drag_y;
@@ -148,6 +149,8 @@ static int make_renderer(vw_app *app, ur_assets *assets, char *err)
     char e[UG_ERR_SIZE] = "";
     ur_desc rd = {.getproc = getproc, .assets = app->assets, .msaa_samples = app->opt.msaa};
     app->renderer = ur_renderer_create(&rd, e);
+    if (app->renderer)
+        ur_renderer_set_ao(app->renderer, app->ao);
     if (!app->renderer) {
         vw_errf(err, "renderer: %s", e[0] ? e : "could not be created");
         drop_renderer(app);
@@ -241,12 +244,24 @@ static void current_camera(const vw_app *app, ur_camera *c)
     vw_camera_get(&app->cam, (float)app->t, c);
     if (app->cam.flying)
         return;
-    if (app->opt.have_eye)
+    /* explicit eye / target: drawn as given (their ground-rule bit cleared) */
+    if (app->opt.have_eye) {
         memcpy(c->eye, app->opt.eye, sizeof c->eye);
-    if (app->opt.have_target)
+        c->fit &= ~UR_FIT_EYE;
+    }
+    if (app->opt.have_target) {
         memcpy(c->target, app->opt.target, sizeof c->target);
+        c->fit &= ~UR_FIT_TARGET;
+    }
     if (app->opt.have_fov)
         c->fov_y_deg = app->opt.fov;
+}
+
+/* The camera as drawn: current_camera with the renderer's ground rule. */
+static void drawn_camera(const vw_app *app, ur_camera *c)
+{
+    current_camera(app, c);
+    ur_renderer_camera(app->renderer, c, c);
 }
 
 static void draw_frame(vw_app *app)
@@ -360,10 +375,10 @@ static void update_title(vw_app *app)
     } else {
         snprintf(title, sizeof title,
                  "Understory - seed %u - map %.12s - recipe %.12s - sapling %d bush %d shrub %d "
-                 "tree %d (%d) - %.1f fps%s%s%s",
+                 "tree %d (%d) - %.1f fps%s%s%s%s",
                  (unsigned)s->seed, s->map, s->recipe, s->count[UG_SAPLING], s->count[UG_BUSH],
                  s->count[UG_SHRUB], s->count[UG_TREE], vw_scene_instances(s), app->fps,
-                 app->bob ? "" : " - bob off", app->cam.flying ? " - fly" : "",
+                 app->bob ? "" : " - bob off", app->ao ? "" : " - ao off", app->cam.flying ? " - fly" : "",
                  app->loading ? " - loading..." : "");
     }
     glfwSetWindowTitle(app->win, title);
@@ -395,6 +410,10 @@ static void on_key(GLFWwindow *w, int key, int scancode, int action, int mods)
         break;
     case GLFW_KEY_B:
         app->bob = !app->bob;
+        break;
+    case GLFW_KEY_O:
+        app->ao = !app->ao;
+        ur_renderer_set_ao(app->renderer, app->ao);
         break;
     case GLFW_KEY_C:
         vw_camera_reset(&app->cam);
@@ -460,7 +479,9 @@ static void poll_camera(vw_app *app, float dt)
         app->drag_x = x;
         app->drag_y = y;
     }
-    vw_camera_update(&app->cam, &in, dt, (float)app->t);
+    ur_camera now;
+    drawn_camera(app, &now);
+    vw_camera_update(&app->cam, &in, dt, &now);
 }
 
 /* -------------------------------------------------------------- window */
@@ -566,7 +587,7 @@ static int next_script_key(vw_app *app)
 {
     static const struct { const char *name; int key; } names[] = {
         {"left", GLFW_KEY_LEFT}, {"right", GLFW_KEY_RIGHT}, {"b", GLFW_KEY_B}, {"c", GLFW_KEY_C},
-        {"p", GLFW_KEY_P}, {"r", GLFW_KEY_R}, {"esc", GLFW_KEY_ESCAPE}, {"wait", 0},
+        {"p", GLFW_KEY_P}, {"r", GLFW_KEY_R}, {"o", GLFW_KEY_O}, {"esc", GLFW_KEY_ESCAPE}, {"wait", 0},
     };
     const char *p = app->keys_next;
     if (!p || !*p)
@@ -590,12 +611,16 @@ static int next_script_key(vw_app *app)
             in.right = -sign;  /* a: left, d: right */
         else
             in.up = -sign;     /* q: down, e: up */
-        vw_camera_update(&app->cam, &in, 0.25f, (float)app->t);
+        ur_camera now;
+        drawn_camera(app, &now);
+        vw_camera_update(&app->cam, &in, 0.25f, &now);
         return 0;
     }
     if (n > 5 && !strncmp(p, "look=", 5) && sscanf(p + 5, "%f:%f", &dx, &dy) == 2) {
         vw_camera_input in = {.fast = 1.0f, .look_dx = dx, .look_dy = dy};
-        vw_camera_update(&app->cam, &in, 0.0f, (float)app->t);
+        ur_camera now;
+        drawn_camera(app, &now);
+        vw_camera_update(&app->cam, &in, 0.0f, &now);
         return 0;
     }
     int w, h;
@@ -692,6 +717,7 @@ int main(int argc, char **argv)
         return prc == 1 ? 0 : 2;
     app->seed = app->opt.seed;
     app->bob = app->opt.bob && !app->opt.screenshot;
+    app->ao = app->opt.ao;
     app->t = app->opt.t;
     app->http.timeout_ms = (long)(app->opt.timeout * 1000.0);
     vw_camera_reset(&app->cam);

@@ -18,10 +18,9 @@ void vw_camera_reset(vw_camera *c)
     c->far_z = r.far_z > 0.0f ? r.far_z : 50.0f;
 }
 
-static void start_flying(vw_camera *c, float t)
+static void start_flying(vw_camera *c, const ur_camera *from)
 {
-    ur_camera r;
-    ur_camera_reference(&r, t);
+    ur_camera r = *from;
     float d[3] = {r.target[0] - r.eye[0], r.target[1] - r.eye[1], r.target[2] - r.eye[2]};
     float len = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     memcpy(c->pos, r.eye, sizeof c->pos);
@@ -32,14 +31,14 @@ static void start_flying(vw_camera *c, float t)
     c->flying = 1;
 }
 
-void vw_camera_update(vw_camera *c, const vw_camera_input *in, float dt, float t)
+void vw_camera_update(vw_camera *c, const vw_camera_input *in, float dt, const ur_camera *from)
 {
     int moving = in->forward != 0.0f || in->right != 0.0f || in->up != 0.0f ||
                  in->look_dx != 0.0f || in->look_dy != 0.0f;
     if (!moving)
         return;
     if (!c->flying)
-        start_flying(c, t);
+        start_flying(c, from);
     c->yaw -= in->look_dx * LOOK;
     c->pitch -= in->look_dy * LOOK;
     if (c->pitch > PITCH_MAX)
@@ -71,4 +70,5 @@ void vw_camera_get(const vw_camera *c, float t, ur_camera *out)
     out->fov_y_deg = c->fov_y_deg;
     out->near_z = c->near_z;
     out->far_z = c->far_z;
+    out->fit = 0;
 }

@@ -24,9 +24,12 @@ typedef struct vw_camera_input {
 
 void vw_camera_reset(vw_camera *c);
 /* Move by input over dt seconds; leaves reference mode on any input, starting
- * from the reference camera at bob time t. */
-void vw_camera_update(vw_camera *c, const vw_camera_input *in, float dt, float t);
-/* The ur_camera to draw with at bob time t. */
+ * from `from`, the camera drawn now (the reference camera after the ground
+ * rule: ur_renderer_camera). */
+void vw_camera_update(vw_camera *c, const vw_camera_input *in, float dt, const ur_camera *from);
+/* The ur_camera to draw with at bob time t: the reference camera (fit bits
+ * set: the renderer keeps it above the ground) or the fly camera (fit 0:
+ * drawn where the user flew it). */
 void vw_camera_get(const vw_camera *c, float t, ur_camera *out);
 
 #endif

@@ -32,8 +32,11 @@ void vw_options_usage(FILE *f)
 "  --width W --height H   window / screenshot size (default 1280 x 720)\n"
 "  --t T              bob time in seconds at start (default 0)\n"
 "  --no-bob           start with the camera bob off\n"
+"  --no-ao            start with ambient occlusion off (as render.png?ao=0)\n"
 "  --eye X,Y,Z --target X,Y,Z --fov DEG\n"
-"                     override the reference camera (as the server's render.png)\n"
+"                     override the reference camera (as the server's render.png;\n"
+"                     the reference camera keeps 1.2 m above the ground, these\n"
+"                     are used as given)\n"
 "  --msaa N           MSAA samples (default: the renderer's, 4)\n"
 "  --context API      auto (default: native GLX/WGL/..., then EGL), native or egl\n"
 "\n"
@@ -48,7 +51,7 @@ void vw_options_usage(FILE *f)
 "  --quit-after N     interactive mode: quit after N frames drawn with a scene\n"
 "                     (smoke tests)\n"
 "  --keys K1,K2,...   interactive mode: press these keys, one per frame once a\n"
-"                     scene is shown (left right b c p r esc; w s a d q e: fly\n"
+"                     scene is shown (left right b c o p r esc; w s a d q e: fly\n"
 "                     for 0.25 s; look=DX:DY: a mouse drag; wait: a frame\n"
 "                     without a key; resize=WxH: resize the window; tests)\n"
 "\n"
@@ -61,6 +64,7 @@ void vw_options_usage(FILE *f)
 "  mouse drag (left)  look around\n"
 "  C                  reset to the reference camera\n"
 "  B                  bob on / off\n"
+"  O                  ambient occlusion on / off\n"
 "  P                  save a screenshot (understory-<seed>-<n>.png, current dir)\n"
 "  R                  reload the scene and the assets (also retries after an error)\n"
 "  Esc                quit\n"
@@ -160,6 +164,7 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
     o->width = 1280;
     o->height = 720;
     o->bob = 1;
+    o->ao = 1;
     o->retries = 2;
     o->retry_delay = 1.0;
     o->timeout = 60.0;
@@ -181,6 +186,8 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
         } else if (!strcmp(a, "--window-readback")) {
             o->window_readback = 1;
             takes = 0;
+        } else if (!strcmp(a, "--no-ao")) {
+            o->ao = 0;
         } else if (!strcmp(a, "--no-bob")) {
             o->bob = 0;
             takes = 0;

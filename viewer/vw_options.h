@@ -21,6 +21,7 @@ typedef struct vw_options {
     float t;                 /* --t T (0): bob time; frozen in screenshot mode */
     int have_t;
     int bob;                 /* --no-bob clears it (1) */
+    int ao;                  /* ambient occlusion; --no-ao clears it (1) */
     int have_eye, have_target, have_fov;
     float eye[3], target[3], fov;  /* --eye x,y,z --target x,y,z --fov DEG */
     int retries;             /* --retries N (2): screenshot mode retries */

@@ -107,7 +107,7 @@ expect_healthy() {
     if [ "$c" = 200 ]; then pass; else fail "$1: /healthz answered $c afterwards"; fi
 }
 
-# PNG writer: make_png FILE WIDTH HEIGHT MODE (half-red | flat | gray16)
+# PNG writer: make_png FILE WIDTH HEIGHT MODE (half-red | red | flat | gray16)
 make_png() {
     python3 - "$@" <<'PY'
 import struct, sys, zlib
@@ -118,6 +118,8 @@ rows = []
 for y in range(h):
     if mode == 'half-red':      # red = 255 on the left half (x < w/2), green 128
         rows.append(b''.join(bytes([255 if x < w // 2 else 0, 128, 0, 255]) for x in range(w)))
+    elif mode == 'red':         # red = 255 everywhere (2 m of base height), green 128
+        rows.append(bytes([255, 128, 40, 255]) * w)
     else:
         rows.append(bytes([40, 128, 40, 255]) * w)
 raw = b''.join(b'\0' + r for r in rows)

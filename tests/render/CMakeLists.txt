@@ -6,7 +6,7 @@
 find_program(BASH_PROGRAM bash REQUIRED)
 set(RENDER_LSAN "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0")
 
-foreach(name test_render_assets test_render_camera test_render_cli test_render_lod)
+foreach(name test_render_assets test_render_ao test_render_camera test_render_cli test_render_lod)
   add_executable(${name} ${name}.c)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/unit ${CMAKE_SOURCE_DIR}/render)
   target_link_libraries(${name} PRIVATE understory_render understory_gen m)
@@ -14,10 +14,11 @@ foreach(name test_render_assets test_render_camera test_render_cli test_render_l
 endforeach()
 
 add_test(NAME render.assets COMMAND test_render_assets)
+add_test(NAME render.ao COMMAND test_render_ao)
 add_test(NAME render.camera COMMAND test_render_camera)
 add_test(NAME render.cli COMMAND test_render_cli)
 add_test(NAME render.lod COMMAND test_render_lod)
-set_tests_properties(render.assets render.camera render.lod PROPERTIES LABELS render TIMEOUT 120
+set_tests_properties(render.assets render.ao render.camera render.lod PROPERTIES LABELS render TIMEOUT 120
   ENVIRONMENT "${RENDER_LSAN}")
 set_tests_properties(render.cli PROPERTIES LABELS render TIMEOUT 300
   ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;${RENDER_LSAN}")

@@ -19,6 +19,34 @@ PY
 
 differ() { ! cmp -s "$1" "$2"; }
 
+sky_share() {   # sky_share FILE -> percent of pixels within 6 of the sky colour (186, 219, 222)
+    python3 - "$1" <<'PY'
+import struct, sys, zlib
+d = open(sys.argv[1], 'rb').read()
+w, h, depth, ctype = struct.unpack('>IIBB', d[16:26])
+idat, p = b'', 8
+while p < len(d):
+    n, t = struct.unpack('>I4s', d[p:p + 8])
+    if t == b'IDAT':
+        idat += d[p + 8:p + 8 + n]
+    p += 12 + n
+raw, bpp = zlib.decompress(idat), 3 if ctype == 2 else 4
+stride, prev, sky = w * bpp, bytearray(w * bpp), 0
+for y in range(h):
+    f, row = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+    for i in range(stride):
+        a = row[i - bpp] if i >= bpp else 0
+        b, c = prev[i], prev[i - bpp] if i >= bpp else 0
+        pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
+        row[i] = (row[i] + [0, a, b, (a + b) // 2, a if pa <= pb and pa <= pc else (b if pb <= pc else c)][f]) & 255
+    for x in range(w):
+        r, g, bl = row[x * bpp:x * bpp + 3]
+        sky += abs(r - 186) <= 6 and abs(g - 219) <= 6 and abs(bl - 222) <= 6
+    prev = row
+print(sky * 100 // (w * h))
+PY
+}
+
 start_server || exit 1
 wait_readyz 120 || fail "readyz never 200"
 req GET /readyz
@@ -51,6 +79,31 @@ cp "$BODY" "$TEST_TMP/endpoint-cam.png"
 check "camera: understory render bytes == endpoint bytes" cmp -s "$TEST_TMP/cli-cam.png" "$TEST_TMP/endpoint-cam.png"
 check "camera changes the picture" differ "$TEST_TMP/endpoint-cam.png" "$TEST_TMP/endpoint.png"
 
+# ambient occlusion off: another picture, the same bytes as `understory render --ao 0`;
+# ao=1 is the default (the same bytes as no ao at all)
+req GET "/v1/scenes/13/render.png?$Q&ao=0"
+expect_code 200 "render ao=0"
+cp "$BODY" "$TEST_TMP/endpoint-noao.png"
+check "ao=0 changes the picture" differ "$TEST_TMP/endpoint-noao.png" "$TEST_TMP/endpoint.png"
+"$UNDERSTORY_BIN" render --seed 13 --width 160 --height 90 --ao 0 --out "$TEST_TMP/cli-noao.png" 2>>"$TEST_TMP/cli.log"
+check "ao=0: understory render --ao 0 bytes == endpoint bytes" cmp -s "$TEST_TMP/cli-noao.png" "$TEST_TMP/endpoint-noao.png"
+req GET "/v1/scenes/13/render.png?$Q&ao=1"
+expect_code 200 "render ao=1"
+check "ao=1 is the default" cmp -s "$BODY" "$TEST_TMP/endpoint.png"
+
+# a map whose red channel is 1 everywhere puts 2 m of ground under the
+# reference eye (z = 2): the default camera is raised above it and sees
+# mostly ground, not the sky; an explicit eye is used as given
+make_png "$TEST_TMP/high.png" 16 16 red
+req POST /v1/maps --data-binary @"$TEST_TMP/high.png" -H 'Content-Type: image/png'
+HIGH=$(json 'j["id"]')
+req GET "/v1/scenes/13/render.png?$Q&map=$HIGH"
+expect_code 200 "render a high map"
+check "high map: the default camera sees mostly ground" [ "$(sky_share "$BODY")" -lt 45 ]
+req GET "/v1/scenes/13/render.png?$Q&map=$HIGH&eye=1.0841471,1.0272789,2.0070560"
+expect_code 200 "render a high map, eye given"
+check "high map, eye given at z 2: under the ground, mostly sky" [ "$(sky_share "$BODY")" -gt 45 ]
+
 # default size
 req GET "/v1/scenes/13/render.png"
 expect_code 200 "render default size"
@@ -68,7 +121,7 @@ check "uploaded map: a different picture" differ "$BODY" "$TEST_TMP/endpoint.png
 # 400 paths
 for bad in "width=0" "width=4097" "height=0" "height=4097" "width=abc" "t=abc" "t=nan" "eye=1,2" \
            "eye=1,2,x" "target=1,2" "fov=0" "fov=200" "eye=1,1,1&target=1,1,1" "eye=2,2,5&target=2,2,0" \
-           "eye=3.5,3.5,4" "t=1e7" "eye=1e6,0,0"; do
+           "eye=3.5,3.5,4" "t=1e7" "eye=1e6,0,0" "ao=2" "ao=-1" "ao=yes" "ao="; do
     req GET "/v1/scenes/13/render.png?$bad"
     expect_error 400 "render ?$bad"
 done

@@ -77,7 +77,7 @@ static void test_models(void)
 {
     static const struct { const char *path; int tris; float zmax, zmin, xy; } m[] = {
         {"models/sapling.obj", 27, 0.7f, 0.0f, 0.15f},
-        {"models/bush.obj", 6, 0.09f, 0.0f, 0.1f},
+        {"models/bush.obj", 6, 0.09f, 0.0f, 0.16f},
         {"models/shrub.obj", 6, 0.2f, 0.0f, 0.15f},
         {"models/tree.obj", 24, 6.7f, -0.4f, 0.36f},
     };
@@ -119,9 +119,22 @@ static void test_models(void)
 }
 
 /* The far level of detail draws the sapling's first UR_SAPLING_STEM_TRIANGLES
- * triangles: they must be the whole stem (within its 8 mm radius, from the
- * foot to the 0.7 m tip) and no twig, and every later triangle a twig (some
- * vertex off the stem axis by more than the stem radius). */
+ * triangles: they must be the whole stem (within its 7.5 mm radius of the
+ * bent centre line, from the foot to the 0.7 m tip) and no twig, and every
+ * later triangle a twig or a leaf (some vertex off the centre line by more
+ * than the stem radius). */
+static void stem_centre(float z, float c[2])
+{
+    static const float line[4][3] = {{0.0f, 0.0f, 0.0f}, {0.018f, 0.004f, 0.26f}, {0.055f, 0.010f, 0.48f},
+                                     {0.115f, 0.016f, 0.70f}};
+    int k = z < 0.26f ? 0 : (z < 0.48f ? 1 : 2);
+    float t = (z - line[k][2]) / (line[k + 1][2] - line[k][2]);
+    if (t < 0.0f) t = 0.0f;
+    if (t > 1.0f) t = 1.0f;
+    c[0] = line[k][0] + (line[k + 1][0] - line[k][0]) * t;
+    c[1] = line[k][1] + (line[k + 1][1] - line[k][1]) * t;
+}
+
 static void test_sapling_stem_first(void)
 {
     size_t len = 0;
@@ -133,20 +146,26 @@ static void test_sapling_stem_first(void)
     if (!obj) return;
     CHECK(m.index_count == 27 * 3 && m.index_count > UR_SAPLING_STEM_TRIANGLES * 3);
     float top = 0.0f;
-    int stem_bad = 0, twig_bad = 0;
+    int stem_bad = 0, twig_bad = 0, leaf_u = 0;
     for (int t = 0; t < m.index_count / 3; t++) {
         float rmax = 0.0f;
         for (int k = 0; k < 3; k++) {
             const float *p = m.data + (size_t)m.indices[t * 3 + k] * 8;
-            float r2 = p[0] * p[0] + p[1] * p[1];
+            float c[2];
+            stem_centre(p[2], c);
+            float r2 = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]);
             if (r2 > rmax) rmax = r2;
             if (t < UR_SAPLING_STEM_TRIANGLES && p[2] > top) top = p[2];
+            /* u: 0 on stem and twigs (stem colour), 1 on the leaves */
+            if (t < UR_SAPLING_STEM_TRIANGLES) CHECK(p[6] == 0.0f);
+            leaf_u += p[6] == 1.0f;
         }
         if (t < UR_SAPLING_STEM_TRIANGLES) stem_bad += rmax > 0.0081f * 0.0081f;
         else twig_bad += rmax <= 0.0081f * 0.0081f;
     }
     CHECK_MSG(stem_bad == 0, "%d of the first %d triangles leave the stem", stem_bad, UR_SAPLING_STEM_TRIANGLES);
     CHECK_MSG(twig_bad == 0, "%d later triangles stay on the stem", twig_bad);
+    CHECK_MSG(leaf_u == 9, "%d leaf corners (u = 1), want 3 leaves", leaf_u);
     CHECK_NEAR(top, 0.7, 1e-4);
     ur_mesh_free(&m);
     free(obj);
@@ -167,12 +186,12 @@ static void test_shaders(void)
 static void test_texture_determinism(void)
 {
     static const char *const golden[6] = {
-        "283f1f73942239a9850da0dac7ea83959a853a1284e4e4ea5c7cf714b4b8f1ff",
-        "d39e05a3e5be8f1e2eaed9ed64f686ffa46fa0ae465f0c570884d15802f7dab1",
-        "91b26a9ab8d82f22f387910e0c207160fa9c35294e551f50600d6eb269b6e52b",
-        "e6944babf23f3e9be00e451b0137deb714c3c97a82f6858d9e8312508d45edd3",
-        "9813f6b7ce9ef7507395310c34c1ea6c6b083aba7713290a9d6bcb1c3369b7ac",
-        "6755c4f873dac55356dbfbd9621fd2c1c46675b27a763a120167ed7ad2ecaa7b",
+        "3e6bfa00062c3496763cabc3bf992f55b8a73d6023a64835818d3049b3bf81a4",
+        "1eb41b67522fc5132365142ccfa92123e187ec25f88064181ae63b1f49fe92f5",
+        "a3b6c2b29a0af34ec918aa73a6e4b4bfd40b28c9fb12dfd164610a667e97fab5",
+        "d8dad5bc0c42ff3bdbb9f746ee3dd0a103c24d9ef015403163d06d8718ff3852",
+        "393fde3db7f7bdb2dc455c4525984ecea61d5d8ca5b6bdbb228b4b2268a673eb",
+        "b26676183207323f36fb9904dddb957fcf623fbb624a72a1a9b4ff7fe0804561",
     };
     for (int i = 0; i < UR_TEXGEN_COUNT; i++) {
         int w, h;

@@ -1,8 +1,19 @@
-/* test_render_camera.c - the reference camera, its bob and the matrices. */
+/* test_render_camera.c - the reference camera, its bob, the ground rule
+ * that keeps the default camera above the ground (ur_camera_fit_ground: on
+ * synthetic grids, a map whose red channel is 1 everywhere and the default
+ * map) and the matrices.
+ *
+ * `test_render_camera --fit HEIGHT.f32 W H EX EY ex ey ez tx ty tz FIT`
+ * prints the fitted eye and target (%.9g each, one line): tests/web compares
+ * web/js/camera.js fitGround with it. */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "check.h"
+#include "ug.h"
 #include "ur.h"
 #include "ur_camera.h"
 
@@ -86,10 +97,144 @@ static void test_valid(void)
     CHECK(!ur_camera_valid(&c));
 }
 
-int main(void)
+/* The rule on synthetic grids: raised exactly to ground + clearance, never
+ * lowered, only the bits asked for, explicit cameras untouched. */
+static void test_fit_rule(void)
 {
+    enum { N = 16 };
+    float hm[N * N];
+    const float ext[2] = {15.0f, 15.0f};
+    for (int i = 0; i < N * N; i++) hm[i] = 3.0f;
+    ur_camera c;
+    ur_camera_reference(&c, 0.0f);
+    CHECK(c.fit == (UR_FIT_EYE | UR_FIT_TARGET));
+    ur_camera_fit_ground(&c, hm, N, N, ext);
+    CHECK(c.eye[2] == 3.0f + UR_EYE_CLEARANCE);
+    CHECK(c.target[2] == 3.0f + UR_TARGET_CLEARANCE);
+    CHECK(c.eye[0] == 1.0f + 0.1f * sinf(1.0f) && c.target[0] == 3.5f);   /* x, y untouched */
+    /* low ground: nothing moves */
+    for (int i = 0; i < N * N; i++) hm[i] = -5.0f;
+    ur_camera_reference(&c, 0.0f);
+    ur_camera d = c;
+    ur_camera_fit_ground(&d, hm, N, N, ext);
+    CHECK(!memcmp(&c, &d, sizeof c));
+    /* one bit at a time; fit 0 = as given */
+    for (int i = 0; i < N * N; i++) hm[i] = 3.0f;
+    ur_camera_reference(&c, 0.0f);
+    c.fit = UR_FIT_TARGET;
+    float eye_z = c.eye[2];
+    ur_camera_fit_ground(&c, hm, N, N, ext);
+    CHECK(c.eye[2] == eye_z && c.target[2] == 3.0f + UR_TARGET_CLEARANCE);
+    ur_camera_reference(&c, 0.0f);
+    c.fit = 0;
+    d = c;
+    ur_camera_fit_ground(&d, hm, N, N, ext);
+    CHECK(!memcmp(&c, &d, sizeof c));
+    /* a slope: the ground under the eye is ug_ground_height's */
+    for (int j = 0; j < N; j++)
+        for (int i = 0; i < N; i++) hm[j * N + i] = 0.8f + 0.4f * (float)i;
+    ur_camera_reference(&c, 0.0f);
+    ur_camera_fit_ground(&c, hm, N, N, ext);
+    float g = ug_ground_height(hm, N, N, ext, c.eye[0], c.eye[1]);
+    CHECK(g > 0.5f && c.eye[2] == g + UR_EYE_CLEARANCE);
+    /* no grid: nothing happens */
+    ur_camera_reference(&c, 0.0f);
+    d = c;
+    ur_camera_fit_ground(&d, NULL, N, N, ext);
+    CHECK(!memcmp(&c, &d, sizeof c));
+}
+
+/* The default camera over real scenes: a map whose red channel is 1
+ * everywhere (2 m of base height and more: the original demo's eye at 2 m
+ * would be under the ground) and the default map, over a minute of bob:
+ * the eye at least 1.2 m above the ground under it, the target above the
+ * ground under it. */
+static void check_scene_camera(const ug_image *map, const char *what)
+{
+    ug_generate_desc gd = {.seed = 13, .map = map, .threads = 2};
+    ug_scene *s = NULL;
+    char err[UG_ERR_SIZE];
+    CHECK_MSG(ug_scene_generate(&gd, &s, err) == UG_OK, "%s: %s", what, err);
+    if (!s) return;
+    float worst = 1e9f, worst_target = 1e9f;
+    for (int k = 0; k <= 120; k++) {
+        ur_camera c;
+        ur_camera_reference(&c, 0.5f * (float)k);
+        ur_camera_fit_ground(&c, s->height_map, s->width, s->height, s->extent);
+        float ge = ug_ground_height(s->height_map, s->width, s->height, s->extent, c.eye[0], c.eye[1]);
+        float gt = ug_ground_height(s->height_map, s->width, s->height, s->extent, c.target[0], c.target[1]);
+        if (c.eye[2] - ge < worst) worst = c.eye[2] - ge;
+        if (c.target[2] - gt < worst_target) worst_target = c.target[2] - gt;
+        CHECK(ur_camera_valid(&c));
+    }
+    CHECK_MSG(worst >= UR_EYE_CLEARANCE - 1e-5f, "%s: the eye comes within %g m of the ground", what,
+              (double)worst);
+    CHECK_MSG(worst_target > 0.0f, "%s: the target comes within %g m of the ground", what, (double)worst_target);
+    printf("  %s: ground %.2f..%.2f m, eye clearance >= %.3f m, target clearance >= %.3f m\n", what,
+           (double)s->height_min, (double)s->height_max, (double)worst, (double)worst_target);
+    ug_scene_destroy(s);
+}
+
+static void test_fit_scenes(void)
+{
+    enum { M = 64 };
+    static uint8_t px[M * M * 4];
+    for (int i = 0; i < M * M; i++) {
+        px[i * 4 + 0] = 255;   /* red 1: base height 2 m everywhere */
+        px[i * 4 + 1] = 128;
+        px[i * 4 + 2] = 40;
+        px[i * 4 + 3] = 255;
+    }
+    ug_image red = {M, M, px};
+    check_scene_camera(&red, "red = 1 map");
+    size_t len;
+    const uint8_t *png = ug_default_map_png(&len);
+    ug_image def = {0};
+    char err[UG_ERR_SIZE];
+    CHECK(ug_png_decode(png, len, &def, err) == UG_OK);
+    check_scene_camera(&def, "default map");
+    ug_image_free(&def);
+}
+
+static int print_fit(char **a)
+{
+    FILE *f = fopen(a[0], "rb");
+    int w = atoi(a[1]), h = atoi(a[2]);
+    if (!f || w < 1 || h < 1 || w > UG_MAX_GRID || h > UG_MAX_GRID) {
+        fprintf(stderr, "cannot read %s (%dx%d)\n", a[0], w, h);
+        if (f) fclose(f);
+        return 2;
+    }
+    float *hm = malloc((size_t)w * (size_t)h * sizeof *hm);
+    size_t got = hm ? fread(hm, sizeof *hm, (size_t)w * (size_t)h, f) : 0;
+    fclose(f);
+    if (got != (size_t)w * (size_t)h) {
+        fprintf(stderr, "%s: short\n", a[0]);
+        free(hm);
+        return 2;
+    }
+    float ext[2] = {strtof(a[3], NULL), strtof(a[4], NULL)};
+    ur_camera c;
+    ur_camera_reference(&c, 0.0f);
+    for (int i = 0; i < 3; i++) {
+        c.eye[i] = strtof(a[5 + i], NULL);
+        c.target[i] = strtof(a[8 + i], NULL);
+    }
+    c.fit = (unsigned)atoi(a[11]);
+    ur_camera_fit_ground(&c, hm, w, h, ext);
+    printf("%.9g %.9g %.9g %.9g %.9g %.9g\n", (double)c.eye[0], (double)c.eye[1], (double)c.eye[2],
+           (double)c.target[0], (double)c.target[1], (double)c.target[2]);
+    free(hm);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc == 14 && !strcmp(argv[1], "--fit")) return print_fit(argv + 2);
     RUN(test_reference);
     RUN(test_view_proj);
     RUN(test_valid);
+    RUN(test_fit_rule);
+    RUN(test_fit_scenes);
     return REPORT();
 }

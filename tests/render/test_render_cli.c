@@ -162,18 +162,27 @@ static void test_same_bytes(void)
 }
 
 /* Trees: a render of the same scene with tree density 0 differs, and only
- * where the tree instance matrices project. */
+ * where the tree instance matrices project (ambient occlusion off: the
+ * trunks' contact shadows darken the ground around them). */
 static void test_trees(void)
 {
     const char *rec = "{\"foliage\": {\"tree\": {\"density\": 0}}}";
     write_file("notrees.json", rec, strlen(rec));
     char a[512];
-    snprintf(a, sizeof a, "--seed 13 --width 320 --height 180 --recipe '%s/notrees.json' --out '%s/notrees.png'",
-             tmp, tmp);
+    snprintf(a, sizeof a,
+             "--seed 13 --width 320 --height 180 --ao 0 --recipe '%s/notrees.json' --out '%s/notrees.png'", tmp,
+             tmp);
     CHECK(render(a) == 0);
-    ug_image nt;
+    snprintf(a, sizeof a, "--seed 13 --width 320 --height 180 --ao 0 --out '%s/trees.png'", tmp);
+    CHECK(render(a) == 0);
+    ug_image nt, ref_noao;
     if (load("notrees.png", &nt)) {
         CHECK(0);
+        return;
+    }
+    if (load("trees.png", &ref_noao)) {
+        CHECK(0);
+        ug_image_free(&nt);
         return;
     }
     /* the trees of the scene, generated here exactly as the command does */
@@ -187,10 +196,11 @@ static void test_trees(void)
     CHECK(ug_scene_generate(&gd, &s, err) == UG_OK);
     if (!s) return;
     CHECK(s->foliage[UG_TREE].count > 10);
-    int w = ref.width, h = ref.height;
+    int w = ref_noao.width, h = ref_noao.height;
     uint8_t *mask = calloc((size_t)w * (size_t)h, 1);
     ur_camera cam;
     ur_camera_reference(&cam, 0.0f);
+    ur_camera_fit_ground(&cam, s->height_map, s->width, s->height, s->extent);   /* as the renderer draws it */
     float vp[16];
     ur_camera_view_proj(&cam, (float)w / (float)h, vp);
     int on_screen = 0;
@@ -222,7 +232,7 @@ static void test_trees(void)
     size_t diff_in = 0, diff_out = 0, in = 0;
     for (int y = 0; y < h; y++)
         for (int x = 0; x < w; x++) {
-            int d = memcmp(px(&ref, x, y), px(&nt, x, y), 3) != 0;
+            int d = memcmp(px(&ref_noao, x, y), px(&nt, x, y), 3) != 0;
             int m = mask[(size_t)y * (size_t)w + (size_t)x];
             in += (size_t)m;
             if (d && m) diff_in++;
@@ -235,6 +245,7 @@ static void test_trees(void)
     ug_scene_destroy(s);
     ug_image_free(&map);
     ug_image_free(&nt);
+    ug_image_free(&ref_noao);
 }
 
 /* A map made here (a ridge across a flat square, no foliage channels) renders

@@ -217,7 +217,8 @@ static void test_options(void)
     CHECK(vw_options_parse(&o, 2, a3) == 2);
 }
 
-/* The camera starts as the reference camera and flies from where it was. */
+/* The camera starts as the reference camera (ground rule on) and flies
+ * from where it was drawn (ground rule off). */
 static void test_camera(void)
 {
     vw_camera c;
@@ -226,10 +227,13 @@ static void test_camera(void)
     ur_camera_reference(&ref, 2.0f);
     vw_camera_get(&c, 2.0f, &got);
     CHECK(!memcmp(&ref, &got, sizeof ref));
+    CHECK(got.fit == (UR_FIT_EYE | UR_FIT_TARGET));
+    ref.eye[2] += 0.5f;   /* as if the ground rule had lifted it */
     vw_camera_input in = {.forward = 1.0f};
-    vw_camera_update(&c, &in, 0.5f, 2.0f);
+    vw_camera_update(&c, &in, 0.5f, &ref);
     CHECK(c.flying);
     vw_camera_get(&c, 2.0f, &got);
+    CHECK(got.fit == 0);
     float dir[3], moved[3];
     float dl = 0, ml = 0;
     for (int i = 0; i < 3; i++) {

@@ -147,6 +147,17 @@ screenshot_matches_server)
         fail "a picture at t=$tlate passed the comparison"
     fi
     ok "the comparison rejects t off by 0.1 s"
+    # Ambient occlusion off: --no-ao is render.png?ao=0, and another picture
+    viewer --server "$URL" --seed $SEED --screenshot "$T/n.png" --width $W --height $H --t $TBOB --no-ao \
+        || fail "viewer --no-ao exit $?"
+    curl -sf -o "$T/sn.png" "$URL/v1/scenes/$SEED/render.png?width=$W&height=$H&t=$TBOB&ao=0" \
+        || fail "server render.png?ao=0"
+    "$IMGCMP" "$T/n.png" "$T/sn.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "viewer --no-ao and render.png?ao=0 differ"
+    if "$IMGCMP" "$T/n.png" "$T/v.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" >/dev/null; then
+        fail "--no-ao did not change the picture"
+    fi
+    ok "--no-ao agrees with render.png?ao=0 and differs from the default"
     viewer --local --seed $SEED --screenshot "$T/l.png" --width $W --height $H --t $TBOB \
         || fail "viewer --local exit $?"
     "$IMGCMP" "$T/l.png" "$T/v.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
@@ -321,7 +332,7 @@ keys)
     # counts per kind and frame rate.
     # --window-readback: P reads the window's framebuffer (what is on screen).
     (cd "$T" && viewer --local --seed 5 --width 240 --height 135 --window-readback \
-        --keys right,p,left,p,b,c,r,p,resize=320x200,p,w,look=40:-10,p,c,p,esc) 2> "$T/viewer.log" \
+        --keys right,p,left,p,b,c,r,p,resize=320x200,p,w,look=40:-10,p,c,p,o,p,esc) 2> "$T/viewer.log" \
         || { cat "$T/viewer.log"; fail "exit $?"; }
     cat "$T/viewer.log"
     for f in understory-6-001.png understory-5-002.png understory-5-003.png; do
@@ -340,11 +351,16 @@ keys)
             --min-ssim "$MIN_SSIM" >/dev/null; then
         fail "seed 6 and seed 5 look the same"
     fi
+    # O: ambient occlusion off (007 differs from 006)
+    if "$IMGCMP" "$T/understory-5-007.png" "$T/understory-5-006.png" --max-mad "$MAX_MAD" \
+            --min-ssim "$MIN_SSIM" >/dev/null; then
+        fail "O did not turn the ambient occlusion off"
+    fi
     title=$(grep "title at exit" "$T/viewer.log")
-    for w in "seed 5" "map default" "sapling" "bush" "shrub" "tree" "fps" "bob off"; do
+    for w in "seed 5" "map default" "sapling" "bush" "shrub" "tree" "fps" "bob off" "ao off"; do
         grep -q "$w" <<<"$title" || fail "title lacks '$w': $title"
     done
-    ok "keys: seed steps, screenshots, bob off, fly + look, C reset, reload, resize, quit; title"
+    ok "keys: seed steps, screenshots, bob off, fly + look, C reset, ao off, reload, resize, quit; title"
     ;;
 *)
     fail "unknown case $CASE"

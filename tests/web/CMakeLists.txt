@@ -9,11 +9,13 @@ if(NOT NODE_EXECUTABLE)
   return()
 endif()
 
-# The page's pure modules (OBJ, mips, manifest, camera) under node: no browser.
+# The page's pure modules (OBJ, mips, manifest, camera, camera rule, ambient
+# occlusion) under node: no browser; the camera rule and the occlusion grid
+# against the C renderer's (tests/render helpers).
 add_test(NAME web_modules COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_modules.mjs)
 set_tests_properties(web_modules PROPERTIES
   LABELS web
-  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_LOD_BIN=$<TARGET_FILE:test_render_lod>"
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_LOD_BIN=$<TARGET_FILE:test_render_lod>;UNDERSTORY_CAMERA_BIN=$<TARGET_FILE:test_render_camera>;UNDERSTORY_AO_BIN=$<TARGET_FILE:test_render_ao>"
   TIMEOUT 60)
 
 set(web_cases load seed view upload recipe errors)

@@ -1,5 +1,6 @@
 // test_compare.mjs - the browser's picture of a seed against the server's
-// render.png for the same inputs: default camera, 1280x720, bob at t = 0.
+// render.png for the same inputs: default camera, 1280x720, bob at t = 0,
+// ambient occlusion on (the default) and off (ao=0).
 //
 // Both pictures come from the same shaders, textures, models and grids, but
 // from different rasterisers (SwiftShader in Chromium, Mesa llvmpipe in the
@@ -47,13 +48,14 @@ async function compareSeed({ server, browser }, seed, query = '') {
   const frac = mismatched / (W * H);
   const { mssim } = ssim({ data: server_img.data, width: W, height: H }, { data: web_img.data, width: W, height: H });
   const mad = meanAbsDiff(server_img, web_img);
-  console.log(`FIGURES seed ${seed}: SSIM ${mssim.toFixed(4)}, pixelmatch(0.1) ${mismatched} px = ${(100 * frac).toFixed(2)}%, mean abs diff ${mad.toFixed(2)}/255`);
+  console.log(`FIGURES seed ${seed}${query ? ' ' + query : ''}: SSIM ${mssim.toFixed(4)}, pixelmatch(0.1) ${mismatched} px = ${(100 * frac).toFixed(2)}%, mean abs diff ${mad.toFixed(2)}/255`);
 
   const outDir = process.env.UNDERSTORY_WEB_OUT || path.join(os.tmpdir(), 'understory-web-compare');
   fs.mkdirSync(outDir, { recursive: true });
-  fs.writeFileSync(path.join(outDir, `server-${seed}.png`), PNG.sync.write(server_img));
-  fs.writeFileSync(path.join(outDir, `web-${seed}.png`), PNG.sync.write(web_img));
-  fs.writeFileSync(path.join(outDir, `diff-${seed}.png`), PNG.sync.write(diff));
+  const tag = `${seed}${query ? '-' + query.replace(/[^a-z0-9]+/gi, '_') : ''}`;
+  fs.writeFileSync(path.join(outDir, `server-${tag}.png`), PNG.sync.write(server_img));
+  fs.writeFileSync(path.join(outDir, `web-${tag}.png`), PNG.sync.write(web_img));
+  fs.writeFileSync(path.join(outDir, `diff-${tag}.png`), PNG.sync.write(diff));
   console.log(`pictures in ${outDir}`);
 
   check(mssim >= SSIM_MIN, `SSIM ${mssim.toFixed(4)} >= ${SSIM_MIN}`);
@@ -65,5 +67,7 @@ async function compareSeed({ server, browser }, seed, query = '') {
 }
 
 await runCase('web_compare', async (env) => {
+  // ambient occlusion on (the default of both), then off (?ao=0 on both)
   await compareSeed(env, 13);
+  await compareSeed(env, 13, 'ao=0');
 });

@@ -1,16 +1,26 @@
 // test_modules.mjs - the page's pure modules under node, no browser:
-// OBJ parser, mip chain, manifest reader, camera. Fast; label `web`.
+// OBJ parser, mip chain, manifest reader, camera and its ground rule,
+// ambient occlusion. Fast; label `web`.
 // Where the server is available (UNDERSTORY_BIN), the real models and
-// manifest are parsed too.
+// manifest are parsed too; with UNDERSTORY_CAMERA_BIN / UNDERSTORY_AO_BIN
+// (tests/render), the camera rule and the occlusion grid of real scenes are
+// compared bit for bit with the C renderer's.
 
 import { check, startServer } from './lib.mjs';
 import { parseObj, ObjError } from '../../web/js/obj.js';
 import { mipChain } from '../../web/js/mips.js';
 import { readManifest, KINDS } from '../../web/js/scene.js';
-import { bobOffset, cameraFromManifest, matrices, referenceAt } from '../../web/js/camera.js';
+import { FIT_EYE, FIT_TARGET, bobOffset, cameraFromManifest, fitGround, groundHeight, matrices, referenceAt } from '../../web/js/camera.js';
+import { aoGround } from '../../web/js/ao.js';
 import { boundingSphere, cullInstances } from '../../web/js/renderer.js';
 import { LOD_MAX_STEP, lodCellSums, lodGround, lodLeaf, lodLines } from '../../web/js/lod.js';
 import { execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import pngjs from 'pngjs';
+import os from 'node:os';
+import path from 'node:path';
+
+const { PNG } = pngjs;
 
 let failed = 0, passed = 0;
 async function t(name, fn) {
@@ -132,6 +142,91 @@ await t('camera', () => {
   const p = [3.5, 3.5, 0.3, 1], q = [0, 0, 0, 0];
   for (let row = 0; row < 4; row++) for (let k = 0; k < 4; k++) q[row] += viewProj[k * 4 + row] * p[k];
   check(Math.abs(q[0] / q[3]) < 1e-6 && Math.abs(q[1] / q[3]) < 1e-6, 'the target projects to the screen centre');
+});
+
+await t('camera rule', () => {
+  const f = Math.fround;
+  // a flat grid at 3 m: eye and target raised to 3 + 1.2 and 3 + 0.1
+  const hm = new Float32Array(16 * 16).fill(3);
+  const ref = referenceAt(cameraFromManifest(null), 0, true);
+  check(ref.fit === (FIT_EYE | FIT_TARGET), 'the reference camera has both ground-rule bits');
+  const c = fitGround(ref, hm, 16, 16, [15, 15]);
+  check(c.eye[2] === f(3 + f(1.2)) && c.target[2] === f(3 + f(0.1)), `raised to the clearances (${c.eye[2]}, ${c.target[2]})`);
+  check(c.eye[0] === ref.eye[0] && c.target[1] === ref.target[1] && ref.eye[2] !== c.eye[2], 'x, y kept; the input untouched');
+  const explicit = fitGround({ ...ref, fit: 0 }, hm, 16, 16, [15, 15]);
+  check(explicit.eye[2] === ref.eye[2] && explicit.target[2] === ref.target[2], 'fit 0: as given');
+  const low = fitGround(ref, new Float32Array(256).fill(-5), 16, 16, [15, 15]);
+  check(low.eye[2] === ref.eye[2] && low.target[2] === ref.target[2], 'low ground: nothing moves');
+  // the mesh's triangles: on a slope along x the height is linear
+  const slope = new Float32Array(16 * 16);
+  for (let j = 0; j < 16; j++) for (let i = 0; i < 16; i++) slope[j * 16 + i] = 0.5 * i;
+  const g = groundHeight(slope, 16, 16, [16, 16], 4.5, 7.25);
+  check(Math.abs(g - 2.0) < 1e-6, `ground on a slope ${g}`);
+  // the same bits as ur_camera_fit_ground on real scenes (default map, a red = 1 map)
+  const bin = process.env.UNDERSTORY_CAMERA_BIN, us = process.env.UNDERSTORY_BIN;
+  if (!bin || !us) { console.log('(no UNDERSTORY_CAMERA_BIN: C comparison skipped)'); return; }
+  const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'ur-fit-'));
+  try {
+    execFileSync(us, ['generate', '--seed', '13', '--out', path.join(tmp, 'def')]);
+    // a map whose red channel is 1 everywhere: 2 m of base height under the eye
+    const png = new PNG({ width: 16, height: 16 });
+    for (let i = 0; i < 256; i++) png.data.set([255, 128, 40, 255], i * 4);
+    fs.writeFileSync(path.join(tmp, 'red.png'), PNG.sync.write(png));
+    execFileSync(us, ['generate', '--seed', '13', '--map', path.join(tmp, 'red.png'), '--out', path.join(tmp, 'red')]);
+    const dirs = ['def', 'red'];
+    for (const d of dirs) {
+      const buf = fs.readFileSync(path.join(tmp, d, 'height.f32'));
+      const h = new Float32Array(buf.buffer, buf.byteOffset, buf.length / 4);
+      const cams = [
+        [ref.eye, ref.target, 3], [[1, 1, -3], [3.5, 3.5, -1], 3], [[1, 1, -3], [3.5, 3.5, -1], 1],
+        [[14.2, 13.9, 0.1], [7.3, 7.7, -2], 2], [[-2, 20, 0], [7.5, 7.5, 0], 3], [[0.03, 7.41, 1.7], [14.99, 0.01, 0.2], 3],
+      ];
+      for (const [eye, target, fit] of cams) {
+        const want = execFileSync(bin, ['--fit', path.join(tmp, d, 'height.f32'), '256', '256', '15', '15',
+          ...eye.map(String), ...target.map(String), String(fit)], { encoding: 'utf8' }).trim();
+        const got = fitGround({ eye: eye.map(f), target: target.map(f), fit }, h, 256, 256, [15, 15]);
+        const gs = [...got.eye, ...got.target].map((v) => Number(f(v).toPrecision(9))).join(' ');
+        const ws = want.split(' ').map((v) => Number(Number(v).toPrecision(9))).join(' ');
+        check(gs === ws, `fitGround = ur_camera_fit_ground for ${JSON.stringify([eye, target, fit])}: ${gs} vs ${ws}`);
+      }
+    }
+  } finally {
+    fs.rmSync(tmp, { recursive: true, force: true });
+  }
+});
+
+await t('ambient occlusion', () => {
+  // flat ground is open; a pit is darker at its bottom
+  const n = 32, flat = new Float32Array(n * n).fill(0.4);
+  const a = aoGround(flat, n, n, [4, 4], {});
+  check(a.every((v) => v === 1), 'flat ground: 1 everywhere');
+  const pit = new Float32Array(n * n);
+  for (let j = 0; j < n; j++) for (let i = 0; i < n; i++) { const r2 = (i - 16) ** 2 + (j - 16) ** 2; pit[j * n + i] = r2 < 36 ? -0.4 * (1 - r2 / 36) : 0; }
+  const p = aoGround(pit, n, n, [4, 4], {});
+  check(p[16 * n + 16] < p[16 * n + 20] && p[16 * n + 20] < 1 && p[2 * n + 2] === 1, 'pit: darker at the bottom, open far away');
+  // the same bits as render/ur_ao.c on a real scene
+  const bin = process.env.UNDERSTORY_AO_BIN, us = process.env.UNDERSTORY_BIN;
+  if (!bin || !us) { console.log('(no UNDERSTORY_AO_BIN: C comparison skipped)'); return; }
+  const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'ur-ao-'));
+  try {
+    for (const seed of ['13', '14']) {
+      const dir = path.join(tmp, seed);
+      execFileSync(us, ['generate', '--seed', seed, '--out', dir]);
+      execFileSync(bin, ['--grid', dir, '256', '256', '15', '15', path.join(dir, 'ao.f32')]);
+      const rd = (name) => { const b = fs.readFileSync(path.join(dir, name)); return new Float32Array(b.buffer.slice(b.byteOffset, b.byteOffset + b.length)); };
+      const foliage = {};
+      for (const k of KINDS) { const m = rd(`instances/${k}.bin`); foliage[k] = { count: m.length / 16, matrices: m }; }
+      const want = rd('ao.f32');
+      const got = aoGround(rd('height.f32'), 256, 256, [15, 15], foliage);
+      let diff = 0, first = -1;
+      for (let i = 0; i < want.length; i++) if (want[i] !== got[i]) { diff++; if (first < 0) first = i; }
+      check(want.length === 65536 && diff === 0, `seed ${seed}: aoGround = ur_ao_ground (${diff} of ${want.length} differ, first ${first}: ${got[first]} vs ${want[first]})`);
+      let lo = 1; for (const v of got) lo = Math.min(lo, v);
+      check(lo < 0.8 && lo >= 0, `seed ${seed}: occlusion reaches ${lo.toFixed(3)}`);
+    }
+  } finally {
+    fs.rmSync(tmp, { recursive: true, force: true });
+  }
 });
 
 await t('culling', () => {

@@ -150,6 +150,14 @@ const cases = {
     const bob5 = await capture(page);
     check(meanAbsDiff(ref, bob5) > 0.5, 'with bob on, t=5 differs from t=0');
     await page.evaluate(() => window.understory.setTime(0));
+    // ambient occlusion off and on again (the URL follows, as render.png's ao=0)
+    await page.uncheck('#ao');
+    check(/[?&]ao=0/.test(page.url()), 'ambient occlusion off is in the URL');
+    const noAo = await capture(page);
+    check(meanAbsDiff(ref, noAo) > 1, `ambient occlusion off changes the picture (${meanAbsDiff(ref, noAo).toFixed(2)})`);
+    await page.check('#ao');
+    check(!/[?&]ao=0/.test(page.url()), 'ambient occlusion on: not in the URL');
+    check(meanAbsDiff(ref, await capture(page)) < 0.01, 'ambient occlusion on again: the first picture');
     // free camera: drag on the canvas
     await page.mouse.move(40, 150);
     await page.mouse.down();
@@ -218,6 +226,21 @@ const cases = {
     await page.waitForFunction((want) => window.understory.state.sceneKey === `7|${want}|default`, id2, { timeout: 60000 });
     await waitScene(page);
     check(page.url().includes(`map=${id2}`), 'drag and drop uploads and shows the dropped map');
+    // a map whose red channel is 1 everywhere: 2 m of ground under the
+    // reference eye (z = 2); the default camera keeps 1.2 m above it and
+    // sees mostly ground
+    const { PNG } = await import('pngjs');
+    const high = new PNG({ width: 16, height: 16 });
+    for (let i = 0; i < 256; i++) high.data.set([255, 128, 40, 255], i * 4);
+    const png3 = PNG.sync.write(high);
+    const id3 = crypto.createHash('sha256').update(png3).digest('hex');
+    await page.setInputFiles('#map-file', { name: 'high.png', mimeType: 'image/png', buffer: png3 });
+    await page.waitForFunction((want) => window.understory.state.sceneKey === `7|${want}|default`, id3, { timeout: 60000 });
+    await waitScene(page);
+    const cam = await page.evaluate(() => window.understory.camera());
+    check(cam.eye[2] >= 2.1 + 1.2, `high map: the eye is raised above the ground (z ${cam.eye[2].toFixed(2)})`);
+    const highShot = await capture(page);
+    check(nonSkyFraction(highShot) > 0.55, `high map: the default camera sees mostly ground (${nonSkyFraction(highShot).toFixed(2)})`);
     // a non-PNG file is refused with a readable message
     await page.setInputFiles('#map-file', { name: 'notes.png', mimeType: 'image/png', buffer: Buffer.from('not a png at all') });
     await page.waitForSelector('#error:not([hidden])');

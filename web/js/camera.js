@@ -1,4 +1,5 @@
-// camera.js - the reference camera (ur_camera_reference in render/ur.h) and a
+// camera.js - the reference camera (ur_camera_reference in render/ur.h), the
+// ground rule that keeps it above the scene (ur_camera_fit_ground) and a
 // free orbit camera.
 //
 // Reference: eye (1, 1, 2) + bob(t), target (3.5, 3.5, 0.3), up +z,
@@ -67,14 +68,72 @@ export function bobOffset(t, bob = REFERENCE_CAMERA.bob) {
   return out;
 }
 
-/** {eye, target, up, fov_y_deg, near_z, far_z} of the reference camera at time t. */
+// The camera rule (UR_FIT_EYE, UR_FIT_TARGET, UR_EYE_CLEARANCE,
+// UR_TARGET_CLEARANCE in render/ur.h): bits of a camera's `fit`.
+export const FIT_EYE = 1;
+export const FIT_TARGET = 2;
+export const EYE_CLEARANCE = Math.fround(1.2);
+export const TARGET_CLEARANCE = Math.fround(0.1);
+
+/**
+ * {eye, target, up, fov_y_deg, near_z, far_z, fit} of the reference camera
+ * at time t; fit = FIT_EYE | FIT_TARGET (kept above the ground when drawn).
+ */
 export function referenceAt(base, t, bobOn = true) {
   const eye = base.eye.slice();
   if (bobOn && base.bob) {
     const o = bobOffset(t, base.bob);
     for (let k = 0; k < 3; k++) eye[k] = Math.fround(Math.fround(eye[k]) + o[k]);
   }
-  return { eye, target: base.target.slice(), up: base.up.slice(), fov_y_deg: base.fov_y_deg, near_z: base.near_z, far_z: base.far_z };
+  return {
+    eye, target: base.target.slice(), up: base.up.slice(), fov_y_deg: base.fov_y_deg, near_z: base.near_z,
+    far_z: base.far_z, fit: FIT_EYE | FIT_TARGET,
+  };
+}
+
+/**
+ * Ground height at (x, y) exactly as ug_ground_height (gen/ug.h) computes it,
+ * in binary32: the terrain mesh's triangles over the height grid (row-major,
+ * index j * w + i), edge heights outside the square.
+ */
+export function groundHeight(hm, w, h, extent, x, y) {
+  const f = Math.fround;
+  if (!hm || w < 1 || h < 1) return 0;
+  let gx = f(f(f(f(x) * w) / f(extent[0])) - 0.5);
+  let gy = f(f(f(f(y) * h) / f(extent[1])) - 0.5);
+  gx = gx >= 0 ? (gx <= w - 1 ? gx : w - 1) : 0;   // NaN -> 0
+  gy = gy >= 0 ? (gy <= h - 1 ? gy : h - 1) : 0;
+  let i = Math.trunc(gx), j = Math.trunc(gy);
+  if (i > w - 2) i = w > 1 ? w - 2 : 0;
+  if (j > h - 2) j = h > 1 ? h - 2 : 0;
+  const fx = f(gx - i), fy = f(gy - j);
+  const i1 = i + 1 < w ? i + 1 : i, j1 = j + 1 < h ? j + 1 : j;
+  const h00 = hm[j * w + i], h10 = hm[j * w + i1], h01 = hm[j1 * w + i], h11 = hm[j1 * w + i1];
+  if (fx >= fy) return f(f(h00 + f(f(h10 - h00) * fx)) + f(f(h11 - h10) * fy));
+  return f(f(h00 + f(f(h11 - h01) * fx)) + f(f(h01 - h00) * fy));
+}
+
+/**
+ * The camera rule (ur_camera_fit_ground, its binary32 twin): a copy of cam
+ * whose eye is at least EYE_CLEARANCE above the ground under it when
+ * cam.fit has FIT_EYE, and whose target is at least TARGET_CLEARANCE above
+ * the ground under it when it has FIT_TARGET. Explicit cameras (fit 0 or
+ * absent) come back unchanged.
+ */
+export function fitGround(cam, hm, w, h, extent) {
+  const out = { ...cam, eye: cam.eye.slice(), target: cam.target.slice() };
+  const fit = cam.fit | 0;
+  if (!hm || w < 1 || h < 1 || !fit) return out;
+  const f = Math.fround;
+  if (fit & FIT_EYE) {
+    const g = f(groundHeight(hm, w, h, extent, out.eye[0], out.eye[1]) + EYE_CLEARANCE);
+    if (f(out.eye[2]) < g) out.eye[2] = g;
+  }
+  if (fit & FIT_TARGET) {
+    const g = f(groundHeight(hm, w, h, extent, out.target[0], out.target[1]) + TARGET_CLEARANCE);
+    if (f(out.target[2]) < g) out.target[2] = g;
+  }
+  return out;
 }
 
 /** View and projection matrices (Float32Array) of a camera for a width x height target. */

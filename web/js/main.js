@@ -28,6 +28,7 @@ const state = {
   recipe: parseId(params.get('recipe')),
   token: params.get('token') || sessionStorage.getItem('understory-token') || '',   // never written to the URL
   bob: params.get('bob') !== '0',
+  ao: params.get('ao') !== '0',  // ambient occlusion (render.png's ao)
   freeCamera: false,
   status: 'loading',             // loading | ready | error
   error: '',
@@ -94,6 +95,7 @@ function updateUrl() {
   if (state.map !== 'default') q.set('map', state.map);
   if (state.recipe !== 'default') q.set('recipe', state.recipe);
   if (!state.bob) q.set('bob', '0');
+  if (!state.ao) q.set('ao', '0');
   if (frozenTime !== null) q.set('t', String(frozenTime));
   history.replaceState(null, '', `${location.pathname}?${q}`);
 }
@@ -139,7 +141,7 @@ async function loadCurrent() {
     if (seq !== loadSeq) return;
     renderer.setScene(scene);
     referenceBase = cameraFromManifest(scene.manifest);
-    if (!state.freeCamera) orbit = new OrbitCamera(referenceAt(referenceBase, 0, false));
+    if (!state.freeCamera) orbit = new OrbitCamera(renderer.camera(referenceAt(referenceBase, 0, false)));
     const counts = { total: 0 };
     for (const k of KINDS) { counts[k] = scene.foliage[k].count; counts.total += counts[k]; }
     state.counts = counts;
@@ -331,6 +333,8 @@ function bindInput() {
   });
   $('bob').checked = state.bob;
   $('bob').addEventListener('change', (e) => { state.bob = e.target.checked; updateUrl(); dirty = true; });
+  $('ao').checked = state.ao;
+  $('ao').addEventListener('change', (e) => { setAo(e.target.checked); });
   $('free-cam').addEventListener('change', (e) => {
     state.freeCamera = e.target.checked;
     if (state.freeCamera) orbit = new OrbitCamera(currentCameraReference());
@@ -402,8 +406,17 @@ function bindInput() {
   window.addEventListener('resize', () => { dirty = true; });
 }
 
+// The reference camera as drawn (kept above the ground: renderer.camera).
 function currentCameraReference() {
-  return referenceAt(referenceBase, currentTime(performance.now()), state.bob);
+  return renderer.camera(referenceAt(referenceBase, currentTime(performance.now()), state.bob));
+}
+
+function setAo(on) {
+  state.ao = !!on;
+  $('ao').checked = state.ao;
+  if (renderer) renderer.setAo(state.ao);
+  updateUrl();
+  dirty = true;
 }
 
 // ------------------------------------------------------------------ test hook
@@ -415,6 +428,10 @@ window.understory = {
   setTime(t) { frozenTime = t === null || t === undefined ? null : Number(t); updateUrl(); dirty = true; },
   setSeed,
   setBob(on) { state.bob = !!on; $('bob').checked = state.bob; updateUrl(); dirty = true; },
+  /** Ambient occlusion on or off (the page's checkbox; render.png's ao). */
+  setAo,
+  /** The camera the next frame is drawn with (after the ground rule). */
+  camera() { return renderer.camera(currentCamera(performance.now())); },
   resetCamera() { $('cam-reset').click(); },
   /** Resolves after the next complete frame (scene and assets on screen). */
   nextFrame() { dirty = true; return new Promise((res) => frameWaiters.push(res)); },
@@ -452,6 +469,7 @@ function start() {
   loadCurrent();
   try {
     renderer = new Renderer($('view'));
+    renderer.setAo(state.ao);
   } catch (e) {
     markAssets.rej(e);
     return;

@@ -3,7 +3,8 @@
 // /assets/), same passes, uniforms, attribute layouts and GL state as
 // docs/rendering.md describes. MSAA comes from the context (antialias: true).
 
-import { matrices } from './camera.js';
+import { aoGround } from './ao.js';
+import { fitGround, matrices } from './camera.js';
 import { fetchArrayBuffer, fetchText } from './api.js';
 import { GLError, decodePng, floatTexture, makeProgram, solidTexture, textureFromBitmap } from './gl.js';
 import { OBJ_FLOATS_PER_VERTEX, parseObj } from './obj.js';
@@ -16,20 +17,23 @@ const TEXTURES = ['moss', 'soil', 'rock', 'bark', 'leaf_bush', 'leaf_shrub'];
 const SHADERS = ['terrain.vert', 'terrain.frag', 'foliage.vert', 'foliage.frag'];
 
 // Per kind, as draw_kind in render/ur_renderer.c (docs/rendering.md):
-// albedo texture (null: untextured), colour, foliage.frag variant (alpha
-// tested leaves use the alpha-to-coverage variant when multisampled), uv
-// shift by world xy.
+// albedo texture (null: untextured), colour (and the flat material's second
+// colour, where the model's u is 1), foliage.frag variant (alpha tested
+// leaves use the alpha-to-coverage variant when multisampled), uv shift by
+// world xy, ambient occlusion (foot darkening, fade height in m, share of
+// the ground's occlusion kept at the top).
+const WHITE = [1, 1, 1, 1];
 const KIND_LOOK = {
-  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], variant: 'flat', uvWorld: 0, lod: { triangles: 9, detail: 0.0064 } },
-  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 1.6 },
-  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 0 },
-  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], variant: 'textured', uvWorld: 0 },
+  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], color2: [96 / 255, 104 / 255, 52 / 255, 1], variant: 'flat', uvWorld: 0, ao: [0.7, 0.35, 0.5], lod: { triangles: 15, detail: 0.0052 } },
+  bush: { model: 'bush', texture: 'leaf_bush', color: WHITE, color2: WHITE, variant: 'alphaTest', uvWorld: 1.6, ao: [0.7, 0.12, 0.8] },
+  shrub: { model: 'shrub', texture: 'leaf_shrub', color: WHITE, color2: WHITE, variant: 'alphaTest', uvWorld: 0, ao: [0.7, 0.3, 0.6] },
+  tree: { model: 'tree', texture: 'bark', color: WHITE, color2: WHITE, variant: 'textured', uvWorld: 0, ao: [0.75, 0.5, 0.0] },
 };
 
 // Foliage level of detail (UR_FOLIAGE_LOD_PX, UR_SAPLING_STEM_TRIANGLES and
 // UR_SAPLING_TWIG_WIDTH in ur_renderer.c): a distant sapling, whose twigs
-// (6.4 mm across times its scale) would be under half a pixel wide, draws
-// only its stem, the model's first 9 triangles.
+// (5.2 mm across times its scale) would be under half a pixel wide, draws
+// only its stem, the model's first 15 triangles.
 const FOLIAGE_LOD_PX = 0.5;
 
 // The compile-time variants of the shaders (fp_defines and the terrain
@@ -42,9 +46,9 @@ const FOLIAGE_DEFINES = {
 };
 
 // Leaf-layer cells drawn: those with a corner variant >= this (the start of
-// terrain.frag's smoothstep(0.42, 0.62, variant) mask; UR_LEAF_MASK_MIN in
+// terrain.frag's smoothstep(0.55, 0.75, variant) mask; UR_LEAF_MASK_MIN in
 // ur_renderer.c). Elsewhere the layer is fully transparent.
-const LEAF_MASK_MIN = Math.fround(0.42);
+const LEAF_MASK_MIN = Math.fround(0.55);
 
 /** Pixels per unit of tangent: drawing-buffer height / (2 tan(fov_y / 2)), as focal_px in ur_renderer.c. */
 function focalPx(cam, height) {
@@ -156,6 +160,7 @@ export class Renderer {
     this.gl = gl;
     this.samples = gl.getParameter(gl.SAMPLES);   // 4 with antialias: true (browser-chosen)
     this.stats = {};                              // instances drawn per kind in the last frame
+    this.aoOn = true;                             // ambient occlusion (setAo)
     this.assets = null;
     this.scene = null;
     canvas.addEventListener('webglcontextlost', (e) => { e.preventDefault(); this.lost = true; });
@@ -322,6 +327,7 @@ export class Renderer {
     tex.height = floatTexture(gl, s.height_map, s.width, s.height, tex.height);
     tex.variant = floatTexture(gl, s.variant_map, s.width, s.height, tex.variant);
     tex.leaf = floatTexture(gl, s.leaf_layer_map, s.width, s.height, tex.leaf);
+    tex.ao = floatTexture(gl, aoGround(s.height_map, s.width, s.height, s.extent, s.foliage), s.width, s.height, tex.ao);
     this._leafCells(mesh, s.variant_map, s.width, s.height);
     for (const k of KINDS) {
       // kept on the CPU: each frame uploads the instances in view (cullInstances)
@@ -331,7 +337,23 @@ export class Renderer {
       f.visible = new Float32Array(f.count * 16);
       f.visibleFar = KIND_LOOK[k].lod ? new Float32Array(f.count * 16) : null;
     }
-    this.scene = { mesh, tex, width: s.width, height: s.height, extent: s.extent.slice() };
+    this.scene = { mesh, tex, width: s.width, height: s.height, extent: s.extent.slice(), heightMap: s.height_map };
+  }
+
+  /** Ambient occlusion on or off for the next frames (ur_renderer_set_ao). */
+  setAo(on) {
+    this.aoOn = !!on;
+  }
+
+  /**
+   * The camera as draw() uses it (ur_renderer_camera): the ground rule of its
+   * `fit` bits applied to the scene on the GPU (fitGround); the camera itself
+   * when there is no scene.
+   */
+  camera(cam) {
+    const sc = this.scene;
+    if (!sc || !cam.fit) return cam;
+    return fitGround(cam, sc.heightMap, sc.width, sc.height, sc.extent);
   }
 
   _bindTex(unit, tex) {
@@ -357,6 +379,9 @@ export class Renderer {
     gl.uniform1i(u.u_soil, 3);
     gl.uniform1i(u.u_rock, 4);
     gl.uniform1i(u.u_leaf, 5);
+    gl.uniform1i(u.u_ao, 6);
+    gl.uniform1f(u.u_ao_on, this.aoOn ? 1 : 0);
+    this._bindTex(6, sc.tex.ao);
     this._bindTex(0, layer ? sc.tex.leaf : sc.tex.height);
     this._bindTex(1, sc.tex.variant);
     this._bindTex(2, textures.moss);
@@ -396,6 +421,13 @@ export class Renderer {
     gl.uniform1f(u.u_uv_world, look.uvWorld);
     gl.uniform1i(u.u_albedo, 0);
     gl.uniform4fv(u.u_color, look.color);
+    gl.uniform4fv(u.u_color2, look.color2);
+    gl.uniform1i(u.u_ao, 1);
+    gl.uniform1f(u.u_ao_on, this.aoOn ? 1 : 0);
+    gl.uniform3fv(u.u_ao_kind, look.ao);
+    gl.uniform2i(u.u_grid, this.scene.width, this.scene.height);
+    gl.uniform2f(u.u_extent, this.scene.extent[0], this.scene.extent[1]);
+    this._bindTex(1, this.scene.tex.ao);
     this._bindTex(0, look.texture ? textures[look.texture] : this.white);
     gl.bindVertexArray(f.vao);
     if (visible) gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, visible);
@@ -416,8 +448,9 @@ export class Renderer {
    * bushes, shrubs.
    * Returns true when it was a complete frame (assets and scene present).
    */
-  draw(cam, width, height) {
+  draw(camIn, width, height) {
     const gl = this.gl;
+    const cam = this.camera(camIn);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.viewport(0, 0, width, height);
     gl.disable(gl.BLEND);
