@@ -132,22 +132,23 @@ static void prism(mesh *m, int r0, int r1)
 static void sapling(mesh *m)
 {
     /* stem: a 3-sided prism bending away from +z along +x in two segments
-     * (rings at 0, 0.26 and 0.48 m), then a cone to the tip at 0.7 m:
+     * (rings at 0, 0.26 and 0.47 m), then a cone to the tip at 0.7 m, 16 cm
+     * off the vertical:
      * UR_SAPLING_STEM_TRIANGLES = 15 triangles, first in the file (distant
      * saplings draw only these). u = 0 everywhere on stem and twigs (the
      * material's stem colour), u = 1 on the leaves (its leaf colour). */
     static const float rc[3][4] = {
         /* centre x, y, z, radius */
         {0.000f, 0.000f, 0.00f, 0.0075f},
-        {0.018f, 0.004f, 0.26f, 0.0058f},
-        {0.055f, 0.010f, 0.48f, 0.0042f},
+        {0.026f, 0.006f, 0.26f, 0.0058f},
+        {0.080f, 0.016f, 0.47f, 0.0042f},
     };
     int ring[3];
     for (int k = 0; k < 3; k++) ring3(m, rc[k], rc[k][3], 0.0f, &ring[k]);
     prism(m, ring[0], ring[1]);
     prism(m, ring[1], ring[2]);
     {
-        float tip[3] = {0.115f, 0.016f, 0.70f};
+        float tip[3] = {0.165f, 0.030f, 0.70f};
         int t = vert(m, tip[0], tip[1], tip[2], 0.3f, 0.0f, 1.0f, 0.0f, 0.5f);
         for (int s = 0; s < 3; s++) tri(m, ring[2] + s, ring[2] + (s + 1) % 3, t);
     }
@@ -161,7 +162,7 @@ static void sapling(mesh *m)
         float az = 2.0f * UR_PI * tw[i][1], el = tw[i][2];
         float d[3] = {ur_cosf(el) * ur_cosf(az), ur_cosf(el) * ur_sinf(az), ur_sinf(el)};
         /* the stem's centre at that height (linear between its rings) */
-        float z = tw[i][0], t = z < 0.26f ? z / 0.26f : (z - 0.26f) / 0.22f;
+        float z = tw[i][0], t = z < 0.26f ? z / 0.26f : (z - 0.26f) / 0.21f;
         const float *a = z < 0.26f ? rc[0] : rc[1], *b = z < 0.26f ? rc[1] : rc[2];
         float base[3] = {ur_mixf(a[0], b[0], t), ur_mixf(a[1], b[1], t), z};
         cone(m, base, d, 0.0026f, tw[i][3]);
@@ -169,16 +170,16 @@ static void sapling(mesh *m)
     }
     for (int k = 0; k < m->nv; k++) m->t[k][0] = 0.0f;   /* cone() writes u = 0.5 */
     /* a leaf at each twig's end: one triangle facing up and out (seen from
-     * above, as the camera sees the floor), 4-5 cm long */
+     * above, as the camera sees the floor), about 6 cm long */
     for (int i = 0; i < 3; i++) {
         float az = 2.0f * UR_PI * tw[i][1];
         float ox = ur_cosf(az), oy = ur_sinf(az);
         float *p = tips[i];
         float n[3] = {0.35f * ox, 0.35f * oy, 1.0f};
         int a = vert(m, p[0], p[1], p[2], n[0], n[1], n[2], 1.0f, 0.5f);
-        int b = vert(m, p[0] + 0.045f * ox - 0.012f * oy, p[1] + 0.045f * oy + 0.012f * ox, p[2] - 0.012f, n[0], n[1],
+        int b = vert(m, p[0] + 0.060f * ox - 0.014f * oy, p[1] + 0.060f * oy + 0.014f * ox, p[2] - 0.010f, n[0], n[1],
                      n[2], 1.0f, 0.5f);
-        int c = vert(m, p[0] + 0.030f * ox + 0.016f * oy, p[1] + 0.030f * oy - 0.016f * ox, p[2] - 0.006f, n[0], n[1],
+        int c = vert(m, p[0] + 0.035f * ox + 0.022f * oy, p[1] + 0.035f * oy - 0.022f * ox, p[2] - 0.004f, n[0], n[1],
                      n[2], 1.0f, 0.5f);
         /* counter-clockwise seen from above */
         float e1x = m->p[b][0] - m->p[a][0], e1y = m->p[b][1] - m->p[a][1];

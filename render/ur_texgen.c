@@ -389,8 +389,8 @@ static void gen_moss(canvas *c)
             /* the clump's moss: green, olive or yellow */
             float hsel = ur_unit(ur_hash3(id, 9u, seed));
             float col[3];
-            if (hsel < 0.37f) lerp3(col, green, olive, hsel / 0.37f * 0.6f);
-            else if (hsel < 0.8f) lerp3(col, olive, yellow, (hsel - 0.37f) / 0.43f);
+            if (hsel < 0.33f) lerp3(col, green, olive, hsel / 0.33f * 0.6f);
+            else if (hsel < 0.8f) lerp3(col, olive, yellow, (hsel - 0.33f) / 0.47f);
             else lerp3(col, yellow, green, (hsel - 0.8f) / 0.2f * 0.5f);
             lerp3(col, col, brown, dry * (0.5f + 0.5f * ur_unit(ur_hash3(id, 5u, seed))));
             /* shoot tips bright, their gaps dark; clumps domed, seams dark */
@@ -536,22 +536,23 @@ static void gen_bark(canvas *c)
         for (int x = 0; x < c->w; x++) {
             float u = ((float)x + 0.5f) / (float)c->w, v = ((float)y + 0.5f) / (float)c->h;
             float wob = 0.04f * fbm2(u, v, 4, 3, 3, seed + 9u);
-            float rn = fbm2(u + wob, v, 12, 3, 4, seed);               /* along u: ~12 furrows */
-            float rn2 = fbm2(u + wob, v, 28, 6, 2, seed + 5u);         /* finer, shallower ones */
+            float rn = fbm2(u + wob, v, 18, 4, 4, seed);               /* along u: ~18 furrows */
+            float rn2 = fbm2(u + wob, v, 40, 8, 2, seed + 5u);         /* finer, shallower ones */
             float ridge = ur_smoothstep(0.01f, 0.22f, ur_fabsf(rn));    /* 0 in the furrows */
             ridge = ridge * (0.6f + 0.4f * ur_smoothstep(0.0f, 0.2f, ur_fabsf(rn2)));
-            float plates = 0.5f + 0.5f * fbm2(u, v, 10, 14, 3, seed + 1u);  /* across-breaks */
-            float rough = 0.5f + 0.5f * fbm(u, v, 48, 3, seed + 2u);
+            float plates = 0.5f + 0.5f * fbm2(u, v, 14, 20, 3, seed + 1u);  /* across-breaks */
+            float rough = 0.5f + 0.5f * fbm(u, v, 64, 3, seed + 2u);
             float h = ridge * (0.55f + 0.45f * ur_smoothstep(0.3f, 0.6f, plates)) * (0.8f + 0.4f * rough);
-            float fl = ur_smoothstep(0.62f, 0.72f, 0.5f + 0.5f * fbm(u, v, 20, 3, seed + 3u));
+            float fl = ur_smoothstep(0.60f, 0.68f, 0.5f + 0.5f * fbm(u, v, 48, 2, seed + 3u));
             float col[3];
             if (h < 0.35f) lerp3(col, furrow, wall, ur_smoothstep(0.0f, 0.35f, h));
             else lerp3(col, wall, ridge_c, ur_smoothstep(0.35f, 0.75f, h));
             lerp3(col, col, ridge2, ur_smoothstep(0.7f, 1.0f, h) * rough);
             lerp3(col, col, fleck, fl * 0.55f * ur_smoothstep(0.4f, 0.8f, h));
             /* green algae and lichen on the plates, in patches */
-            float alg = ur_smoothstep(0.56f, 0.7f, 0.5f + 0.5f * fbm2(u, v, 6, 4, 4, seed + 4u));
-            lerp3(col, col, algae, alg * 0.75f * ur_smoothstep(0.3f, 0.7f, h));
+            float alg = ur_smoothstep(0.5f, 0.66f, 0.5f + 0.5f * fbm2(u, v, 16, 10, 4, seed + 4u)) *
+                        (0.4f + 0.6f * rough);
+            lerp3(col, col, algae, alg * 0.6f * ur_smoothstep(0.3f, 0.7f, h));
             float *p = px_at(c, x, y);
             float shadeu = 0.85f + 0.3f * rough;
             for (int i = 0; i < 3; i++) p[i] = col[i] * shadeu;

@@ -35,3 +35,11 @@ endif()
 # render path at 1280x720 (docs/rendering.md).
 add_test(NAME bench.render COMMAND understory render --seed 13 --bench 7)
 set_tests_properties(bench.render PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE)
+# The same cached-scene render with ambient occlusion on and off, in process
+# and through render.png (curl total against the server's X-Render-Ms):
+# where the HTTP path's time goes (docs/rendering.md, "Benchmarks").
+if(CURL_PROGRAM AND PYTHON3_PROGRAM)
+  add_test(NAME bench.render_http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/render_http.sh)
+  set_tests_properties(bench.render_http PROPERTIES LABELS bench TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
+endif()

@@ -76,7 +76,7 @@ static void test_pngs_decode(void)
 static void test_models(void)
 {
     static const struct { const char *path; int tris; float zmax, zmin, xy; } m[] = {
-        {"models/sapling.obj", 27, 0.7f, 0.0f, 0.15f},
+        {"models/sapling.obj", 27, 0.7f, 0.0f, 0.19f},
         {"models/bush.obj", 6, 0.09f, 0.0f, 0.16f},
         {"models/shrub.obj", 6, 0.2f, 0.0f, 0.15f},
         {"models/tree.obj", 24, 6.7f, -0.4f, 0.36f},
@@ -125,9 +125,9 @@ static void test_models(void)
  * than the stem radius). */
 static void stem_centre(float z, float c[2])
 {
-    static const float line[4][3] = {{0.0f, 0.0f, 0.0f}, {0.018f, 0.004f, 0.26f}, {0.055f, 0.010f, 0.48f},
-                                     {0.115f, 0.016f, 0.70f}};
-    int k = z < 0.26f ? 0 : (z < 0.48f ? 1 : 2);
+    static const float line[4][3] = {{0.0f, 0.0f, 0.0f}, {0.026f, 0.006f, 0.26f}, {0.080f, 0.016f, 0.47f},
+                                     {0.165f, 0.030f, 0.70f}};
+    int k = z < 0.26f ? 0 : (z < 0.47f ? 1 : 2);
     float t = (z - line[k][2]) / (line[k + 1][2] - line[k][2]);
     if (t < 0.0f) t = 0.0f;
     if (t > 1.0f) t = 1.0f;
@@ -186,10 +186,10 @@ static void test_shaders(void)
 static void test_texture_determinism(void)
 {
     static const char *const golden[6] = {
-        "3e6bfa00062c3496763cabc3bf992f55b8a73d6023a64835818d3049b3bf81a4",
+        "6c428b2b335c346bbb677a3397270ffe0896e91d3450ad66ebab2aab833ab974",
         "1eb41b67522fc5132365142ccfa92123e187ec25f88064181ae63b1f49fe92f5",
         "a3b6c2b29a0af34ec918aa73a6e4b4bfd40b28c9fb12dfd164610a667e97fab5",
-        "d8dad5bc0c42ff3bdbb9f746ee3dd0a103c24d9ef015403163d06d8718ff3852",
+        "33ddd15cb5de0120fdf853b053ff1fa50440020e8559d6e4c4fdf6b3f20d73c6",
         "393fde3db7f7bdb2dc455c4525984ecea61d5d8ca5b6bdbb228b4b2268a673eb",
         "b26676183207323f36fb9904dddb957fcf623fbb624a72a1a9b4ff7fe0804561",
     };
