@@ -53,78 +53,7 @@ float ug_ground_height(const float *hm, int w, int h, const float extent[2], flo
 
 /* ------------------------------------------------------- validation */
 
-static int bad_float(float v, float lo, float hi) { return !(v >= lo && v <= hi); }
-
 #define FAIL(...) do { if (err) snprintf(err, UG_ERR_SIZE, __VA_ARGS__); return UG_ERR_INVALID; } while (0)
-
-static ug_status check_fbm(const ug_fbm *f, const char *name, char *err)
-{
-    if (f->octaves < 1 || f->octaves > UG_FBM_MAX_OCTAVES)
-        FAIL("%s.octaves: expected an integer in [1, %d]", name, UG_FBM_MAX_OCTAVES);
-    if (bad_float(f->frequency, 0.0f, 1000.0f))
-        FAIL("%s.frequency: expected a number in [0, 1000]", name);
-    if (bad_float(f->lacunarity, 1e-3f, 16.0f))
-        FAIL("%s.lacunarity: expected a number in [0.001, 16]", name);
-    if (bad_float(f->persistence, 0.0f, 4.0f))
-        FAIL("%s.persistence: expected a number in [0, 4]", name);
-    return UG_OK;
-}
-
-static ug_status check_recipe(const ug_recipe *r, char *err)
-{
-    ug_status st;
-    for (int a = 0; a < 2; a++) {
-        if (bad_float(r->extent[a], 1e-3f, UG_MAX_EXTENT))
-            FAIL("extent[%d]: expected a number in [0.001, %g]", a, (double)UG_MAX_EXTENT);
-        if (r->grid[a] < 1 || r->grid[a] > UG_MAX_GRID)
-            FAIL("grid[%d]: expected an integer in [1, %d]", a, UG_MAX_GRID);
-    }
-    const float big = 1e6f;
-    if ((unsigned)r->base.channel > UG_CH_ALPHA) FAIL("base.channel: unknown channel");
-    if ((unsigned)r->variant.channel > UG_CH_ALPHA) FAIL("variant.channel: unknown channel");
-    if (bad_float(r->base.amplitude, -big, big)) FAIL("base.amplitude: expected a finite number");
-    if (bad_float(r->detail.amplitude, -big, big) || bad_float(r->detail.offset, -big, big))
-        FAIL("detail.amplitude/offset: expected finite numbers");
-    if ((st = check_fbm(&r->detail.noise, "detail.noise", err))) return st;
-    if (bad_float(r->rocks.amplitude, -big, big) || bad_float(r->rocks.rock_gain, -big, big) ||
-        bad_float(r->rocks.mask_threshold, -big, big) || bad_float(r->rocks.mask_gain, 0.0f, big))
-        FAIL("rocks: amplitude, rock_gain, mask_threshold finite, mask_gain in [0, 1e6]");
-    if ((st = check_fbm(&r->rocks.octaves, "rocks.octaves", err))) return st;
-    if ((st = check_fbm(&r->rocks.mask, "rocks.mask", err))) return st;
-    if (bad_float(r->variant.channel_gain, -big, big) || bad_float(r->variant.noise_amp, -big, big) ||
-        bad_float(r->variant.offset, -big, big))
-        FAIL("variant: channel_gain, noise_amp, offset: expected finite numbers");
-    if ((st = check_fbm(&r->variant.noise, "variant.noise", err))) return st;
-    if (bad_float(r->leaf_layer.min, -big, big) || bad_float(r->leaf_layer.range, -big, big))
-        FAIL("leaf_layer.min/range: expected finite numbers");
-    if ((st = check_fbm(&r->leaf_layer.noise, "leaf_layer.noise", err))) return st;
-    for (int k = 0; k < UG_KIND_COUNT; k++) {
-        const ug_foliage_recipe *f = &r->foliage[k];
-        const char *n = ug_kind_name((ug_kind)k);
-        char fname[64];
-        snprintf(fname, sizeof fname, "foliage.%s.noise", n);
-        if (bad_float(f->density, 0.0f, 1e5f)) FAIL("foliage.%s.density: expected a number in [0, 100000]", n);
-        if ((st = check_fbm(&f->noise, fname, err))) return st;
-        if ((unsigned)f->channel > UG_CH_ALPHA) FAIL("foliage.%s.channel: unknown channel", n);
-        if (bad_float(f->channel_gain, 0.0f, big) || bad_float(f->channel_bias, 0.0f, big))
-            FAIL("foliage.%s.channel_gain/bias: expected numbers in [0, 1e6]", n);
-        for (int a = 0; a < 2; a++)
-            if (bad_float(f->scale[a], 0.0f, 1000.0f) || bad_float(f->stretch[a], 0.0f, 1000.0f))
-                FAIL("foliage.%s.scale/stretch: expected numbers in [0, 1000]", n);
-        if (f->limit < 0 || f->limit > UG_MAX_INSTANCES)
-            FAIL("foliage.%s.limit: expected an integer in [0, %d]", n, UG_MAX_INSTANCES);
-        for (int a = 0; a < 4; a++)
-            if (bad_float(f->bounds[a], -UG_MAX_EXTENT, UG_MAX_EXTENT))
-                FAIL("foliage.%s.bounds[%d]: expected a number in [-%g, %g]", n, a,
-                     (double)UG_MAX_EXTENT, (double)UG_MAX_EXTENT);
-        if (!(f->bounds[2] > f->bounds[0]) || !(f->bounds[3] > f->bounds[1]))
-            FAIL("foliage.%s.bounds: expected x0 < x1 and y0 < y1", n);
-        if (f->chunks[0] < 1 || f->chunks[0] > UG_MAX_CHUNKS_AXIS || f->chunks[1] < 1 ||
-            f->chunks[1] > UG_MAX_CHUNKS_AXIS)
-            FAIL("foliage.%s.chunks: expected integers in [1, %d]", n, UG_MAX_CHUNKS_AXIS);
-    }
-    return UG_OK;
-}
 
 /* ---------------------------------------------------------- threads */
 
@@ -295,11 +224,9 @@ ug_status ug_scene_generate(const ug_generate_desc *desc, ug_scene **out, char *
         ug_recipe_default(&defaults);
         r = &defaults;
     }
-    /* The recipe module's validation (field names and ranges of
-     * docs/recipe.md), then this module's own guard on what it allocates. */
+    /* The recipe table's validation (every field's range, docs/recipe.md)
+     * is the one guard on what this module allocates. */
     ug_status st = ug_recipe_validate(r, err);
-    if (st == UG_OK)
-        st = check_recipe(r, err);
     if (st != UG_OK)
         return st;
     const ug_image *map = desc->map;
