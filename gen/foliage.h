@@ -1,6 +1,6 @@
 /* foliage.h - instanced foliage scattering (internal to understory_gen).
  *
- * Per kind (REFERENCE.md, parameters from ug_foliage_recipe):
+ * Per kind (docs/reference.md, parameters from ug_foliage_recipe):
  *   d(p) = density * (0.5 * fbm_perlin(noise)(p) + 0.5) [* (channel_gain * C^2 + channel_bias)]
  *   (the bracket only when channel != UG_CH_NONE; C sampled as in terrain.h,
  *   clamped to the map edge outside the square).

@@ -1,4 +1,4 @@
-/* recipe_default.c - the reference scene's parameters (REFERENCE.md) and the
+/* recipe_default.c - the reference scene's parameters (docs/reference.md) and the
  * foliage kind names. */
 #include <string.h>
 

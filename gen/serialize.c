@@ -13,6 +13,7 @@
 
 #include <cjson/cJSON.h>
 #include <openssl/evp.h>
+#include <zlib.h>
 
 #include "ug.h"
 #include "ug_fmt.h"
@@ -273,7 +274,7 @@ char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe
     }
     add(root, "foliage", fol, &ok);
 
-    /* The reference camera (REFERENCE.md): eye + bob(t), bob_i = amplitude_i *
+    /* The reference camera (docs/reference.md): eye + bob(t), bob_i = amplitude_i *
      * sin(frequency_i * t + phase_i), t in seconds. */
     static const float eye[3] = {1.0f, 1.0f, 2.0f}, target[3] = {3.5f, 3.5f, 0.3f},
                        up[3] = {0.0f, 0.0f, 1.0f};
@@ -309,4 +310,30 @@ char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe
     }
     cJSON_free(txt);
     return outs;
+}
+
+uint8_t *ug_gzip(const void *data, size_t len, int level, size_t *out_len)
+{
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    if (len > 0xffffffffu || deflateInit2(&zs, level, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+        return NULL;
+    uLong bound = deflateBound(&zs, (uLong)len);
+    uint8_t *out = malloc(bound);
+    if (!out) {
+        deflateEnd(&zs);
+        return NULL;
+    }
+    zs.next_in = (Bytef *)(uintptr_t)data;
+    zs.avail_in = (uInt)len;
+    zs.next_out = out;
+    zs.avail_out = (uInt)bound;
+    int rc = deflate(&zs, Z_FINISH);
+    *out_len = zs.total_out;
+    deflateEnd(&zs);
+    if (rc != Z_STREAM_END) {
+        free(out);
+        return NULL;
+    }
+    return out;
 }

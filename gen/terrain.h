@@ -1,6 +1,6 @@
 /* terrain.h - scene-map sampling and the three grids: ground height, variant
  * and leaf layer (internal to understory_gen). Formulas: docs/formats.md and
- * REFERENCE.md; parameters from ug_recipe.
+ * docs/reference.md; parameters from ug_recipe.
  *
  *   height  = base + rocks + detail
  *     base   = base.amplitude * C^2                 (C = base.channel)

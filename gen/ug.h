@@ -52,6 +52,25 @@ typedef enum ug_status {
 /* Error buffers passed as `char err[UG_ERR_SIZE]`. */
 #define UG_ERR_SIZE 256
 
+/* The one way every module of the project (gen, render, server, viewer)
+ * reports an error message: printf into err, cut to UG_ERR_SIZE bytes;
+ * err NULL = the caller does not want the message. */
+void ug_errf(char *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* ----------------------------------------------------------- text values */
+
+/* The text forms of the inputs, shared by the command line, the server and
+ * the viewer (one parser each). All return 0, or -1 leaving *out as it was.
+ * Seed: a canonical decimal uint32, digits only, no sign, spaces or leading
+ * zero (except "0"), at most 4294967295. */
+int ug_parse_seed(const char *s, uint32_t *out);
+/* Decimal integer of 1..9 digits (no sign) in [lo, hi]. */
+int ug_parse_int(const char *s, int lo, int hi, int *out);
+/* A finite float in plain decimal (strtof's syntax without hex, inf, nan). */
+int ug_parse_float(const char *s, float *out);
+/* "x,y,z": three ug_parse_float values, the whole shorter than 128 bytes. */
+int ug_parse_vec3(const char *s, float v[3]);
+
 /* ---------------------------------------------------------------- hashing */
 
 /* 32-bit hash of a byte string mixed with a seed (deterministic, fast). */
@@ -185,7 +204,7 @@ ug_status ug_recipe_validate(const ug_recipe *r, char *err);
 /* Parse JSON. Starts from the defaults: a partial document overrides only what
  * it names. Unknown keys (other than "$comment"/"$schema"), wrong types and
  * out-of-range values are rejected naming the field (e.g. "foliage.tree.limit:
- * expected an integer in [0, 100000]"). Input is limited to UG_RECIPE_MAX_BYTES. */
+ * expected an integer in [0, 200000]"). Input is limited to UG_RECIPE_MAX_BYTES. */
 #define UG_RECIPE_MAX_BYTES (64u << 10)
 ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *err);
 /* Complete JSON of a recipe (every field, "$comment"s documenting them when
@@ -267,6 +286,10 @@ ug_status ug_scene_blob(const ug_scene *s, ug_blob b, uint8_t **out, size_t *len
  * "?map=...&recipe=..." for the service. malloc'd NUL-terminated string. */
 char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe_id,
                        const char *url_prefix, const char *url_suffix);
+
+/* gzip (RFC 1952) of bytes at zlib level 1..9 (the transport encoding of
+ * blobs); malloc'd, NULL when out of memory. */
+uint8_t *ug_gzip(const void *data, size_t len, int level, size_t *out_len);
 
 /* Lowercase hex SHA-256 of bytes (content ids of maps). out: 65 bytes. */
 void ug_sha256_hex(const void *data, size_t len, char out[65]);

@@ -1,4 +1,4 @@
-/* ur_camera.c - the reference camera and its bob (REFERENCE.md), and the
+/* ur_camera.c - the reference camera and its bob (docs/reference.md), and the
  * view-projection matrix the shaders take (column-major, GL clip space). */
 #include <math.h>
 

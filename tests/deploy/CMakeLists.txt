@@ -5,12 +5,12 @@ find_program(BASH_PROGRAM bash REQUIRED)
 
 if(HIREDIS_FOUND)
   # The store modules linked straight into their test (no HTTP server).
-  add_executable(test_store_redis test_store_redis.c ${CMAKE_SOURCE_DIR}/server/srv_store_redis.c
-                 ${CMAKE_SOURCE_DIR}/server/srv_store.c ${CMAKE_SOURCE_DIR}/server/srv_store_dir.c
-                 ${CMAKE_SOURCE_DIR}/server/srv_fs.c)
-  target_include_directories(test_store_redis PRIVATE ${CMAKE_SOURCE_DIR}/server ${CMAKE_SOURCE_DIR}/gen)
+  set(svc ${CMAKE_SOURCE_DIR}/server/service)
+  add_executable(test_store_redis test_store_redis.c ${svc}/store_redis.c ${svc}/store.c
+                 ${svc}/store_dir.c ${svc}/fs.c)
+  target_include_directories(test_store_redis PRIVATE ${svc} ${CMAKE_SOURCE_DIR}/gen)
   target_compile_definitions(test_store_redis PRIVATE UNDERSTORY_HAVE_HIREDIS=1)
-  target_link_libraries(test_store_redis PRIVATE PkgConfig::HIREDIS Threads::Threads m)
+  target_link_libraries(test_store_redis PRIVATE understory_gen PkgConfig::HIREDIS Threads::Threads m)
   set_target_properties(test_store_redis PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_test(NAME deploy.store_redis
            COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/store_redis.sh $<TARGET_FILE:test_store_redis>)

@@ -1,7 +1,7 @@
 /*
- * test_store_redis.c - the Redis store backend (server/srv_store_redis.c)
+ * test_store_redis.c - the Redis store backend (server/svc_store_redis.c)
  * against a real redis-server on loopback, and through the store dispatch
- * (server/srv_store.c) side by side with the dir backend.
+ * (server/svc_store.c) side by side with the dir backend.
  *
  * Run by tests/deploy/store_redis.sh, which starts a private redis-server and
  * passes in the environment:
@@ -17,7 +17,7 @@
 #include <time.h>
 
 #include "../unit/check.h"
-#include "srv_store.h"
+#include "store.h"
 #include "ug.h"
 
 static int redis_port;
@@ -43,18 +43,18 @@ static double now_s(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-typedef struct store { const srv_store_ops *ops; void *self; } store;
+typedef struct store { const svc_store_ops *ops; void *self; } store;
 
 static store open_spec(const char *spec, size_t max_count, uint64_t max_bytes, char *err)
 {
-    srv_store_desc d;
+    svc_store_desc d;
     memset(&d, 0, sizeof d);
     d.spec = spec;
-    d.max_count[SRV_BUCKET_MAPS] = max_count;
-    d.max_bytes[SRV_BUCKET_MAPS] = max_bytes;
+    d.max_count[SVC_BUCKET_MAPS] = max_count;
+    d.max_bytes[SVC_BUCKET_MAPS] = max_bytes;
     store s = { NULL, NULL };
     err[0] = '\0';
-    s.self = srv_store_redis_open(&d, &s.ops, err);
+    s.self = svc_store_redis_open(&d, &s.ops, err);
     return s;
 }
 
@@ -119,11 +119,11 @@ static void test_spec_accepts_good_and_opens_when_down(void)
         double t0 = now_s();
         uint8_t *data = NULL;
         size_t len = 0;
-        int st = s.ops->get(s.self, SRV_BUCKET_MAPS, HID("abc"), &data, &len, err);
-        CHECK_MSG(st == SRV_STORE_UNAVAILABLE, "'%s': get gave %d", good[i], st);
+        int st = s.ops->get(s.self, SVC_BUCKET_MAPS, HID("abc"), &data, &len, err);
+        CHECK_MSG(st == SVC_STORE_UNAVAILABLE, "'%s': get gave %d", good[i], st);
         CHECK(strstr(err, "unavailable") != NULL);
-        st = s.ops->put(s.self, SRV_BUCKET_MAPS, HID("abc"), "x", 1, err);
-        CHECK(st == SRV_STORE_UNAVAILABLE);
+        st = s.ops->put(s.self, SVC_BUCKET_MAPS, HID("abc"), "x", 1, err);
+        CHECK(st == SVC_STORE_UNAVAILABLE);
         CHECK(now_s() - t0 < 3.0);
         close_store(s);
     }
@@ -135,30 +135,30 @@ static void test_put_get_list_stats(void)
     if (!s.self) return;
     char err[UG_ERR_SIZE];
     const char bin[] = { 'a', 0, 'b', 0, (char)0xff, '\n' };
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("ccc"), bin, sizeof bin, err) == SRV_STORE_OK);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("aaa"), "12345", 5, err) == SRV_STORE_OK);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("bbb"), "", 0, err) == SRV_STORE_OK);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("aaa"), "12345", 5, err) == SRV_STORE_EXISTS);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_RECIPES, HID("aaa"), "{}", 2, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("ccc"), bin, sizeof bin, err) == SVC_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("aaa"), "12345", 5, err) == SVC_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("bbb"), "", 0, err) == SVC_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("aaa"), "12345", 5, err) == SVC_STORE_EXISTS);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_RECIPES, HID("aaa"), "{}", 2, err) == SVC_STORE_OK);
 
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("ccc"), &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SVC_BUCKET_MAPS, HID("ccc"), &data, &len, err) == SVC_STORE_OK);
     CHECK(len == sizeof bin && data && memcmp(data, bin, sizeof bin) == 0);
     free(data);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("bbb"), &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SVC_BUCKET_MAPS, HID("bbb"), &data, &len, err) == SVC_STORE_OK);
     CHECK(len == 0 && data != NULL);
     free(data);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_RECIPES, HID("aaa"), &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SVC_BUCKET_RECIPES, HID("aaa"), &data, &len, err) == SVC_STORE_OK);
     CHECK(len == 2 && memcmp(data, "{}", 2) == 0);
     free(data);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("zzz"), &data, &len, err) == SRV_STORE_NOTFOUND);
+    CHECK(s.ops->get(s.self, SVC_BUCKET_MAPS, HID("zzz"), &data, &len, err) == SVC_STORE_NOTFOUND);
     CHECK(data == NULL && strstr(err, "not found") != NULL);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_RECIPES, HID("ccc"), &data, &len, err) == SRV_STORE_NOTFOUND);
+    CHECK(s.ops->get(s.self, SVC_BUCKET_RECIPES, HID("ccc"), &data, &len, err) == SVC_STORE_NOTFOUND);
 
     char **ids = NULL;
     size_t n = 0;
-    CHECK(s.ops->list(s.self, SRV_BUCKET_MAPS, &ids, &n, err) == SRV_STORE_OK);
+    CHECK(s.ops->list(s.self, SVC_BUCKET_MAPS, &ids, &n, err) == SVC_STORE_OK);
     CHECK(n == 3);
     if (n == 3) {
         const char *want[3] = { HID("aaa"), HID("bbb"), HID("ccc") };
@@ -166,31 +166,31 @@ static void test_put_get_list_stats(void)
         for (int i = 0; i < 3; i++) CHECK_STR(ids[i], want[i]);
     }
     free_ids(ids, n);
-    CHECK(s.ops->list(s.self, SRV_BUCKET_RECIPES, &ids, &n, err) == SRV_STORE_OK);
+    CHECK(s.ops->list(s.self, SVC_BUCKET_RECIPES, &ids, &n, err) == SVC_STORE_OK);
     CHECK(n == 1);
     free_ids(ids, n);
 
     size_t count = 0;
     uint64_t bytes = 0;
-    CHECK(s.ops->stats(s.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_OK);
+    CHECK(s.ops->stats(s.self, SVC_BUCKET_MAPS, &count, &bytes, err) == SVC_STORE_OK);
     CHECK(count == 3 && bytes == sizeof bin + 5);
-    CHECK(s.ops->stats(s.self, SRV_BUCKET_RECIPES, &count, &bytes, err) == SRV_STORE_OK);
+    CHECK(s.ops->stats(s.self, SVC_BUCKET_RECIPES, &count, &bytes, err) == SVC_STORE_OK);
     CHECK(count == 1 && bytes == 2);
 
     /* Another "replica" sees the same objects. */
     store t = open_db(1, 0, 0);
     if (t.self) {
-        CHECK(t.ops->get(t.self, SRV_BUCKET_MAPS, HID("aaa"), &data, &len, err) == SRV_STORE_OK);
+        CHECK(t.ops->get(t.self, SVC_BUCKET_MAPS, HID("aaa"), &data, &len, err) == SVC_STORE_OK);
         CHECK(len == 5 && memcmp(data, "12345", 5) == 0);
         free(data);
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("ccc"), bin, sizeof bin, err) == SRV_STORE_EXISTS);
+        CHECK(t.ops->put(t.self, SVC_BUCKET_MAPS, HID("ccc"), bin, sizeof bin, err) == SVC_STORE_EXISTS);
     }
     close_store(t);
     /* Another database does not. */
     store u = open_db(2, 0, 0);
     if (u.self) {
-        CHECK(u.ops->get(u.self, SRV_BUCKET_MAPS, HID("aaa"), &data, &len, err) == SRV_STORE_NOTFOUND);
-        CHECK(u.ops->stats(u.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_OK);
+        CHECK(u.ops->get(u.self, SVC_BUCKET_MAPS, HID("aaa"), &data, &len, err) == SVC_STORE_NOTFOUND);
+        CHECK(u.ops->stats(u.self, SVC_BUCKET_MAPS, &count, &bytes, err) == SVC_STORE_OK);
         CHECK(count == 0 && bytes == 0);
     }
     close_store(u);
@@ -212,9 +212,9 @@ static void test_invalid_ids(void)
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         uint8_t *data = NULL;
         size_t len = 0;
-        CHECK_MSG(s.ops->put(s.self, SRV_BUCKET_MAPS, bad[i], "x", 1, err) == SRV_STORE_IO, "'%s'", bad[i]);
+        CHECK_MSG(s.ops->put(s.self, SVC_BUCKET_MAPS, bad[i], "x", 1, err) == SVC_STORE_IO, "'%s'", bad[i]);
         CHECK(strstr(err, "invalid id") != NULL);
-        CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, bad[i], &data, &len, err) == SRV_STORE_NOTFOUND);
+        CHECK(s.ops->get(s.self, SVC_BUCKET_MAPS, bad[i], &data, &len, err) == SVC_STORE_NOTFOUND);
     }
     close_store(s);
 }
@@ -229,10 +229,10 @@ static void test_large_object(void)
     CHECK(big != NULL);
     if (!big) { close_store(s); return; }
     for (size_t i = 0; i < n; i++) big[i] = (uint8_t)(i * 2654435761u >> 24);
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("big"), big, n, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("big"), big, n, err) == SVC_STORE_OK);
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("big"), &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SVC_BUCKET_MAPS, HID("big"), &data, &len, err) == SVC_STORE_OK);
     CHECK(len == n && data && memcmp(data, big, n) == 0);
     free(data);
     free(big);
@@ -244,26 +244,26 @@ static void test_quota(void)
     char err[UG_ERR_SIZE];
     store s = open_db(4, 2, 0);
     if (s.self) {
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("a"), "1", 1, err) == SRV_STORE_OK);
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("b"), "1", 1, err) == SRV_STORE_OK);
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("c"), "1", 1, err) == SRV_STORE_FULL);
+        CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("a"), "1", 1, err) == SVC_STORE_OK);
+        CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("b"), "1", 1, err) == SVC_STORE_OK);
+        CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("c"), "1", 1, err) == SVC_STORE_FULL);
         CHECK(strstr(err, "quota") != NULL);
-        CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("a"), "1", 1, err) == SRV_STORE_EXISTS);
+        CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("a"), "1", 1, err) == SVC_STORE_EXISTS);
         /* Quotas are per bucket: recipes have none here. */
-        CHECK(s.ops->put(s.self, SRV_BUCKET_RECIPES, HID("c"), "1", 1, err) == SRV_STORE_OK);
+        CHECK(s.ops->put(s.self, SVC_BUCKET_RECIPES, HID("c"), "1", 1, err) == SVC_STORE_OK);
         uint8_t *data = NULL;
         size_t len = 0;
-        CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("c"), &data, &len, err) == SRV_STORE_NOTFOUND);
+        CHECK(s.ops->get(s.self, SVC_BUCKET_MAPS, HID("c"), &data, &len, err) == SVC_STORE_NOTFOUND);
     }
     close_store(s);
     store t = open_db(5, 0, 10);
     if (t.self) {
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("a"), "123456", 6, err) == SRV_STORE_OK);
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("b"), "12345", 5, err) == SRV_STORE_FULL);
-        CHECK(t.ops->put(t.self, SRV_BUCKET_MAPS, HID("c"), "1234", 4, err) == SRV_STORE_OK);
+        CHECK(t.ops->put(t.self, SVC_BUCKET_MAPS, HID("a"), "123456", 6, err) == SVC_STORE_OK);
+        CHECK(t.ops->put(t.self, SVC_BUCKET_MAPS, HID("b"), "12345", 5, err) == SVC_STORE_FULL);
+        CHECK(t.ops->put(t.self, SVC_BUCKET_MAPS, HID("c"), "1234", 4, err) == SVC_STORE_OK);
         size_t count = 0;
         uint64_t bytes = 0;
-        CHECK(t.ops->stats(t.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_OK);
+        CHECK(t.ops->stats(t.self, SVC_BUCKET_MAPS, &count, &bytes, err) == SVC_STORE_OK);
         CHECK(count == 2 && bytes == 10);
     }
     close_store(t);
@@ -281,9 +281,9 @@ static void *race_main(void *arg)
     for (int i = 0; i < RACE_IDS; i++) {
         if (r->distinct) snprintf(id, sizeof id, "%056x%08x", (unsigned)r->tid + 1, (unsigned)i);
         else snprintf(id, sizeof id, "%064x", (unsigned)i);
-        int st = r->s->ops->put(r->s->self, SRV_BUCKET_MAPS, id, buf, (size_t)i + 1, err);
-        if (st == SRV_STORE_OK) r->created++;
-        else if (st == SRV_STORE_EXISTS || st == SRV_STORE_FULL) r->exists++;
+        int st = r->s->ops->put(r->s->self, SVC_BUCKET_MAPS, id, buf, (size_t)i + 1, err);
+        if (st == SVC_STORE_OK) r->created++;
+        else if (st == SVC_STORE_EXISTS || st == SVC_STORE_FULL) r->exists++;
         else r->other++;
     }
     return NULL;
@@ -323,7 +323,7 @@ static void test_concurrent_puts_count_once(void)
     char err[UG_ERR_SIZE];
     size_t count = 0;
     uint64_t bytes = 0;
-    CHECK(s.ops->stats(s.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_OK);
+    CHECK(s.ops->stats(s.self, SVC_BUCKET_MAPS, &count, &bytes, err) == SVC_STORE_OK);
     CHECK(count == RACE_IDS);
     CHECK_MSG(bytes == (uint64_t)RACE_IDS * (RACE_IDS + 1) / 2, "bytes %llu", (unsigned long long)bytes);
     close_store(s);
@@ -342,9 +342,9 @@ static void test_concurrent_quota_never_overshoots(void)
     uint64_t bytes = 0;
     char **ids = NULL;
     size_t n = 0;
-    CHECK(s.ops->stats(s.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_OK);
+    CHECK(s.ops->stats(s.self, SVC_BUCKET_MAPS, &count, &bytes, err) == SVC_STORE_OK);
     CHECK(count == 100);
-    CHECK(s.ops->list(s.self, SRV_BUCKET_MAPS, &ids, &n, err) == SRV_STORE_OK);
+    CHECK(s.ops->list(s.self, SVC_BUCKET_MAPS, &ids, &n, err) == SVC_STORE_OK);
     CHECK(n == 100);
     for (size_t i = 1; i < n; i++) CHECK(strcmp(ids[i - 1], ids[i]) < 0);
     free_ids(ids, n);
@@ -368,11 +368,11 @@ static void test_restart_is_transparent(void)
     store s = open_db(8, 0, 0);
     if (!s.self) return;
     char err[UG_ERR_SIZE];
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("before"), "1", 1, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("before"), "1", 1, err) == SVC_STORE_OK);
     CHECK(run_env("REDIS_STOP") == 0);
     CHECK(run_env("REDIS_START") == 0);
-    int st = s.ops->put(s.self, SRV_BUCKET_MAPS, HID("after"), "1", 1, err);
-    CHECK_MSG(st == SRV_STORE_OK, "%d %s", st, err);
+    int st = s.ops->put(s.self, SVC_BUCKET_MAPS, HID("after"), "1", 1, err);
+    CHECK_MSG(st == SVC_STORE_OK, "%d %s", st, err);
     close_store(s);
 }
 
@@ -385,7 +385,7 @@ static void test_outage_and_recovery(void)
     char err[UG_ERR_SIZE];
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("m1"), "1", 1, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("m1"), "1", 1, err) == SVC_STORE_OK);
     CHECK(run_env("REDIS_STOP") == 0);
     double t0 = now_s();
     int unavailable = 0;
@@ -393,10 +393,10 @@ static void test_outage_and_recovery(void)
         char **ids = NULL;
         size_t n = 0, count = 0;
         uint64_t bytes = 0;
-        unavailable += s.ops->get(s.self, SRV_BUCKET_MAPS, HID("m1"), &data, &len, err) == SRV_STORE_UNAVAILABLE;
-        unavailable += s.ops->put(s.self, SRV_BUCKET_MAPS, HID("m2"), "1", 1, err) == SRV_STORE_UNAVAILABLE;
-        unavailable += s.ops->list(s.self, SRV_BUCKET_MAPS, &ids, &n, err) == SRV_STORE_UNAVAILABLE;
-        unavailable += s.ops->stats(s.self, SRV_BUCKET_MAPS, &count, &bytes, err) == SRV_STORE_UNAVAILABLE;
+        unavailable += s.ops->get(s.self, SVC_BUCKET_MAPS, HID("m1"), &data, &len, err) == SVC_STORE_UNAVAILABLE;
+        unavailable += s.ops->put(s.self, SVC_BUCKET_MAPS, HID("m2"), "1", 1, err) == SVC_STORE_UNAVAILABLE;
+        unavailable += s.ops->list(s.self, SVC_BUCKET_MAPS, &ids, &n, err) == SVC_STORE_UNAVAILABLE;
+        unavailable += s.ops->stats(s.self, SVC_BUCKET_MAPS, &count, &bytes, err) == SVC_STORE_UNAVAILABLE;
     }
     double dt = now_s() - t0;
     CHECK_MSG(unavailable == 200, "%d of 200 calls unavailable", unavailable);
@@ -406,16 +406,16 @@ static void test_outage_and_recovery(void)
 
     CHECK(run_env("REDIS_START") == 0);
     t0 = now_s();
-    int st = SRV_STORE_UNAVAILABLE;
+    int st = SVC_STORE_UNAVAILABLE;
     while (now_s() - t0 < 10.0) {
-        st = s.ops->put(s.self, SRV_BUCKET_MAPS, HID("m2"), "22", 2, err);
-        if (st != SRV_STORE_UNAVAILABLE) break;
+        st = s.ops->put(s.self, SVC_BUCKET_MAPS, HID("m2"), "22", 2, err);
+        if (st != SVC_STORE_UNAVAILABLE) break;
         struct timespec ts = { 0, 20 * 1000000 };
         nanosleep(&ts, NULL);
     }
-    CHECK_MSG(st == SRV_STORE_OK, "after restart: %d %s", st, err);
+    CHECK_MSG(st == SVC_STORE_OK, "after restart: %d %s", st, err);
     printf("     recovered %.3f s after Redis answered again\n", now_s() - t0);
-    CHECK(s.ops->get(s.self, SRV_BUCKET_MAPS, HID("m2"), &data, &len, err) == SRV_STORE_OK);
+    CHECK(s.ops->get(s.self, SVC_BUCKET_MAPS, HID("m2"), &data, &len, err) == SVC_STORE_OK);
     CHECK(len == 2);
     free(data);
     close_store(s);
@@ -430,7 +430,7 @@ static void *probe_main(void *arg)
     uint8_t *data = NULL;
     size_t len = 0;
     double t0 = now_s();
-    p->st = p->s->ops->get(p->s->self, SRV_BUCKET_MAPS, HID("h1"), &data, &len, err);
+    p->st = p->s->ops->get(p->s->self, SVC_BUCKET_MAPS, HID("h1"), &data, &len, err);
     p->dt = now_s() - t0;
     free(data);
     return NULL;
@@ -446,7 +446,7 @@ static void test_hung_redis_times_out(void)
     char err[UG_ERR_SIZE];
     uint8_t *data = NULL;
     size_t len = 0;
-    CHECK(s.ops->put(s.self, SRV_BUCKET_MAPS, HID("h1"), "1", 1, err) == SRV_STORE_OK);
+    CHECK(s.ops->put(s.self, SVC_BUCKET_MAPS, HID("h1"), "1", 1, err) == SVC_STORE_OK);
     CHECK(run_env("REDIS_PAUSE") == 0);
     for (int i = 0; i < 2; i++) {
         /* One caller probes the hung Redis and waits for the I/O timeout... */
@@ -459,12 +459,12 @@ static void test_hung_redis_times_out(void)
          * knows Redis is down (i = 1); before the first timeout (i = 0) it
          * cannot know, and the call is only bounded. */
         double t0 = now_s();
-        int st = s.ops->get(s.self, SRV_BUCKET_MAPS, HID("h1"), &data, &len, err);
+        int st = s.ops->get(s.self, SVC_BUCKET_MAPS, HID("h1"), &data, &len, err);
         double dt = now_s() - t0;
-        CHECK_MSG(st == SRV_STORE_UNAVAILABLE, "call during the probe gave %d", st);
+        CHECK_MSG(st == SVC_STORE_UNAVAILABLE, "call during the probe gave %d", st);
         CHECK_MSG(dt < (i == 0 ? 8.0 : 0.5), "call %d during the probe took %.2f s", i, dt);
         pthread_join(th, NULL);
-        CHECK_MSG(p.st == SRV_STORE_UNAVAILABLE, "probe %d during the hang gave %d", i, p.st);
+        CHECK_MSG(p.st == SVC_STORE_UNAVAILABLE, "probe %d during the hang gave %d", i, p.st);
         CHECK_MSG(p.dt < 8.0, "probe %d during the hang took %.2f s", i, p.dt);
         printf("     hung Redis: probe %d answered %d after %.2f s, another call after %.3f s\n",
                i, p.st, p.dt, dt);
@@ -474,22 +474,22 @@ static void test_hung_redis_times_out(void)
     }
     CHECK(run_env("REDIS_RESUME") == 0);
     double t0 = now_s();
-    int st = SRV_STORE_UNAVAILABLE;
+    int st = SVC_STORE_UNAVAILABLE;
     while (now_s() - t0 < 10.0) {
-        st = s.ops->get(s.self, SRV_BUCKET_MAPS, HID("h1"), &data, &len, err);
-        if (st != SRV_STORE_UNAVAILABLE) break;
+        st = s.ops->get(s.self, SVC_BUCKET_MAPS, HID("h1"), &data, &len, err);
+        if (st != SVC_STORE_UNAVAILABLE) break;
         struct timespec ts = { 0, 20 * 1000000 };
         nanosleep(&ts, NULL);
     }
-    CHECK_MSG(st == SRV_STORE_OK && len == 1, "after SIGCONT: %d %s", st, err);
+    CHECK_MSG(st == SVC_STORE_OK && len == 1, "after SIGCONT: %d %s", st, err);
     free(data);
     close_store(s);
 }
 
-/* The same sequence through srv_store_open() (server/srv_store.c) on the
+/* The same sequence through svc_store_open() (server/svc_store.c) on the
  * dir backend and on Redis: both must answer alike (the server cannot tell
  * them apart), and the dispatch must pick the backend from the spec. */
-static void run_contract(srv_store *st, const char *name, int *codes, int *ncodes)
+static void run_contract(svc_store *st, const char *name, int *codes, int *ncodes)
 {
     char err[UG_ERR_SIZE];
     int n = 0;
@@ -498,32 +498,32 @@ static void run_contract(srv_store *st, const char *name, int *codes, int *ncode
     uint64_t bytes = 0;
     char **ids = NULL;
     size_t nids = 0;
-    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("bb"), "12345", 5, err);
-    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("aa"), "123", 3, err);
-    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("aa"), "123", 3, err);
-    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, HID("cc"), "1", 1, err);         /* count quota 2 */
-    codes[n++] = srv_store_put(st, SRV_BUCKET_RECIPES, HID("r1"), "{\"a\":1}", 7, err);
-    codes[n++] = srv_store_put(st, SRV_BUCKET_RECIPES, HID("r2"), "{\"a\":22}", 8, err); /* bytes quota 10 */
-    codes[n++] = srv_store_put(st, SRV_BUCKET_MAPS, "../x", "1", 1, err);   /* invalid id */
+    codes[n++] = svc_store_put(st, SVC_BUCKET_MAPS, HID("bb"), "12345", 5, err);
+    codes[n++] = svc_store_put(st, SVC_BUCKET_MAPS, HID("aa"), "123", 3, err);
+    codes[n++] = svc_store_put(st, SVC_BUCKET_MAPS, HID("aa"), "123", 3, err);
+    codes[n++] = svc_store_put(st, SVC_BUCKET_MAPS, HID("cc"), "1", 1, err);         /* count quota 2 */
+    codes[n++] = svc_store_put(st, SVC_BUCKET_RECIPES, HID("r1"), "{\"a\":1}", 7, err);
+    codes[n++] = svc_store_put(st, SVC_BUCKET_RECIPES, HID("r2"), "{\"a\":22}", 8, err); /* bytes quota 10 */
+    codes[n++] = svc_store_put(st, SVC_BUCKET_MAPS, "../x", "1", 1, err);   /* invalid id */
     static char big[(64u << 10) + 1];
-    codes[n++] = srv_store_put(st, SRV_BUCKET_RECIPES, HID("big"), big, sizeof big, err); /* over the object limit */
-    codes[n++] = srv_store_get(st, SRV_BUCKET_MAPS, HID("aa"), &data, &len, err);
+    codes[n++] = svc_store_put(st, SVC_BUCKET_RECIPES, HID("big"), big, sizeof big, err); /* over the object limit */
+    codes[n++] = svc_store_get(st, SVC_BUCKET_MAPS, HID("aa"), &data, &len, err);
     CHECK_MSG(len == 3 && data && memcmp(data, "123", 3) == 0, "%s: get aa", name);
     free(data);
     data = NULL;
-    codes[n++] = srv_store_get(st, SRV_BUCKET_MAPS, HID("zz"), &data, &len, err);
+    codes[n++] = svc_store_get(st, SVC_BUCKET_MAPS, HID("zz"), &data, &len, err);
     CHECK_MSG(data == NULL, "%s: get of a missing id returns no data", name);
-    codes[n++] = srv_store_get(st, SRV_BUCKET_RECIPES, HID("aa"), &data, &len, err);
-    codes[n++] = srv_store_list(st, SRV_BUCKET_MAPS, &ids, &nids, err);
+    codes[n++] = svc_store_get(st, SVC_BUCKET_RECIPES, HID("aa"), &data, &len, err);
+    codes[n++] = svc_store_list(st, SVC_BUCKET_MAPS, &ids, &nids, err);
     {
         const char *want[2] = { HID("aa"), HID("bb") };
         qsort(want, 2, sizeof want[0], cmp_str);
         CHECK_MSG(nids == 2 && !strcmp(ids[0], want[0]) && !strcmp(ids[1], want[1]), "%s: list", name);
     }
-    srv_store_free_list(ids, nids);
-    codes[n++] = srv_store_stats(st, SRV_BUCKET_MAPS, &count, &bytes, err);
+    svc_store_free_list(ids, nids);
+    codes[n++] = svc_store_stats(st, SVC_BUCKET_MAPS, &count, &bytes, err);
     CHECK_MSG(count == 2 && bytes == 8, "%s: stats maps %zu %llu", name, count, (unsigned long long)bytes);
-    codes[n++] = srv_store_stats(st, SRV_BUCKET_RECIPES, &count, &bytes, err);
+    codes[n++] = svc_store_stats(st, SVC_BUCKET_RECIPES, &count, &bytes, err);
     CHECK_MSG(count == 1 && bytes == 7, "%s: stats recipes %zu %llu", name, count, (unsigned long long)bytes);
     *ncodes = n;
 }
@@ -531,9 +531,9 @@ static void run_contract(srv_store *st, const char *name, int *codes, int *ncode
 static void test_same_contract_as_dir_backend(void)
 {
     static const int expect[] = {
-        SRV_STORE_OK, SRV_STORE_OK, SRV_STORE_EXISTS, SRV_STORE_FULL, SRV_STORE_OK, SRV_STORE_FULL,
-        SRV_STORE_IO, SRV_STORE_FULL, SRV_STORE_OK, SRV_STORE_NOTFOUND, SRV_STORE_NOTFOUND,
-        SRV_STORE_OK, SRV_STORE_OK, SRV_STORE_OK,
+        SVC_STORE_OK, SVC_STORE_OK, SVC_STORE_EXISTS, SVC_STORE_FULL, SVC_STORE_OK, SVC_STORE_FULL,
+        SVC_STORE_IO, SVC_STORE_FULL, SVC_STORE_OK, SVC_STORE_NOTFOUND, SVC_STORE_NOTFOUND,
+        SVC_STORE_OK, SVC_STORE_OK, SVC_STORE_OK,
     };
     char dir[] = "/tmp/understory-store-dir.XXXXXX", spec[64], err[UG_ERR_SIZE];
     CHECK(mkdtemp(dir) != NULL);
@@ -542,29 +542,29 @@ static void test_same_contract_as_dir_backend(void)
     const char *names[2] = { "dir", "redis" };
     int codes[2][32], n[2] = { 0, 0 };
     for (int i = 0; i < 2; i++) {
-        srv_store_desc d;
+        svc_store_desc d;
         memset(&d, 0, sizeof d);
         d.spec = specs[i];
         d.data_dir = dir;
-        d.max_count[SRV_BUCKET_MAPS] = 2;
-        d.max_bytes[SRV_BUCKET_RECIPES] = 10;
-        srv_store *st = srv_store_open(&d, err);
+        d.max_count[SVC_BUCKET_MAPS] = 2;
+        d.max_bytes[SVC_BUCKET_RECIPES] = 10;
+        svc_store *st = svc_store_open(&d, err);
         CHECK_MSG(st != NULL, "%s: %s", names[i], err);
         if (!st) continue;
-        CHECK_STR(srv_store_backend(st), names[i]);
+        CHECK_STR(svc_store_backend(st), names[i]);
         run_contract(st, names[i], codes[i], &n[i]);
-        srv_store_close(st);
+        svc_store_close(st);
     }
     CHECK(n[0] == (int)(sizeof expect / sizeof expect[0]) && n[1] == n[0]);
     for (int k = 0; k < n[0] && k < n[1]; k++) {
         CHECK_MSG(codes[0][k] == expect[k], "dir step %d: %d, expected %d", k, codes[0][k], expect[k]);
         CHECK_MSG(codes[1][k] == codes[0][k], "step %d: redis %d, dir %d", k, codes[1][k], codes[0][k]);
     }
-    srv_store_desc bad;
+    svc_store_desc bad;
     memset(&bad, 0, sizeof bad);
     bad.spec = "redis://127.0.0.1:6379/x";
     bad.data_dir = dir;
-    CHECK(srv_store_open(&bad, err) == NULL && strstr(err, "database") != NULL);
+    CHECK(svc_store_open(&bad, err) == NULL && strstr(err, "database") != NULL);
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     CHECK(system(cmd) == 0);

@@ -110,19 +110,20 @@ understory_fuzz_target(fuzz_obj ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_obj.c
 # Textures fetched by the viewer or read by --textures DIR go through
 # ug_png_decode, the same decoder as scene maps: fuzz_png covers them (the
 # regression inputs of the former texture decoder are in corpus/png/).
-# The server's request parsing (server/srv_parse.c: request target, path
-# segments, percent-decoding, query, If-None-Match, Accept-Encoding, seed and
-# render values); srv_http.h needs libmicrohttpd's header only.
+# The server's request parsing (server/http/http_parse.c: request target,
+# path segments, percent-decoding, query, If-None-Match, Accept-Encoding) and
+# the value parsers the API uses (gen/parse.c: seed, integers, floats,
+# vectors), with the route matcher (server/http/http_route.c).
 understory_fuzz_target(fuzz_request ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_request.c
-                       SOURCES ${CMAKE_SOURCE_DIR}/server/srv_parse.c
-                       INCLUDES ${CMAKE_SOURCE_DIR}/server ${CMAKE_SOURCE_DIR}/render
-                       LIBS PkgConfig::MHD m
+                       SOURCES ${CMAKE_SOURCE_DIR}/server/http/http_parse.c
+                               ${CMAKE_SOURCE_DIR}/server/http/http_route.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/server/http
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/request.dict SECONDS 15)
-# The --store redis://HOST:PORT[/DB] spec parser (srv_store_redis.c compiled
+# The --store redis://HOST:PORT[/DB] spec parser (store_redis.c compiled
 # without UNDERSTORY_HAVE_HIREDIS: the parser and the stub, no hiredis).
 understory_fuzz_target(fuzz_redis_spec ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_redis_spec.c
-                       SOURCES ${CMAKE_SOURCE_DIR}/server/srv_store_redis.c
-                       INCLUDES ${CMAKE_SOURCE_DIR}/server
+                       SOURCES ${CMAKE_SOURCE_DIR}/server/service/store_redis.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/server/service
                        LIBS m SECONDS 15)
 
 # The CLI tests live in tests/cli; registered from here until the "cli" tier

@@ -1,13 +1,14 @@
 /* fuzz_request.c - libFuzzer target for the server's request parsing
- * (server/srv_parse.h): the request target (path segments, percent-decoding,
- * query string), the If-None-Match and Accept-Encoding headers, and the API
- * values taken from it (seed, width/height, t, eye/target, fov).
+ * (server/http/http_parse.h): the request target (path segments,
+ * percent-decoding, query string), the If-None-Match and Accept-Encoding
+ * headers, the API values taken from it (ug_parse_*: seed, width/height, t,
+ * eye/target, fov), and route matching (http_route.h) of the target.
  *
  * Input: "TARGET\nIF-NONE-MATCH\nACCEPT-ENCODING" (later parts optional).
  * Properties: no crash, leak or undefined behaviour; a rejected target has a
- * status 400/414 and a reason; an accepted one has at most SRV_MAX_SEGS
+ * status 400/414, a code and a reason; an accepted one has at most HTTP_MAX_SEGS
  * non-empty segments without '/', '\\', control characters, "." or "..", at
- * most SRV_MAX_QUERY distinct keys, and written back fully percent-encoded
+ * most HTTP_MAX_QUERY distinct keys, and written back fully percent-encoded
  * it parses to the same segments and query; an accepted seed is the
  * canonical decimal of its value and every canonical decimal is accepted;
  * accepted integers, floats and vectors are in range and finite. */
@@ -17,31 +18,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "srv_parse.h"
+#include "http_parse.h"
+#include "http_route.h"
+#include "ug.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static const char ETAG[] = "\"0123456789abcdef0123456789abcdef\"";
-
-static void request_clear(srv_request *r)
-{
-    for (int i = 0; i < r->nsegs; i++)
-        free(r->segs[i]);
-    for (int i = 0; i < r->nquery; i++) {
-        free(r->query[i].key);
-        free(r->query[i].val);
-    }
-    memset(r, 0, sizeof *r);
-}
-
-/* srv_query's lookup (srv_http.c is not linked: it needs the daemon) */
-static const char *query_value(const srv_request *r, const char *key)
-{
-    for (int i = 0; i < r->nquery; i++)
-        if (!strcmp(r->query[i].key, key))
-            return r->query[i].val;
-    return NULL;
-}
 
 static int plain_text(const char *s)
 {
@@ -50,6 +33,48 @@ static int plain_text(const char *s)
             return 0;
     return 1;
 }
+
+/* Patterns of every kind the route table uses. */
+static http_outcome no_handler(http_req *r)
+{
+    (void)r;
+    return HTTP_DONE;
+}
+static const http_route routes[] = {
+    {HTTP_GET, "/", no_handler, "root", NULL, 0, 0, NULL, NULL},
+    {HTTP_GET, "/v1/scenes/{seed}", no_handler, "scene", NULL, 0, 0, NULL, NULL},
+    {HTTP_POST, "/v1/maps", no_handler, "maps", NULL, 1, 1, NULL, NULL},
+    {HTTP_GET, "/v1/scenes/{seed}/instances/{kind}.bin", no_handler, "blob", NULL, 0, 0, NULL, NULL},
+    {HTTP_GET, "/vendor/{package}/{path+}", no_handler, "vendor", NULL, 0, 0, NULL, NULL},
+    {HTTP_GET, "/web/{path+}", no_handler, "web", NULL, 0, 0, NULL, NULL},
+};
+
+static void check_route(const http_target *t)
+{
+    for (size_t i = 0; i < sizeof routes / sizeof routes[0]; i++)
+        if (!http_pattern_valid(routes[i].pattern))
+            abort();
+    static const unsigned methods[] = {HTTP_GET, HTTP_HEAD, HTTP_POST, HTTP_OPTIONS};
+    for (size_t k = 0; k < 4; k++) {
+        http_match m;
+        unsigned allowed = 0;
+        const http_route *rt = http_route_find(routes, sizeof routes / sizeof routes[0], t, methods[k],
+                                               &m, &allowed);
+        if (rt && (!allowed || t->trailing_slash))
+            abort();
+        if (rt) {
+            /* every capture is non-empty and free of what the parser refuses */
+            for (int i = 0; i < m.n; i++)
+                if (!m.value[i][0] || !plain_text(m.value[i]))
+                    abort();
+            const char *kind = http_match_get(&m, "kind");
+            if (kind && strchr(kind, '/'))
+                abort();
+        }
+        http_match_free(&m);
+    }
+}
+
 
 /* Percent-encode everything but RFC 3986 unreserved characters. */
 static size_t encode(char *out, size_t o, size_t cap, const char *s)
@@ -74,7 +99,7 @@ static size_t encode(char *out, size_t o, size_t cap, const char *s)
 static void check_seed(const char *s)
 {
     uint32_t v = 0;
-    int ok = srv_parse_seed(s, &v) == 0;
+    int ok = ug_parse_seed(s, &v) == 0;
     size_t n = strlen(s);
     int canonical = n >= 1 && n <= 10 && (n == 1 || s[0] != '0');
     for (size_t i = 0; canonical && i < n; i++)
@@ -95,14 +120,14 @@ static void check_values(const char *s)
 {
     check_seed(s);
     int iv = -1;
-    if (srv_parse_int(s, 1, 4096, &iv) == 0 &&
+    if (ug_parse_int(s, 1, 4096, &iv) == 0 &&
         (iv < 1 || iv > 4096 || (long)iv != strtol(s, NULL, 10)))
         abort();
     float f = NAN;
-    if (srv_parse_float(s, &f) == 0 && (!isfinite(f) || strspn(s, "0123456789+-.eE") != strlen(s)))
+    if (ug_parse_float(s, &f) == 0 && (!isfinite(f) || strspn(s, "0123456789+-.eE") != strlen(s)))
         abort();
     float v[3] = {NAN, NAN, NAN};
-    if (srv_parse_vec3(s, v) == 0) {
+    if (ug_parse_vec3(s, v) == 0) {
         int commas = 0;
         for (const char *p = s; *p; p++)
             commas += *p == ',';
@@ -113,19 +138,19 @@ static void check_values(const char *s)
 
 static void check_target(const char *target)
 {
-    srv_request r, back;
+    http_target r, back;
     memset(&r, 0, sizeof r);
-    r.raw = (char *)target;
-    const char *why = NULL;
-    unsigned st = srv_parse_target(&r, &why);
+    const char *why = NULL, *code = NULL;
+    unsigned st = http_parse_target(target, &r, &code, &why);
     if (st != 0) {
-        if ((st != 400 && st != 414) || !why || !why[0])
+        if ((st != 400 && st != 414) || !why || !why[0] || !code)
             abort();
-        request_clear(&r);
+        http_target_free(&r);
         return;
     }
-    if (r.nsegs < 0 || r.nsegs > SRV_MAX_SEGS || r.nquery < 0 || r.nquery > SRV_MAX_QUERY)
+    if (r.nsegs < 0 || r.nsegs > HTTP_MAX_SEGS || r.nquery < 0 || r.nquery > HTTP_MAX_QUERY)
         abort();
+    check_route(&r);
     for (int i = 0; i < r.nsegs; i++) {
         const char *s = r.segs[i];
         if (!s[0] || strchr(s, '/') || strchr(s, '\\') || !plain_text(s) || !strcmp(s, ".") ||
@@ -145,13 +170,13 @@ static void check_target(const char *target)
     int w;
     float fov;
     const char *v;
-    if ((v = query_value(&r, "width")) && srv_parse_int(v, 1, 4096, &w) == 0 && (w < 1 || w > 4096))
+    if ((v = http_target_query(&r, "width")) && ug_parse_int(v, 1, 4096, &w) == 0 && (w < 1 || w > 4096))
         abort();
-    if ((v = query_value(&r, "fov")) && srv_parse_float(v, &fov) == 0 && !isfinite(fov))
+    if ((v = http_target_query(&r, "fov")) && ug_parse_float(v, &fov) == 0 && !isfinite(fov))
         abort();
 
     /* written back percent-encoded: the same request */
-    char path[SRV_MAX_PATH * 4], query[8192];
+    char path[HTTP_MAX_PATH * 4], query[8192];
     size_t o = 0;
     path[o++] = '/';
     for (int i = 0; i < r.nsegs; i++) {
@@ -173,13 +198,12 @@ static void check_target(const char *target)
         if (qo < sizeof query - 2)
             qo = encode(query, qo, sizeof query, r.query[i].val);
     }
-    if (o <= SRV_MAX_PATH && qo <= 4096 && o < sizeof path - 2 && qo < sizeof query - 2) {
-        char again[SRV_MAX_PATH + 4096 + 4];
+    if (o <= HTTP_MAX_PATH && qo <= 4096 && o < sizeof path - 2 && qo < sizeof query - 2) {
+        char again[HTTP_MAX_PATH + 4096 + 4];
         snprintf(again, sizeof again, "%.*s%s%.*s", (int)o, path, r.nquery ? "?" : "", (int)qo,
                  query);
         memset(&back, 0, sizeof back);
-        back.raw = again;
-        if (srv_parse_target(&back, &why) != 0 || back.nsegs != r.nsegs ||
+        if (http_parse_target(again, &back, &code, &why) != 0 || back.nsegs != r.nsegs ||
             back.nquery != r.nquery || back.trailing_slash != (r.nsegs ? r.trailing_slash : 0))
             abort();
         for (int i = 0; i < r.nsegs; i++)
@@ -189,9 +213,9 @@ static void check_target(const char *target)
             if (strcmp(back.query[i].key, r.query[i].key) ||
                 strcmp(back.query[i].val, r.query[i].val))
                 abort();
-        request_clear(&back);
+        http_target_free(&back);
     }
-    request_clear(&r);
+    http_target_free(&r);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -217,23 +241,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     check_values(part[0]);
 
     const char *inm = part[1];
-    int m = srv_parse_etag_match(inm, ETAG);
+    int m = http_parse_etag_match(inm, ETAG);
     if (inm && !strcmp(inm, ETAG) && !m)
         abort();
     if (inm && !strcmp(inm, "*") && !m)
         abort();
-    if (srv_parse_etag_match(NULL, ETAG) || !srv_parse_etag_match(ETAG, ETAG))
+    if (http_parse_etag_match(NULL, ETAG) || !http_parse_etag_match(ETAG, ETAG))
         abort();
     if (inm && inm[0] == '"' && strchr(inm + 1, '"'))
-        (void)srv_parse_etag_match(ETAG, inm);
+        (void)http_parse_etag_match(ETAG, inm);
 
     const char *ae = part[2];
-    int gz = srv_parse_accepts_gzip(ae);
+    int gz = http_parse_accepts_gzip(ae);
     if (ae && (!strcmp(ae, "gzip") || !strcmp(ae, "x-gzip")) && !gz)
         abort();
     if (ae && !strcmp(ae, "identity") && gz)
         abort();
-    if (srv_parse_accepts_gzip(NULL))
+    if (http_parse_accepts_gzip(NULL))
         abort();
     free(buf);
     return 0;

@@ -5,12 +5,37 @@
 find_program(BASH_PROGRAM bash REQUIRED)
 
 # The cache module on its own (no HTTP): LRU, byte budget, single flight.
-add_executable(test_srv_cache test_srv_cache.c ${CMAKE_SOURCE_DIR}/server/srv_cache.c)
-target_include_directories(test_srv_cache PRIVATE ${CMAKE_SOURCE_DIR}/server)
+add_executable(test_srv_cache test_srv_cache.c ${CMAKE_SOURCE_DIR}/server/service/cache.c)
+target_include_directories(test_srv_cache PRIVATE ${CMAKE_SOURCE_DIR}/server/service)
 target_link_libraries(test_srv_cache PRIVATE Threads::Threads m)
 set_target_properties(test_srv_cache PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_test(NAME http.cache COMMAND test_srv_cache)
 set_tests_properties(http.cache PROPERTIES LABELS http TIMEOUT 60)
+
+# The HTTP layer on its own: a throw-away route table on a real daemon.
+add_executable(test_http_table test_http_table.c)
+target_link_libraries(test_http_table PRIVATE understory_http PkgConfig::CURL Threads::Threads)
+set_target_properties(test_http_table PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME http.table COMMAND test_http_table)
+set_tests_properties(http.table PROPERTIES LABELS http TIMEOUT 60)
+
+# The route table against server/openapi.json and docs/api.md, and the
+# OpenAPI document through Redocly's recommended rules (npm @redocly/cli).
+add_executable(dump_routes dump_routes.c)
+target_link_libraries(dump_routes PRIVATE understory_api understory_platform)
+set_target_properties(dump_routes PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+find_program(PYTHON3_FOR_DOCS python3)
+if(PYTHON3_FOR_DOCS)
+  add_test(NAME http.routes_doc COMMAND ${PYTHON3_FOR_DOCS} ${CMAKE_CURRENT_SOURCE_DIR}/routes_doc.py
+           $<TARGET_FILE:dump_routes> $<TARGET_FILE:understory> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(http.routes_doc PROPERTIES LABELS http TIMEOUT 60)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/node_modules/@redocly/cli)
+  add_test(NAME http.openapi_lint COMMAND ${BASH_PROGRAM} -c
+           "cd '${CMAKE_SOURCE_DIR}' && node_modules/.bin/redocly lint --format=stylish server/openapi.json")
+  set_tests_properties(http.openapi_lint PROPERTIES LABELS http TIMEOUT 120
+                       FAIL_REGULAR_EXPRESSION "[1-9][0-9]* error")
+endif()
 
 find_program(CURL_PROGRAM curl)
 find_program(PYTHON3_PROGRAM python3)

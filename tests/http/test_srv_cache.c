@@ -1,4 +1,4 @@
-/* test_srv_cache.c - the server's LRU cache (server/srv_cache.c): byte
+/* test_svc_cache.c - the server's LRU cache (server/svc_cache.c): byte
  * budget, LRU order, values kept alive while referenced, single flight
  * under threads, failures handed to the waiters and then forgotten. */
 #include <pthread.h>
@@ -6,7 +6,7 @@
 #include <unistd.h>
 
 #include "../unit/check.h"
-#include "srv_cache.h"
+#include "cache.h"
 
 static atomic_int freed;
 static void count_free(void *v)
@@ -23,53 +23,53 @@ static void *val(void)
 static void test_budget_and_lru(void)
 {
     atomic_store(&freed, 0);
-    srv_cache *c = srv_cache_create(300);
-    srv_cache_release(c, srv_cache_put(c, "a", val(), 100, count_free));
-    srv_cache_release(c, srv_cache_put(c, "b", val(), 100, count_free));
-    srv_cache_release(c, srv_cache_put(c, "c", val(), 100, count_free));
-    srv_cache_stats st;
-    srv_cache_get_stats(c, &st);
+    svc_cache *c = svc_cache_create(300);
+    svc_cache_release(c, svc_cache_put(c, "a", val(), 100, count_free));
+    svc_cache_release(c, svc_cache_put(c, "b", val(), 100, count_free));
+    svc_cache_release(c, svc_cache_put(c, "c", val(), 100, count_free));
+    svc_cache_stats st;
+    svc_cache_get_stats(c, &st);
     CHECK(st.bytes == 300 && st.entries == 3);
-    srv_cache_release(c, srv_cache_lookup(c, "a"));   /* a is now most recent */
-    srv_cache_release(c, srv_cache_put(c, "d", val(), 100, count_free));
-    CHECK(srv_cache_lookup(c, "b") == NULL);           /* b was least recent */
-    srv_cache_entry *a = srv_cache_lookup(c, "a");
+    svc_cache_release(c, svc_cache_lookup(c, "a"));   /* a is now most recent */
+    svc_cache_release(c, svc_cache_put(c, "d", val(), 100, count_free));
+    CHECK(svc_cache_lookup(c, "b") == NULL);           /* b was least recent */
+    svc_cache_entry *a = svc_cache_lookup(c, "a");
     CHECK(a != NULL);
-    srv_cache_release(c, a);
-    srv_cache_get_stats(c, &st);
+    svc_cache_release(c, a);
+    svc_cache_get_stats(c, &st);
     CHECK(st.bytes == 300 && st.entries == 3 && st.evictions == 1);
     CHECK(atomic_load(&freed) == 1);
     /* add_bytes past the budget evicts */
-    srv_cache_entry *d = srv_cache_lookup(c, "d");
-    srv_cache_add_bytes(c, d, 150);
-    srv_cache_release(c, d);
-    srv_cache_get_stats(c, &st);
+    svc_cache_entry *d = svc_cache_lookup(c, "d");
+    svc_cache_add_bytes(c, d, 150);
+    svc_cache_release(c, d);
+    svc_cache_get_stats(c, &st);
     CHECK(st.bytes <= 300);
-    srv_cache_destroy(c);
+    svc_cache_destroy(c);
     CHECK(atomic_load(&freed) == 4);
 }
 
 static void test_referenced_values_survive_eviction(void)
 {
     atomic_store(&freed, 0);
-    srv_cache *c = srv_cache_create(100);
-    srv_cache_entry *a = srv_cache_put(c, "a", val(), 100, count_free);
-    srv_cache_release(c, srv_cache_put(c, "b", val(), 100, count_free));   /* evicts a */
-    CHECK(srv_cache_lookup(c, "a") == NULL);
+    svc_cache *c = svc_cache_create(100);
+    svc_cache_entry *a = svc_cache_put(c, "a", val(), 100, count_free);
+    svc_cache_release(c, svc_cache_put(c, "b", val(), 100, count_free));   /* evicts a */
+    CHECK(svc_cache_lookup(c, "a") == NULL);
     CHECK(atomic_load(&freed) == 0);          /* still referenced */
-    CHECK(srv_cache_value(a) != NULL);
-    srv_cache_release(c, a);
+    CHECK(svc_cache_value(a) != NULL);
+    svc_cache_release(c, a);
     CHECK(atomic_load(&freed) == 1);
     /* an entry larger than the whole budget is handed out, then dropped */
-    srv_cache_entry *big = srv_cache_put(c, "big", val(), 1000, count_free);
-    CHECK(big != NULL && srv_cache_value(big) != NULL);
-    srv_cache_release(c, big);
-    CHECK(srv_cache_lookup(c, "big") == NULL);
-    srv_cache_destroy(c);
+    svc_cache_entry *big = svc_cache_put(c, "big", val(), 1000, count_free);
+    CHECK(big != NULL && svc_cache_value(big) != NULL);
+    svc_cache_release(c, big);
+    CHECK(svc_cache_lookup(c, "big") == NULL);
+    svc_cache_destroy(c);
 }
 
 typedef struct flight {
-    srv_cache *c;
+    svc_cache *c;
     atomic_int produced, hits, failed;
     int fail;
 } flight;
@@ -77,22 +77,22 @@ typedef struct flight {
 static void *flyer(void *arg)
 {
     flight *f = arg;
-    srv_cache_result res;
-    srv_cache_entry *e = srv_cache_acquire(f->c, "scene", &res, NULL);
-    if (res == SRV_CACHE_PRODUCE) {
+    svc_cache_result res;
+    svc_cache_entry *e = svc_cache_acquire(f->c, "scene", &res, NULL);
+    if (res == SVC_CACHE_PRODUCE) {
         atomic_fetch_add(&f->produced, 1);
         usleep(100 * 1000);   /* a slow generation: everyone else arrives meanwhile */
         if (f->fail)
-            srv_cache_fail(f->c, e, 404, "map 'x' not found");
+            svc_cache_fail(f->c, e, 404, "map 'x' not found");
         else
-            srv_cache_publish(f->c, e, val(), 10, count_free);
-    } else if (res == SRV_CACHE_HIT) {
+            svc_cache_publish(f->c, e, val(), 10, count_free);
+    } else if (res == SVC_CACHE_HIT) {
         atomic_fetch_add(&f->hits, 1);
     } else {
-        if (srv_cache_fail_status(e) == 404 && strstr(srv_cache_fail_message(e), "not found"))
+        if (svc_cache_fail_status(e) == 404 && strstr(svc_cache_fail_message(e), "not found"))
             atomic_fetch_add(&f->failed, 1);
     }
-    srv_cache_release(f->c, e);
+    svc_cache_release(f->c, e);
     return NULL;
 }
 
@@ -107,29 +107,29 @@ static void run_flight(flight *f, int n)
 
 static void test_single_flight(void)
 {
-    flight f = {.c = srv_cache_create(1000)};
+    flight f = {.c = svc_cache_create(1000)};
     run_flight(&f, 12);
     CHECK(atomic_load(&f.produced) == 1);
     CHECK(atomic_load(&f.hits) == 11);
-    srv_cache_destroy(f.c);
+    svc_cache_destroy(f.c);
 }
 
 static void test_failure_reaches_waiters_and_is_forgotten(void)
 {
-    flight f = {.c = srv_cache_create(1000), .fail = 1};
+    flight f = {.c = svc_cache_create(1000), .fail = 1};
     run_flight(&f, 8);
     CHECK(atomic_load(&f.produced) == 1);
     CHECK(atomic_load(&f.failed) == 7);
-    srv_cache_stats st;
-    srv_cache_get_stats(f.c, &st);
+    svc_cache_stats st;
+    svc_cache_get_stats(f.c, &st);
     CHECK(st.entries == 0 && st.bytes == 0);
     /* the next request produces again */
-    srv_cache_result res;
-    srv_cache_entry *e = srv_cache_acquire(f.c, "scene", &res, NULL);
-    CHECK(res == SRV_CACHE_PRODUCE);
-    srv_cache_publish(f.c, e, val(), 5, count_free);
-    srv_cache_release(f.c, e);
-    srv_cache_destroy(f.c);
+    svc_cache_result res;
+    svc_cache_entry *e = svc_cache_acquire(f.c, "scene", &res, NULL);
+    CHECK(res == SVC_CACHE_PRODUCE);
+    svc_cache_publish(f.c, e, val(), 5, count_free);
+    svc_cache_release(f.c, e);
+    svc_cache_destroy(f.c);
 }
 
 int main(void)

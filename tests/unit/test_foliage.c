@@ -34,7 +34,7 @@ static ug_scene *gen(uint32_t seed, const ug_image *map, const ug_recipe *r, int
     return s;
 }
 
-/* The density of REFERENCE.md, rebuilt here from the documented pieces and
+/* The density of docs/reference.md, rebuilt here from the documented pieces and
  * integrated with a midpoint rule on a grid much finer than the chunks. */
 static double density_integral(uint32_t seed, const ug_recipe *r, ug_kind k, const ug_image *map)
 {

@@ -1,0 +1,140 @@
+/* api.c - the API's shared state and its hooks into the HTTP layer (api.h). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "api.h"
+
+struct api {
+    svc *svc;
+    http_server *http;
+    api_static *statics;
+    char openapi_etag[40];       /* of the embedded document */
+};
+
+api *api_create(const api_desc *d)
+{
+    api *a = calloc(1, sizeof *a);
+    if (!a)
+        return NULL;
+    a->svc = d->svc;
+    http_etag_of(srv_openapi_json, srv_openapi_json_len, a->openapi_etag);
+    a->statics = api_static_create(d->web_root, d->vendor_root);
+    if (!a->statics) {
+        free(a);
+        return NULL;
+    }
+    return a;
+}
+
+void api_destroy(api *a)
+{
+    if (!a)
+        return;
+    api_static_destroy(a->statics);
+    free(a);
+}
+
+void api_set_http(api *a, http_server *h)
+{
+    a->http = h;
+}
+
+svc *api_svc(const http_req *r)
+{
+    return ((api *)http_app(r))->svc;
+}
+
+api_static *api_statics(const http_req *r)
+{
+    return ((api *)http_app(r))->statics;
+}
+
+const char *api_openapi_etag(const http_req *r)
+{
+    return ((api *)http_app(r))->openapi_etag;
+}
+
+/* For health.c: is the server draining, how many requests in flight. */
+int api_http_draining(const http_req *r)
+{
+    api *a = http_app(r);
+    return a->http ? http_draining(a->http) : 0;
+}
+
+int api_http_inflight(const http_req *r)
+{
+    api *a = http_app(r);
+    return a->http ? http_inflight(a->http) : 0;
+}
+
+size_t api_route_labels(const char **labels, size_t max)
+{
+    size_t n = 0;
+    for (size_t i = 0; i < api_nroutes; i++) {
+        size_t j = 0;
+        while (j < n && strcmp(labels[j], api_routes[i].metric))
+            j++;
+        if (j == n && n < max)
+            labels[n++] = api_routes[i].metric;
+    }
+    return n;
+}
+
+void api_on_done(void *app, const http_route *route, unsigned status, double seconds)
+{
+    api *a = app;
+    svc_count_request(a->svc, route ? route->metric : NULL, status, seconds);
+}
+
+void api_on_body_rejected(void *app)
+{
+    api *a = app;
+    svc_count_upload_rejected(a->svc);
+}
+
+/* ---- waiting for the service's start */
+
+typedef struct start_wait {
+    svc_waiter w;
+    http_req *r;
+    http_handler resume;
+} start_wait;
+
+static void start_ready(void *user)
+{
+    start_wait *sw = user;
+    http_resume(sw->r);
+}
+
+static void start_wait_free(void *p)
+{
+    free(p);
+}
+
+/* Resumed: drop the wait, then the handler's own continuation. */
+static http_outcome start_resumed(http_req *r)
+{
+    start_wait *sw = http_take_state(r);
+    http_handler resume = sw->resume;
+    free(sw);
+    return resume(r);
+}
+
+http_outcome api_after_start(http_req *r, http_handler resume)
+{
+    svc *s = api_svc(r);
+    if (svc_ready(s))
+        return resume(r);
+    start_wait *sw = calloc(1, sizeof *sw);
+    if (!sw)
+        return http_reply_error(r, 503, NULL, "out of memory");
+    sw->w.fn = start_ready;
+    sw->w.user = sw;
+    sw->r = r;
+    sw->resume = resume;
+    http_set_state(r, sw, start_wait_free);
+    http_outcome o = http_suspend(r, start_resumed);
+    if (!svc_when_ready(s, &sw->w))
+        http_resume(r);   /* became ready meanwhile */
+    return o;
+}

@@ -1,0 +1,52 @@
+/* routes.c - the route table of the API: every endpoint of the server, one
+ * row each (http.h explains the columns and the pattern syntax). The
+ * OpenAPI document (server/openapi.json) describes exactly these rows: the
+ * route test (tests/http/test_routes) compares the two. */
+#include "api.h"
+
+static const svc_bucket maps = SVC_BUCKET_MAPS, recipes = SVC_BUCKET_RECIPES;
+static const int manifest = SVC_PART_MANIFEST, height_f32 = UG_BLOB_HEIGHT_F32,
+                 variant_f32 = UG_BLOB_VARIANT_F32, leaf_f32 = UG_BLOB_LEAF_LAYER_F32,
+                 height_png = UG_BLOB_HEIGHT_PNG;
+static const int root = API_STATIC_ROOT, web = API_STATIC_WEB, vendor = API_STATIC_VENDOR;
+
+static const char *const scene_query[] = {"map", "recipe", NULL};
+static const char *const render_query[] = {"map", "recipe", "width", "height", "t",
+                                           "eye", "target", "fov", NULL};
+
+const http_route api_routes[] = {
+    {HTTP_GET, "/healthz", api_healthz, "healthz", NULL, 0, 0, NULL, "liveness"},
+    {HTTP_GET, "/readyz", api_readyz, "readyz", NULL, 0, 0, NULL, "readiness of store, renderer, assets"},
+    {HTTP_GET, "/metrics", api_metrics, "metrics", NULL, 0, 0, NULL, "Prometheus metrics"},
+    {HTTP_GET, "/openapi.json", api_openapi, "openapi", NULL, 0, 0, NULL, "this API as OpenAPI 3.1"},
+    {HTTP_GET, "/v1/maps", api_upload_list, "maps", NULL, 0, 0, &maps, "list maps"},
+    {HTTP_POST, "/v1/maps", api_map_post, "maps", NULL, UG_MAP_MAX_BYTES, 1, NULL, "upload a scene map"},
+    {HTTP_GET, "/v1/maps/{id}", api_upload_get, "map", NULL, 0, 0, &maps, "a map's PNG"},
+    {HTTP_GET, "/v1/recipes", api_upload_list, "recipes", NULL, 0, 0, &recipes, "list recipes"},
+    {HTTP_POST, "/v1/recipes", api_recipe_post, "recipes", NULL, UG_RECIPE_MAX_BYTES, 1, NULL,
+     "upload a recipe"},
+    {HTTP_GET, "/v1/recipes/{id}", api_upload_get, "recipe", NULL, 0, 0, &recipes, "a recipe's JSON"},
+    {HTTP_GET, "/v1/scenes/{seed}", api_scene_part, "scene", scene_query, 0, 0, &manifest,
+     "a scene's manifest"},
+    {HTTP_GET, "/v1/scenes/{seed}/height.f32", api_scene_part, "blob", scene_query, 0, 0, &height_f32,
+     "height grid"},
+    {HTTP_GET, "/v1/scenes/{seed}/variant.f32", api_scene_part, "blob", scene_query, 0, 0, &variant_f32,
+     "variant grid"},
+    {HTTP_GET, "/v1/scenes/{seed}/leaf_layer.f32", api_scene_part, "blob", scene_query, 0, 0, &leaf_f32,
+     "leaf-layer grid"},
+    {HTTP_GET, "/v1/scenes/{seed}/height.png", api_scene_part, "blob", scene_query, 0, 0, &height_png,
+     "16-bit height PNG"},
+    {HTTP_GET, "/v1/scenes/{seed}/instances/{kind}.bin", api_scene_instances, "blob", scene_query, 0, 0,
+     NULL, "instance matrices of one foliage kind"},
+    {HTTP_GET, "/v1/scenes/{seed}/render.png", api_render, "render", render_query, 0, 0, NULL,
+     "a picture rendered by the server"},
+    {HTTP_GET, "/", api_static_file, "root", http_any_query, 0, 0, &root,
+     "the web page (its query is the page's own permalink)"},
+    {HTTP_GET, "/web/{path+}", api_static_file, "web", NULL, 0, 0, &web, "the web page's files"},
+    {HTTP_GET, "/vendor/{package}/{path+}", api_static_file, "vendor", NULL, 0, 0, &vendor,
+     "npm packages the page imports"},
+    {HTTP_GET, "/assets/index.json", api_asset, "assets", NULL, 0, 0, NULL, "the renderer's asset list"},
+    {HTTP_GET, "/assets/{path+}", api_asset, "assets", NULL, 0, 0, NULL, "one renderer asset"},
+};
+
+const size_t api_nroutes = sizeof api_routes / sizeof api_routes[0];

@@ -1,0 +1,265 @@
+/* cmd_serve.c - `understory serve`: the service (svc.h), its API (api.h) on
+ * the HTTP layer (http.h), then waiting for SIGINT/SIGTERM and a graceful
+ * shutdown (stop accepting, finish requests, exit 0).
+ *
+ * Start-up order: store, cache and HTTP first (the ready file is written as
+ * soon as connections are accepted), then assets and render contexts on a
+ * background thread (seconds: textures are generated, GL contexts made);
+ * requests that need those wait suspended until it ends. */
+#include <errno.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "api.h"
+#include "cli.h"
+#include "commands.h"
+#include "fs.h"
+#include "http.h"
+#include "svc.h"
+
+#ifndef UNDERSTORY_SOURCE_DIR
+#define UNDERSTORY_SOURCE_DIR "."
+#endif
+
+#define TOKEN_MAX 4096
+
+static int write_ready_file(const char *path, const char *url, char *err)
+{
+    char tmp[4200], line[512];
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    int n = snprintf(line, sizeof line, "%s\n", url);
+    if (n < 0 || (size_t)n >= sizeof line) {
+        ug_errf(err, "cannot write %.200s: URL too long", path);
+        return -1;
+    }
+    char e[UG_ERR_SIZE - 32];
+    if (svc_write_file_atomic(path, tmp, line, (size_t)n, 0, e, sizeof e) != 0) {
+        ug_errf(err, "ready file: %s", e);
+        return -1;
+    }
+    return 0;
+}
+
+/* The token from --token-file (its first line) into buf. 0 or -1. */
+static int read_token_file(const char *path, char *buf, size_t size)
+{
+    size_t len = 0;
+    uint8_t *data = cli_read_file("understory serve", path, TOKEN_MAX, &len);
+    if (!data)
+        return -1;
+    size_t n = 0;
+    while (n < len && data[n] != '\n' && data[n] != '\r')
+        n++;
+    int ok = n > 0 && n < size;
+    for (size_t i = 0; ok && i < n; i++)
+        ok = data[i] > 0x20 && data[i] < 0x7f;
+    if (ok) {
+        memcpy(buf, data, n);
+        buf[n] = 0;
+    }
+    free(data);
+    if (!ok)
+        fprintf(stderr, "understory serve: %s: expected the token (printable ASCII, no spaces) on its "
+                        "first line\n", path);
+    return ok ? 0 : -1;
+}
+
+static const char *const backends[] = {"auto", "egl-device", "egl-surfaceless", "osmesa", "none", NULL};
+
+/* The options of `serve`, with their defaults (serve_options). */
+typedef struct serve_opts {
+    const char *host, *ready_file, *data_dir, *store, *token, *token_file, *render_backend, *textures;
+    const char *web_root, *vendor_root;
+    int port, threads, cache_mb, max_maps, max_recipes, render_threads, render_queue, gen_threads;
+    int max_connections, connection_timeout, shutdown_timeout, log_requests;
+    uint64_t max_map_bytes, connection_memory;
+} serve_opts;
+
+/* Parse argv into *o: 0, or the command's exit status (0 after --help). */
+static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
+{
+    *o = (serve_opts){
+        .host = "127.0.0.1", .data_dir = "./data", .store = "", .render_backend = "auto",
+        .web_root = UNDERSTORY_SOURCE_DIR "/web", .vendor_root = UNDERSTORY_SOURCE_DIR "/node_modules",
+        .port = 8080, .threads = 4, .cache_mb = 256, .max_maps = 10000, .max_recipes = 10000,
+        .render_threads = 1, .render_queue = 8, .gen_threads = 1, .max_connections = 1024,
+        .connection_timeout = 30, .shutdown_timeout = 10, .max_map_bytes = 1ull << 30,
+        .connection_memory = 128u << 10,
+    };
+    const cli_option opts[] = {
+        {.name = "host", .type = CLI_STRING, .out = &o->host, .arg = "ADDR",
+         .help = "listen address: IPv4, IPv6 or localhost [127.0.0.1]"},
+        {.name = "port", .type = CLI_INT, .out = &o->port, .arg = "N",
+         .help = "TCP port, 0 = any free port [8080]", .hi = 65535},
+        {.name = "ready-file", .type = CLI_PATH, .out = &o->ready_file, .arg = "FILE",
+         .help = "once listening, write \"http://HOST:PORT\\n\" to FILE (atomically) [none]"},
+        {.name = "data", .type = CLI_PATH, .out = &o->data_dir, .arg = "DIR",
+         .help = "data directory for uploaded maps and recipes [./data]"},
+        {.name = "store", .type = CLI_STRING, .out = &o->store, .arg = "SPEC",
+         .help = "store backend: the data directory, or redis://HOST:PORT[/DB] [the data directory]"},
+        {.name = "threads", .type = CLI_INT, .out = &o->threads, .arg = "N",
+         .help = "HTTP worker threads [4]", .lo = 1, .hi = 256},
+        {.name = "cache-mb", .type = CLI_INT, .out = &o->cache_mb, .arg = "N",
+         .help = "scene/blob/render cache size in MiB [256]", .hi = 1 << 20},
+        {.name = "token", .type = CLI_STRING, .out = &o->token, .arg = "T",
+         .help = "require \"Authorization: Bearer T\" on POST (visible in ps: prefer --token-file or "
+         "UNDERSTORY_TOKEN) [none]"},
+        {.name = "token-file", .type = CLI_PATH, .out = &o->token_file, .arg = "FILE",
+         .help = "read the token from FILE's first line [none]"},
+        {.name = "max-maps", .type = CLI_INT, .out = &o->max_maps, .arg = "N",
+         .help = "quota: stored maps, 0 = unlimited [10000]", .hi = 100000000},
+        {.name = "max-map-bytes", .type = CLI_SIZE, .out = &o->max_map_bytes, .arg = "N",
+         .help = "quota: total bytes of stored maps (K/M/G suffix), 0 = unlimited [1G]", .hi = 1ll << 50},
+        {.name = "max-recipes", .type = CLI_INT, .out = &o->max_recipes, .arg = "N",
+         .help = "quota: stored recipes, 0 = unlimited [10000]", .hi = 100000000},
+        {.name = "render-backend", .type = CLI_CHOICE, .out = &o->render_backend, .arg = "B",
+         .help = "auto|egl-device|egl-surfaceless|osmesa|none [auto]", .choices = backends},
+        {.name = "render-threads", .type = CLI_INT, .out = &o->render_threads, .arg = "N",
+         .help = "render threads, one GL context each [1]", .hi = 16},
+        {.name = "render-queue", .type = CLI_INT, .out = &o->render_queue, .arg = "N",
+         .help = "render jobs waiting before 503 [8]", .lo = 1, .hi = 1024},
+        {.name = "textures", .type = CLI_PATH, .out = &o->textures, .arg = "DIR",
+         .help = "texture overrides (PNG files by name, docs/assets.md) [none]"},
+        {.name = "web-root", .type = CLI_PATH, .out = &o->web_root, .arg = "DIR",
+         .help = "files for / and /web/ [<source>/web]"},
+        {.name = "vendor-root", .type = CLI_PATH, .out = &o->vendor_root, .arg = "DIR",
+         .help = "node_modules for /vendor/ [<source>/node_modules]"},
+        {.name = "gen-threads", .type = CLI_INT, .out = &o->gen_threads, .arg = "N",
+         .help = "threads per scene generation [1]", .lo = 1, .hi = 64},
+        {.name = "max-connections", .type = CLI_INT, .out = &o->max_connections, .arg = "N",
+         .help = "simultaneous connections [1024]", .lo = 1, .hi = 65536},
+        {.name = "connection-timeout", .type = CLI_INT, .out = &o->connection_timeout, .arg = "S",
+         .help = "idle connection timeout, seconds [30]", .lo = 1, .hi = 3600},
+        {.name = "connection-memory", .type = CLI_SIZE, .out = &o->connection_memory, .arg = "N",
+         .help = "per-connection memory limit, bytes (K/M suffix) [128K]", .lo = 8192, .hi = 64ll << 20},
+        {.name = "shutdown-timeout", .type = CLI_INT, .out = &o->shutdown_timeout, .arg = "S",
+         .help = "on SIGINT/SIGTERM, wait this long for requests in flight [10]", .hi = 3600},
+        {.name = "log-requests", .type = CLI_FLAG, .out = &o->log_requests,
+         .help = "log one line per request to stderr"},
+    };
+    const cli_command cmd = {"understory serve", "[options]",
+                             "Serves scenes over HTTP: see docs/api.md (or GET /openapi.json). The "
+                             "token may also come from the environment variable UNDERSTORY_TOKEN.",
+                             opts, sizeof opts / sizeof opts[0], NULL};
+    int pr = cli_parse(&cmd, argc, argv);
+    if (pr) {
+        *exit_status = pr == 1 ? 0 : 2;
+        return -1;
+    }
+    static char token_buf[TOKEN_MAX + 1];   /* lives as long as the server */
+    *exit_status = 2;
+    if (o->token_file) {
+        if (o->token) {
+            fprintf(stderr, "understory serve: --token and --token-file exclude each other\n");
+            return -1;
+        }
+        if (read_token_file(o->token_file, token_buf, sizeof token_buf))
+            return -1;
+        o->token = token_buf;
+    } else if (!o->token) {
+        const char *env = getenv("UNDERSTORY_TOKEN");
+        if (env && env[0])
+            o->token = env;
+    }
+    return 0;
+}
+
+int cmd_serve(int argc, char **argv)
+{
+    serve_opts o;
+    int status = 0;
+    if (serve_options(&o, argc, argv, &status))
+        return status;
+
+    /* Signals: SIGPIPE ignored (a client closing early must not kill us);
+     * SIGINT/SIGTERM blocked here and so in every thread, taken by sigwait. */
+    signal(SIGPIPE, SIG_IGN);
+    sigset_t stop_set;
+    sigemptyset(&stop_set);
+    sigaddset(&stop_set, SIGINT);
+    sigaddset(&stop_set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &stop_set, NULL);
+
+    char err[UG_ERR_SIZE] = "";
+    int rc = 1;
+    const char *labels[SVC_MAX_ROUTE_LABELS];
+    size_t nlabels = api_route_labels(labels, SVC_MAX_ROUTE_LABELS);
+    svc_desc sd = {
+        .store = {.spec = o.store, .data_dir = o.data_dir,
+                  .max_count = {(size_t)o.max_maps, (size_t)o.max_recipes},
+                  .max_bytes = {o.max_map_bytes, 0}},
+        .cache_bytes = (uint64_t)o.cache_mb << 20,
+        .gen_threads = o.gen_threads,
+        .textures = o.textures,
+        .render_backend = o.render_backend,
+        .render_threads = o.render_threads,
+        .render_queue = o.render_queue,
+        .route_labels = labels,
+        .nroute_labels = nlabels,
+    };
+    svc *s = svc_create(&sd, err);
+    if (!s) {
+        fprintf(stderr, "SERVE: %s\n", err);
+        return 1;
+    }
+    api *a = api_create(&(api_desc){.svc = s, .web_root = o.web_root, .vendor_root = o.vendor_root});
+    http_server *h = NULL;
+    if (!a) {
+        fprintf(stderr, "SERVE: out of memory\n");
+        goto out;
+    }
+    int bound = 0;
+    http_desc hd = {
+        .host = o.host, .port = o.port, .threads = o.threads, .connection_timeout = o.connection_timeout,
+        .max_connections = o.max_connections, .connection_memory = (size_t)o.connection_memory,
+        .token = o.token, .routes = api_routes, .nroutes = api_nroutes, .app = a,
+        .on_done = api_on_done, .on_body_rejected = api_on_body_rejected, .log_requests = o.log_requests,
+    };
+    h = http_start(&hd, &bound, err);
+    if (!h) {
+        fprintf(stderr, "HTTP: %s\n", err);
+        goto out;
+    }
+    api_set_http(a, h);
+    if (svc_start(s, err) != 0) {
+        fprintf(stderr, "SERVE: %s\n", err);
+        goto out;
+    }
+    char url[300];
+    if (strchr(o.host, ':'))
+        snprintf(url, sizeof url, "http://[%s]:%d", o.host, bound);
+    else
+        snprintf(url, sizeof url, "http://%s:%d", o.host, bound);
+    fprintf(stderr, "HTTP: listening on %s (%d threads, cache %d MiB, store %s, %s)\n", url, o.threads,
+            o.cache_mb, o.store[0] ? o.store : "dir", UG_GENERATOR_VERSION);
+    if (o.ready_file && write_ready_file(o.ready_file, url, err) != 0) {
+        fprintf(stderr, "SERVE: %s\n", err);
+        goto out;
+    }
+    int sig = 0;
+    while (sigwait(&stop_set, &sig) != 0) {
+    }
+    fprintf(stderr, "HTTP: %s: no new connections, finishing %d request(s) in flight\n",
+            sig == SIGINT ? "SIGINT" : "SIGTERM", http_inflight(h));
+    rc = 0;
+out:
+    if (h)
+        http_quiesce(h, rc == 0 ? o.shutdown_timeout : 0);
+    /* Render threads finish their queued jobs (resuming those requests)
+     * before the daemon closes what is left. */
+    svc_stop(s);
+    if (h) {
+        if (rc == 0)
+            http_settle(h, 2.0);
+        http_stop(h);
+        if (rc == 0)
+            fprintf(stderr, "HTTP: stopped\n");
+    }
+    api_destroy(a);
+    svc_destroy(s);
+    return rc;
+}

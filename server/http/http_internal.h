@@ -1,0 +1,56 @@
+/*
+ * http_internal.h - what the HTTP layer's own files share (http_server.c,
+ * http_reply.c): the request and server structures. Not for handlers.
+ */
+#ifndef HTTP_INTERNAL_H
+#define HTTP_INTERNAL_H
+
+#include <microhttpd.h>
+#include <stdatomic.h>
+
+#include "http.h"
+#include "http_parse.h"
+#include "http_route.h"
+
+struct http_server {
+    http_desc desc;
+    struct MHD_Daemon *daemon;
+    atomic_int inflight;          /* requests between first byte and completion */
+    atomic_int draining;
+};
+
+enum { PHASE_NEW = 0, PHASE_BODY, PHASE_ANSWERED };
+
+struct http_req {
+    http_server *srv;
+    struct MHD_Connection *conn;
+    char *raw;                    /* request target as received */
+    unsigned method;
+    const char *method_name;
+    http_target target;
+    http_match match;
+    const http_route *route;      /* NULL until routed (or when nothing matched) */
+    unsigned status;              /* status queued (metrics, log) */
+    double t0;
+    int phase;
+    /* body */
+    uint8_t *body;
+    size_t body_len, body_cap, body_limit;
+    int body_too_large;
+    size_t drained;
+    /* handler state and suspension */
+    void *state;
+    void (*state_cleanup)(void *state);
+    http_handler resume;          /* set while suspended */
+    int resumed;
+};
+
+/* Queue a response (takes nothing; does not destroy resp); records status. */
+http_outcome http__queue(http_req *r, unsigned status, struct MHD_Response *resp);
+void http__common_headers(struct MHD_Response *resp);
+/* 405 with Allow. */
+http_outcome http__reply_method(http_req *r, const char *allow, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+double http__now(void);
+
+#endif

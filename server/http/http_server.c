@@ -1,0 +1,495 @@
+/* http_server.c - the libmicrohttpd daemon and the life of a request:
+ * target parsing, routing from the table, checks from the row, body
+ * collection, the handler call, suspension, completion (http.h). */
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "http_internal.h"
+#include "http_reply.h"
+#include "ug.h"
+
+#define HTTP_DRAIN_MAX (16u << 20)   /* body bytes read past a limit before dropping */
+
+double http__now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* ------------------------------------------------------------ accessors */
+
+void *http_app(const http_req *r) { return r->srv->desc.app; }
+const http_route *http_route_of(const http_req *r) { return r->route; }
+const void *http_route_arg(const http_req *r) { return r->route ? r->route->arg : NULL; }
+unsigned http_method(const http_req *r) { return r->method; }
+const char *http_method_name(const http_req *r) { return r->method_name ? r->method_name : "-"; }
+const char *http_param(const http_req *r, const char *name) { return http_match_get(&r->match, name); }
+const char *http_query(const http_req *r, const char *key) { return http_target_query(&r->target, key); }
+
+const char *http_header(const http_req *r, const char *name)
+{
+    return MHD_lookup_connection_value(r->conn, MHD_HEADER_KIND, name);
+}
+
+const uint8_t *http_request_body(const http_req *r, size_t *len)
+{
+    *len = r->body_len;
+    return r->body;
+}
+
+int http_etag_matches(const http_req *r, const char *etag)
+{
+    return http_parse_etag_match(http_header(r, "If-None-Match"), etag);
+}
+
+int http_accepts_gzip(const http_req *r)
+{
+    return http_parse_accepts_gzip(http_header(r, "Accept-Encoding"));
+}
+
+void http_set_state(http_req *r, void *state, void (*cleanup)(void *state))
+{
+    r->state = state;
+    r->state_cleanup = cleanup;
+}
+
+void *http_state(const http_req *r) { return r->state; }
+
+void *http_take_state(http_req *r)
+{
+    void *s = r->state;
+    r->state = NULL;
+    r->state_cleanup = NULL;
+    return s;
+}
+
+http_outcome http_suspend(http_req *r, http_handler resume)
+{
+    r->resume = resume;
+    r->resumed = 0;
+    MHD_suspend_connection(r->conn);
+    return HTTP_SUSPENDED;
+}
+
+void http_resume(http_req *r)
+{
+    /* r may be answered and freed by a worker thread as soon as this returns */
+    MHD_resume_connection(r->conn);
+}
+
+int http_inflight(const http_server *s) { return atomic_load(&((http_server *)s)->inflight); }
+int http_draining(const http_server *s) { return atomic_load(&((http_server *)s)->draining); }
+
+/* ------------------------------------------------------------ request life */
+
+static void *on_uri(void *cls, const char *uri, struct MHD_Connection *conn)
+{
+    http_server *s = cls;
+    http_req *r = calloc(1, sizeof *r);
+    if (!r)
+        return NULL;
+    r->srv = s;
+    r->conn = conn;
+    r->raw = strdup(uri ? uri : "");
+    r->t0 = http__now();
+    atomic_fetch_add(&s->inflight, 1);
+    return r;
+}
+
+static void request_free(http_req *r)
+{
+    if (r->state && r->state_cleanup)
+        r->state_cleanup(r->state);
+    http_target_free(&r->target);
+    http_match_free(&r->match);
+    free(r->body);
+    free(r->raw);
+    free(r);
+}
+
+static void on_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
+                         enum MHD_RequestTerminationCode toe)
+{
+    http_server *s = cls;
+    (void)conn;
+    http_req *r = *req_cls;
+    if (!r)
+        return;
+    *req_cls = NULL;
+    double dt = http__now() - r->t0;
+    unsigned status = r->status;
+    if (toe != MHD_REQUEST_TERMINATED_COMPLETED_OK && !status)
+        status = 499;   /* client went away (or the server gave up) before an answer */
+    if (s->desc.on_done)
+        s->desc.on_done(s->desc.app, r->route, status, dt);
+    if (s->desc.log_requests)
+        fprintf(stderr, "HTTP: %s %.200s %u %.2fms%s\n", http_method_name(r), r->raw ? r->raw : "",
+                status, dt * 1e3, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " (incomplete)");
+    request_free(r);
+    atomic_fetch_sub(&s->inflight, 1);
+}
+
+static int token_ok(const http_server *s, const http_req *r)
+{
+    const char *want = s->desc.token;
+    if (!want)
+        return 1;
+    const char *h = http_header(r, "Authorization");
+    if (!h || strncmp(h, "Bearer ", 7) != 0)
+        return 0;
+    h += 7;
+    size_t a = strlen(h), b = strlen(want);
+    unsigned diff = (unsigned)(a ^ b);
+    for (size_t i = 0; i < a && i < b; i++)
+        diff |= (unsigned)(h[i] ^ want[i]);
+    return diff == 0 && a == b;
+}
+
+static unsigned method_bit(const char *m)
+{
+    return !strcmp(m, "GET")       ? HTTP_GET
+           : !strcmp(m, "HEAD")    ? HTTP_HEAD
+           : !strcmp(m, "POST")    ? HTTP_POST
+           : !strcmp(m, "OPTIONS") ? HTTP_OPTIONS
+                                   : HTTP_OTHER;
+}
+
+static http_outcome preflight(http_req *r, unsigned allowed)
+{
+    char allow[64];
+    http_allow_text(allowed, allow, sizeof allow);
+    struct MHD_Response *resp = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
+    if (!resp)
+        return HTTP_FAILED;
+    http__common_headers(resp);
+    MHD_add_response_header(resp, "Access-Control-Allow-Methods", allow);
+    MHD_add_response_header(resp, "Access-Control-Allow-Headers",
+                            "Authorization, Content-Type, If-None-Match");
+    MHD_add_response_header(resp, "Access-Control-Max-Age", "86400");
+    MHD_add_response_header(resp, "Allow", allow);
+    http_outcome ret = http__queue(r, 204, resp);
+    MHD_destroy_response(resp);
+    return ret;
+}
+
+/* 400 unless every query key is one the route allows. */
+const char *const http_any_query[] = {"*", NULL};
+
+static int query_ok(http_req *r)
+{
+    const char *const *allowed = r->route->query;
+    if (allowed == http_any_query)
+        return 1;
+    for (int i = 0; i < r->target.nquery; i++) {
+        int ok = 0;
+        for (const char *const *a = allowed; a && *a; a++)
+            if (!strcmp(*a, r->target.query[i].key))
+                ok = 1;
+        if (ok)
+            continue;
+        char list[256] = "";
+        size_t o = 0;
+        for (const char *const *a = allowed; a && *a; a++) {
+            int w = snprintf(list + o, o < sizeof list ? sizeof list - o : 0, "%s%s", o ? ", " : "", *a);
+            if (w > 0)
+                o += (size_t)w;
+        }
+        http_reply_error(r, 400, "unknown_parameter", "unknown query parameter '%.64s' (allowed: %s)",
+                         r->target.query[i].key, o ? list : "none");
+        return 0;
+    }
+    return 1;
+}
+
+static enum MHD_Result result(http_outcome o)
+{
+    return o == HTTP_FAILED ? MHD_NO : MHD_YES;
+}
+
+static http_outcome call_handler(http_req *r)
+{
+    r->phase = PHASE_ANSWERED;
+    return r->route->handler(r);
+}
+
+/* First call: everything decided from the request head. */
+static enum MHD_Result on_head(http_server *s, http_req *r)
+{
+    const char *code = NULL, *why = NULL;
+    unsigned st = http_parse_target(r->raw, &r->target, &code, &why);
+    if (st)
+        return result(http_reply_error(r, st, st == 414 ? "uri_too_long" : code, "%s", why));
+    unsigned allowed = 0;
+    r->route = http_route_find(s->desc.routes, s->desc.nroutes, &r->target, r->method, &r->match,
+                               &allowed);
+    if (!allowed)
+        return result(http_reply_error(r, 404, NULL, "no such resource (see /openapi.json)"));
+    if (!r->route) {
+        /* OPTIONS or a method no row takes: counted under the path's first row */
+        http_match m;
+        unsigned dummy;
+        r->route = http_route_find(s->desc.routes, s->desc.nroutes, &r->target,
+                                   allowed & HTTP_GET ? HTTP_GET : HTTP_POST, &m, &dummy);
+        http_match_free(&m);
+        if (r->method == HTTP_OPTIONS)
+            return result(preflight(r, allowed));
+        char allow[64];
+        http_allow_text(allowed, allow, sizeof allow);
+        return result(http__reply_method(r, allow, "method %s not allowed on %.200s (allowed: %s)",
+                                         http_method_name(r), r->raw, allow));
+    }
+    if (!query_ok(r))
+        return MHD_YES;
+    const char *cl = http_header(r, "Content-Length");
+    const char *te = http_header(r, "Transfer-Encoding");
+    if (r->route->body_limit) {
+        if (r->route->auth && !token_ok(s, r))
+            return result(http_reply_error(r, 401, NULL,
+                                           "this server requires 'Authorization: Bearer <token>' "
+                                           "on uploads"));
+        if (cl) {
+            char *end;
+            errno = 0;
+            unsigned long long n = strtoull(cl, &end, 10);
+            if (errno || *end || n > r->route->body_limit) {
+                if (s->desc.on_body_rejected)
+                    s->desc.on_body_rejected(s->desc.app);
+                return result(http_reply_error(r, 413, NULL,
+                                               "body of %.40s bytes exceeds the limit of %zu bytes",
+                                               cl, r->route->body_limit));
+            }
+        }
+        r->body_limit = r->route->body_limit;
+        r->phase = PHASE_BODY;
+        return MHD_YES;
+    }
+    /* A body this route does not take: answer now without reading it;
+     * libmicrohttpd then closes the connection. */
+    if ((cl && strcmp(cl, "0")) || te)
+        return result(call_handler(r));
+    /* Answer on the next call, once libmicrohttpd has the whole request: a
+     * response queued now would be "early" and close the connection. */
+    r->phase = PHASE_BODY;
+    return MHD_YES;
+}
+
+static enum MHD_Result on_body(http_server *s, http_req *r, const char *data, size_t *size)
+{
+    if (*size) {
+        size_t n = *size;
+        *size = 0;
+        if (r->body_too_large) {
+            /* libmicrohttpd cannot answer in the middle of a body: drain
+             * (never buffering) up to HTTP_DRAIN_MAX more, then drop. */
+            r->drained += n;
+            return r->drained > r->body_limit + HTTP_DRAIN_MAX ? MHD_NO : MHD_YES;
+        }
+        if (!r->body_limit || r->body_len + n > r->body_limit) {
+            r->body_too_large = 1;
+            r->drained = r->body_len + n;
+            free(r->body);
+            r->body = NULL;
+            r->body_len = r->body_cap = 0;
+            if (r->body_limit && s->desc.on_body_rejected)
+                s->desc.on_body_rejected(s->desc.app);
+            return MHD_YES;
+        }
+        if (r->body_len + n > r->body_cap) {
+            size_t nc = r->body_cap ? r->body_cap : 65536;
+            while (nc < r->body_len + n)
+                nc *= 2;
+            if (nc > r->body_limit)
+                nc = r->body_limit;
+            uint8_t *nb = realloc(r->body, nc);
+            if (!nb)
+                return result(http_reply_error(r, 503, NULL, "out of memory receiving the body"));
+            r->body = nb;
+            r->body_cap = nc;
+        }
+        memcpy(r->body + r->body_len, data, n);
+        r->body_len += n;
+        return MHD_YES;
+    }
+    if (r->body_too_large) {
+        if (!r->body_limit)
+            return result(http_reply_error(r, 413, NULL, "this route takes no request body"));
+        return result(http_reply_error(r, 413, NULL, "body exceeds the limit of %zu bytes",
+                                       r->body_limit));
+    }
+    return result(call_handler(r));
+}
+
+static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *url,
+                                  const char *method, const char *version, const char *upload_data,
+                                  size_t *upload_data_size, void **req_cls)
+{
+    http_server *s = cls;
+    (void)url;
+    (void)version;
+    http_req *r = *req_cls;
+    if (!r)
+        return MHD_NO;   /* allocation failed in on_uri: drop the connection */
+    r->conn = conn;
+    if (r->phase == PHASE_NEW) {
+        r->method_name = method;
+        r->method = method_bit(method);
+        return on_head(s, r);
+    }
+    if (r->phase == PHASE_BODY)
+        return on_body(s, r, upload_data, upload_data_size);
+    /* answered already (a body drained), or resumed after a suspension */
+    if (*upload_data_size) {
+        *upload_data_size = 0;
+        return MHD_YES;
+    }
+    if (r->resume) {
+        http_handler fn = r->resume;
+        r->resume = NULL;
+        return result(fn(r));
+    }
+    return MHD_YES;
+}
+
+static void on_log(void *cls, const char *fmt, va_list ap)
+{
+    (void)cls;
+    char buf[512];
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    size_t n = strlen(buf);
+    while (n && (buf[n - 1] == '\n' || buf[n - 1] == '\r'))
+        buf[--n] = 0;
+    fprintf(stderr, "HTTP: libmicrohttpd: %s\n", buf);
+}
+
+/* ------------------------------------------------------------ the daemon */
+
+http_server *http_start(const http_desc *d, int *port, char *err)
+{
+    struct sockaddr_in6 a6;
+    struct sockaddr_in a4;
+    struct sockaddr *sa;
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_AUTO | MHD_ALLOW_SUSPEND_RESUME |
+                     MHD_USE_ITC | MHD_USE_ERROR_LOG;
+    memset(&a4, 0, sizeof a4);
+    memset(&a6, 0, sizeof a6);
+    const char *host = d->host ? d->host : "127.0.0.1";
+    if (inet_pton(AF_INET, host, &a4.sin_addr) == 1) {
+        a4.sin_family = AF_INET;
+        a4.sin_port = htons((uint16_t)d->port);
+        sa = (struct sockaddr *)&a4;
+    } else if (inet_pton(AF_INET6, host, &a6.sin6_addr) == 1) {
+        a6.sin6_family = AF_INET6;
+        a6.sin6_port = htons((uint16_t)d->port);
+        sa = (struct sockaddr *)&a6;
+        flags |= MHD_USE_IPv6;
+    } else if (!strcmp(host, "localhost")) {
+        inet_pton(AF_INET, "127.0.0.1", &a4.sin_addr);
+        a4.sin_family = AF_INET;
+        a4.sin_port = htons((uint16_t)d->port);
+        sa = (struct sockaddr *)&a4;
+    } else {
+        ug_errf(err, "--host '%.100s': expected a numeric IPv4/IPv6 address or localhost", host);
+        return NULL;
+    }
+    http_server *s = calloc(1, sizeof *s);
+    if (!s) {
+        ug_errf(err, "out of memory");
+        return NULL;
+    }
+    s->desc = *d;
+    atomic_init(&s->inflight, 0);
+    atomic_init(&s->draining, 0);
+    struct MHD_OptionItem opts[] = {
+        {MHD_OPTION_SOCK_ADDR, 0, sa},
+        {MHD_OPTION_THREAD_POOL_SIZE, d->threads > 0 ? d->threads : 1, NULL},
+        {MHD_OPTION_CONNECTION_TIMEOUT, d->connection_timeout, NULL},
+        {MHD_OPTION_CONNECTION_LIMIT, d->max_connections, NULL},
+        {MHD_OPTION_CONNECTION_MEMORY_LIMIT, (intptr_t)d->connection_memory, NULL},
+        {MHD_OPTION_LISTEN_BACKLOG_SIZE, 511, NULL},
+        {MHD_OPTION_SIGPIPE_HANDLED_BY_APP, 1, NULL},
+        {MHD_OPTION_END, 0, NULL},
+    };
+    s->daemon = MHD_start_daemon(flags, 0, NULL, NULL, on_request, s,
+                                 MHD_OPTION_EXTERNAL_LOGGER, on_log, s,
+                                 MHD_OPTION_URI_LOG_CALLBACK, on_uri, s,
+                                 MHD_OPTION_NOTIFY_COMPLETED, on_completed, s,
+                                 MHD_OPTION_ARRAY, opts, MHD_OPTION_END);
+    if (!s->daemon) {
+        ug_errf(err, "cannot listen on %.100s:%d: %s", host, d->port,
+                errno ? strerror(errno) : "libmicrohttpd failed to start");
+        free(s);
+        return NULL;
+    }
+    const union MHD_DaemonInfo *info = MHD_get_daemon_info(s->daemon, MHD_DAEMON_INFO_BIND_PORT);
+    *port = info ? info->port : d->port;
+    return s;
+}
+
+static unsigned open_connections(http_server *s)
+{
+    const union MHD_DaemonInfo *i = MHD_get_daemon_info(s->daemon, MHD_DAEMON_INFO_CURRENT_CONNECTIONS);
+    return i ? i->num_connections : 0;
+}
+
+/* Drain, in order:
+ * 1. no new connections (the listening socket is closed);
+ * 2. every answer from now on closes its connection (http__queue), so a
+ *    keep-alive connection carries at most one more request;
+ * 3. wait until no connection is open, or until no request has been in
+ *    flight for DRAIN_QUIET_S (what is left are idle keep-alive
+ *    connections, closed by http_stop: a proxy resends a request that
+ *    crosses that close), or until timeout_s. */
+#define DRAIN_QUIET_S 0.5
+
+void http_quiesce(http_server *s, int timeout_s)
+{
+    if (!s)
+        return;
+    atomic_store(&s->draining, 1);
+    MHD_socket ls = MHD_quiesce_daemon(s->daemon);
+    if (ls != MHD_INVALID_SOCKET)
+        close(ls);
+    double now = http__now(), deadline = now + timeout_s, quiet_since = now;
+    for (;;) {
+        if (atomic_load(&s->inflight) > 0)
+            quiet_since = now;
+        else if (open_connections(s) == 0 || now - quiet_since >= DRAIN_QUIET_S)
+            break;
+        if (now >= deadline)
+            break;
+        struct timespec ts = {0, 10 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+        now = http__now();
+    }
+    int left = atomic_load(&s->inflight);
+    if (left > 0)
+        fprintf(stderr, "HTTP: %d request(s) still in flight after %d s, closing them\n", left, timeout_s);
+}
+
+void http_settle(http_server *s, double max_s)
+{
+    if (!s)
+        return;
+    double deadline = http__now() + max_s;
+    while (atomic_load(&s->inflight) > 0 && http__now() < deadline) {
+        struct timespec ts = {0, 5 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+}
+
+void http_stop(http_server *s)
+{
+    if (!s)
+        return;
+    MHD_stop_daemon(s->daemon);
+    free(s);
+}

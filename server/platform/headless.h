@@ -1,0 +1,59 @@
+/*
+ * headless.h - the platform layer: an off-screen GL context plus renderer,
+ * for the server's render threads and `understory render` (the same code,
+ * so the same bytes).
+ *
+ * Backends (one file each, context.h), tried in this order by "auto":
+ * "egl-device" (a GPU's EGL device), "egl-surfaceless" (Mesa llvmpipe on a
+ * CPU-only machine), "osmesa". Each plat_headless lives on the thread that
+ * created it and is used only there.
+ */
+#ifndef PLAT_HEADLESS_H
+#define PLAT_HEADLESS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ug.h"
+#include "ur.h"
+
+typedef struct plat_headless plat_headless;
+
+/* The names `want` takes, NULL-terminated ("auto" first, "none" last). */
+extern const char *const plat_backend_names[];
+
+/* Creates the context and the renderer. `want` selects the backend: "auto"
+ * (or NULL), "egl-device", "egl-surfaceless", "osmesa", or "none" (always
+ * fails: for tests and for servers that must not render). msaa_samples: 0 =
+ * the default 4x, 1 = none, else clamped to what the context supports.
+ * `backend` (may be NULL) receives a short description such as
+ * "EGL surfaceless (llvmpipe)". NULL with err when no backend works. */
+plat_headless *plat_headless_create(const char *want, const ur_assets *assets, int msaa_samples,
+                                    char *backend, size_t backend_size, char *err);
+void plat_headless_destroy(plat_headless *h);   /* NULL ok */
+
+/* Render a scene and encode it as PNG (malloc'd, caller frees). The scene is
+ * uploaded again only when its content changed. 0 or -1 with err. */
+int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_camera *cam,
+                             int width, int height, uint8_t **png, size_t *png_len, char *err);
+
+/* The PNG encoder of plat_headless_render_png, for benchmarks and tests: an
+ * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
+ * filtered "Up", deflated with zlib's Huffman-only strategy, level 1 (measured
+ * the fastest adequate choice: docs/rendering.md), in two bands compressed at
+ * once, through libpng (ug_png_encode_rgb_up_bands). *png malloc'd. 0 or -1. */
+int plat_encode_png(const uint8_t *rgba, int width, int height, uint8_t **png, size_t *png_len,
+                    char *err);
+
+/* The camera of a render request: the reference camera at bob time t
+ * (ur_camera_reference), then eye / target replaced when not NULL and the
+ * vertical field of view when fov_deg != 0 (0 = the reference 65 degrees).
+ * Returns 0, or -1 with err filled when the request is not a usable camera:
+ * t not finite or |t| > 1e6, a coordinate not finite or beyond 1e5 m,
+ * eye == target, a view direction parallel to +z, fov outside (0, 180).
+ * Both `understory render` and the render endpoint build their camera here,
+ * so one request gives one image. */
+int plat_camera(ur_camera *cam, float t, const float *eye, const float *target, float fov_deg,
+                char *err);
+
+#endif

@@ -1,0 +1,63 @@
+/*
+ * render_pool.h - render threads fed by a bounded queue.
+ *
+ * Each thread creates its own plat_headless (GL context + renderer) on itself
+ * and keeps it for the life of the server. HTTP threads never wait on a
+ * render: they submit a job (or get "full"), suspend their connection, and
+ * the job's done callback (called on the render thread) resumes it.
+ */
+#ifndef SVC_RENDER_POOL_H
+#define SVC_RENDER_POOL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "metrics.h"
+#include "ug.h"
+#include "ur.h"
+#include "ur_assets.h"
+
+typedef struct svc_render_pool svc_render_pool;
+
+typedef struct svc_render_job {
+    /* inputs (owned by the submitter, valid until done is called) */
+    const ug_scene *scene;
+    ur_camera camera;
+    int width, height;
+    void (*done)(struct svc_render_job *job);   /* on the render thread; last access to job */
+    void *user;
+    /* outputs */
+    int ok;
+    uint8_t *png;              /* malloc'd, the submitter frees */
+    size_t png_len;
+    double seconds;
+    char err[UG_ERR_SIZE];
+    struct svc_render_job *next;
+} svc_render_job;
+
+typedef struct svc_render_pool_desc {
+    const char *backend;       /* plat_headless_create's want: auto|egl-device|... */
+    int threads;               /* 0 = no rendering */
+    int queue;                 /* jobs waiting or running before "full"; 0 = 8 */
+    const ur_assets *assets;   /* NULL: every thread fails to start */
+    svc_metrics *metrics;
+} svc_render_pool_desc;
+
+/* Starts the threads and waits until each has its context or has failed.
+ * Never NULL unless out of memory; check svc_render_pool_available. */
+svc_render_pool *svc_render_pool_create(const svc_render_pool_desc *desc);
+/* Stops the threads after the queued jobs finish (later submits answer
+ * UNAVAILABLE); destroy stops if needed, then frees. NULL ok. */
+void svc_render_pool_stop(svc_render_pool *r);
+void svc_render_pool_destroy(svc_render_pool *r);
+
+int svc_render_pool_available(const svc_render_pool *r);       /* threads with a context */
+const char *svc_render_pool_backend(const svc_render_pool *r); /* e.g. "EGL surfaceless (llvmpipe)" or "" */
+const char *svc_render_pool_error(const svc_render_pool *r);   /* why none started, "" otherwise */
+size_t svc_render_pool_depth(svc_render_pool *r);
+size_t svc_render_pool_capacity(const svc_render_pool *r);
+
+enum { SVC_RENDER_POOL_QUEUED = 0, SVC_RENDER_POOL_FULL = -1, SVC_RENDER_POOL_UNAVAILABLE = -2 };
+int svc_render_pool_submit(svc_render_pool *r, svc_render_job *job);
+
+#endif

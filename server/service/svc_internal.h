@@ -1,0 +1,56 @@
+/*
+ * svc_internal.h - what the service's files share: the svc structure and
+ * the helpers between them. Not for the API layer (it uses svc.h).
+ */
+#ifndef SVC_INTERNAL_H
+#define SVC_INTERNAL_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+
+#include "cache.h"
+#include "metrics.h"
+#include "render_pool.h"
+#include "svc.h"
+
+struct svc {
+    svc_desc desc;
+    svc_store *store;
+    svc_cache *cache;
+    svc_metrics *metrics;
+    /* Filled by the background initialisation; read only once ready. */
+    atomic_int ready;
+    pthread_mutex_t ready_lock;
+    svc_waiter *ready_waiters;
+    pthread_t init_tid;
+    int init_started;
+    ur_assets *assets;            /* NULL when they failed to load */
+    char assets_error[UG_ERR_SIZE];
+    svc_render_pool *render;
+    /* Renders in progress (render.c), for joining. */
+    pthread_mutex_t render_lock;
+    void *renders_inflight;
+    /* The built-in defaults, resolved once. */
+    svc_defaults defaults;
+    ug_image default_map;         /* decoded once at start */
+    ug_recipe default_recipe;
+    char *default_recipe_json;
+    double started;               /* monotonic seconds */
+};
+
+double svc_now(void);
+
+/* The render pool once ready, else NULL. */
+svc_render_pool *svc__render_pool(svc *s);
+
+/* uploads.c: a decoded map by resolved id (cached "m:<id>"); *hold is the
+ * cache reference to release (NULL for the built-in map). */
+svc_status svc__map_acquire(svc *s, const char *map_id, const ug_image **img, svc_cache_entry **hold,
+                            char *err);
+/* uploads.c: a recipe by resolved id. */
+svc_status svc__recipe_load(svc *s, const char *recipe_id, ug_recipe *out, char *err);
+
+/* blob.c */
+svc_blob *svc__blob_new(uint8_t *data, size_t len);   /* takes data (malloc'd); NULL = OOM (data freed) */
+
+#endif
