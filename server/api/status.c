@@ -24,6 +24,7 @@ static const struct {
     {SVC_RENDER_FAILED, 500, "render_failed"},
     {SVC_ASSETS_UNAVAILABLE, 503, "assets_unavailable"},
     {SVC_INTERNAL, 500, "internal_error"},
+    {SVC_DISK_FULL, 507, "insufficient_storage"},
 };
 #define NSTATUSES (sizeof statuses / sizeof statuses[0])
 
@@ -32,7 +33,7 @@ const char *const api_error_codes[] = {
     "not_found", "empty_body", "not_png", "bad_png", "invalid_recipe", "generation_failed",
     "quota_exceeded", "store_unavailable", "store_error", "unavailable", "render_unavailable",
     "render_queue_full", "render_failed", "assets_unavailable", "internal_error",
-    "bad_seed", "bad_parameter", "unknown_kind", NULL,
+    "insufficient_storage", "bad_seed", "bad_parameter", "unknown_kind", NULL,
 };
 
 unsigned api_http_status(svc_status st)

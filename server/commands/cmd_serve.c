@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "api.h"
@@ -75,7 +76,8 @@ typedef struct serve_opts {
     const char *host, *ready_file, *data_dir, *store, *token, *token_file, *render_backend, *textures;
     const char *web_root, *vendor_root;
     int port, threads, cache_mb, max_maps, max_recipes, render_threads, render_queue, gen_threads;
-    int max_connections, connection_timeout, shutdown_timeout, log_requests;
+    int max_connections, per_ip_connections, connection_timeout, shutdown_timeout, log_requests;
+    float header_timeout, body_timeout;
     uint64_t max_map_bytes, connection_memory;
 } serve_opts;
 
@@ -86,7 +88,8 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
         .host = "127.0.0.1", .data_dir = "./data", .store = "", .render_backend = "auto",
         .web_root = UNDERSTORY_SOURCE_DIR "/web", .vendor_root = UNDERSTORY_SOURCE_DIR "/node_modules",
         .port = 8080, .threads = 4, .cache_mb = 256, .max_maps = 10000, .max_recipes = 10000,
-        .render_threads = 1, .render_queue = 8, .gen_threads = 1, .max_connections = 1024,
+        .render_threads = 1, .render_queue = 8, .gen_threads = 1, .max_connections = 4096, .per_ip_connections = 64,
+        .header_timeout = 10.0f, .body_timeout = 120.0f,
         .connection_timeout = 30, .shutdown_timeout = 10, .max_map_bytes = 1ull << 30,
         .connection_memory = 128u << 10,
     };
@@ -131,7 +134,15 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
         {.name = "gen-threads", .type = CLI_INT, .out = &o->gen_threads, .arg = "N",
          .help = "threads per scene generation [1]", .lo = 1, .hi = 64},
         {.name = "max-connections", .type = CLI_INT, .out = &o->max_connections, .arg = "N",
-         .help = "simultaneous connections [1024]", .lo = 1, .hi = 65536},
+         .help = "simultaneous connections (lowered to what the file-descriptor limit allows) [4096]",
+         .lo = 1, .hi = 65536},
+        {.name = "per-ip-connections", .type = CLI_INT, .out = &o->per_ip_connections, .arg = "N",
+         .help = "simultaneous connections from one address, 0 = no limit [64]", .hi = 65536},
+        {.name = "header-timeout", .type = CLI_FLOAT, .out = &o->header_timeout, .arg = "S",
+         .help = "seconds for a request head to arrive whole (1 s while over half the connections are "
+                 "taken), 0 = none [10]"},
+        {.name = "body-timeout", .type = CLI_FLOAT, .out = &o->body_timeout, .arg = "S",
+         .help = "seconds for a whole request body, 0 = none [120]"},
         {.name = "connection-timeout", .type = CLI_INT, .out = &o->connection_timeout, .arg = "S",
          .help = "idle connection timeout, seconds [30]", .lo = 1, .hi = 3600},
         {.name = "connection-memory", .type = CLI_SIZE, .out = &o->connection_memory, .arg = "N",
@@ -152,6 +163,11 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
     }
     static char token_buf[TOKEN_MAX + 1];   /* lives as long as the server */
     *exit_status = 2;
+    if (!(o->header_timeout >= 0 && o->header_timeout <= 3600) ||
+        !(o->body_timeout >= 0 && o->body_timeout <= 86400)) {
+        fprintf(stderr, "understory serve: --header-timeout: 0..3600 s, --body-timeout: 0..86400 s\n");
+        return -1;
+    }
     if (o->token_file) {
         if (o->token) {
             fprintf(stderr, "understory serve: --token and --token-file exclude each other\n");
@@ -212,10 +228,28 @@ int cmd_serve(int argc, char **argv)
         fprintf(stderr, "SERVE: out of memory\n");
         goto out;
     }
+    /* Connections need file descriptors: take the hard limit, and keep the
+     * connection limit within it (with room for the store, logs, GL). */
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_NOFILE, &rl) == 0) {
+        if (rl.rlim_cur < rl.rlim_max) {
+            rl.rlim_cur = rl.rlim_max;
+            setrlimit(RLIMIT_NOFILE, &rl);
+            getrlimit(RLIMIT_NOFILE, &rl);
+        }
+        if (rl.rlim_cur != RLIM_INFINITY && (rlim_t)o.max_connections + 128 > rl.rlim_cur) {
+            int fit = rl.rlim_cur > 256 ? (int)(rl.rlim_cur - 128) : 128;
+            fprintf(stderr, "HTTP: %d connections need more file descriptors than the limit of %llu: "
+                            "serving at most %d\n", o.max_connections, (unsigned long long)rl.rlim_cur, fit);
+            o.max_connections = fit;
+        }
+    }
     int bound = 0;
     http_desc hd = {
         .host = o.host, .port = o.port, .threads = o.threads, .connection_timeout = o.connection_timeout,
-        .max_connections = o.max_connections, .connection_memory = (size_t)o.connection_memory,
+        .max_connections = o.max_connections, .per_ip_connections = o.per_ip_connections,
+        .head_timeout = o.header_timeout, .body_timeout = o.body_timeout,
+        .connection_memory = (size_t)o.connection_memory,
         .token = o.token, .routes = api_routes, .nroutes = api_nroutes, .app = a,
         .on_done = api_on_done, .on_body_rejected = api_on_body_rejected, .log_requests = o.log_requests,
     };

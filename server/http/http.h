@@ -81,6 +81,11 @@ typedef struct http_desc {
     int threads;                  /* worker threads, >= 1 */
     int connection_timeout;       /* idle seconds */
     int max_connections;
+    int per_ip_connections;       /* connections from one address; 0 = no limit */
+    double head_timeout;          /* seconds for a request head to arrive completely
+                                     (from the connection's start or its last answer);
+                                     0 = only connection_timeout */
+    double body_timeout;          /* seconds for a whole request body; 0 = none */
     size_t connection_memory;     /* per-connection buffer (request head) */
     const char *token;            /* NULL = no route needs one */
     const http_route *routes;     /* borrowed for the server's life */
@@ -109,6 +114,9 @@ void http_settle(http_server *s, double max_s);
 void http_stop(http_server *s);
 /* Requests between their first byte and their completion. */
 int http_inflight(const http_server *s);
+/* Connections open now, and those closed for missing their deadline. */
+int http_connections(const http_server *s);
+uint64_t http_deadline_closes(const http_server *s);
 /* 1 once http_quiesce has begun. */
 int http_draining(const http_server *s);
 

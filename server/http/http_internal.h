@@ -12,11 +12,31 @@
 #include "http_parse.h"
 #include "http_route.h"
 
+#include <pthread.h>
+
+/* One open connection, for the deadlines (http_server.c's watchdog). */
+typedef struct http_conn {
+    int fd;
+    double since;                 /* start of what is awaited: a head, or a body */
+    int state;                    /* CONN_HEAD, CONN_BODY, CONN_BUSY (handler/answer) */
+    struct http_conn *prev, *next;
+} http_conn;
+
+enum { CONN_HEAD = 0, CONN_BODY, CONN_BUSY };
+
 struct http_server {
     http_desc desc;
     struct MHD_Daemon *daemon;
     atomic_int inflight;          /* requests between first byte and completion */
     atomic_int draining;
+    /* open connections and their deadlines */
+    pthread_mutex_t conn_lock;
+    http_conn *conns;
+    int nconns;
+    atomic_uint_fast64_t deadline_closes;
+    pthread_t watchdog;
+    int watchdog_started;
+    atomic_int stop_watchdog;
 };
 
 enum { PHASE_NEW = 0, PHASE_BODY, PHASE_ANSWERED };
@@ -43,6 +63,7 @@ struct http_req {
     void (*state_cleanup)(void *state);
     http_handler resume;          /* set while suspended */
     int resumed;
+    http_conn *track;             /* the connection's deadline record */
 };
 
 /* Queue a response (takes nothing; does not destroy resp); records status. */

@@ -13,7 +13,8 @@
 
 const char *const http_layer_codes[] = {
     "bad_path", "bad_parameter", "uri_too_long", "unknown_parameter", "not_found",
-    "method_not_allowed", "unauthorized", "payload_too_large", "internal_error", NULL,
+    "method_not_allowed", "unauthorized", "payload_too_large", "internal_error", "bad_request",
+    "not_implemented", "unavailable", NULL,
 };
 
 static const struct {
@@ -80,11 +81,37 @@ http_outcome http__queue(http_req *r, unsigned status, struct MHD_Response *resp
     return MHD_queue_response(r->conn, status, resp) == MHD_YES ? HTTP_DONE : HTTP_FAILED;
 }
 
+/* Replace every byte that is not part of well-formed UTF-8 (RFC 3629: no
+ * overlongs, surrogates or code points past U+10FFFF) by '?', in place:
+ * messages quote request input, and a JSON body must be valid UTF-8. */
+static void utf8_sanitize(char *s)
+{
+    unsigned char *p = (unsigned char *)s;
+    while (*p) {
+        unsigned c = *p;
+        size_t n = c < 0x80 ? 1 : (c >= 0xc2 && c <= 0xdf) ? 2 : (c >= 0xe0 && c <= 0xef) ? 3
+                                : (c >= 0xf0 && c <= 0xf4) ? 4 : 0;
+        int ok = n > 0;
+        for (size_t i = 1; ok && i < n; i++)
+            ok = (p[i] & 0xc0) == 0x80;
+        if (ok && n == 3)
+            ok = !(c == 0xe0 && p[1] < 0xa0) && !(c == 0xed && p[1] > 0x9f);
+        if (ok && n == 4)
+            ok = !(c == 0xf0 && p[1] < 0x90) && !(c == 0xf4 && p[1] > 0x8f);
+        if (!ok) {
+            *p++ = '?';
+            continue;
+        }
+        p += n;
+    }
+}
+
 static http_outcome error_v(http_req *r, unsigned status, const char *code, const char *allow,
                             const char *fmt, va_list ap)
 {
     char msg[1024];
     vsnprintf(msg, sizeof msg, fmt, ap);
+    utf8_sanitize(msg);
     cJSON *root = cJSON_CreateObject();
     cJSON *e = cJSON_AddObjectToObject(root, "error");
     cJSON_AddNumberToObject(e, "status", status);

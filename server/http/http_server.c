@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
@@ -87,6 +88,103 @@ void http_resume(http_req *r)
 }
 
 int http_inflight(const http_server *s) { return atomic_load(&((http_server *)s)->inflight); }
+uint64_t http_deadline_closes(const http_server *s)
+{
+    return (uint64_t)atomic_load(&((http_server *)s)->deadline_closes);
+}
+
+int http_connections(const http_server *s)
+{
+    http_server *m = (http_server *)s;
+    pthread_mutex_lock(&m->conn_lock);
+    int n = m->nconns;
+    pthread_mutex_unlock(&m->conn_lock);
+    return n;
+}
+
+/* ---------------------------------------------------------- deadlines
+ *
+ * libmicrohttpd's connection timeout restarts with every byte, so a client
+ * trickling one header line every few seconds would hold its slot for ever
+ * (slowloris). Every connection is tracked from its start: a request head
+ * must be complete within head_timeout of the connection's start or of its
+ * last answer, a body within body_timeout of its head. Once more than half
+ * the connection slots are taken, heads get one second at most, so slow
+ * clients cannot crowd out quick ones. A connection past its deadline is
+ * shut down (shutdown(2): libmicrohttpd then sees the end of the stream and
+ * closes it in its own thread). */
+
+static void conn_set(http_server *s, http_conn *c, int state)
+{
+    if (!c)
+        return;
+    pthread_mutex_lock(&s->conn_lock);
+    c->state = state;
+    c->since = http__now();
+    pthread_mutex_unlock(&s->conn_lock);
+}
+
+static void on_connection(void *cls, struct MHD_Connection *conn, void **socket_context,
+                          enum MHD_ConnectionNotificationCode toe)
+{
+    http_server *s = cls;
+    if (toe == MHD_CONNECTION_NOTIFY_STARTED) {
+        http_conn *c = calloc(1, sizeof *c);
+        if (!c)
+            return;
+        const union MHD_ConnectionInfo *ci = MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CONNECTION_FD);
+        c->fd = ci ? ci->connect_fd : -1;
+        c->since = http__now();
+        c->state = CONN_HEAD;
+        pthread_mutex_lock(&s->conn_lock);
+        c->next = s->conns;
+        if (s->conns)
+            s->conns->prev = c;
+        s->conns = c;
+        s->nconns++;
+        pthread_mutex_unlock(&s->conn_lock);
+        *socket_context = c;
+    } else if (toe == MHD_CONNECTION_NOTIFY_CLOSED) {
+        http_conn *c = *socket_context;
+        if (!c)
+            return;
+        pthread_mutex_lock(&s->conn_lock);
+        if (c->prev)
+            c->prev->next = c->next;
+        else
+            s->conns = c->next;
+        if (c->next)
+            c->next->prev = c->prev;
+        s->nconns--;
+        pthread_mutex_unlock(&s->conn_lock);
+        free(c);
+        *socket_context = NULL;
+    }
+}
+
+static void *watchdog_main(void *arg)
+{
+    http_server *s = arg;
+    const double head = s->desc.head_timeout, body = s->desc.body_timeout;
+    while (!atomic_load(&s->stop_watchdog)) {
+        struct timespec ts = {0, 100 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+        double now = http__now();
+        pthread_mutex_lock(&s->conn_lock);
+        int pressure = s->nconns * 2 > s->desc.max_connections;
+        double head_limit = pressure && (head <= 0 || head > 1.0) ? 1.0 : head;
+        for (http_conn *c = s->conns; c; c = c->next) {
+            double limit = c->state == CONN_HEAD ? head_limit : c->state == CONN_BODY ? body : 0;
+            if (limit > 0 && c->fd >= 0 && now - c->since > limit) {
+                shutdown(c->fd, SHUT_RDWR);
+                c->state = CONN_BUSY;   /* once */
+                atomic_fetch_add(&s->deadline_closes, 1);
+            }
+        }
+        pthread_mutex_unlock(&s->conn_lock);
+    }
+    return NULL;
+}
 int http_draining(const http_server *s) { return atomic_load(&((http_server *)s)->draining); }
 
 /* ------------------------------------------------------------ request life */
@@ -101,6 +199,8 @@ static void *on_uri(void *cls, const char *uri, struct MHD_Connection *conn)
     r->conn = conn;
     r->raw = strdup(uri ? uri : "");
     r->t0 = http__now();
+    const union MHD_ConnectionInfo *ci = MHD_get_connection_info(conn, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+    r->track = ci ? ci->socket_context : NULL;
     atomic_fetch_add(&s->inflight, 1);
     return r;
 }
@@ -134,6 +234,7 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     if (s->desc.log_requests)
         fprintf(stderr, "HTTP: %s %.200s %u %.2fms%s\n", http_method_name(r), r->raw ? r->raw : "",
                 status, dt * 1e3, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " (incomplete)");
+    conn_set(s, r->track, CONN_HEAD);   /* the next request's head is awaited from now */
     request_free(r);
     atomic_fetch_sub(&s->inflight, 1);
 }
@@ -217,13 +318,110 @@ static enum MHD_Result result(http_outcome o)
 
 static http_outcome call_handler(http_req *r)
 {
+    conn_set(r->srv, r->track, CONN_BUSY);
     r->phase = PHASE_ANSWERED;
     return r->route->handler(r);
 }
 
-/* First call: everything decided from the request head. */
-static enum MHD_Result on_head(http_server *s, http_req *r)
+/* ---- framing: what libmicrohttpd 0.9.75 lets through */
+
+typedef struct head_scan {
+    int content_length;        /* Content-Length fields */
+    int transfer_encoding;
+    int host;
+    int bad_cl, bad_te, bad_bytes;
+    const char *bad_name;
+} head_scan;
+
+static int bad_byte(const char *p, size_t n)
 {
+    for (size_t i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)p[i];
+        if ((c < 0x20 && c != '\t') || c == 0x7f)
+            return 1;
+    }
+    return 0;
+}
+
+static enum MHD_Result scan_header(void *cls, enum MHD_ValueKind kind, const char *key, size_t key_size,
+                                   const char *value, size_t value_size)
+{
+    head_scan *h = cls;
+    (void)kind;
+    if (!key || !value)
+        return MHD_YES;
+    /* a NUL inside shows as a size beyond the C string */
+    if (strlen(key) != key_size || strlen(value) != value_size || bad_byte(key, key_size) ||
+        bad_byte(value, value_size)) {
+        h->bad_bytes = 1;
+        h->bad_name = key;
+    }
+    if (!strcasecmp(key, "Content-Length")) {
+        h->content_length++;
+        int digits = value_size > 0 && value_size <= 15;
+        for (size_t i = 0; digits && i < value_size; i++)
+            digits = value[i] >= '0' && value[i] <= '9';
+        if (!digits)
+            h->bad_cl = 1;
+    } else if (!strcasecmp(key, "Transfer-Encoding")) {
+        h->transfer_encoding++;
+        if (strcasecmp(value, "chunked"))
+            h->bad_te = 1;
+    } else if (!strcasecmp(key, "Host")) {
+        h->host++;
+    }
+    return MHD_YES;
+}
+
+/* Refuse what a proxy in front could read differently (RFC 9112 6.1-6.3):
+ * two Content-Length fields, Content-Length with Transfer-Encoding, a
+ * Content-Length that is not plain digits, a transfer coding other than
+ * chunked (501); control or NUL bytes in a field; HTTP/1.1 without exactly
+ * one Host. The answer closes the connection: what follows on it cannot be
+ * trusted to start a request. 0 = answered. */
+static int framing_ok(http_req *r, const char *version, http_outcome *out)
+{
+    head_scan h;
+    memset(&h, 0, sizeof h);
+    MHD_get_connection_values_n(r->conn, MHD_HEADER_KIND, scan_header, &h);
+    unsigned st = 0;
+    const char *code = "bad_request", *why = NULL;
+    if (h.bad_bytes) {
+        st = 400;
+        why = "control or NUL byte in a header field";
+    } else if (h.bad_te) {
+        st = 501;
+        code = "not_implemented";
+        why = "unsupported Transfer-Encoding (only chunked is accepted)";
+    } else if (h.transfer_encoding > 1) {
+        st = 400;
+        why = "more than one Transfer-Encoding field";
+    } else if (h.content_length && h.transfer_encoding) {
+        st = 400;
+        why = "both Content-Length and Transfer-Encoding";
+    } else if (h.content_length > 1) {
+        st = 400;
+        why = "more than one Content-Length field";
+    } else if (h.bad_cl) {
+        st = 400;
+        why = "Content-Length must be a decimal number of bytes";
+    } else if (version && !strcmp(version, "HTTP/1.1") && h.host != 1) {
+        st = 400;
+        why = h.host ? "more than one Host field" : "HTTP/1.1 request without Host";
+    }
+    if (!st)
+        return 1;
+    MHD_set_connection_value(r->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONNECTION, "close");
+    *out = http_reply_error(r, st, code, "%s", why);
+    return 0;
+}
+
+/* First call: everything decided from the request head. */
+static enum MHD_Result on_head(http_server *s, http_req *r, const char *version)
+{
+    http_outcome framing;
+    if (!framing_ok(r, version, &framing))
+        return result(framing);
     const char *code = NULL, *why = NULL;
     unsigned st = http_parse_target(r->raw, &r->target, &code, &why);
     if (st)
@@ -334,7 +532,6 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
 {
     http_server *s = cls;
     (void)url;
-    (void)version;
     http_req *r = *req_cls;
     if (!r)
         return MHD_NO;   /* allocation failed in on_uri: drop the connection */
@@ -342,7 +539,9 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
     if (r->phase == PHASE_NEW) {
         r->method_name = method;
         r->method = method_bit(method);
-        return on_head(s, r);
+        enum MHD_Result ret = on_head(s, r, version);
+        conn_set(s, r->track, r->phase == PHASE_BODY && r->body_limit ? CONN_BODY : CONN_BUSY);
+        return ret;
     }
     if (r->phase == PHASE_BODY)
         return on_body(s, r, upload_data, upload_data_size);
@@ -408,11 +607,15 @@ http_server *http_start(const http_desc *d, int *port, char *err)
     s->desc = *d;
     atomic_init(&s->inflight, 0);
     atomic_init(&s->draining, 0);
+    atomic_init(&s->deadline_closes, 0);
+    atomic_init(&s->stop_watchdog, 0);
+    pthread_mutex_init(&s->conn_lock, NULL);
     struct MHD_OptionItem opts[] = {
         {MHD_OPTION_SOCK_ADDR, 0, sa},
         {MHD_OPTION_THREAD_POOL_SIZE, d->threads > 0 ? d->threads : 1, NULL},
         {MHD_OPTION_CONNECTION_TIMEOUT, d->connection_timeout, NULL},
         {MHD_OPTION_CONNECTION_LIMIT, d->max_connections, NULL},
+        {MHD_OPTION_PER_IP_CONNECTION_LIMIT, d->per_ip_connections, NULL},
         {MHD_OPTION_CONNECTION_MEMORY_LIMIT, (intptr_t)d->connection_memory, NULL},
         {MHD_OPTION_LISTEN_BACKLOG_SIZE, 511, NULL},
         {MHD_OPTION_SIGPIPE_HANDLED_BY_APP, 1, NULL},
@@ -422,13 +625,18 @@ http_server *http_start(const http_desc *d, int *port, char *err)
                                  MHD_OPTION_EXTERNAL_LOGGER, on_log, s,
                                  MHD_OPTION_URI_LOG_CALLBACK, on_uri, s,
                                  MHD_OPTION_NOTIFY_COMPLETED, on_completed, s,
+                                 MHD_OPTION_NOTIFY_CONNECTION, on_connection, s,
                                  MHD_OPTION_ARRAY, opts, MHD_OPTION_END);
     if (!s->daemon) {
         ug_errf(err, "cannot listen on %.100s:%d: %s", host, d->port,
                 errno ? strerror(errno) : "libmicrohttpd failed to start");
+        pthread_mutex_destroy(&s->conn_lock);
         free(s);
         return NULL;
     }
+    if ((d->head_timeout > 0 || d->body_timeout > 0) &&
+        pthread_create(&s->watchdog, NULL, watchdog_main, s) == 0)
+        s->watchdog_started = 1;
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(s->daemon, MHD_DAEMON_INFO_BIND_PORT);
     *port = info ? info->port : d->port;
     return s;
@@ -490,6 +698,11 @@ void http_stop(http_server *s)
 {
     if (!s)
         return;
+    if (s->watchdog_started) {
+        atomic_store(&s->stop_watchdog, 1);
+        pthread_join(s->watchdog, NULL);
+    }
     MHD_stop_daemon(s->daemon);
+    pthread_mutex_destroy(&s->conn_lock);
     free(s);
 }

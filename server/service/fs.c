@@ -26,7 +26,9 @@ int svc_write_file_atomic(const char *path, const char *tmp, const void *data, s
 {
     int fd = open(tmp, O_WRONLY | O_CREAT | O_CLOEXEC | (excl ? O_EXCL : O_TRUNC), 0644);
     if (fd < 0) {
-        snprintf(err, err_size, "cannot create %.200s: %s", tmp, strerror(errno));
+        int e = errno;
+        snprintf(err, err_size, "cannot create %.200s: %s", tmp, strerror(e));
+        errno = e;
         return -1;
     }
     const char *what = "write";
@@ -54,8 +56,10 @@ int svc_write_file_atomic(const char *path, const char *tmp, const void *data, s
     if (rc != 0)
         goto fail;
     if (rename(tmp, path) != 0) {
-        snprintf(err, err_size, "cannot rename %.200s to %.200s: %s", tmp, path, strerror(errno));
+        int e = errno;
+        snprintf(err, err_size, "cannot rename %.200s to %.200s: %s", tmp, path, strerror(e));
         unlink(tmp);
+        errno = e;
         return -1;
     }
     /* the directory of path: up to its last '/', else "." */
@@ -82,6 +86,7 @@ fail : {
         close(fd);
     unlink(tmp);
     snprintf(err, err_size, "%s %.200s: %s", what, tmp, strerror(e));
+    errno = e;   /* the caller tells a full disk (ENOSPC, EDQUOT) from other failures */
     return -1;
 }
 }

@@ -8,7 +8,7 @@
  * the same directory as path, chosen by the caller; O_EXCL when `excl`),
  * write, fsync, close, rename onto path, then fsync the directory of path.
  * Returns 0; -1 when the file could not be put in place (err filled: the
- * step, the file and strerror; tmp removed); 1 when it is in place but the
+ * step, the file and strerror; tmp removed; errno kept); 1 when it is in place but the
  * directory fsync failed (err filled: the rename may not be durable yet).
  * err holds err_size bytes. */
 int svc_write_file_atomic(const char *path, const char *tmp, const void *data, size_t len, int excl, char *err,

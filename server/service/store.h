@@ -25,7 +25,8 @@ typedef enum svc_store_status {
     SVC_STORE_NOTFOUND = -1,
     SVC_STORE_FULL = -2,       /* put: quota reached (HTTP 507) */
     SVC_STORE_UNAVAILABLE = -3,/* backend down (HTTP 503) */
-    SVC_STORE_IO = -4          /* local I/O error (HTTP 500) */
+    SVC_STORE_IO = -4,         /* local I/O error (HTTP 500) */
+    SVC_STORE_NOSPACE = -5     /* put: the disk is full (HTTP 507) */
 } svc_store_status;
 
 typedef struct svc_store_desc {
@@ -55,7 +56,8 @@ svc_store *svc_store_open(const svc_store_desc *desc, char *err);
 void svc_store_close(svc_store *s);   /* NULL ok */
 const char *svc_store_backend(const svc_store *s);
 
-/* All return an svc_store_status. err: UG_ERR_SIZE bytes. */
+/* All return an svc_store_status. err: UG_ERR_SIZE bytes; messages name no
+ * server path (those go to the log): they reach clients. */
 int svc_store_put(svc_store *s, svc_bucket b, const char *id, const void *data, size_t len, char *err);
 int svc_store_get(svc_store *s, svc_bucket b, const char *id, uint8_t **data, size_t *len, char *err);
 int svc_store_list(svc_store *s, svc_bucket b, char ***ids, size_t *n, char *err);

@@ -162,9 +162,13 @@ static int dir_put(void *self, svc_bucket b, const char *id, const void *data, s
     char e[ERRSZ - 8];
     int rc = svc_write_file_atomic(final, tmp, data, len, 1, e, sizeof e);
     if (rc < 0) {
-        snprintf(err, ERRSZ, "store: %s", e);
+        int full = errno == ENOSPC || errno == EDQUOT;
         pthread_mutex_unlock(&s->lock);
-        return SVC_STORE_IO;
+        fprintf(stderr, "STORE: %s\n", e);   /* the path stays in the log */
+        snprintf(err, ERRSZ, full ? "store: no space left on the server's disk"
+                                  : "store: the %s could not be written (see the server log)",
+                 b == SVC_BUCKET_MAPS ? "map" : "recipe");
+        return full ? SVC_STORE_NOSPACE : SVC_STORE_IO;
     }
     if (rc > 0) /* The object is in place; durability of the rename is uncertain. */
         fprintf(stderr, "STORE: %s\n", e);
@@ -188,13 +192,15 @@ static int dir_get(void *self, svc_bucket b, const char *id, uint8_t **data, siz
     if (fd < 0) {
         if (errno == ENOENT)
             return SVC_STORE_NOTFOUND;
-        snprintf(err, ERRSZ, "store: open %.200s: %s", final, strerror(errno));
+        fprintf(stderr, "STORE: open %s: %s\n", final, strerror(errno));
+        snprintf(err, ERRSZ, "store: a stored object could not be read (see the server log)");
         return SVC_STORE_IO;
     }
     struct stat st;
     if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size > bk->max_object) {
         close(fd);
-        snprintf(err, ERRSZ, "store: %.200s is not a regular file within the size limit", final);
+        fprintf(stderr, "STORE: %s is not a regular file within the size limit\n", final);
+        snprintf(err, ERRSZ, "store: a stored object is unusable (see the server log)");
         return SVC_STORE_IO;
     }
     size_t n = (size_t)st.st_size;
@@ -216,7 +222,8 @@ static int dir_get(void *self, svc_bucket b, const char *id, uint8_t **data, siz
     close(fd);
     if (got != n) {
         free(buf);
-        snprintf(err, ERRSZ, "store: short read of %.200s", final);
+        fprintf(stderr, "STORE: short read of %s\n", final);
+        snprintf(err, ERRSZ, "store: a stored object could not be read (see the server log)");
         return SVC_STORE_IO;
     }
     *data = buf;
@@ -238,7 +245,8 @@ static int dir_list(void *self, svc_bucket b, char ***ids, size_t *n, char *err)
         return SVC_STORE_IO;
     DIR *d = opendir(s->b[b].path);
     if (!d) {
-        snprintf(err, ERRSZ, "store: cannot open %.200s: %s", s->b[b].path, strerror(errno));
+        fprintf(stderr, "STORE: cannot open %s: %s\n", s->b[b].path, strerror(errno));
+        snprintf(err, ERRSZ, "store: the store could not be listed (see the server log)");
         return SVC_STORE_IO;
     }
     size_t cap = 0, cnt = 0;

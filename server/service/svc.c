@@ -21,6 +21,7 @@ svc_status svc_status_of_store(int st)
     case SVC_STORE_NOTFOUND: return SVC_NOT_FOUND;
     case SVC_STORE_FULL: return SVC_QUOTA;
     case SVC_STORE_UNAVAILABLE: return SVC_STORE_DOWN;
+    case SVC_STORE_NOSPACE: return SVC_DISK_FULL;
     default: return SVC_STORE_FAILED;
     }
 }

@@ -44,6 +44,7 @@ typedef enum svc_status {
     SVC_RENDER_FAILED = -14,
     SVC_ASSETS_UNAVAILABLE = -15,
     SVC_INTERNAL = -16,        /* a stored object that no longer decodes, ... */
+    SVC_DISK_FULL = -17,       /* the store's disk has no space left */
 } svc_status;
 
 /* The store's status as a service status (written once, here). */
