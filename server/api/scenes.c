@@ -21,6 +21,11 @@ int api_scene_ref(http_req *r, svc_scene_ref *ref, http_outcome *out)
     }
     ref->map = http_query(r, "map");
     ref->recipe = http_query(r, "recipe");
+    if ((ref->map && !ref->map[0]) || (ref->recipe && !ref->recipe[0])) {
+        *out = http_reply_error(r, 400, "bad_parameter", "%s= is empty: name 'default' or a 64-hex id, "
+                                "or leave the key out", ref->map && !ref->map[0] ? "map" : "recipe");
+        return -1;
+    }
     char err[UG_ERR_SIZE] = "";
     svc_status st = svc_resolve(api_svc(r), ref, err);
     if (st != SVC_OK) {
