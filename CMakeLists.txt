@@ -41,7 +41,15 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+# libmicrohttpd: the 1.0.1 that scripts/libmicrohttpd.sh builds into .deps/mhd
+# from Debian's source package when it is there (correct HTTP framing), else
+# the system's (Debian 12: 0.9.75, with the limits docs/api.md names).
+option(UNDERSTORY_SYSTEM_MHD "Use the system libmicrohttpd even when .deps/mhd exists" OFF)
+if(NOT UNDERSTORY_SYSTEM_MHD AND EXISTS ${CMAKE_SOURCE_DIR}/.deps/mhd/lib/pkgconfig/libmicrohttpd.pc)
+  set(ENV{PKG_CONFIG_PATH} "${CMAKE_SOURCE_DIR}/.deps/mhd/lib/pkgconfig:$ENV{PKG_CONFIG_PATH}")
+endif()
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
+message(STATUS "libmicrohttpd ${MHD_VERSION} (${MHD_LIBDIR})")
 pkg_check_modules(CURL REQUIRED IMPORTED_TARGET libcurl)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GLESV2 REQUIRED IMPORTED_TARGET glesv2)

@@ -28,6 +28,9 @@ install_packages() {
         $sudo apt-get update -q
         DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
     fi
+    # libmicrohttpd 1.0.1 from Debian's source package (.deps/mhd), for the
+    # server's HTTP framing; without it the build uses Debian 12's 0.9.75.
+    scripts/libmicrohttpd.sh || log "libmicrohttpd 1.0.1 could not be built: using the system's 0.9.75"
     if [ -f package.json ]; then
         if [ ! -d node_modules ] || [ package.json -nt node_modules ] || [ package-lock.json -nt node_modules ]; then
             log "installing npm packages"

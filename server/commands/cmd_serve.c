@@ -268,8 +268,9 @@ int cmd_serve(int argc, char **argv)
         snprintf(url, sizeof url, "http://[%s]:%d", o.host, bound);
     else
         snprintf(url, sizeof url, "http://%s:%d", o.host, bound);
-    fprintf(stderr, "HTTP: listening on %s (%d threads, cache %d MiB, store %s, %s)\n", url, o.threads,
-            o.cache_mb, o.store[0] ? o.store : "dir", UG_GENERATOR_VERSION);
+    fprintf(stderr, "HTTP: listening on %s (%d threads, cache %d MiB, store %s, %s, libmicrohttpd %s)\n",
+            url, o.threads, o.cache_mb, o.store[0] ? o.store : "dir", UG_GENERATOR_VERSION,
+            http_library_version());
     if (o.ready_file && write_ready_file(o.ready_file, url, err) != 0) {
         fprintf(stderr, "SERVE: %s\n", err);
         goto out;

@@ -114,6 +114,8 @@ void http_settle(http_server *s, double max_s);
 void http_stop(http_server *s);
 /* Requests between their first byte and their completion. */
 int http_inflight(const http_server *s);
+/* The libmicrohttpd version in use ("1.0.1"). */
+const char *http_library_version(void);
 /* Connections open now, and those closed for missing their deadline. */
 int http_connections(const http_server *s);
 uint64_t http_deadline_closes(const http_server *s);

@@ -88,6 +88,7 @@ void http_resume(http_req *r)
 }
 
 int http_inflight(const http_server *s) { return atomic_load(&((http_server *)s)->inflight); }
+const char *http_library_version(void) { return MHD_get_version(); }
 uint64_t http_deadline_closes(const http_server *s)
 {
     return (uint64_t)atomic_load(&((http_server *)s)->deadline_closes);
@@ -619,6 +620,11 @@ http_server *http_start(const http_desc *d, int *port, char *err)
         {MHD_OPTION_CONNECTION_MEMORY_LIMIT, (intptr_t)d->connection_memory, NULL},
         {MHD_OPTION_LISTEN_BACKLOG_SIZE, 511, NULL},
         {MHD_OPTION_SIGPIPE_HANDLED_BY_APP, 1, NULL},
+#if MHD_VERSION >= 0x00097701
+        /* "more strict protocol interpretation, within the limits set by
+         * RFCs for HTTP servers": for public servers, says its manual */
+        {MHD_OPTION_CLIENT_DISCIPLINE_LVL, 1, NULL},
+#endif
         {MHD_OPTION_END, 0, NULL},
     };
     s->daemon = MHD_start_daemon(flags, 0, NULL, NULL, on_request, s,
