@@ -8,7 +8,9 @@
 #   web/     browser tests in Chromium (playwright-core)
 #   viewer/  native viewer under Xvfb
 #   deploy/  replicas + redis + nginx
-foreach(tier unit golden cli fuzz http render web viewer deploy)
+#   hostile/ raw-socket attacks, slow clients, crash-point injection (label hostile;
+#            its load harnesses are labelled bench and stress)
+foreach(tier unit golden cli fuzz http render web viewer deploy hostile)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tier}/CMakeLists.txt)
     add_subdirectory(${tier})
   endif()
