@@ -41,6 +41,11 @@ set_tests_properties(hostile.slowloris hostile.crash_enospc hostile.crash_redis 
 set_tests_properties(hostile.crash_dir PROPERTIES TIMEOUT 1200)
 set_tests_properties(hostile.client hostile.slowloris hostile.crash_dir hostile.crash_enospc hostile.crash_redis
                      PROPERTIES LABELS hostile SKIP_RETURN_CODE 77 ENVIRONMENT "${HOSTILE_ENV}")
+# The sweep restarts the server twice per crash point (about 70 starts): the
+# sanitizer pass skips it (label "once"; 520 s under ASan on 2 loaded cores,
+# and a SIGKILLed process has no error path left to check). The full-disk and
+# Redis tests, which do exercise error paths, run in both passes.
+set_tests_properties(hostile.crash_dir PROPERTIES LABELS "hostile;once")
 
 add_test(NAME bench.hostile_slowloris COMMAND ${HOSTILE_PYTHON3} ${H}/slowloris.py)
 add_test(NAME bench.hostile_saturate COMMAND ${HOSTILE_PYTHON3} ${H}/saturate.py)

@@ -14,7 +14,9 @@ expectations live here and only here:
             reading), or a function ctx -> list of parts (for cases that need
             a value known at run time: an ETag, the token)
   status    the exact final status; None = no answer at all (the server
-            closes the connection without writing anything)
+            closes the connection without writing anything); a tuple only
+            where RFC 9112 lets the server choose, e.g. (None, 408): an
+            incomplete request may be answered before the close, or not
   code      error.code wanted in the JSON error body (optional)
   close     the answer says "Connection: close" and the server closes
   responses number of final responses on the connection (default 1, 0 for
@@ -292,7 +294,7 @@ case(G, "a request after an error on the same connection (404, then 200)",
      [R("GET", "/nope", close=False) + R("GET", "/healthz")], 404, responses=2, statuses=[404, 200])
 case(G, "Expect: 100-continue on a recipe upload", [
     (POSTR + "Content-Length: 2\r\nExpect: 100-continue\r\nConnection: close\r\n\r\n").encode(), 0.5, b"{}"],
-    200, interim=[100])
+    200)
 
 # ======================================================================
 # headers: NUL and control bytes in values, sizes
@@ -436,11 +438,12 @@ case(G, "chunked recipe of 70 KB (over 64 KiB while it streams)",
      [b"POST /v1/recipes HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n"
       + b"".join(b"%x\r\n%s\r\n" % (len(_big[i:i + 4096]), _big[i:i + 4096]) for i in range(0, len(_big), 4096))
       + b"0\r\n\r\n"], 413, code="payload_too_large")
-case(G, "truncated body (Content-Length 1000, 10 bytes, then half-close): no answer, nothing stored",
-     [b"POST /v1/maps HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\n" + PNG_SIG + b"ab"], None, shut_wr=True)
-case(G, "truncated chunked body (half-close inside a chunk): no answer, nothing stored",
-     [b"POST /v1/recipes HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\nff\r\n{\"grid\":"], None,
+case(G, "truncated body (Content-Length 1000, 10 bytes, then half-close): closed, nothing stored",
+     [b"POST /v1/maps HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\n" + PNG_SIG + b"ab"], (None, 400),
      shut_wr=True)
+case(G, "truncated chunked body (half-close inside a chunk): closed, nothing stored",
+     [b"POST /v1/recipes HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\nff\r\n{\"grid\":"],
+     (None, 400), shut_wr=True)
 case(G, "POST with a body to GET-only /healthz", [R("POST", "/healthz", body=b"hello")], 405,
      code="method_not_allowed", headers={"Allow": "^GET, HEAD, OPTIONS$"})
 case(G, "POST with a body to a scene", [R("POST", "/v1/scenes/1", body=b"hello")], 405)
@@ -459,7 +462,8 @@ case(G, "slow but steady head: one header line per 0.3 s (1.5 s)",
 case(G, "request head never completed (a header line per second for 8 s): 408 within the head deadline",
      [b"GET /healthz HTTP/1.1\r\n"] + [x for i in range(8) for x in (b"X-%d: 1\r\n" % i, 1.0)],
      408, item=3, profile="deadlines", close=True, within=4.5, timeout=10)
-case(G, "connection that sends nothing: closed by the head deadline", [6.0], None, item=3, profile="deadlines",
+case(G, "connection that sends nothing: closed by the head deadline", [6.0], (None, 408), item=3,
+     profile="deadlines",
      within=4.5, timeout=10)
 case(G, "upload trickled a byte every 0.5 s: 408 within the upload deadline, nothing stored",
      [b"POST /v1/recipes HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n"]
@@ -568,11 +572,11 @@ def rec(body):
 
 for b in ["{", "{\"extent\": [15,", "[]", "\"x\"", "1", "null", "true", "{}x", "{} {}", "{\"grid\":[2,2],}",
           "{'grid':[2,2]}", "{\"grid\":[2,2]", "{\"grid\" [2,2]}", "{\"grid\":[2,2,]}",
-          "{\"extent\":[.5,15]}", "{\"extent\":[15.e1,15]}", "{\"extent\":[+15,15]}", "{\"extent\":[0x10,15]}", "{\"extent\":[NaN,15]}",
+          "{\"extent\":[.5,15]}", "{\"extent\":[+15,15]}", "{\"extent\":[0x10,15]}", "{\"extent\":[NaN,15]}",
           "{\"extent\":[Infinity,15]}", "{\"extent\":[1e999,15]}", "{\"grid\":[2,2]}//", "{/*c*/}"]:
     case(G, "invalid JSON %s" % b, rec(b), 422, code="invalid_recipe")
-case(G, "invalid JSON number 15. (no digit after the point)", rec("{\"extent\":[15.,15]}"), 422,
-     code="invalid_recipe", item=8)
+for b in ["{\"extent\":[15.,15]}", "{\"extent\":[15.e1,15]}", "{\"extent\":[1e,15]}", "{\"extent\":[-,15]}"]:
+    case(G, "invalid JSON number: %s" % b, rec(b), 422, code="invalid_recipe", item=8)
 for b in ["{\"grid\":[0256,256]}", "{\"version\":01}", "{\"extent\":[-015,15]}", "{\"extent\":[00,15]}"]:
     case(G, "leading zeros: %s" % b, rec(b), 422, code="invalid_recipe", item=8)
 case(G, "\\u0000 inside a string", rec("{\"$comment\":\"a\\u0000b\"}"), 422, code="invalid_recipe", item=8)

@@ -433,9 +433,12 @@ def redis_test(bin, tmp, timeout_s):
         ok("redis: slowest 503 came after %.2f s" % slow)
     else:
         fail("redis: no upload was refused while Redis was stopped or dead (did the test run?)")
-    during_stop = [x for x in results if events[0][1] + 0.5 < x[0] < events[1][1] - timeout_s]
-    if during_stop and all(x[2] in (200, 201) for x in during_stop):
-        fail("redis: uploads acknowledged while Redis was stopped")
+    # an upload that began and ended while Redis was stopped cannot have been stored
+    t_stop, t_cont = events[0][1], events[1][1]
+    for x in results:
+        if t_stop + 0.1 < x[0] and x[1] < t_cont and x[2] in (200, 201):
+            fail("redis: an upload acknowledged while Redis was stopped (%.1f-%.1f s)" % (
+                x[0] - t_begin, x[1] - t_begin))
     # everything acknowledged is intact (through the server, after the restart)
     lost = 0
     for x in acked:
@@ -464,29 +467,22 @@ def main():
     a = ap.parse_args()
     bin = H.bin_from_env()
     tmp = os.path.realpath(H.make_tmp("understory-crash."))
-    rc = 0
-    try:
-        if a.what == "redis":
-            rc = redis_test(bin, tmp, float(os.environ.get("HOSTILE_STORE_TIMEOUT", "7")))
+    if a.what == "redis":
+        rc = redis_test(bin, tmp, float(os.environ.get("HOSTILE_STORE_TIMEOUT", "7")))
+        if rc == 77:
+            return 77
+    else:
+        if not a.shim or not os.path.exists(a.shim):
+            print("SKIP: no crash-point shim (--shim or CRASHPOINT_SHIM)")
+            return 77
+        rc = 0
+        shim = os.path.realpath(a.shim)
+        ref = reference(bin, tmp, workload())
+        if a.what == "dir":
+            sweep(bin, shim, tmp, ref, torn=False, max_n=a.max_n)
+            sweep(bin, shim, tmp, ref, torn=True, max_n=a.max_n)
         else:
-            if not a.shim or not os.path.exists(a.shim):
-                print("SKIP: no crash-point shim (--shim or CRASHPOINT_SHIM)")
-                return 77
-            shim = os.path.realpath(a.shim)
-            items = workload()
-            ref = reference(bin, tmp, items)
-            if a.what == "dir":
-                sweep(bin, shim, tmp, ref, torn=False, max_n=a.max_n)
-                sweep(bin, shim, tmp, ref, torn=True, max_n=a.max_n)
-            else:
-                enospc(bin, shim, tmp, ref)
-    finally:
-        if not FAILS and not os.environ.get("HOSTILE_KEEP"):
-            shutil.rmtree(tmp, ignore_errors=True)
-        else:
-            print("kept %s" % tmp)
-    if rc == 77:
-        return 77
+            enospc(bin, shim, tmp, ref)
     print("%s: %d failure(s)" % (a.what, len(FAILS)))
     return 1 if FAILS or rc else 0
 

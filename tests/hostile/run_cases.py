@@ -18,7 +18,6 @@ import argparse
 import json
 import os
 import re
-import shutil
 import sys
 import time
 
@@ -125,6 +124,14 @@ def evaluate(c, ex, srv, ctx):
         return ["connect failed: %s" % ex.connect_error]
     if ex.problem:
         p.append("response stream: %s" % ex.problem)
+    if isinstance(want, tuple):
+        # where RFC 9112 leaves the server a choice (an answer before the close, or none)
+        if not ex.finals and None in want:
+            want = None
+        elif ex.finals and ex.finals[0].status in want:
+            want = ex.finals[0].status
+        else:
+            return p + ["got %s, want one of %s" % (ex.summary(), list(want))]
     if want is None:
         if ex.finals:
             p.append("got %s, want no answer" % ex.summary())
@@ -194,7 +201,8 @@ def run_case(c, profiles, log_marks):
         if not re.search(c["log"], srv.log_text()):
             return ["the server's start-up log does not match /%s/:\n%s" % (c["log"], srv.log_text()[-500:])]
         return []
-    before = data_files(srv) if (c["status"] is None or c["status"] >= 400) else None
+    st = c["status"]
+    before = data_files(srv) if (st is None or isinstance(st, tuple) or st >= 400) else None
     send = c["send"](ctx) if callable(c["send"]) else c["send"]
     ex = H.exchange(srv.port, send, head_first=bool(c.get("head")), read_timeout=c.get("timeout", TIMEOUT),
                     shut_wr=bool(c.get("shut_wr")))
@@ -300,10 +308,8 @@ def main():
                         "name": c["name"], "status": c["status"], "problems": p, "seconds": round(dt, 3)}
                        for c, p, dt in results], f, indent=1)
     if nfail == 0 and not final:
-        shutil.rmtree(tmp, ignore_errors=True)
         print("all %d cases passed" % len(results))
         return 0
-    print("kept %s (server logs)" % tmp)
     return 1
 
 

@@ -91,7 +91,7 @@ class Trickler:
         if by_server:
             self.stats["closed_by_server"] += 1
         if st and self.reconnect and not self.stop.is_set():
-            self.pending.append((time.monotonic() + 0.1, st["src"]))
+            self.pending.append((time.monotonic() + 0.5, st["src"]))
 
     def run(self, ramp_per_s=2000):
         t0 = time.monotonic()

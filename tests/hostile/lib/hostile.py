@@ -183,7 +183,19 @@ def bin_from_env():
 
 
 def make_tmp(prefix="understory-hostile."):
-    return tempfile.mkdtemp(prefix=prefix, dir=os.environ.get("TMPDIR", "/tmp"))
+    """A private temporary directory, removed when the script exits (kept,
+    and named, when HOSTILE_KEEP=1)."""
+    import atexit
+    import shutil
+    d = tempfile.mkdtemp(prefix=prefix, dir=os.environ.get("TMPDIR", "/tmp"))
+
+    def cleanup():
+        if os.environ.get("HOSTILE_KEEP"):
+            print("kept %s" % d)
+        else:
+            shutil.rmtree(d, ignore_errors=True)
+    atexit.register(cleanup)
+    return d
 
 
 def raise_nofile(n):
