@@ -218,9 +218,11 @@ def main():
             el = time.monotonic() - t_attack
             recent = prober.between(time.monotonic() - 5 - a.probe_timeout, time.monotonic() - a.probe_timeout)
             if int(el) % 10 == 0:
-                print("  t=%3.0f s: %d open, %d accepted so far, %d closed by the server, probes in the last 5 s: "
-                      "%d/%d answered" % (el, tr.stats["open"], tr.stats["connected"], tr.stats["closed_by_server"],
-                                          sum(1 for p in recent if p[1]), len(recent)), flush=True)
+                print("  t=%3.0f s: %d connected now, %d connects completed, %d closed by the server, "
+                      "probes of %.0f-%.0f s ago: %d/%d answered" % (
+                          el, tr.stats["open"], tr.stats["connected"], tr.stats["closed_by_server"],
+                          a.probe_timeout, a.probe_timeout + 5, sum(1 for p in recent if p[1]), len(recent)),
+                      flush=True)
     finally:
         tr.stop.set()
         tth.join(30)
