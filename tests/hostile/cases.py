@@ -440,10 +440,10 @@ case(G, "chunked recipe of 70 KB (over 64 KiB while it streams)",
       + b"0\r\n\r\n"], 413, code="payload_too_large")
 case(G, "truncated body (Content-Length 1000, 10 bytes, then half-close): closed, nothing stored",
      [b"POST /v1/maps HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\n" + PNG_SIG + b"ab"], (None, 400),
-     shut_wr=True)
+     shut_wr=True, item=3)
 case(G, "truncated chunked body (half-close inside a chunk): closed, nothing stored",
      [b"POST /v1/recipes HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\nff\r\n{\"grid\":"],
-     (None, 400), shut_wr=True)
+     (None, 400), shut_wr=True, item=3)
 case(G, "POST with a body to GET-only /healthz", [R("POST", "/healthz", body=b"hello")], 405,
      code="method_not_allowed", headers={"Allow": "^GET, HEAD, OPTIONS$"})
 case(G, "POST with a body to a scene", [R("POST", "/v1/scenes/1", body=b"hello")], 405)
