@@ -19,7 +19,7 @@
 #include "ug.h"
 #include "ug_fmt.h"
 
-typedef enum ftype { F_FLOAT, F_INT, F_CHANNEL } ftype;
+typedef enum ftype { F_FLOAT, F_INT, F_CHANNEL, F_OUTSIDE } ftype;
 typedef enum fcheck { C_NONE, C_MINMAX, C_BOUNDS } fcheck;
 
 typedef struct field {
@@ -67,6 +67,20 @@ typedef struct field {
     {"foliage." name ".chunks", F_INT, 2, OFF(foliage[k].chunks), 1, 1000, C_NONE, "",        \
      "sampling chunks along x and y"}
 
+/* World-only rows (ug_world_recipe, paths "world."): left out of the
+ * canonical JSON while they hold their defaults (is_optional), so recipes
+ * that do not set them keep their canonical JSON and id. */
+#define WORLD_FOLIAGE_FIELDS(k, name)                                                         \
+    {"world.foliage." name ".size", F_FLOAT, 1, OFF(world.foliage[k].size), 0.001, 1000,      \
+     C_NONE, "m", "size of the model at scale 1; an instance's size is size * scale * "       \
+     "stretch (level thinning)"},                                                             \
+    {"world.foliage." name ".spacing", F_FLOAT, 1, OFF(world.foliage[k].spacing), 0, 1000,    \
+     C_NONE, "m", "0: chunk sampling; else one candidate per cell of a world-aligned "        \
+     "jittered grid of this side, kept with probability density * spacing^2 (in worlds it "   \
+     "replaces limit and bounds)"},                                                           \
+    {"world.foliage." name ".min_distance", F_FLOAT, 1, OFF(world.foliage[k].min_distance),   \
+     0, 1000, C_NONE, "m", "jittered grid: minimum distance between instances, <= spacing"}
+
 static const field fields[] = {
     {"extent", F_FLOAT, 2, OFF(extent), 1, 1000, C_NONE, "m", "size of the square along x and y"},
     {"grid", F_INT, 2, OFF(grid), 2, UG_MAX_GRID, C_NONE, "",
@@ -108,12 +122,35 @@ static const field fields[] = {
     FOLIAGE_FIELDS(UG_BUSH, "bush"),
     FOLIAGE_FIELDS(UG_SHRUB, "shrub"),
     FOLIAGE_FIELDS(UG_TREE, "tree"),
+    {"world.map.extent", F_FLOAT, 2, OFF(world.map.extent), 0, 1e7, C_NONE, "m",
+     "worlds: the scene map covers [0, extent[0]] x [0, extent[1]]; 0 = the recipe's extent"},
+    {"world.map.outside", F_OUTSIDE, 1, OFF(world.map.outside), 0, 0, C_NONE, "",
+     "worlds: what lies outside the map (clamp: the edge texels, repeat, mirror, procedural: "
+     "noise for r, g, b)"},
+    {"world.map.blend", F_FLOAT, 1, OFF(world.map.blend), 0, 100000, C_NONE, "m",
+     "procedural: the map's edge fades into the noise over this distance"},
+    {"world.map.mean", F_FLOAT, 3, OFF(world.map.mean), 0, 1, C_NONE, "",
+     "procedural: mean of r, g, b"},
+    {"world.map.amplitude", F_FLOAT, 3, OFF(world.map.amplitude), 0, 2, C_NONE, "",
+     "procedural: r, g, b = clamp(mean + amplitude * fbm, 0, 1)"},
+    FBM_FIELDS("world.map.noise", world.map.noise, "the procedural map noise (value fbm)"),
+    {"world.lod.min_samples", F_FLOAT, 1, OFF(world.lod_min_samples), 0, 1000, C_NONE, "",
+     "at level L >= 1 an instance survives when its size >= min_samples * the level's sample "
+     "spacing"},
+    WORLD_FOLIAGE_FIELDS(UG_SAPLING, "sapling"),
+    WORLD_FOLIAGE_FIELDS(UG_BUSH, "bush"),
+    WORLD_FOLIAGE_FIELDS(UG_SHRUB, "shrub"),
+    WORLD_FOLIAGE_FIELDS(UG_TREE, "tree"),
 };
 #define NFIELDS (sizeof fields / sizeof fields[0])
 
 #define RECIPE_VERSION 1
 
 static const char *const channel_names[] = {"none", "red", "green", "blue", "alpha"};
+static const char *const outside_names[UG_OUTSIDE_COUNT] = {"clamp", "repeat", "mirror", "procedural"};
+
+/* World-only fields: optional in the canonical JSON. */
+static int is_optional(const field *f) { return !strncmp(f->path, "world.", 6); }
 
 /* ------------------------------------------------------------ access */
 
@@ -147,6 +184,10 @@ static void fmt_range(const field *f, char *out, size_t n)
 {
     if (f->type == F_CHANNEL) {
         snprintf(out, n, "none, red, green, blue, alpha");
+        return;
+    }
+    if (f->type == F_OUTSIDE) {
+        snprintf(out, n, "clamp, repeat, mirror, procedural");
         return;
     }
     char a[32], b[32];
@@ -202,6 +243,12 @@ static ug_status check_element(const ug_recipe *r, const field *f, int i, char *
         int v = iget(r, f, i);
         if (v < (int)f->min || v > (int)f->max) {
             set_err(err, "%s: expected an integer in %s, got %d", name, range, v);
+            return UG_ERR_INVALID;
+        }
+    } else if (f->type == F_OUTSIDE) {
+        int v = iget(r, f, 0);
+        if (v < 0 || v >= UG_OUTSIDE_COUNT) {
+            set_err(err, "%s: expected one of %s, got %d", name, range, v);
             return UG_ERR_INVALID;
         }
     } else {
@@ -319,6 +366,16 @@ static ug_status parse_element(ug_recipe *r, const field *f, int i, const cJSON 
             for (int c = 0; c <= UG_CH_ALPHA; c++)
                 if (!strcmp(v->valuestring, channel_names[c])) {
                     *cptr(r, f) = (ug_channel)c;
+                    return UG_OK;
+                }
+        set_err(err, "%s: expected one of %s, got %s", name, range, got);
+        return UG_ERR_INVALID;
+    }
+    if (f->type == F_OUTSIDE) {
+        if (cJSON_IsString(v))
+            for (int c = 0; c < UG_OUTSIDE_COUNT; c++)
+                if (!strcmp(v->valuestring, outside_names[c])) {
+                    *iptr(r, f, 0) = c;
                     return UG_OK;
                 }
         set_err(err, "%s: expected one of %s, got %s", name, range, got);
@@ -534,6 +591,10 @@ static cJSON *field_value(const ug_recipe *r, const field *f)
         return cJSON_CreateString(channel_names[(unsigned)cget(r, f) <= UG_CH_ALPHA
                                                     ? cget(r, f)
                                                     : 0]);
+    if (f->type == F_OUTSIDE) {
+        int v = iget(r, f, 0);
+        return cJSON_CreateString(outside_names[v >= 0 && v < UG_OUTSIDE_COUNT ? v : 0]);
+    }
     if (f->count > 1)
         txt[at++] = '[';
     for (int i = 0; i < f->count; i++) {
@@ -557,19 +618,33 @@ static void field_comment(const field *f, char *out, size_t n)
     const char *leaf = strrchr(f->path, '.');
     leaf = leaf ? leaf + 1 : f->path;
     const char *kind = f->type == F_CHANNEL ? "channel"
+                       : f->type == F_OUTSIDE ? "string"
                        : f->type == F_INT   ? (f->count > 1 ? "integers" : "integer")
                                             : (f->count > 1 ? "numbers" : "number");
     snprintf(out, n, "%s: %s%s%s%s %s; %s", leaf, kind, *f->unit ? " (" : "", f->unit,
              *f->unit ? ")" : "", range, f->doc);
 }
 
+/* Does field f of r hold its default value (-0 equals 0)? */
+static int is_default(const ug_recipe *r, const ug_recipe *def, const field *f)
+{
+    for (int i = 0; i < f->count; i++) {
+        if (f->type == F_FLOAT && !(fget(r, f, i) == fget(def, f, i)))
+            return 0;
+        if ((f->type == F_INT || f->type == F_OUTSIDE) && iget(r, f, i) != iget(def, f, i))
+            return 0;
+        if (f->type == F_CHANNEL && cget(r, f) != cget(def, f))
+            return 0;
+    }
+    return 1;
+}
+
 char *ug_recipe_to_json(const ug_recipe *r, int documented)
 {
     ug_recipe def;
-    if (!r) {
-        ug_recipe_default(&def);
+    ug_recipe_default(&def);
+    if (!r)
         r = &def;
-    }
     cJSON *root = cJSON_CreateObject();
     if (!root)
         return NULL;
@@ -589,6 +664,8 @@ char *ug_recipe_to_json(const ug_recipe *r, int documented)
     ok &= cJSON_AddNumberToObject(root, "version", RECIPE_VERSION) != NULL;
     for (size_t k = 0; k < NFIELDS && ok; k++) {
         const field *f = &fields[k];
+        if (!documented && is_optional(f) && is_default(r, &def, f))
+            continue; /* canonical form: world fields only when set */
         const char *leaf = NULL;
         cJSON *obj = parent_of(root, f->path, &leaf);
         if (!obj) {
@@ -698,8 +775,10 @@ char *ug_recipe_doc_markdown(void)
         fmt_range(f, range, sizeof range);
         cJSON *v = field_value(&def, f);
         char *vs = v ? cJSON_PrintUnformatted(v) : NULL;
-        const char *type = f->type == F_CHANNEL ? "channel" : f->type == F_INT ? "integer"
-                                                                               : "number";
+        const char *type = f->type == F_CHANNEL   ? "channel"
+                           : f->type == F_OUTSIDE ? "string"
+                           : f->type == F_INT     ? "integer"
+                                                  : "number";
         if (f->count > 1)
             sb_printf(&b, "| `%s` | %d %ss | %s | %s | `%s` | %s |\n", f->path, f->count, type,
                       f->unit, range, vs ? vs : "?", f->doc);

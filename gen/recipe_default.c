@@ -69,4 +69,21 @@ void ug_recipe_default(ug_recipe *r)
     r->foliage[UG_BUSH] = kind(30.0f, UG_CH_NONE, 1.0f, 1.0f, 0.9f, 1.0f, 0, 15.0f, 15.0f);
     r->foliage[UG_SHRUB] = kind(5.0f, UG_CH_GREEN, 1.5f, 3.0f, 0.7f, 1.0f, 0, 15.0f, 15.0f);
     r->foliage[UG_TREE] = kind(1.0f, UG_CH_BLUE, 0.5f, 1.0f, 1.0f, 1.0f, 60, 22.5f, 22.5f);
+    /* worlds only (docs/recipe.md, "Worlds") */
+    r->world.map.outside = UG_OUTSIDE_PROCEDURAL;
+    r->world.map.blend = 15.0f;
+    r->world.map.mean[0] = 0.25f;
+    r->world.map.mean[1] = 0.5f;
+    r->world.map.mean[2] = 0.45f;
+    r->world.map.amplitude[0] = 0.4f;
+    r->world.map.amplitude[1] = 0.5f;
+    r->world.map.amplitude[2] = 0.5f;
+    r->world.map.noise = fbm(4, 0.02f, 2.0f, 0.5f);
+    r->world.lod_min_samples = 4.0f;
+    static const float sizes[UG_KIND_COUNT] = {0.7f, 0.2f, 0.3f, 6.7f};
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        r->world.foliage[k].size = sizes[k];
+        r->world.foliage[k].min_distance = 1.0f;
+    }
+    r->world.foliage[UG_TREE].spacing = 2.9f;
 }

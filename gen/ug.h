@@ -169,6 +169,37 @@ typedef struct ug_foliage_recipe {
     int chunks[2];       /* sampling chunks along x and y. Default 100 x 100 */
 } ug_foliage_recipe;
 
+/* What lies outside the scene map in a world (ug_world.h, docs/recipe.md). */
+typedef enum ug_outside {
+    UG_OUTSIDE_CLAMP = 0,  /* the edge texels continue outwards */
+    UG_OUTSIDE_REPEAT,     /* the map tiles the plane */
+    UG_OUTSIDE_MIRROR,     /* the map tiles the plane, mirrored every other period */
+    UG_OUTSIDE_PROCEDURAL, /* low-frequency noise stands in for r, g, b */
+    UG_OUTSIDE_COUNT
+} ug_outside;
+
+/* World-only parameters (tiles, gen/ug_world.h). Scenes ignore them, and the
+ * canonical JSON leaves them out while they hold their defaults, so they
+ * change no scene and no existing recipe id. Defaults in docs/recipe.md. */
+typedef struct ug_world_recipe {
+    struct {
+        float extent[2];     /* metres covered by the map; 0 = the recipe's extent. Default 0, 0 */
+        int outside;         /* ug_outside. Default UG_OUTSIDE_PROCEDURAL */
+        float blend;         /* procedural: edge-to-noise blend width, metres. Default 15 */
+        float mean[3];       /* procedural r, g, b = clamp(mean + amplitude * fbm, 0, 1) */
+        float amplitude[3];  /* Default mean {0.25, 0.5, 0.45}, amplitude {0.4, 0.5, 0.5} */
+        ug_fbm noise;        /* value fbm. Default {4, 0.02, 2, 0.5} */
+    } map;
+    float lod_min_samples;   /* at level L >= 1 an instance survives when
+                                size * scale * stretch >= this * sample spacing. Default 4 */
+    struct {
+        float size;          /* model size at scale 1, metres. Default 0.7, 0.2, 0.3, 6.7 */
+        float spacing;       /* 0: chunk sampling; > 0: jittered grid of this cell side, metres.
+                                Default 0 except tree 2.9 (the scene's limit of 60 per 22.5 m square) */
+        float min_distance;  /* jittered grid: minimum distance, <= spacing. Default 1 */
+    } foliage[UG_KIND_COUNT];
+} ug_world_recipe;
+
 /* Every parameter of a scene. ug_recipe_default() gives the reference scene;
  * see docs/recipe.md for each field's meaning, range and default. */
 typedef struct ug_recipe {
@@ -196,6 +227,7 @@ typedef struct ug_recipe {
         float min, range; ug_fbm noise;                 /* 0.02 + 0.08 * u; {6, 0.8} */
     } leaf_layer;
     ug_foliage_recipe foliage[UG_KIND_COUNT];
+    ug_world_recipe world;   /* worlds only (tiles) */
 } ug_recipe;
 
 void ug_recipe_default(ug_recipe *r);
