@@ -10,11 +10,17 @@ set_target_properties(golden_driver PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_
 add_test(NAME golden.digests
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_digests.sh $<TARGET_FILE:golden_driver>
                  ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt)
+# World tiles (gen/ug_world.h): build/tests/golden_driver 2 --world > tests/golden/world_digests.txt
+# (bump UG_WORLD_VERSION when tiles change on purpose).
+add_test(NAME golden.world_digests
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_digests.sh $<TARGET_FILE:golden_driver>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/world_digests.txt --world)
 add_test(NAME golden.determinism
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh ${CMAKE_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/gen/embed_ug_embedded_default_map.c
-                 ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt ${CMAKE_CURRENT_BINARY_DIR}/determinism)
-set_tests_properties(golden.digests PROPERTIES LABELS golden TIMEOUT 120)
+                 ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt ${CMAKE_CURRENT_BINARY_DIR}/determinism
+                 ${CMAKE_CURRENT_SOURCE_DIR}/world_digests.txt)
+set_tests_properties(golden.digests golden.world_digests PROPERTIES LABELS golden TIMEOUT 120)
 # It builds its own copies (incl. an ASan one), so the sanitizer pass of CI skips it (label "once").
 set_tests_properties(golden.determinism PROPERTIES LABELS "golden;once" TIMEOUT 600)
 
@@ -26,3 +32,12 @@ set_tests_properties(golden.bench_cli PROPERTIES LABELS golden TIMEOUT 120)
 add_test(NAME bench.generate COMMAND understory bench --runs 50)
 add_test(NAME bench.generate_warm_heap COMMAND understory bench --runs 50 --warm-heap)
 set_tests_properties(bench.generate bench.generate_warm_heap PROPERTIES LABELS bench TIMEOUT 300)
+
+# World tiles' figures (tests/bench/bench_world.c): time per level-0 tile beside
+# a scene in the same runs, per level-2 tile, bytes per km^2 at every level.
+add_executable(bench_world ${CMAKE_SOURCE_DIR}/tests/bench/bench_world.c)
+target_link_libraries(bench_world PRIVATE understory_gen)
+set_target_properties(bench_world PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME bench.world COMMAND bench_world --runs 21)
+add_test(NAME bench.world_warm_heap COMMAND bench_world --runs 21 --warm-heap)
+set_tests_properties(bench.world bench.world_warm_heap PROPERTIES LABELS bench TIMEOUT 600)

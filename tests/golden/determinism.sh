@@ -1,11 +1,12 @@
 #!/bin/sh
-# determinism.sh SRC_DIR EMBED_C GOLDEN WORK_DIR
+# determinism.sh SRC_DIR EMBED_C GOLDEN WORK_DIR [WORLD_GOLDEN]
 # Compiles the generation library's sources and the golden driver with every
 # available compiler at -O0, -O2 and -O3 (plus -O3 -march=native and one
-# ASan+UBSan build) and checks that each prints exactly the golden digests.
+# ASan+UBSan build) and checks that each prints exactly the golden digests
+# (and, given WORLD_GOLDEN, the world tiles' digests: golden_driver 2 --world).
 # Flags are the project's determinism flags: -ffp-contract=off, no fast-math.
 set -eu
-src=$1 embed=$2 golden=$3 work=$4
+src=$1 embed=$2 golden=$3 work=$4 world=${5:-}
 mkdir -p "$work"
 libs="-lpng -lz -lcrypto -lcjson -lpthread -lm"
 base="-std=c11 -ffp-contract=off -fno-fast-math -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -w"
@@ -40,6 +41,15 @@ check() { # name
     else
         echo "FAIL $name: digests differ from the golden file"; cat "$work/$name.err"
         diff -u "$golden" "$work/$name.txt" | head -20 || true
+        fail=1
+    fi
+    [ -n "$world" ] || return 0
+    if ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1 "$work/driver-$name" 2 --world \
+            > "$work/$name.world.txt" 2> "$work/$name.world.err" && diff -q "$world" "$work/$name.world.txt" >/dev/null; then
+        echo "ok   $name (world tiles)"
+    else
+        echo "FAIL $name: world digests differ from the golden file"; cat "$work/$name.world.err"
+        diff -u "$world" "$work/$name.world.txt" | head -20 || true
         fail=1
     fi
 }

@@ -7,7 +7,11 @@
  * (count * 16 float32). The golden file tests/golden/digests.txt is this
  * output; every build (compiler, optimisation, sanitizers) must reproduce it.
  *
- * usage: golden_driver [THREADS]   (default 2; output must not depend on it) */
+ * usage: golden_driver [THREADS]           (default 2; output must not depend on it)
+ *        golden_driver THREADS --world   world tiles instead (gen/ug_world.h):
+ *     <seed> <map> <recipe> <level>/<tx>/<ty> <array> <count> <sha256>
+ * with the arrays above plus "manifest" (the tile manifest's bytes; count =
+ * its length). The golden file is tests/golden/world_digests.txt. */
 #include <openssl/evp.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -15,6 +19,7 @@
 #include <string.h>
 
 #include "ug.h"
+#include "ug_world.h"
 
 static void sha256_floats_le(const float *v, size_t n, char out[65])
 {
@@ -56,9 +61,77 @@ static ug_image synthetic_map(void)
     return m;
 }
 
+/* World tiles: a few seeds, maps, recipes, levels and places (the origin,
+ * negative, far away, the int32 corners). */
+static int world_digests(int threads, const ug_image *def, const ug_image *syn)
+{
+    ug_recipe rdef, rmir;
+    ug_recipe_default(&rdef);
+    ug_recipe_default(&rmir);
+    rmir.world.map.outside = UG_OUTSIDE_MIRROR;
+    rmir.world.map.extent[0] = 40.0f;
+    rmir.world.map.extent[1] = 25.0f;
+    rmir.grid[0] = rmir.grid[1] = 120;
+    static const struct {
+        uint32_t seed;
+        int map, recipe, level;
+        int32_t tx, ty;
+    } tiles[] = {
+        {13u, 0, 0, 0, 0, 0},
+        {13u, 0, 0, 0, -1, -1},
+        {13u, 0, 0, 1, 0, 0},
+        {13u, 0, 0, 3, -2, 1},
+        {7u, 1, 0, 0, 1000000, -1000000},
+        {4294967295u, 0, 0, 4, INT32_MIN, INT32_MAX},
+        {0u, 2, 1, 2, 3, -5},
+        {0u, 2, 1, 0, -7, 2},
+        {99u, 0, 0, 8, 123456, -654321},
+    };
+    const char *map_names[3] = {"default", "none", "synthetic"};
+    const ug_image *maps[3] = {def, NULL, syn};
+    const char *recipe_names[2] = {"default", "mirror40x25grid120"};
+    const ug_recipe *recipes[2] = {&rdef, &rmir};
+    char err[UG_ERR_SIZE], hex[65];
+    printf("# %s %s\n", UG_GENERATOR_VERSION, UG_WORLD_VERSION);
+    for (size_t i = 0; i < sizeof tiles / sizeof tiles[0]; i++) {
+        ug_tile *t = NULL;
+        ug_tile_desc d = {.seed = tiles[i].seed, .map = maps[tiles[i].map], .recipe = recipes[tiles[i].recipe],
+                          .level = tiles[i].level, .tx = tiles[i].tx, .ty = tiles[i].ty, .threads = threads};
+        if (ug_tile_generate(&d, &t, err) != UG_OK) {
+            fprintf(stderr, "golden_driver: tile %zu: %s\n", i, err);
+            return 1;
+        }
+        char key[160];
+        snprintf(key, sizeof key, "%u %s %s %d/%ld/%ld", tiles[i].seed, map_names[tiles[i].map],
+                 recipe_names[tiles[i].recipe], tiles[i].level, (long)tiles[i].tx, (long)tiles[i].ty);
+        size_t cells = (size_t)t->scene.width * (size_t)t->scene.height;
+        const float *grids[3] = {t->scene.height_map, t->scene.variant_map, t->scene.leaf_layer_map};
+        const char *grid_names[3] = {"height", "variant", "leaf_layer"};
+        for (int g = 0; g < 3; g++) {
+            sha256_floats_le(grids[g], cells, hex);
+            printf("%s %s %zu %s\n", key, grid_names[g], cells, hex);
+        }
+        for (int k = 0; k < UG_KIND_COUNT; k++) {
+            sha256_floats_le(t->scene.foliage[k].matrices, (size_t)t->scene.foliage[k].count * 16, hex);
+            printf("%s instances.%s %d %s\n", key, ug_kind_name((ug_kind)k), t->scene.foliage[k].count, hex);
+        }
+        char *m = ug_tile_manifest_json(t, map_names[tiles[i].map], recipe_names[tiles[i].recipe], "", "");
+        if (!m) {
+            fprintf(stderr, "golden_driver: tile %zu: no manifest\n", i);
+            return 1;
+        }
+        ug_sha256_hex(m, strlen(m), hex);
+        printf("%s manifest %zu %s\n", key, strlen(m), hex);
+        free(m);
+        ug_tile_destroy(t);
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     int threads = argc > 1 ? atoi(argv[1]) : 2;
+    int world = argc > 2 && !strcmp(argv[2], "--world");
     char err[UG_ERR_SIZE];
     size_t png_len = 0;
     const uint8_t *png = ug_default_map_png(&png_len);
@@ -68,6 +141,12 @@ int main(int argc, char **argv)
         return 1;
     }
     ug_image syn = synthetic_map();
+    if (world) {
+        int rc = world_digests(threads, &def, &syn);
+        ug_image_free(&def);
+        free(syn.rgba);
+        return rc;
+    }
     const uint32_t seeds[3] = {0u, 13u, 4294967295u};
     const char *map_names[3] = {"default", "none", "synthetic"};
     const ug_image *maps[3] = {&def, NULL, &syn};
