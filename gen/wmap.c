@@ -161,9 +161,10 @@ void ug_wmap_row_eval(const ug_wmap_line *l, ug_channel ch, const ug_wmap_row *r
     ug_wvalue_row(&l->noise[c], &r->noise[c], tmp, lat, NULL);
     const float mean = m->mean[c], amp = m->amp[c];
     for (int i = 0; i < n; i++) {
-        double d = l->ax[i].dist > ay->dist ? l->ax[i].dist : ay->dist;
-        if (!(d > 0.0))
+        double dx = l->ax[i].dist, dy = ay->dist;
+        if (!(dx > 0.0 || dy > 0.0))
             continue;
+        double d = __builtin_sqrt(dx * dx + dy * dy); /* IEEE sqrt: correctly rounded */
         float nz = ug_clampf(mean + amp * tmp[i], 0.0f, 1.0f);
         double s = m->blend > 0.0f ? d / (double)m->blend : 1.0;
         if (s >= 1.0)

@@ -14,7 +14,7 @@
  *   procedural  channels r, g, b become clamp(mean + amplitude * fbm, 0, 1),
  *               a value fbm per channel (seeds "world.map.red", ".green",
  *               ".blue"), blended from the clamped edge value over `blend`
- *               metres: weight = fade(min(1, d / blend)), d the Chebyshev
+ *               metres: weight = fade(min(1, d / blend)), d the (Euclidean)
  *               distance from the map rectangle (weight 1 wherever d > 0 when
  *               blend = 0). Alpha keeps the clamped edge value.
  * A NULL map reads 0 in every channel inside (and outside, except where the
