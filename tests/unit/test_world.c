@@ -164,6 +164,13 @@ static int rec_cmp(const void *pa, const void *pb)
     return memcmp(a->m, b->m, sizeof a->m);
 }
 
+static int rec_cmp_m(const void *pa, const void *pb)
+{
+    const rec *a = pa, *b = pb;
+    int c = memcmp(a->m, b->m, sizeof a->m);
+    return c ? c : rec_cmp(pa, pb);
+}
+
 /* Append a tile's instances (kind filter: -1 all) in world coordinates. */
 static size_t collect(const ug_tile *t, int kind, rec **out, size_t n)
 {
@@ -329,8 +336,11 @@ static void test_instances_one_tile(void)
             nc = collect(c, k, &coarse, 0);
         CHECK_MSG(nc == nf, "%s: level 1 has %zu, its level-0 tiles %zu survivors", ug_kind_name((ug_kind)k), nc,
                   nf);
-        qsort(fine, nf, sizeof *fine, rec_cmp);
-        qsort(coarse, nc, sizeof *coarse, rec_cmp);
+        /* matched by their rotation-scale bits (the same draws at both
+         * levels; the positions differ by the rounding of two origins, which
+         * could swap two instances in a position order) */
+        qsort(fine, nf, sizeof *fine, rec_cmp_m);
+        qsort(coarse, nc, sizeof *coarse, rec_cmp_m);
         int mismatch = 0;
         for (size_t i = 0; i < nf && i < nc; i++)
             mismatch += fabs(fine[i].x - coarse[i].x) > 1e-4 || fabs(fine[i].y - coarse[i].y) > 1e-4 ||
