@@ -270,8 +270,14 @@ ug_status ug_wfoliage_generate(const ug_wtile *w, ug_kind k, ug_pool *pool, ug_i
 {
     out->count = 0;
     out->matrices = NULL;
-    if (w->level > w->tile->max_level[k])
-        return UG_OK; /* thinned away at this level */
+    if (w->level > w->tile->max_level[k]) { /* thinned away at this level */
+        out->matrices = malloc(16 * sizeof *out->matrices); /* never NULL, as a scene's */
+        if (!out->matrices) {
+            set_err(err, "foliage: out of memory");
+            return UG_ERR_NOMEM;
+        }
+        return UG_OK;
+    }
     const ug_recipe *r = w->r;
     wkind *j = calloc(1, sizeof *j);
     if (!j) {
