@@ -154,12 +154,10 @@ ug_status ug_world_validate(const ug_recipe *r, char *err)
             if (bound > (double)UG_MAX_INSTANCES)
                 FAIL(UG_ERR_LIMIT,
                      "foliage.%s: a level-%d tile could draw up to %.0f instances (%s), the limit is %d; "
-                     "lower the density, or raise world.lod.min_samples or lower world.foliage.%s.size "
-                     "so that the kind stops at a lower level",
-                     kn, level, bound,
-                     spacing > 0.0f ? "jittered-grid cells per tile"
-                                    : "density * tile area * (channel_gain + channel_bias) + chunks",
-                     UG_MAX_INSTANCES, kn);
+                     "lower the density or raise world.lod.min_samples",
+                     kn, level, bound > 1e15 ? 1e15 : bound,
+                     spacing > 0.0f ? "jittered-grid cells per tile" : "density * area * (gain + bias) + chunks",
+                     UG_MAX_INSTANCES);
         }
     }
     return UG_OK;
