@@ -29,8 +29,12 @@
  * (float; scale * stretch is the matrix's m[10]),
  * and none beyond the kind's max level. Output order: chunk or cell rows of
  * the tile from y = 0, each row from x = 0, points in draw order.
+ *
+ * Chunks run in two phases, as the scene's foliage: count every chunk's
+ * candidates, allocate exactly, then write each row from its first slot.
+ * Cell rows get one slot per cell. Rows are closed up afterwards (nothing
+ * moves for chunks at level 0, where every candidate is kept).
  */
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,14 +42,6 @@
 #include "fmath.h"
 #include "rng.h"
 #include "wtile.h"
-
-/* A worker's region of the kind's output: its rows' instances, at most
- * `cap` (a bound from the density, so the region never moves). */
-typedef struct wbuf {
-    float *m;
-    int count, cap;
-    int failed; /* 1 out of memory, 2 over the bound */
-} wbuf;
 
 typedef struct wkind {
     const ug_wtile *w;
@@ -66,27 +62,25 @@ typedef struct wkind {
     int c0, c1;           /* chunks per level-0 tile along x, y */
     double csx, csy;      /* chunk side, metres (double) */
     float area;
+    int32_t *counts;      /* ncols * nrows: each chunk's candidates */
     /* jittered grid */
     ug_wlat cell[2];
     int64_t is[2], ie[2]; /* cells at the tile's start and end edges */
     double fs[2], fe[2];
     float spacing, jitter;
-    wbuf out[UG_POOL_MAX_THREADS];
+    /* output: row r's instances are written from slot row_start[r] on
+     * (its candidates' first slot: chunk candidates, or one slot per cell),
+     * row_out[r] of them; the rows are closed up afterwards */
+    int64_t *row_start;
+    int32_t *row_out;
+    float *out;
+    int failed[UG_POOL_MAX_THREADS];
 } wkind;
 
 static void set_err(char *err, const char *msg)
 {
     if (err)
         snprintf(err, UG_ERR_SIZE, "%s", msg);
-}
-
-static float *append(wbuf *b)
-{
-    if (b->count >= b->cap) {
-        b->failed = 2;
-        return NULL;
-    }
-    return b->m + (size_t)b->count++ * 16;
 }
 
 /* The largest float below v (v > 0, finite). */
@@ -144,6 +138,9 @@ static void wkind_free(wkind *j)
     free(j->row_t);
     free(j->col_l);
     free(j->row_l);
+    free(j->counts);
+    free(j->row_start);
+    free(j->row_out);
 }
 
 /* Column or row positions of the sampler along one axis. */
@@ -177,93 +174,195 @@ static int positions(wkind *j, int axis, int64_t t0, int64_t **pt, double **pl, 
     return 0;
 }
 
-static void kind_worker(void *p, int worker, int nworkers)
+/* Seed the RNG of chunk or cell (x, y) (world indices). */
+static void seed_at(ug_rng *rng, uint32_t kseed, int64_t x, int64_t y)
+{
+    ug_rng_seed2(rng, ug_hash2(kseed, (uint32_t)(uint64_t)x, (uint32_t)(uint64_t)y),
+                 ug_hash2(kseed ^ 0x9e3779b9u, (uint32_t)((uint64_t)x >> 32), (uint32_t)((uint64_t)y >> 32)));
+}
+
+typedef struct wscratch {
+    float *nz, *ch, *tmp, *lat;
+} wscratch;
+
+static int wscratch_init(wscratch *s, const wkind *j)
+{
+    s->nz = malloc((size_t)j->ncols * sizeof *s->nz);
+    s->ch = malloc((size_t)j->ncols * sizeof *s->ch);
+    s->tmp = malloc((size_t)j->ncols * sizeof *s->tmp);
+    s->lat = malloc(2 * (size_t)j->lat_need * sizeof *s->lat);
+    return s->nz && s->ch && s->tmp && s->lat ? 0 : -1;
+}
+
+static void wscratch_free(wscratch *s)
+{
+    free(s->nz);
+    free(s->ch);
+    free(s->tmp);
+    free(s->lat);
+}
+
+/* d (instances per m^2) at the row's chunk or cell centres: = ug_foliage_density */
+static void density_row(const wkind *j, int row, wscratch *s)
+{
+    const ug_foliage_recipe *fr = j->fr;
+    ug_wrow dr;
+    ug_wline_row(&j->dline, j->row_t[row], j->row_l[row], &dr);
+    ug_wperlin_row(&j->dline, &dr, s->nz, s->lat);
+    if (fr->channel != UG_CH_NONE) {
+        ug_wmap_row mr;
+        ug_wmap_row_init(&j->mline, j->row_t[row], j->row_l[row], &mr);
+        ug_wmap_row_eval(&j->mline, fr->channel, &mr, s->ch, s->tmp, s->lat);
+    }
+    for (int col = 0; col < j->ncols; col++) {
+        float d = fr->density * (0.5f * s->nz[col] + 0.5f);
+        if (fr->channel != UG_CH_NONE)
+            d = d * (fr->channel_gain * (s->ch[col] * s->ch[col]) + fr->channel_bias);
+        s->nz[col] = d;
+    }
+}
+
+static void rows_of(const wkind *j, int worker, int nworkers, int *r0, int *r1)
+{
+    *r0 = (int)((int64_t)j->nrows * worker / nworkers);
+    *r1 = (int)((int64_t)j->nrows * (worker + 1) / nworkers);
+}
+
+/* Chunks, phase 1: each chunk's count floor(d * area + U). */
+static void count_worker(void *p, int worker, int nworkers)
+{
+    wkind *j = p;
+    const ug_wtile *w = j->w;
+    wscratch s;
+    if (wscratch_init(&s, j) != 0) {
+        j->failed[worker] = 1;
+        wscratch_free(&s);
+        return;
+    }
+    int r0, r1;
+    rows_of(j, worker, nworkers, &r0, &r1);
+    for (int row = r0; row < r1; row++) {
+        density_row(j, row, &s);
+        const int64_t cy = (w->ty0 + row / j->c1) * j->c1 + row % j->c1;
+        for (int col = 0; col < j->ncols; col++) {
+            const int64_t cx = (w->tx0 + col / j->c0) * j->c0 + col % j->c0;
+            ug_rng rng;
+            seed_at(&rng, j->kseed, cx, cy);
+            float t = s.nz[col] * j->area + ug_rng_float(&rng);
+            /* t >= 0; saturated (the recipe's bound keeps it far below) */
+            j->counts[(size_t)row * (size_t)j->ncols + (size_t)col] =
+                t < (float)UG_MAX_INSTANCES ? (int32_t)t : UG_MAX_INSTANCES;
+        }
+    }
+    wscratch_free(&s);
+}
+
+/* Chunks, phase 2: the points, written from their row's first slot. */
+static void emit_worker(void *p, int worker, int nworkers)
 {
     wkind *j = p;
     const ug_wtile *w = j->w;
     const ug_foliage_recipe *fr = j->fr;
-    wbuf *b = &j->out[worker];
-    const int nc = j->ncols;
-    float *nz = malloc((size_t)nc * sizeof *nz), *ch = malloc((size_t)nc * sizeof *ch);
-    float *tmp = malloc((size_t)nc * sizeof *tmp), *lat = malloc(2 * (size_t)j->lat_need * sizeof *lat);
-    if (!nz || !ch || !tmp || !lat) {
-        b->failed = 1;
-        goto done;
-    }
-    int r0 = (int)((int64_t)j->nrows * worker / nworkers), r1 = (int)((int64_t)j->nrows * (worker + 1) / nworkers);
-    const float sp2 = j->spacing * j->spacing;
-    for (int row = r0; row < r1 && !b->failed; row++) {
-        ug_wrow dr;
-        ug_wline_row(&j->dline, j->row_t[row], j->row_l[row], &dr);
-        ug_wperlin_row(&j->dline, &dr, nz, lat);
-        if (fr->channel != UG_CH_NONE) {
-            ug_wmap_row mr;
-            ug_wmap_row_init(&j->mline, j->row_t[row], j->row_l[row], &mr);
-            ug_wmap_row_eval(&j->mline, fr->channel, &mr, ch, tmp, lat);
-        }
-        for (int col = 0; col < nc && !b->failed; col++) {
-            /* = ug_foliage_density at the centre */
-            float d = fr->density * (0.5f * nz[col] + 0.5f);
-            if (fr->channel != UG_CH_NONE)
-                d = d * (fr->channel_gain * (ch[col] * ch[col]) + fr->channel_bias);
-            ug_rng rng;
-            if (j->grid) {
-                int64_t ix = j->is[0] + col, iy = j->is[1] + row;
-                ug_rng_seed2(&rng, ug_hash2(j->kseed, (uint32_t)(uint64_t)ix, (uint32_t)(uint64_t)iy),
-                             ug_hash2(j->kseed ^ 0x9e3779b9u, (uint32_t)((uint64_t)ix >> 32),
-                                      (uint32_t)((uint64_t)iy >> 32)));
-                float ua = ug_rng_float(&rng);
-                float px = 0.5f + j->jitter * (ug_rng_float(&rng) - 0.5f);
-                float py = 0.5f + j->jitter * (ug_rng_float(&rng) - 0.5f);
-                float yaw = ug_rng_float(&rng);
-                float s = ug_rng_range(&rng, fr->scale[0], fr->scale[1]);
-                float z = ug_rng_range(&rng, fr->stretch[0], fr->stretch[1]);
-                if (!(ua < d * sp2))
-                    continue;
-                if (!at_or_past(ix, (double)px, j->is[0], j->fs[0]) || at_or_past(ix, (double)px, j->ie[0], j->fe[0]) ||
-                    !at_or_past(iy, (double)py, j->is[1], j->fs[1]) || at_or_past(iy, (double)py, j->ie[1], j->fe[1]))
-                    continue; /* another tile's */
-                if (w->level > 0 && j->size * (s * z) < j->thr)
-                    continue;
-                float x = tile_coord(((double)(ix - j->is[0]) + (double)px - j->fs[0]) * (double)j->spacing, w->size);
-                float y = tile_coord(((double)(iy - j->is[1]) + (double)py - j->fs[1]) * (double)j->spacing, w->size);
-                float *m = append(b);
-                if (!m)
-                    break;
-                ug_foliage_matrix(m, x, y, ug_tile_ground_height(w->tile, x, y), yaw, s, z);
+    int r0, r1;
+    rows_of(j, worker, nworkers, &r0, &r1);
+    for (int row = r0; row < r1; row++) {
+        const int64_t bb = row / j->c1;
+        const int cc1 = row % j->c1;
+        const int64_t cy = (w->ty0 + bb) * j->c1 + cc1;
+        float *o = j->out + (size_t)j->row_start[row] * 16;
+        int32_t written = 0;
+        for (int col = 0; col < j->ncols; col++) {
+            int32_t n = j->counts[(size_t)row * (size_t)j->ncols + (size_t)col];
+            if (n == 0)
                 continue;
-            }
-            /* chunks: world chunk indices */
-            const int64_t a = col / j->c0, bb = row / j->c1;
-            const int cc0 = col % j->c0, cc1 = row % j->c1;
-            int64_t cx = (w->tx0 + a) * j->c0 + cc0, cy = (w->ty0 + bb) * j->c1 + cc1;
-            ug_rng_seed2(&rng, ug_hash2(j->kseed, (uint32_t)(uint64_t)cx, (uint32_t)(uint64_t)cy),
-                         ug_hash2(j->kseed ^ 0x9e3779b9u, (uint32_t)((uint64_t)cx >> 32),
-                                  (uint32_t)((uint64_t)cy >> 32)));
-            float e = d * j->area;
-            float tcount = e + ug_rng_float(&rng);
-            int count = tcount < (float)UG_MAX_INSTANCES ? (int)tcount : UG_MAX_INSTANCES;
-            for (int q = 0; q < count; q++) {
+            const int64_t a = col / j->c0;
+            const int cc0 = col % j->c0;
+            ug_rng rng;
+            seed_at(&rng, j->kseed, (w->tx0 + a) * j->c0 + cc0, cy);
+            (void)ug_rng_u32(&rng); /* the count's U */
+            for (int32_t q = 0; q < n; q++) {
                 float ux = ug_rng_float(&rng), uy = ug_rng_float(&rng);
                 float yaw = ug_rng_float(&rng);
-                float s = ug_rng_range(&rng, fr->scale[0], fr->scale[1]);
+                float sc = ug_rng_range(&rng, fr->scale[0], fr->scale[1]);
                 float z = ug_rng_range(&rng, fr->stretch[0], fr->stretch[1]);
-                if (w->level > 0 && j->size * (s * z) < j->thr)
+                if (w->level > 0 && j->size * (sc * z) < j->thr)
                     continue;
                 float x = tile_coord((double)a * w->T + ((double)cc0 + (double)ux) * j->csx, w->size);
                 float y = tile_coord((double)bb * w->T + ((double)cc1 + (double)uy) * j->csy, w->size);
-                float *m = append(b);
-                if (!m)
-                    break;
-                ug_foliage_matrix(m, x, y, ug_tile_ground_height(w->tile, x, y), yaw, s, z);
+                ug_foliage_matrix(o, x, y, ug_tile_ground_height(w->tile, x, y), yaw, sc, z);
+                o += 16;
+                written++;
             }
         }
+        j->row_out[row] = written;
     }
-done:
-    free(nz);
-    free(ch);
-    free(tmp);
-    free(lat);
+}
+
+/* Jittered grid, one phase: a cell row's points from its first slot (one
+ * slot per cell). */
+static void cell_worker(void *p, int worker, int nworkers)
+{
+    wkind *j = p;
+    const ug_wtile *w = j->w;
+    const ug_foliage_recipe *fr = j->fr;
+    wscratch s;
+    if (wscratch_init(&s, j) != 0) {
+        j->failed[worker] = 1;
+        wscratch_free(&s);
+        return;
+    }
+    const float sp2 = j->spacing * j->spacing;
+    int r0, r1;
+    rows_of(j, worker, nworkers, &r0, &r1);
+    for (int row = r0; row < r1; row++) {
+        density_row(j, row, &s);
+        const int64_t iy = j->is[1] + row;
+        float *o = j->out + (size_t)j->row_start[row] * 16;
+        int32_t written = 0;
+        for (int col = 0; col < j->ncols; col++) {
+            const int64_t ix = j->is[0] + col;
+            ug_rng rng;
+            seed_at(&rng, j->kseed, ix, iy);
+            float ua = ug_rng_float(&rng);
+            float px = 0.5f + j->jitter * (ug_rng_float(&rng) - 0.5f);
+            float py = 0.5f + j->jitter * (ug_rng_float(&rng) - 0.5f);
+            float yaw = ug_rng_float(&rng);
+            float sc = ug_rng_range(&rng, fr->scale[0], fr->scale[1]);
+            float z = ug_rng_range(&rng, fr->stretch[0], fr->stretch[1]);
+            if (!(ua < s.nz[col] * sp2))
+                continue;
+            if (!at_or_past(ix, (double)px, j->is[0], j->fs[0]) || at_or_past(ix, (double)px, j->ie[0], j->fe[0]) ||
+                !at_or_past(iy, (double)py, j->is[1], j->fs[1]) || at_or_past(iy, (double)py, j->ie[1], j->fe[1]))
+                continue; /* another tile's */
+            if (w->level > 0 && j->size * (sc * z) < j->thr)
+                continue;
+            float x = tile_coord(((double)(ix - j->is[0]) + (double)px - j->fs[0]) * (double)j->spacing, w->size);
+            float y = tile_coord(((double)(iy - j->is[1]) + (double)py - j->fs[1]) * (double)j->spacing, w->size);
+            ug_foliage_matrix(o, x, y, ug_tile_ground_height(w->tile, x, y), yaw, sc, z);
+            o += 16;
+            written++;
+        }
+        j->row_out[row] = written;
+    }
+    wscratch_free(&s);
+}
+
+static ug_status fail(wkind *j, ug_status st, char *err, const char *msg)
+{
+    if (err)
+        snprintf(err, UG_ERR_SIZE, "foliage.%s: %s", ug_kind_name(j->kind), msg);
+    free(j->out);
+    wkind_free(j);
+    free(j);
+    return st;
+}
+
+static int any_failed(const wkind *j)
+{
+    for (int i = 0; i < UG_POOL_MAX_THREADS; i++)
+        if (j->failed[i])
+            return 1;
+    return 0;
 }
 
 ug_status ug_wfoliage_generate(const ug_wtile *w, ug_kind k, ug_pool *pool, ug_instances *out, char *err)
@@ -295,7 +394,6 @@ ug_status ug_wfoliage_generate(const ug_wtile *w, ug_kind k, ug_pool *pool, ug_i
     j->thr = w->level > 0 ? r->world.lod_min_samples * w->spacing : 0.0f;
     j->spacing = r->world.foliage[k].spacing;
     j->grid = j->spacing > 0.0f;
-    int ok;
     if (j->grid) {
         j->kseed = ug_subseed(kseed, "world.cell");
         j->jitter = 1.0f - r->world.foliage[k].min_distance / j->spacing;
@@ -313,82 +411,60 @@ ug_status ug_wfoliage_generate(const ug_wtile *w, ug_kind k, ug_pool *pool, ug_i
         j->csy = w->T / (double)j->c1;
         j->area = (r->extent[0] / (float)j->c0) * (r->extent[1] / (float)j->c1);
     }
-    ok = positions(j, 0, w->tx0, &j->col_t, &j->col_l, &j->ncols) == 0 &&
-         positions(j, 1, w->ty0, &j->row_t, &j->row_l, &j->nrows) == 0 &&
-         ug_wline_init(&j->dline, &j->density, w->T, j->col_t, j->col_l, j->ncols) == 0 &&
-         ug_wmap_line_init(&j->mline, &w->wmap, j->col_t, j->col_l, j->ncols) == 0;
-    if (!ok) {
-        wkind_free(j);
-        free(j);
-        set_err(err, "foliage: out of memory for the sampling lines");
-        return UG_ERR_NOMEM;
+    int ok = positions(j, 0, w->tx0, &j->col_t, &j->col_l, &j->ncols) == 0 &&
+             positions(j, 1, w->ty0, &j->row_t, &j->row_l, &j->nrows) == 0 &&
+             ug_wline_init(&j->dline, &j->density, w->T, j->col_t, j->col_l, j->ncols) == 0 &&
+             ug_wmap_line_init(&j->mline, &w->wmap, j->col_t, j->col_l, j->ncols) == 0;
+    if (ok) {
+        j->row_start = malloc(((size_t)j->nrows + 1) * sizeof *j->row_start);
+        j->row_out = malloc((size_t)j->nrows * sizeof *j->row_out);
+        if (!j->grid)
+            j->counts = malloc((size_t)j->nrows * (size_t)j->ncols * sizeof *j->counts);
+        ok = j->row_start && j->row_out && (j->grid || j->counts);
     }
+    if (!ok)
+        return fail(j, UG_ERR_NOMEM, err, "out of memory for the sampling lines");
     j->lat_need = j->dline.lat_need > j->mline.lat_need ? j->dline.lat_need : j->mline.lat_need;
-    /* One output array holding every worker's region (worker t takes rows
-     * [t R / n, (t + 1) R / n)), each sized by a bound on its rows' points:
-     * per chunk floor(e + U) <= ceil(density * area * (gain + bias)) + 1, per
-     * cell at most 1. Untouched pages cost nothing; the regions are closed
-     * up afterwards. */
-    double per = 1.0;
+    /* slots: chunk rows by their candidates (counted first), cell rows one
+     * per cell; bounded by ug_world_validate's per-tile bound */
     if (!j->grid) {
-        double mult = j->fr->channel != UG_CH_NONE ? (double)j->fr->channel_gain + (double)j->fr->channel_bias : 1.0;
-        per = ceil((double)j->fr->density * (double)j->area * mult) + 1.0;
+        ug_pool_run(pool, count_worker, j);
+        if (any_failed(j))
+            return fail(j, UG_ERR_NOMEM, err, "out of memory for the density rows");
     }
-    const int nw = pool->n;
-    size_t total_cap = 0;
-    size_t start[UG_POOL_MAX_THREADS];
-    for (int t = 0; t < nw; t++) {
-        int r0 = (int)((int64_t)j->nrows * t / nw), r1 = (int)((int64_t)j->nrows * (t + 1) / nw);
-        double cap = per * (double)j->ncols * (double)(r1 - r0);
-        start[t] = total_cap;
-        j->out[t].cap = cap < 2.0 * UG_MAX_INSTANCES ? (int)cap : 2 * UG_MAX_INSTANCES;
-        total_cap += (size_t)j->out[t].cap;
+    int64_t slots = 0;
+    for (int row = 0; row < j->nrows; row++) {
+        j->row_start[row] = slots;
+        if (j->grid)
+            slots += j->ncols;
+        else
+            for (int col = 0; col < j->ncols; col++)
+                slots += j->counts[(size_t)row * (size_t)j->ncols + (size_t)col];
+        if (slots > 2 * (int64_t)UG_MAX_INSTANCES)
+            return fail(j, UG_ERR_LIMIT, err, "more candidates in one tile than the recipe's bound");
     }
-    if (total_cap > 2 * (size_t)UG_MAX_INSTANCES)
-        total_cap = 2 * (size_t)UG_MAX_INSTANCES; /* regions past it are cut: a bound, checked */
-    float *all = malloc((total_cap > 0 ? total_cap : 1) * 16 * sizeof *all);
-    if (!all) {
-        wkind_free(j);
-        free(j);
-        set_err(err, "foliage: out of memory for the instances");
-        return UG_ERR_NOMEM;
-    }
-    for (int t = 0; t < nw; t++) {
-        if (start[t] + (size_t)j->out[t].cap > total_cap)
-            j->out[t].cap = start[t] < total_cap ? (int)(total_cap - start[t]) : 0;
-        j->out[t].m = all + (start[t] < total_cap ? start[t] : 0) * 16;
-    }
-    ug_pool_run(pool, kind_worker, j);
+    j->row_start[j->nrows] = slots;
+    j->out = malloc((size_t)(slots > 0 ? slots : 1) * 16 * sizeof *j->out);
+    if (!j->out)
+        return fail(j, UG_ERR_NOMEM, err, "out of memory for the instances");
+    ug_pool_run(pool, j->grid ? cell_worker : emit_worker, j);
+    if (any_failed(j))
+        return fail(j, UG_ERR_NOMEM, err, "out of memory for the density rows");
+    /* close up the rows (nothing moves at level 0 with chunks: every
+     * candidate is kept) */
     int64_t total = 0;
-    ug_status st = UG_OK;
-    for (int i = 0; i < UG_POOL_MAX_THREADS; i++) {
-        if (j->out[i].failed == 1)
-            st = UG_ERR_NOMEM;
-        else if (j->out[i].failed == 2 && st == UG_OK)
-            st = UG_ERR_LIMIT;
-        total += j->out[i].count;
+    for (int row = 0; row < j->nrows; row++) {
+        if (j->row_start[row] != total && j->row_out[row] > 0)
+            memmove(j->out + (size_t)total * 16, j->out + (size_t)j->row_start[row] * 16,
+                    (size_t)j->row_out[row] * 16 * sizeof *j->out);
+        total += j->row_out[row];
     }
-    if (st == UG_OK && total > UG_MAX_INSTANCES)
-        st = UG_ERR_LIMIT;
-    if (st != UG_OK) {
-        free(all);
-        if (err)
-            snprintf(err, UG_ERR_SIZE, st == UG_ERR_LIMIT ? "foliage.%s: more than %d instances in one tile"
-                                                          : "foliage.%s: out of memory for the instances",
-                     ug_kind_name(k), UG_MAX_INSTANCES);
-        wkind_free(j);
-        free(j);
-        return st;
-    }
-    size_t at = 0;
-    for (int t = 0; t < nw; t++) {
-        if (j->out[t].count && j->out[t].m != all + at)
-            memmove(all + at, j->out[t].m, (size_t)j->out[t].count * 16 * sizeof *all);
-        at += (size_t)j->out[t].count * 16;
-    }
-    float *m = realloc(all, (size_t)(total > 0 ? total : 1) * 16 * sizeof *all);
+    if (total > UG_MAX_INSTANCES)
+        return fail(j, UG_ERR_LIMIT, err, "more instances in one tile than the limit");
+    float *m = total < slots ? realloc(j->out, (size_t)(total > 0 ? total : 1) * 16 * sizeof *m) : NULL;
     out->count = (int)total;
-    out->matrices = m ? m : all;
+    out->matrices = m ? m : j->out;
+    j->out = NULL;
     wkind_free(j);
     free(j);
     return UG_OK;
