@@ -654,7 +654,8 @@ char *ug_recipe_to_json(const ug_recipe *r, int documented)
         cJSON *t = cJSON_CreateString("Understory recipe: every parameter of a scene. A partial "
                                       "document overrides only what it names; see "
                                       "docs/recipe.md. Lines read 'field: type (unit) range; "
-                                      "meaning'.");
+                                      "meaning'. World-only fields (world.*) appear when set; "
+                                      "docs/recipe.md lists them.");
         ok &= c && t;
         if (c && t)
             cJSON_AddItemToArray(c, t);
@@ -664,8 +665,8 @@ char *ug_recipe_to_json(const ug_recipe *r, int documented)
     ok &= cJSON_AddNumberToObject(root, "version", RECIPE_VERSION) != NULL;
     for (size_t k = 0; k < NFIELDS && ok; k++) {
         const field *f = &fields[k];
-        if (!documented && is_optional(f) && is_default(r, &def, f))
-            continue; /* canonical form: world fields only when set */
+        if (is_optional(f) && is_default(r, &def, f))
+            continue; /* world fields only when set (both forms) */
         const char *leaf = NULL;
         cJSON *obj = parent_of(root, f->path, &leaf);
         if (!obj) {

@@ -721,9 +721,9 @@ static void test_recipe_world_fields(void)
     char *j = ug_recipe_to_json(&r, 0);
     CHECK(j && !strstr(j, "world"));
     free(j);
-    /* the documented form lists them */
+    /* nor does the documented form, which says where they are listed */
     j = ug_recipe_to_json(&r, 1);
-    CHECK(j && strstr(j, "\"outside\":\t\"procedural\""));
+    CHECK(j && !strstr(j, "\"world\"") && strstr(j, "World-only fields (world.*) appear when set"));
     free(j);
     const char *doc = "{\"world\": {\"map\": {\"extent\": [300, 200], \"outside\": \"mirror\"},"
                       " \"lod\": {\"min_samples\": 3}, \"foliage\": {\"tree\": {\"spacing\": 4}}}}";
@@ -734,6 +734,10 @@ static void test_recipe_world_fields(void)
     CHECK(j && strstr(j, "\"world\":{\"map\":{\"extent\":[300, 200],\"outside\":\"mirror\"},\"lod\":"
                          "{\"min_samples\":3},\"foliage\":{\"tree\":{\"spacing\":4}}}"));
     ug_recipe back;
+    CHECK(j && ug_recipe_parse(j, strlen(j), &back, err) == UG_OK && !memcmp(&back, &p, sizeof p));
+    free(j);
+    j = ug_recipe_to_json(&p, 1); /* documented: the set fields with their comments */
+    CHECK(j && strstr(j, "\"outside\":\t\"mirror\"") && strstr(j, "outside: string clamp, repeat, mirror, procedural;"));
     CHECK(j && ug_recipe_parse(j, strlen(j), &back, err) == UG_OK && !memcmp(&back, &p, sizeof p));
     free(j);
     char a[65], b[65];
