@@ -41,6 +41,8 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+# libjpeg-turbo (the libjpeg API; JCS_EXT_RGBA): JPEG textures of asset packs
+pkg_check_modules(JPEG REQUIRED IMPORTED_TARGET libjpeg)
 # libmicrohttpd: the 1.0.1 that scripts/libmicrohttpd.sh builds into .deps/mhd
 # from Debian's source package when it is there (correct HTTP framing), else
 # the system's (Debian 12: 0.9.75, with the limits docs/api.md names).

@@ -9,6 +9,7 @@
  * Model space: z up, the base at z = 0 (the tree sinks 0.4 m below to hide
  * the gap on slopes). OBJ vt v = 0 is the image's bottom row.
  */
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -225,12 +226,18 @@ char *ur_model_obj(int kind, size_t *len)
 
 /* ------------------------------------------------------------ parser */
 
-/* Corner (position, texcoord, normal) -> vertex index, open addressing. */
+/* Corner (position, texcoord, normal) -> vertex index, open addressing.
+ * texcoord -1: none; normal < 0: the face normal of face -2 - normal. */
 typedef struct corner_map {
     size_t cap;          /* power of two */
-    int32_t *keys;       /* 3 per slot; -1 = empty */
+    int32_t *keys;       /* 3 per slot; keys[3i] = -1: empty */
     uint32_t *vals;
 } corner_map;
+
+static uint32_t corner_hash(int32_t pv, int32_t pt, int32_t pn)
+{
+    return (uint32_t)pv * 0x9e3779b1u ^ (uint32_t)pt * 0x85ebca77u ^ (uint32_t)pn * 0xc2b2ae3du;
+}
 
 static int map_grow(corner_map *m)
 {
@@ -245,8 +252,7 @@ static int map_grow(corner_map *m)
     for (size_t i = 0; i < cap * 3; i++) k[i] = -1;
     for (size_t i = 0; i < m->cap; i++) {
         if (m->keys[i * 3] < 0) continue;
-        uint32_t h = (uint32_t)m->keys[i * 3] * 0x9e3779b1u ^ (uint32_t)m->keys[i * 3 + 1] * 0x85ebca77u ^
-                     (uint32_t)m->keys[i * 3 + 2] * 0xc2b2ae3du;
+        uint32_t h = corner_hash(m->keys[i * 3], m->keys[i * 3 + 1], m->keys[i * 3 + 2]);
         size_t j = h & (cap - 1);
         while (k[j * 3] >= 0) j = (j + 1) & (cap - 1);
         memcpy(k + j * 3, m->keys + i * 3, 3 * sizeof *k);
@@ -260,129 +266,446 @@ static int map_grow(corner_map *m)
     return 0;
 }
 
-int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t errsz)
+/* A growable float array of at most `limit` tuples of `n`. */
+typedef struct farr {
+    float *p;
+    size_t len, cap;     /* floats */
+} farr;
+
+static int farr_push(farr *a, const float *v, size_t n)
+{
+    if (a->len + n > a->cap) {
+        size_t cap = a->cap ? a->cap * 2 : 96;
+        while (cap < a->len + n) cap *= 2;
+        float *q = realloc(a->p, cap * sizeof *q);
+        if (!q) return -1;
+        a->p = q;
+        a->cap = cap;
+    }
+    memcpy(a->p + a->len, v, n * sizeof *v);
+    a->len += n;
+    return 0;
+}
+
+typedef struct obj_parser {
+    farr V, T, N;                /* positions (3), texcoords (2), normals (3) */
+    farr D;                      /* output vertices, 8 floats each */
+    uint32_t *I;                 /* output indices */
+    size_t ni, cap_i;
+    corner_map cm;
+    int vertex_count;
+    int line;
+    ur_obj_info info;
+    char *err;
+    size_t errsz;
+} obj_parser;
+
+static int fail(obj_parser *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static int fail(obj_parser *p, const char *fmt, ...)
+{
+    char m[192];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(m, sizeof m, fmt, ap);
+    va_end(ap);
+    if (p->line > 0) snprintf(p->err, p->errsz, "OBJ line %d: %s", p->line, m);
+    else snprintf(p->err, p->errsz, "OBJ: %s", m);
+    return -1;
+}
+
+static int is_ws(char c)
+{
+    return c == ' ' || c == '\t';
+}
+
+static const char *skip_ws(const char *s)
+{
+    while (is_ws(*s)) s++;
+    return s;
+}
+
+/* One number of a v / vt / vn statement: 1 read, 0 none left, -1 error. */
+static int read_float(obj_parser *p, const char **s, float *out)
+{
+    const char *t = skip_ws(*s);
+    if (!*t) return 0;
+    char *end;
+    float v = strtof(t, &end);
+    if (end == t || (*end && !is_ws(*end))) return fail(p, "malformed number");
+    if (!(v >= -UR_OBJ_MAX_COORD && v <= UR_OBJ_MAX_COORD))
+        return fail(p, "number out of range (finite, |x| <= %g)", (double)UR_OBJ_MAX_COORD);
+    *out = v;
+    *s = end;
+    return 1;
+}
+
+/* `min`..`max` numbers, the rest of the statement; returns the count or -1. */
+static int read_floats(obj_parser *p, const char *s, float *out, int min, int max, const char *what)
+{
+    int n = 0;
+    for (;;) {
+        float v;
+        int r = read_float(p, &s, &v);
+        if (r < 0) return -1;
+        if (r == 0) break;
+        if (n == max) return fail(p, "%s takes at most %d numbers", what, max);
+        out[n++] = v;
+    }
+    if (n < min) return fail(p, "%s needs %d numbers", what, min);
+    return n;
+}
+
+/* A face index (1-based, or negative: relative to the elements so far) ->
+ * 0-based, or -1 with a message. Up to 9 digits (no overflow). */
+static int read_index(obj_parser *p, const char **s, size_t count, const char *what, int32_t *out)
+{
+    const char *t = *s;
+    int neg = 0;
+    if (*t == '-') {
+        neg = 1;
+        t++;
+    }
+    if (*t < '0' || *t > '9') return fail(p, "malformed face corner");
+    int32_t v = 0;
+    int digits = 0;
+    while (*t >= '0' && *t <= '9') {
+        if (++digits > 9) return fail(p, "%s index too long", what);
+        v = v * 10 + (*t - '0');
+        t++;
+    }
+    if (v == 0) return fail(p, "%s index 0 (indices start at 1, or -1 for the last)", what);
+    if ((size_t)v > count)
+        return fail(p, "%s index %s%d out of range (%zu %s statements so far)", what, neg ? "-" : "", (int)v, count,
+                    what);
+    *out = neg ? (int32_t)count - v : v - 1;
+    *s = t;
+    return 0;
+}
+
+static float dot3(const float a[3], const float b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void sub3(const float a[3], const float b[3], float o[3])
+{
+    o[0] = a[0] - b[0];
+    o[1] = a[1] - b[1];
+    o[2] = a[2] - b[2];
+}
+
+static void cross3(const float a[3], const float b[3], float o[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Degenerate: two corners at the same position, or |cross| at most 1e-6 of
+ * the longest edge squared (zero area, or a sliver a millionth as wide as it
+ * is long: nothing that can show). */
+static int degenerate(const float *a, const float *b, const float *c, int32_t ia, int32_t ib, int32_t ic)
+{
+    if (ia == ib || ib == ic || ia == ic) return 1;
+    float e0[3], e1[3], e2[3], n[3];
+    sub3(b, a, e0);
+    sub3(c, a, e1);
+    sub3(c, b, e2);
+    cross3(e0, e1, n);
+    float l = dot3(e0, e0);
+    if (dot3(e1, e1) > l) l = dot3(e1, e1);
+    if (dot3(e2, e2) > l) l = dot3(e2, e2);
+    float n2 = dot3(n, n);
+    return !(l > 0.0f) || n2 <= 1e-12f * l * l;
+}
+
+typedef struct corner {
+    int32_t v, t, n;     /* 0-based; t -1 none; n -1 none */
+} corner;
+
+static int emit_corner(obj_parser *p, const corner *c, int face, const float fn[3])
+{
+    int32_t pn = c->n;
+    if (pn >= 0) {
+        const float *q = p->N.p + (size_t)pn * 3;
+        if (!(dot3(q, q) > 0.0f)) pn = -1;   /* a zero normal: the face's */
+    }
+    if (pn < 0) {
+        p->info.flat_normals++;
+        pn = -2 - face;
+    }
+    if (c->t < 0) p->info.missing_texcoords++;
+    if ((size_t)p->vertex_count * 2 + 2 > p->cm.cap && map_grow(&p->cm)) return fail(p, "out of memory");
+    corner_map *m = &p->cm;
+    size_t slot = corner_hash(c->v, c->t, pn) & (m->cap - 1);
+    while (m->keys[slot * 3] >= 0 &&
+           !(m->keys[slot * 3] == c->v && m->keys[slot * 3 + 1] == c->t && m->keys[slot * 3 + 2] == pn))
+        slot = (slot + 1) & (m->cap - 1);
+    if (m->keys[slot * 3] < 0) {
+        if (p->vertex_count >= UR_MESH_MAX_VERTICES)
+            return fail(p, "more than %d distinct vertices", UR_MESH_MAX_VERTICES);
+        float d[8];
+        memcpy(d, p->V.p + (size_t)c->v * 3, 3 * sizeof(float));
+        if (pn >= 0) memcpy(d + 3, p->N.p + (size_t)pn * 3, 3 * sizeof(float));
+        else memcpy(d + 3, fn, 3 * sizeof(float));
+        if (c->t >= 0) memcpy(d + 6, p->T.p + (size_t)c->t * 2, 2 * sizeof(float));
+        else d[6] = d[7] = 0.0f;
+        if (farr_push(&p->D, d, 8)) return fail(p, "out of memory");
+        m->keys[slot * 3] = c->v;
+        m->keys[slot * 3 + 1] = c->t;
+        m->keys[slot * 3 + 2] = pn;
+        m->vals[slot] = (uint32_t)p->vertex_count++;
+    }
+    if (p->ni + 1 > p->cap_i) {
+        size_t cap = p->cap_i ? p->cap_i * 2 : 96;
+        uint32_t *q = realloc(p->I, cap * sizeof *q);
+        if (!q) return fail(p, "out of memory");
+        p->I = q;
+        p->cap_i = cap;
+    }
+    p->I[p->ni++] = m->vals[slot];
+    return 0;
+}
+
+static int emit_triangle(obj_parser *p, const corner *a, const corner *b, const corner *c, int face,
+                         const float fn[3])
+{
+    const float *pa = p->V.p + (size_t)a->v * 3, *pb = p->V.p + (size_t)b->v * 3, *pc = p->V.p + (size_t)c->v * 3;
+    if (degenerate(pa, pb, pc, a->v, b->v, c->v)) {
+        p->info.degenerate++;
+        return 0;
+    }
+    if (p->info.triangles >= UR_OBJ_MAX_TRIANGLES) return fail(p, "more than %d triangles", UR_OBJ_MAX_TRIANGLES);
+    p->info.triangles++;
+    if (emit_corner(p, a, face, fn) || emit_corner(p, b, face, fn) || emit_corner(p, c, face, fn)) return -1;
+    return 0;
+}
+
+/* Twice the signed area of the 2D triangle a b c (projected corners). */
+static float cross2(const float *a, const float *b, const float *c)
+{
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+}
+
+/* q inside or on the edges of the counter-clockwise 2D triangle a b c. */
+static int in_triangle(const float *q, const float *a, const float *b, const float *c)
+{
+    return cross2(a, b, q) >= 0.0f && cross2(b, c, q) >= 0.0f && cross2(c, a, q) >= 0.0f;
+}
+
+/* Triangulate one polygon (n corners, n >= 3): a triangle as is; a convex
+ * polygon as a fan from its first corner; a concave one (up to
+ * UR_OBJ_MAX_EAR_CORNERS corners) by ear clipping in the plane of its
+ * Newell normal. The triangles keep the polygon's winding. */
+static int polygon(obj_parser *p, const corner *c, int n, int face)
+{
+    /* Newell normal (area-weighted, robust for non-planar quads) */
+    float nn[3] = {0, 0, 0};
+    for (int i = 0; i < n; i++) {
+        const float *a = p->V.p + (size_t)c[i].v * 3, *b = p->V.p + (size_t)c[(i + 1) % n].v * 3;
+        nn[0] += (a[1] - b[1]) * (a[2] + b[2]);
+        nn[1] += (a[2] - b[2]) * (a[0] + b[0]);
+        nn[2] += (a[0] - b[0]) * (a[1] + b[1]);
+    }
+    float l = __builtin_sqrtf(dot3(nn, nn));
+    if (!(l > 0.0f)) {   /* no area at all: every triangle would be degenerate */
+        p->info.degenerate += n - 2;
+        return 0;
+    }
+    float fn[3] = {nn[0] / l, nn[1] / l, nn[2] / l};
+    if (n == 3) return emit_triangle(p, &c[0], &c[1], &c[2], face, fn);
+    /* project: drop the dominant axis, keep (u, v) right-handed about it,
+     * and flip v when the normal points down that axis, so the polygon is
+     * counter-clockwise in 2D */
+    int ax = 0;
+    if (__builtin_fabsf(nn[1]) > __builtin_fabsf(nn[ax])) ax = 1;
+    if (__builtin_fabsf(nn[2]) > __builtin_fabsf(nn[ax])) ax = 2;
+    int u = (ax + 1) % 3, v = (ax + 2) % 3;
+    float sign = nn[ax] > 0.0f ? 1.0f : -1.0f;
+    float q[UR_OBJ_MAX_FACE_CORNERS][2];
+    for (int i = 0; i < n; i++) {
+        const float *a = p->V.p + (size_t)c[i].v * 3;
+        q[i][0] = a[u];
+        q[i][1] = a[v] * sign;
+    }
+    int convex = 1;
+    for (int i = 0; i < n && convex; i++)
+        if (cross2(q[(i + n - 1) % n], q[i], q[(i + 1) % n]) < 0.0f) convex = 0;
+    if (convex) {
+        for (int i = 1; i + 1 < n; i++)
+            if (emit_triangle(p, &c[0], &c[i], &c[i + 1], face, fn)) return -1;
+        return 0;
+    }
+    if (n > UR_OBJ_MAX_EAR_CORNERS)
+        return fail(p, "concave polygon of %d corners (at most %d are triangulated): export with triangulated "
+                       "faces",
+                    n, UR_OBJ_MAX_EAR_CORNERS);
+    p->info.concave++;
+    int rem[UR_OBJ_MAX_EAR_CORNERS], m = n;
+    for (int i = 0; i < n; i++) rem[i] = i;
+    while (m > 3) {
+        int found = -1;
+        for (int t = 0; t < m && found < 0; t++) {
+            int ia = rem[(t + m - 1) % m], ib = rem[t], ic = rem[(t + 1) % m];
+            if (cross2(q[ia], q[ib], q[ic]) <= 0.0f) continue;   /* reflex or flat corner */
+            int ear = 1;
+            for (int k = 0; k < m && ear; k++) {
+                int iq = rem[k];
+                if (iq == ia || iq == ib || iq == ic) continue;
+                const float *z = q[iq];
+                if ((z[0] == q[ia][0] && z[1] == q[ia][1]) || (z[0] == q[ib][0] && z[1] == q[ib][1]) ||
+                    (z[0] == q[ic][0] && z[1] == q[ic][1]))
+                    continue;
+                if (in_triangle(z, q[ia], q[ib], q[ic])) ear = 0;
+            }
+            if (ear) found = t;
+        }
+        if (found < 0) {
+            /* no ear: a self-intersecting outline; the rest becomes a fan */
+            for (int i = 1; i + 1 < m; i++)
+                if (emit_triangle(p, &c[rem[0]], &c[rem[i]], &c[rem[i + 1]], face, fn)) return -1;
+            return 0;
+        }
+        int ia = rem[(found + m - 1) % m], ib = rem[found], ic = rem[(found + 1) % m];
+        if (emit_triangle(p, &c[ia], &c[ib], &c[ic], face, fn)) return -1;
+        memmove(rem + found, rem + found + 1, (size_t)(m - found - 1) * sizeof *rem);
+        m--;
+    }
+    return emit_triangle(p, &c[rem[0]], &c[rem[1]], &c[rem[2]], face, fn);
+}
+
+static int face_statement(obj_parser *p, const char *s)
+{
+    corner c[UR_OBJ_MAX_FACE_CORNERS];
+    int n = 0;
+    size_t nv = p->V.len / 3, nt = p->T.len / 2, nn = p->N.len / 3;
+    for (;;) {
+        s = skip_ws(s);
+        if (!*s) break;
+        if (n == UR_OBJ_MAX_FACE_CORNERS) return fail(p, "a face has more than %d corners", UR_OBJ_MAX_FACE_CORNERS);
+        corner *k = &c[n];
+        k->t = k->n = -1;
+        if (read_index(p, &s, nv, "v", &k->v)) return -1;
+        if (*s == '/') {
+            s++;
+            if (*s != '/' && read_index(p, &s, nt, "vt", &k->t)) return -1;
+            if (*s == '/') {
+                s++;
+                if (read_index(p, &s, nn, "vn", &k->n)) return -1;
+            }
+        }
+        if (*s && !is_ws(*s)) return fail(p, "malformed face corner");
+        n++;
+    }
+    if (n < 3) return fail(p, "a face needs at least 3 corners, this one has %d", n);
+    int face = p->info.faces++;
+    return polygon(p, c, n, face);
+}
+
+static int keyword_is(const char *s, size_t n, const char *kw)
+{
+    return strlen(kw) == n && !memcmp(s, kw, n);
+}
+
+int ur_obj_parse_ex(const char *text, size_t len, ur_mesh *out, ur_obj_info *info, char *err, size_t errsz)
 {
     memset(out, 0, sizeof *out);
-    size_t cap_v = 0, cap_t = 0, cap_n = 0, cap_d = 0, cap_i = 0;
-    size_t nv = 0, nt = 0, nn = 0, nd = 0, ni = 0;
-    float *V = NULL, *T = NULL, *N = NULL, *D = NULL;
-    uint32_t *I = NULL;
-    corner_map cm = {0};
+    if (info) memset(info, 0, sizeof *info);
+    obj_parser *p = calloc(1, sizeof *p);
+    char *buf = malloc(UR_OBJ_MAX_LINE);
+    if (!p || !buf) {
+        snprintf(err, errsz, "OBJ: out of memory");
+        free(p);
+        free(buf);
+        return -1;
+    }
+    p->err = err;
+    p->errsz = errsz;
     int ok = 1;
-    size_t i = 0;
-    int line = 0;
-    char buf[256];
-    while (i < len && ok) {
+    if (!text && len) ok = !fail(p, "no input");
+    if (ok && len > UR_OBJ_MAX_BYTES) ok = !fail(p, "file is %zu bytes, the limit is %u", len, (unsigned)UR_OBJ_MAX_BYTES);
+    for (size_t i = 0; ok && i < len;) {
         size_t j = i;
         while (j < len && text[j] != '\n') j++;
-        line++;
+        p->line++;
         size_t l = j - i;
-        if (l >= sizeof buf) {
-            snprintf(err, errsz, "OBJ line %d: too long", line);
-            ok = 0;
+        if (l && text[i + l - 1] == '\r') l--;
+        if (l >= UR_OBJ_MAX_LINE) {
+            ok = !fail(p, "longer than %d bytes", UR_OBJ_MAX_LINE - 1);
+            break;
+        }
+        if (memchr(text + i, 0, l)) {
+            ok = !fail(p, "NUL byte");
             break;
         }
         memcpy(buf, text + i, l);
         buf[l] = 0;
         i = j + 1;
-        if (l && buf[l - 1] == '\r') buf[l - 1] = 0;
-        float a, b, c;
-        if (!strncmp(buf, "v ", 2)) {
-            if (sscanf(buf + 2, "%f %f %f", &a, &b, &c) != 3) goto bad;
-            if (nv + 3 > cap_v) { cap_v = cap_v ? cap_v * 2 : 96; float *p = realloc(V, cap_v * sizeof *V); if (!p) goto nomem; V = p; }
-            V[nv++] = a; V[nv++] = b; V[nv++] = c;
-        } else if (!strncmp(buf, "vt ", 3)) {
-            if (sscanf(buf + 3, "%f %f", &a, &b) != 2) goto bad;
-            if (nt + 2 > cap_t) { cap_t = cap_t ? cap_t * 2 : 64; float *p = realloc(T, cap_t * sizeof *T); if (!p) goto nomem; T = p; }
-            T[nt++] = a; T[nt++] = b;
-        } else if (!strncmp(buf, "vn ", 3)) {
-            if (sscanf(buf + 3, "%f %f %f", &a, &b, &c) != 3) goto bad;
-            if (nn + 3 > cap_n) { cap_n = cap_n ? cap_n * 2 : 96; float *p = realloc(N, cap_n * sizeof *N); if (!p) goto nomem; N = p; }
-            N[nn++] = a; N[nn++] = b; N[nn++] = c;
-        } else if (!strncmp(buf, "f ", 2)) {
-            int idx[3][3], used = 0, digits = 0;
-            /* sscanf's %d is undefined beyond int (glibc wraps 4294967297 to 1):
-             * an index of more than 9 digits is malformed */
-            for (const char *t = buf + 2; *t; t++) {
-                digits = *t >= '0' && *t <= '9' ? digits + 1 : 0;
-                if (digits > 9) goto bad;
-            }
-            if (sscanf(buf + 2, "%d/%d/%d %d/%d/%d %d/%d/%d%n", &idx[0][0], &idx[0][1], &idx[0][2], &idx[1][0],
-                       &idx[1][1], &idx[1][2], &idx[2][0], &idx[2][1], &idx[2][2], &used) != 9)
-                goto bad;
-            for (const char *t = buf + 2 + used; *t; t++)
-                if (*t != ' ' && *t != '\t') goto bad; /* triangles only */
-            if (ni + 3 > cap_i) { cap_i = cap_i ? cap_i * 2 : 96; uint32_t *p = realloc(I, cap_i * sizeof *I); if (!p) goto nomem; I = p; }
-            for (int k = 0; k < 3 && ok; k++) {
-                /* 1-based; <= 0 (INT_MIN included: no overflow) is out of range */
-                int pv = idx[k][0] > 0 ? idx[k][0] - 1 : -1, pt = idx[k][1] > 0 ? idx[k][1] - 1 : -1,
-                    pn = idx[k][2] > 0 ? idx[k][2] - 1 : -1;
-                if (pv < 0 || (size_t)pv * 3 >= nv || pt < 0 || (size_t)pt * 2 >= nt || pn < 0 ||
-                    (size_t)pn * 3 >= nn) {
-                    snprintf(err, errsz, "OBJ line %d: index out of range", line);
-                    ok = 0;
-                    break;
-                }
-                if ((size_t)out->vertex_count * 2 + 2 > cm.cap && map_grow(&cm)) goto nomem;
-                uint32_t h = (uint32_t)pv * 0x9e3779b1u ^ (uint32_t)pt * 0x85ebca77u ^ (uint32_t)pn * 0xc2b2ae3du;
-                size_t slot = h & (cm.cap - 1);
-                while (cm.keys[slot * 3] >= 0 && !(cm.keys[slot * 3] == pv && cm.keys[slot * 3 + 1] == pt &&
-                                                   cm.keys[slot * 3 + 2] == pn))
-                    slot = (slot + 1) & (cm.cap - 1);
-                if (cm.keys[slot * 3] < 0) {
-                    if (out->vertex_count >= UR_MESH_MAX_VERTICES) {
-                        snprintf(err, errsz, "OBJ: more than %d vertices", UR_MESH_MAX_VERTICES);
-                        ok = 0;
-                        break;
-                    }
-                    if (nd + 8 > cap_d) { cap_d = cap_d ? cap_d * 2 : 8 * 64; float *p = realloc(D, cap_d * sizeof *D); if (!p) goto nomem; D = p; }
-                    float *d = D + nd;
-                    d[0] = V[pv * 3]; d[1] = V[pv * 3 + 1]; d[2] = V[pv * 3 + 2];
-                    d[3] = N[pn * 3]; d[4] = N[pn * 3 + 1]; d[5] = N[pn * 3 + 2];
-                    d[6] = T[pt * 2]; d[7] = T[pt * 2 + 1];
-                    nd += 8;
-                    cm.keys[slot * 3] = pv;
-                    cm.keys[slot * 3 + 1] = pt;
-                    cm.keys[slot * 3 + 2] = pn;
-                    cm.vals[slot] = (uint32_t)out->vertex_count++;
-                }
-                I[ni++] = cm.vals[slot];
-            }
-        } else if (buf[0] == '#' || buf[0] == 0 || !strncmp(buf, "o ", 2) || !strncmp(buf, "g ", 2) ||
-                   !strncmp(buf, "s ", 2)) {
-            /* comment, empty, object/group/smoothing names: ignored */
+        const char *s = skip_ws(buf);
+        const char *kw = s;
+        while (*s && !is_ws(*s)) s++;
+        size_t kl = (size_t)(s - kw);
+        float f[7];
+        int r = 0;
+        if (kl == 0 || kw[0] == '#') {
+            /* empty or comment */
+        } else if (keyword_is(kw, kl, "v")) {
+            if (p->V.len / 3 >= UR_OBJ_MAX_ELEMENTS) r = fail(p, "more than %d v statements", UR_OBJ_MAX_ELEMENTS);
+            else if (read_floats(p, s, f, 3, 7, "v") < 0) r = -1;   /* x y z [w] or x y z r g b */
+            else if (farr_push(&p->V, f, 3)) r = fail(p, "out of memory");
+            if (!r) p->info.positions++;
+        } else if (keyword_is(kw, kl, "vt")) {
+            f[1] = 0.0f;
+            if (p->T.len / 2 >= UR_OBJ_MAX_ELEMENTS) r = fail(p, "more than %d vt statements", UR_OBJ_MAX_ELEMENTS);
+            else if (read_floats(p, s, f, 1, 3, "vt") < 0) r = -1;  /* u [v [w]] */
+            else if (farr_push(&p->T, f, 2)) r = fail(p, "out of memory");
+            if (!r) p->info.texcoords++;
+        } else if (keyword_is(kw, kl, "vn")) {
+            if (p->N.len / 3 >= UR_OBJ_MAX_ELEMENTS) r = fail(p, "more than %d vn statements", UR_OBJ_MAX_ELEMENTS);
+            else if (read_floats(p, s, f, 3, 3, "vn") < 0) r = -1;
+            else if (farr_push(&p->N, f, 3)) r = fail(p, "out of memory");
+            if (!r) p->info.normals++;
+        } else if (keyword_is(kw, kl, "f")) {
+            r = face_statement(p, s);
+        } else if (keyword_is(kw, kl, "o") || keyword_is(kw, kl, "g") || keyword_is(kw, kl, "s") ||
+                   keyword_is(kw, kl, "usemtl") || keyword_is(kw, kl, "mtllib") || keyword_is(kw, kl, "l") ||
+                   keyword_is(kw, kl, "p")) {
+            p->info.ignored++;   /* names, smoothing groups, materials, loose edges and points */
         } else {
-            snprintf(err, errsz, "OBJ line %d: unsupported statement", line);
-            ok = 0;
+            r = fail(p, "unsupported statement \"%.*s\"", (int)(kl > 16 ? 16 : kl), kw);
         }
-        continue;
-    bad:
-        snprintf(err, errsz, "OBJ line %d: malformed", line);
-        ok = 0;
-        continue;
-    nomem:
-        snprintf(err, errsz, "OBJ: out of memory");
+        if (r) ok = 0;
+    }
+    p->line = 0;
+    if (ok && p->ni == 0) {
+        if (p->info.degenerate) fail(p, "no triangles (%d degenerate ones dropped)", p->info.degenerate);
+        else fail(p, "no triangles");
         ok = 0;
     }
-    free(V);
-    free(T);
-    free(N);
-    free(cm.keys);
-    free(cm.vals);
-    if (ok && ni == 0) {
-        snprintf(err, errsz, "OBJ: no triangles");
-        ok = 0;
-    }
+    free(p->V.p);
+    free(p->T.p);
+    free(p->N.p);
+    free(p->cm.keys);
+    free(p->cm.vals);
+    free(buf);
     if (!ok) {
-        free(D);
-        free(I);
-        memset(out, 0, sizeof *out);
+        free(p->D.p);
+        free(p->I);
+        free(p);
         return -1;
     }
-    out->data = D;
-    out->indices = I;
-    out->index_count = (int)ni;
+    out->data = p->D.p;
+    out->vertex_count = p->vertex_count;
+    out->indices = p->I;
+    out->index_count = (int)p->ni;
+    if (info) *info = p->info;
+    free(p);
     return 0;
+}
+
+int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t errsz)
+{
+    return ur_obj_parse_ex(text, len, out, NULL, err, errsz);
 }
 
 void ur_mesh_free(ur_mesh *m)
@@ -391,4 +714,33 @@ void ur_mesh_free(ur_mesh *m)
     free(m->data);
     free(m->indices);
     memset(m, 0, sizeof *m);
+}
+
+void ur_mesh_orient(ur_mesh *m, int up_y, float scale)
+{
+    for (int i = 0; m && i < m->vertex_count; i++) {
+        float *d = m->data + (size_t)i * 8;
+        if (up_y) {
+            /* Y up, -Z forward (Blender's OBJ axes) -> Z up: (x, y, z) -> (x, -z, y) */
+            float y = d[1], z = d[2], ny = d[4], nz = d[5];
+            d[1] = -z;
+            d[2] = y;
+            d[4] = -nz;
+            d[5] = ny;
+        }
+        d[0] *= scale;
+        d[1] *= scale;
+        d[2] *= scale;
+    }
+}
+
+void ur_mesh_bounds(const ur_mesh *m, float lo[3], float hi[3])
+{
+    for (int c = 0; c < 3; c++) lo[c] = hi[c] = 0.0f;
+    for (int i = 0; m && i < m->vertex_count; i++)
+        for (int c = 0; c < 3; c++) {
+            float x = m->data[(size_t)i * 8 + (size_t)c];
+            if (i == 0 || x < lo[c]) lo[c] = x;
+            if (i == 0 || x > hi[c]) hi[c] = x;
+        }
 }

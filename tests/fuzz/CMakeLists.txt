@@ -103,11 +103,25 @@ understory_fuzz_target(fuzz_manifest ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_manifest.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/viewer
                        LIBS understory_gen PkgConfig::CJSON PkgConfig::CURL m
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/manifest.dict SECONDS 15)
-# OBJ models (render/ur_models.c: the parser and the generated models only).
+# OBJ models (render/ur_models.c: the parser and the generated models only):
+# asset pack uploads and what the viewer fetches.
 understory_fuzz_target(fuzz_obj ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_obj.c
                        SOURCES ${CMAKE_SOURCE_DIR}/render/ur_models.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/render
                        LIBS m DICT ${CMAKE_CURRENT_SOURCE_DIR}/obj.dict SECONDS 15)
+# JPEG textures of asset packs (render/ur_jpeg.c, ur_image.c; libjpeg-turbo
+# and the PNG decoder of gen/ linked, not instrumented).
+understory_fuzz_target(fuzz_jpeg ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_jpeg.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/render/ur_jpeg.c ${CMAKE_SOURCE_DIR}/render/ur_image.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/render
+                       LIBS understory_gen PkgConfig::JPEG m
+                       DICT ${CMAKE_CURRENT_SOURCE_DIR}/jpeg.dict SECONDS 20)
+# Asset pack documents (render/ur_pack.c; cJSON and gen's SHA-256 linked).
+understory_fuzz_target(fuzz_pack ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_pack.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/render/ur_pack.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/render
+                       LIBS understory_gen PkgConfig::CJSON m
+                       DICT ${CMAKE_CURRENT_SOURCE_DIR}/pack.dict SECONDS 15)
 # Textures fetched by the viewer or read by --textures DIR go through
 # ug_png_decode, the same decoder as scene maps: fuzz_png covers them (the
 # regression inputs of the former texture decoder are in corpus/png/).

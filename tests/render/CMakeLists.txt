@@ -22,6 +22,19 @@ set_tests_properties(render.assets render.camera render.lod PROPERTIES LABELS re
 set_tests_properties(render.cli PROPERTIES LABELS render TIMEOUT 300
   ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;${RENDER_LSAN}")
 
+# Asset packs (render/ur_image, ur_models' parser, ur_pack): unit tests.
+foreach(name test_assets_image test_assets_obj test_assets_pack)
+  add_executable(${name} ${name}.c)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/unit ${CMAKE_SOURCE_DIR}/render)
+  target_link_libraries(${name} PRIVATE understory_render understory_gen m)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+endforeach()
+add_test(NAME render.asset_image COMMAND test_assets_image)
+add_test(NAME render.asset_obj COMMAND test_assets_obj)
+add_test(NAME render.asset_pack COMMAND test_assets_pack)
+set_tests_properties(render.asset_image render.asset_obj render.asset_pack
+  PROPERTIES LABELS render TIMEOUT 300 ENVIRONMENT "${RENDER_LSAN}")
+
 find_program(CURL_PROGRAM curl)
 find_program(PYTHON3_PROGRAM python3)
 if(CURL_PROGRAM AND PYTHON3_PROGRAM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/endpoint.sh)

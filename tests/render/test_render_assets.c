@@ -108,11 +108,15 @@ static void test_models(void)
         CHECK_MSG(xy <= m[k].xy + 0.01f && xy >= m[k].xy * 0.5f, "%s: half width %g", m[k].path, (double)xy);
         ur_mesh_free(&mesh);
     }
-    /* the parser refuses what it does not know */
+    /* polygons are triangulated (more in test_assets_obj.c); the parser
+     * refuses what it does not know */
     ur_mesh bad;
     char err[256];
     const char *quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1 4/1/1\n";
-    CHECK(ur_obj_parse(quad, strlen(quad), &bad, err, sizeof err) == -1);
+    CHECK(ur_obj_parse(quad, strlen(quad), &bad, err, sizeof err) == 0 && bad.index_count == 6);
+    ur_mesh_free(&bad);
+    const char *curve = "v 0 0 0\nvp 0.5\n";
+    CHECK(ur_obj_parse(curve, strlen(curve), &bad, err, sizeof err) == -1 && strstr(err, "line 2"));
     const char *oob = "v 0 0 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 1/1/1\n";
     CHECK(ur_obj_parse(oob, strlen(oob), &bad, err, sizeof err) == -1);
     CHECK(ur_obj_parse("", 0, &bad, err, sizeof err) == -1);
