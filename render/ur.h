@@ -19,6 +19,7 @@
 #include <stdint.h>
 #include "ug.h"
 #include "ur_assets.h"
+#include "ur_assetset.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -53,7 +54,12 @@ typedef struct ur_desc {
     ur_getproc_fn getproc;      /* required */
     const ur_assets *assets;    /* required: textures, models, shader sources (ur_assets.h) */
     int msaa_samples;           /* 0 = 4 */
+    int max_asset_sets;         /* asset packs kept uploaded (ur_renderer_use_assets); 0 = UR_DEFAULT_ASSET_SETS */
+    size_t max_asset_bytes;     /* their GPU bytes; 0 = UR_DEFAULT_ASSET_BYTES */
 } ur_desc;
+
+#define UR_DEFAULT_ASSET_SETS 4
+#define UR_DEFAULT_ASSET_BYTES ((size_t)256 << 20)
 
 typedef struct ur_renderer ur_renderer;
 
@@ -72,6 +78,25 @@ int ur_renderer_draw(ur_renderer *r, const ur_camera *cam, int width, int height
  * caller-provided). */
 int ur_renderer_draw_rgba(ur_renderer *r, const ur_camera *cam, int width, int height,
                           uint8_t *rgba, char *err);
+
+/* Draw with an asset pack's textures and models from the next frame on
+ * (ur_assetset.h; NULL or an empty pack: the built-in assets of
+ * ur_desc.assets). The first use of a pack in this renderer uploads the
+ * slots it names (mip chains, vertex buffers; the other slots keep using
+ * the built-in objects); later uses of the same pack id reuse the upload.
+ * At most max_asset_sets packs and max_asset_bytes stay uploaded per
+ * renderer, least recently used evicted first (the pack in use always
+ * stays). The set need not outlive the call. Returns 0, or -1 with err
+ * (the built-in assets are then in use). */
+int ur_renderer_use_assets(ur_renderer *r, const ur_assetset *set, char *err);
+
+typedef struct ur_renderer_asset_stats {
+    int sets;                   /* packs uploaded now */
+    size_t bytes;               /* their GPU bytes */
+    int active;                 /* 1 when a pack is in use */
+    unsigned long uploads, reuses, evictions;
+} ur_renderer_asset_stats;
+void ur_renderer_get_asset_stats(const ur_renderer *r, ur_renderer_asset_stats *out);
 
 /* Flip an RGBA8 image in place, top row <-> bottom row (GL reads rows
  * bottom first; images and PNGs are top first). Needs no allocation. */

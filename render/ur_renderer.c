@@ -16,9 +16,11 @@
 
 #include "ur.h"
 #include "ur_assets_priv.h"
+#include "ur_assetset_priv.h"
 #include "ur_camera.h"
 #include "ur_gl.h"
 #include "ur_lod.h"
+#include "ur_mip.h"
 #include "ur_models.h"
 
 #define ERRSZ 256
@@ -81,7 +83,17 @@ struct ur_renderer {
     GLuint rs_fbo, rs_color, rs_depth;
     int fb_w, fb_h;
     GLint max_rb;
+    /* asset packs (ur_renderer_use_assets; section "asset sets" below) */
+    struct gpu_set *sets;        /* uploaded sets, most recently used first */
+    GLuint builtin_tex[TEX_WHITE];
+    struct kind_mesh *builtin_mesh;  /* UG_KIND_COUNT: the built-in models' draw state */
+    int max_sets;
+    size_t max_set_bytes;
+    ur_renderer_asset_stats set_stats;
 };
+
+static int assets_init(ur_renderer *r, const ur_desc *desc, char *err);
+static void assets_free(ur_renderer *r);
 
 static int gl_check(ur_renderer *r, const char *what, char *err)
 {
@@ -159,87 +171,47 @@ static GLuint link(ur_renderer *r, const ur_assets *a, const char *vs_path, cons
 
 /* ------------------------------------------------------------ textures */
 
-/* Mip chain on the CPU (deterministic, the same on every driver): 2x2 box
- * filter with alpha-weighted colour; for alpha-masked textures the alpha of
- * each level is rescaled so the share of texels passing the alpha cut stays
- * that of level 0 (distant leaves keep their coverage instead of fading). */
-static float coverage(const uint8_t *px, size_t n, float cut, float scale)
+/* Texture parameters of every RGBA texture: bilinear within the nearest
+ * level (trilinear filtering doubles the fetches, and a software
+ * rasteriser pays for every one; the mip boundaries do not show under the
+ * -1.5 LOD bias; docs/rendering.md), mirrored repeat. */
+static void texture_params(ur_gl *gl, int max_level)
 {
-    size_t pass = 0;
-    for (size_t i = 0; i < n; i++)
-        if ((float)px[i * 4 + 3] * scale >= cut * 255.0f) pass++;
-    return (float)pass / (float)n;
-}
-
-static void upload_texture(ur_renderer *r, GLuint tex, const uint8_t *rgba, int w, int h, int alpha_mask)
-{
-    ur_gl *gl = &r->gl;
-    gl->BindTexture(GL_TEXTURE_2D, tex);
-    gl->PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    gl->TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
-    const float cut = 0.5f;
-    float c0 = alpha_mask ? coverage(rgba, (size_t)w * (size_t)h, cut, 1.0f) : 0.0f;
-    uint8_t *prev = NULL;
-    const uint8_t *src = rgba;
-    int sw = w, sh = h, level = 0;
-    while (sw > 1 || sh > 1) {
-        int dw = sw > 1 ? sw / 2 : 1, dh = sh > 1 ? sh / 2 : 1;
-        uint8_t *dst = malloc((size_t)dw * (size_t)dh * 4);
-        if (!dst) break;
-        for (int y = 0; y < dh; y++)
-            for (int x = 0; x < dw; x++) {
-                float acc[4] = {0, 0, 0, 0}, plain[3] = {0, 0, 0};
-                for (int k = 0; k < 4; k++) {
-                    int sx = x * 2 + (k & 1), sy = y * 2 + (k >> 1);
-                    if (sx >= sw) sx = sw - 1;
-                    if (sy >= sh) sy = sh - 1;
-                    const uint8_t *p = src + ((size_t)sy * (size_t)sw + (size_t)sx) * 4;
-                    float a = (float)p[3];
-                    for (int c = 0; c < 3; c++) {
-                        acc[c] += (float)p[c] * a;
-                        plain[c] += (float)p[c];
-                    }
-                    acc[3] += a;
-                }
-                uint8_t *d = dst + ((size_t)y * (size_t)dw + (size_t)x) * 4;
-                for (int c = 0; c < 3; c++) {
-                    float v = acc[3] > 0.0f ? acc[c] / acc[3] : plain[c] * 0.25f;
-                    d[c] = (uint8_t)(v + 0.5f);
-                }
-                d[3] = (uint8_t)(acc[3] * 0.25f + 0.5f);
-            }
-        if (alpha_mask && c0 > 0.0f) {
-            size_t n = (size_t)dw * (size_t)dh;
-            float lo = 1.0f, hi = 4.0f;
-            if (coverage(dst, n, cut, 1.0f) < c0) {
-                for (int it = 0; it < 12; it++) {
-                    float mid = 0.5f * (lo + hi);
-                    if (coverage(dst, n, cut, mid) < c0) lo = mid;
-                    else hi = mid;
-                }
-                for (size_t i = 0; i < n; i++) {
-                    float a = (float)dst[i * 4 + 3] * hi;
-                    dst[i * 4 + 3] = (uint8_t)(a > 255.0f ? 255.0f : a + 0.5f);
-                }
-            }
-        }
-        level++;
-        gl->TexImage2D(GL_TEXTURE_2D, level, GL_RGBA8, dw, dh, 0, GL_RGBA, GL_UNSIGNED_BYTE, dst);
-        free(prev);
-        prev = dst;
-        src = dst;
-        sw = dw;
-        sh = dh;
-    }
-    free(prev);
-    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, level);
-    /* bilinear within the nearest level: trilinear filtering doubles the
-     * fetches, and a software rasteriser pays for every one (the mip
-     * boundaries do not show under the -1.5 LOD bias; docs/rendering.md) */
+    gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, max_level);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_NEAREST);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_MIRRORED_REPEAT);
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_MIRRORED_REPEAT);
+}
+
+/* Upload a CPU mip chain (ur_mip.h) into `tex`. */
+static void upload_mips(ur_renderer *r, GLuint tex, const ur_mips *m)
+{
+    ur_gl *gl = &r->gl;
+    gl->BindTexture(GL_TEXTURE_2D, tex);
+    gl->PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (int l = 0; l < m->count; l++)
+        gl->TexImage2D(GL_TEXTURE_2D, l, GL_RGBA8, m->level[l].width, m->level[l].height, 0, GL_RGBA,
+                       GL_UNSIGNED_BYTE, m->level[l].rgba);
+    texture_params(gl, m->count - 1);
+}
+
+/* Mip chain on the CPU (ur_mip.h: deterministic, the same on every driver;
+ * alpha coverage kept for alpha-masked textures), then upload. */
+static void upload_texture(ur_renderer *r, GLuint tex, const uint8_t *rgba, int w, int h, int alpha_mask)
+{
+    ur_mips m;
+    if (ur_mips_build(rgba, w, h, alpha_mask, &m) == 0) {
+        upload_mips(r, tex, &m);
+        ur_mips_free(&m);
+        return;
+    }
+    /* no memory for the chain: level 0 alone */
+    ur_gl *gl = &r->gl;
+    gl->BindTexture(GL_TEXTURE_2D, tex);
+    gl->PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl->TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+    texture_params(gl, 0);
 }
 
 static void float_texture(ur_renderer *r, GLuint tex, int w, int h, const float *data)
@@ -265,6 +237,60 @@ static void float_texture(ur_renderer *r, GLuint tex, int w, int h, const float 
 
 /* ------------------------------------------------------------ create */
 
+/* A model's vertex array: the mesh (attributes 0-2: position, normal, uv,
+ * 8 floats interleaved) and the kind's instance buffer (attributes 3-6: the
+ * columns of the model matrix, one per instance). Every model of a kind,
+ * built-in or from an asset pack, shares that instance buffer. */
+static void mesh_vao(ur_renderer *r, const ur_mesh *m, GLuint inst_vbo, GLuint *vao, GLuint *vbo, GLuint *ibo)
+{
+    ur_gl *gl = &r->gl;
+    gl->GenVertexArrays(1, vao);
+    gl->GenBuffers(1, vbo);
+    gl->GenBuffers(1, ibo);
+    gl->BindVertexArray(*vao);
+    gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, *ibo);
+    gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)m->index_count * sizeof(uint32_t)), m->indices,
+                   GL_STATIC_DRAW);
+    gl->BindBuffer(GL_ARRAY_BUFFER, *vbo);
+    gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)m->vertex_count * 8 * sizeof(float)), m->data,
+                   GL_STATIC_DRAW);
+    for (GLuint i = 0; i < 3; i++) gl->EnableVertexAttribArray(i);
+    gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 32, (const void *)0);
+    gl->VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 32, (const void *)12);
+    gl->VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, 32, (const void *)24);
+    gl->BindBuffer(GL_ARRAY_BUFFER, inst_vbo);
+    for (GLuint c = 0; c < 4; c++) {
+        gl->EnableVertexAttribArray(3 + c);
+        gl->VertexAttribPointer(3 + c, 4, GL_FLOAT, GL_FALSE, 64, (const void *)(size_t)(c * 16));
+        gl->VertexAttribDivisor(3 + c, 1);
+    }
+    gl->BindVertexArray(0);
+}
+
+/* Model-space bounding sphere (frustum culling): the bounds' centre, the
+ * farthest vertex, 1 % and 1 mm of slack. */
+static void bounding_sphere(const ur_mesh *m, float center[3], float *radius)
+{
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (int v = 0; v < m->vertex_count; v++)
+        for (int c = 0; c < 3; c++) {
+            float x = m->data[v * 8 + c];
+            if (x < lo[c]) lo[c] = x;
+            if (x > hi[c]) hi[c] = x;
+        }
+    float r2 = 0.0f;
+    for (int c = 0; c < 3; c++) center[c] = 0.5f * (lo[c] + hi[c]);
+    for (int v = 0; v < m->vertex_count; v++) {
+        float d2 = 0.0f;
+        for (int c = 0; c < 3; c++) {
+            float d = m->data[v * 8 + c] - center[c];
+            d2 += d * d;
+        }
+        if (d2 > r2) r2 = d2;
+    }
+    *radius = sqrtf(r2) * 1.01f + 1e-3f;
+}
+
 static int load_models(ur_renderer *r, const ur_assets *a, char *err)
 {
     ur_gl *gl = &r->gl;
@@ -284,53 +310,17 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
             return -1;
         }
         kind_gpu *kg = &r->kinds[k];
-        gl->GenVertexArrays(1, &kg->vao);
-        gl->GenBuffers(1, &kg->mesh_vbo);
         gl->GenBuffers(1, &kg->inst_vbo);
-        gl->GenBuffers(1, &kg->mesh_ibo);
-        gl->BindVertexArray(kg->vao);
-        gl->BindBuffer(GL_ELEMENT_ARRAY_BUFFER, kg->mesh_ibo);
-        gl->BufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)((size_t)m.index_count * sizeof(uint32_t)), m.indices,
-                       GL_STATIC_DRAW);
-        gl->BindBuffer(GL_ARRAY_BUFFER, kg->mesh_vbo);
-        gl->BufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)m.vertex_count * 8 * sizeof(float)), m.data,
-                       GL_STATIC_DRAW);
-        for (GLuint i = 0; i < 3; i++) gl->EnableVertexAttribArray(i);
-        gl->VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 32, (const void *)0);
-        gl->VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 32, (const void *)12);
-        gl->VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, 32, (const void *)24);
         gl->BindBuffer(GL_ARRAY_BUFFER, kg->inst_vbo);
         gl->BufferData(GL_ARRAY_BUFFER, 64, NULL, GL_DYNAMIC_DRAW);
-        for (GLuint c = 0; c < 4; c++) {
-            gl->EnableVertexAttribArray(3 + c);
-            gl->VertexAttribPointer(3 + c, 4, GL_FLOAT, GL_FALSE, 64, (const void *)(size_t)(c * 16));
-            gl->VertexAttribDivisor(3 + c, 1);
-        }
-        gl->BindVertexArray(0);
+        mesh_vao(r, &m, kg->inst_vbo, &kg->vao, &kg->mesh_vbo, &kg->mesh_ibo);
         kg->vertex_count = m.vertex_count;
         kg->index_count = m.index_count;
         if (k == UG_SAPLING && m.index_count > UR_SAPLING_STEM_TRIANGLES * 3) {
             kg->lod_index_count = UR_SAPLING_STEM_TRIANGLES * 3;
             kg->lod_detail = UR_SAPLING_TWIG_WIDTH;
         }
-        float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
-        for (int v = 0; v < m.vertex_count; v++)
-            for (int c = 0; c < 3; c++) {
-                float x = m.data[v * 8 + c];
-                if (x < lo[c]) lo[c] = x;
-                if (x > hi[c]) hi[c] = x;
-            }
-        float r2 = 0.0f;
-        for (int c = 0; c < 3; c++) kg->center[c] = 0.5f * (lo[c] + hi[c]);
-        for (int v = 0; v < m.vertex_count; v++) {
-            float d2 = 0.0f;
-            for (int c = 0; c < 3; c++) {
-                float d = m.data[v * 8 + c] - kg->center[c];
-                d2 += d * d;
-            }
-            if (d2 > r2) r2 = d2;
-        }
-        kg->radius = sqrtf(r2) * 1.01f + 1e-3f;
+        bounding_sphere(&m, kg->center, &kg->radius);
         ur_mesh_free(&m);
     }
     return gl_check(r, "model upload", err);
@@ -400,6 +390,7 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
     gl->GenTextures(1, &r->leaf_tex);
     if (gl_check(r, "texture upload", err)) goto fail;
     if (load_models(r, desc->assets, err)) goto fail;
+    if (assets_init(r, desc, err)) goto fail;
     return r;
 fail:
     ur_renderer_destroy(r);
@@ -421,6 +412,7 @@ void ur_renderer_destroy(ur_renderer *r)
 {
     if (!r) return;
     ur_gl *gl = &r->gl;
+    assets_free(r);   /* back to the built-in draw state, the sets' objects deleted */
     if (gl->DeleteProgram) {
         for (int l = 0; l < 2; l++)
             if (r->tp[l].prog) gl->DeleteProgram(r->tp[l].prog);
@@ -937,4 +929,193 @@ void ur_flip_rows_rgba(uint8_t *rgba, int width, int height)
             b[i] = t;
         }
     }
+}
+
+/* ------------------------------------------------------------ asset sets */
+
+/* The per-kind draw state a set replaces (the fields of kind_gpu that
+ * describe its model; the instance buffer and culling scratch stay). */
+typedef struct kind_mesh {
+    GLuint vao, vbo, ibo;        /* vao 0: the slot is built-in */
+    int vertex_count, index_count, lod_index_count;
+    float lod_detail, center[3], radius;
+} kind_mesh;
+
+/* One uploaded set: GL objects for the slots its pack names (0 elsewhere:
+ * those draw with the built-in objects, which are never duplicated). */
+typedef struct gpu_set {
+    char id[65];
+    GLuint tex[TEX_WHITE];
+    kind_mesh mesh[UG_KIND_COUNT];
+    size_t bytes;                /* texture levels + vertex and index buffers */
+    struct gpu_set *next;
+} gpu_set;
+
+static void save_kind(const kind_gpu *kg, kind_mesh *m)
+{
+    m->vao = kg->vao;
+    m->vbo = kg->mesh_vbo;
+    m->ibo = kg->mesh_ibo;
+    m->vertex_count = kg->vertex_count;
+    m->index_count = kg->index_count;
+    m->lod_index_count = kg->lod_index_count;
+    m->lod_detail = kg->lod_detail;
+    memcpy(m->center, kg->center, sizeof m->center);
+    m->radius = kg->radius;
+}
+
+static void load_kind(kind_gpu *kg, const kind_mesh *m)
+{
+    kg->vao = m->vao;
+    kg->mesh_vbo = m->vbo;
+    kg->mesh_ibo = m->ibo;
+    kg->vertex_count = m->vertex_count;
+    kg->index_count = m->index_count;
+    kg->lod_index_count = m->lod_index_count;
+    kg->lod_detail = m->lod_detail;
+    memcpy(kg->center, m->center, sizeof m->center);
+    kg->radius = m->radius;
+}
+
+static int assets_init(ur_renderer *r, const ur_desc *desc, char *err)
+{
+    r->builtin_mesh = calloc(UG_KIND_COUNT, sizeof *r->builtin_mesh);
+    if (!r->builtin_mesh) {
+        snprintf(err, ERRSZ, "renderer: out of memory");
+        return -1;
+    }
+    memcpy(r->builtin_tex, r->tex, sizeof r->builtin_tex);
+    for (int k = 0; k < UG_KIND_COUNT; k++) save_kind(&r->kinds[k], &r->builtin_mesh[k]);
+    r->max_sets = desc->max_asset_sets > 0 ? desc->max_asset_sets : UR_DEFAULT_ASSET_SETS;
+    r->max_set_bytes = desc->max_asset_bytes > 0 ? desc->max_asset_bytes : UR_DEFAULT_ASSET_BYTES;
+    return 0;
+}
+
+/* Draw with set g from now on (NULL: the built-in assets). */
+static void apply_set(ur_renderer *r, const gpu_set *g)
+{
+    for (int i = 0; i < TEX_WHITE; i++) r->tex[i] = g && g->tex[i] ? g->tex[i] : r->builtin_tex[i];
+    for (int k = 0; k < UG_KIND_COUNT; k++)
+        load_kind(&r->kinds[k], g && g->mesh[k].vao ? &g->mesh[k] : &r->builtin_mesh[k]);
+    r->set_stats.active = g != NULL;
+}
+
+static void delete_set(ur_renderer *r, gpu_set *g)
+{
+    ur_gl *gl = &r->gl;
+    for (int i = 0; i < TEX_WHITE; i++)
+        if (g->tex[i]) gl->DeleteTextures(1, &g->tex[i]);
+    for (int k = 0; k < UG_KIND_COUNT; k++)
+        if (g->mesh[k].vao) {
+            gl->DeleteVertexArrays(1, &g->mesh[k].vao);
+            gl->DeleteBuffers(1, &g->mesh[k].vbo);
+            gl->DeleteBuffers(1, &g->mesh[k].ibo);
+        }
+    r->set_stats.sets--;
+    r->set_stats.bytes -= g->bytes;
+    free(g);
+}
+
+static gpu_set *upload_set(ur_renderer *r, const ur_assetset *set, char *err)
+{
+    gpu_set *g = calloc(1, sizeof *g);
+    if (!g) {
+        snprintf(err, ERRSZ, "renderer: out of memory");
+        return NULL;
+    }
+    snprintf(g->id, sizeof g->id, "%s", ur_assetset_id(set));
+    ur_gl *gl = &r->gl;
+    for (int i = 0; i < TEX_WHITE; i++) {
+        const ur_mips *m = ur_assetset_mips(set, ur_pack_texture_index(tex_names[i]));
+        if (!m) continue;
+        gl->GenTextures(1, &g->tex[i]);
+        upload_mips(r, g->tex[i], m);
+        g->bytes += m->bytes;
+    }
+    for (int k = 0; k < UG_KIND_COUNT; k++) {
+        const ur_mesh *m = ur_assetset_mesh(set, ur_pack_model_index(ur_model_name(k)));
+        if (!m) continue;
+        kind_mesh *km = &g->mesh[k];
+        mesh_vao(r, m, r->kinds[k].inst_vbo, &km->vao, &km->vbo, &km->ibo);
+        km->vertex_count = m->vertex_count;
+        km->index_count = m->index_count;
+        /* a user's sapling has no stem-first layout: no far level of detail */
+        km->lod_index_count = 0;
+        km->lod_detail = 0.0f;
+        bounding_sphere(m, km->center, &km->radius);
+        g->bytes += (size_t)m->vertex_count * 32 + (size_t)m->index_count * 4;
+    }
+    r->set_stats.sets++;
+    r->set_stats.bytes += g->bytes;
+    r->set_stats.uploads++;
+    if (gl_check(r, "asset set upload", err)) {
+        delete_set(r, g);
+        return NULL;
+    }
+    return g;
+}
+
+int ur_renderer_use_assets(ur_renderer *r, const ur_assetset *set, char *err)
+{
+    if (!r) {
+        snprintf(err, ERRSZ, "renderer: no renderer");
+        return -1;
+    }
+    if (!set || ur_pack_is_empty(ur_assetset_pack(set))) {
+        apply_set(r, NULL);
+        return 0;
+    }
+    const char *id = ur_assetset_id(set);
+    gpu_set **at = &r->sets;
+    while (*at && strcmp((*at)->id, id)) at = &(*at)->next;
+    gpu_set *g = *at;
+    if (g) {
+        *at = g->next;   /* unlink; goes back to the front */
+        r->set_stats.reuses++;
+    } else {
+        g = upload_set(r, set, err);
+        if (!g) {
+            apply_set(r, NULL);
+            return -1;
+        }
+    }
+    g->next = r->sets;
+    r->sets = g;
+    /* bounds: the least recently used sets go first; the one in use stays
+     * even when it alone is over the byte budget */
+    for (;;) {
+        int n = 0;
+        gpu_set **last = NULL;
+        for (gpu_set **p = &r->sets; *p; p = &(*p)->next) {
+            n++;
+            if ((*p)->next == NULL && *p != g) last = p;
+        }
+        if (!last || (n <= r->max_sets && r->set_stats.bytes <= r->max_set_bytes)) break;
+        gpu_set *victim = *last;
+        *last = NULL;
+        delete_set(r, victim);
+        r->set_stats.evictions++;
+    }
+    apply_set(r, g);
+    return 0;
+}
+
+void ur_renderer_get_asset_stats(const ur_renderer *r, ur_renderer_asset_stats *out)
+{
+    memset(out, 0, sizeof *out);
+    if (r) *out = r->set_stats;
+}
+
+static void assets_free(ur_renderer *r)
+{
+    if (!r->builtin_mesh) return;
+    apply_set(r, NULL);
+    while (r->sets) {
+        gpu_set *g = r->sets;
+        r->sets = g->next;
+        if (r->gl.DeleteTextures) delete_set(r, g);
+        else free(g);
+    }
+    free(r->builtin_mesh);
+    r->builtin_mesh = NULL;
 }

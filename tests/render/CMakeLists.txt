@@ -22,17 +22,22 @@ set_tests_properties(render.assets render.camera render.lod PROPERTIES LABELS re
 set_tests_properties(render.cli PROPERTIES LABELS render TIMEOUT 300
   ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;${RENDER_LSAN}")
 
-# Asset packs (render/ur_image, ur_models' parser, ur_pack): unit tests.
-foreach(name test_assets_image test_assets_obj test_assets_pack)
+# Asset packs (render/ur_image, ur_models' parser, ur_pack, ur_asset_cache,
+# ur_assetset): unit tests without GL, then the renderer drawing a pack in
+# its own EGL context (surfaceless Mesa: llvmpipe here).
+foreach(name test_assets_image test_assets_obj test_assets_pack test_assets_set test_render_pack)
   add_executable(${name} ${name}.c)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/unit ${CMAKE_SOURCE_DIR}/render)
   target_link_libraries(${name} PRIVATE understory_render understory_gen m)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 endforeach()
+target_link_libraries(test_render_pack PRIVATE PkgConfig::EGL)
 add_test(NAME render.asset_image COMMAND test_assets_image)
 add_test(NAME render.asset_obj COMMAND test_assets_obj)
 add_test(NAME render.asset_pack COMMAND test_assets_pack)
-set_tests_properties(render.asset_image render.asset_obj render.asset_pack
+add_test(NAME render.asset_set COMMAND test_assets_set)
+add_test(NAME render.pack_draw COMMAND test_render_pack)
+set_tests_properties(render.asset_image render.asset_obj render.asset_pack render.asset_set render.pack_draw
   PROPERTIES LABELS render TIMEOUT 300 ENVIRONMENT "${RENDER_LSAN}")
 
 find_program(CURL_PROGRAM curl)
