@@ -344,7 +344,7 @@ static int read_floats(obj_parser *p, const char *s, float *out, int min, int ma
 {
     int n = 0;
     for (;;) {
-        float v;
+        float v = 0.0f;
         int r = read_float(p, &s, &v);
         if (r < 0) return -1;
         if (r == 0) break;

@@ -136,9 +136,9 @@ static ug_status read_model(const cJSON *v, const char *path, ur_pack_model *m, 
     ug_status s = check_object(v, path, err);
     if (s != UG_OK) return s;
     int have_file = 0;
-    char sub[96];
+    char sub[160];
     for (const cJSON *c = v->child; c; c = c->next) {
-        snprintf(sub, sizeof sub, "%s.%.40s", path, c->string);
+        snprintf(sub, sizeof sub, "%.80s.%.40s", path, c->string);
         if (!strcmp(c->string, "file")) {
             if ((s = read_id(c, sub, m->file, err)) != UG_OK) return s;
             have_file = 1;

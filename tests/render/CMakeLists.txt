@@ -52,3 +52,13 @@ endif()
 # render path at 1280x720 (docs/rendering.md).
 add_test(NAME bench.render COMMAND understory render --seed 13 --bench 7)
 set_tests_properties(bench.render PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Benchmark (label bench): the first frame with a new asset pack (decode,
+# mips, upload, draw) and the repeated frame, 1280x720 (docs/assets.md).
+add_executable(bench_pack bench_pack.c)
+target_include_directories(bench_pack PRIVATE ${CMAKE_SOURCE_DIR}/render)
+target_link_libraries(bench_pack PRIVATE understory_render understory_gen PkgConfig::EGL m)
+set_target_properties(bench_pack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME bench.pack COMMAND bench_pack 7 1024)
+set_tests_properties(bench.pack PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE
+  ENVIRONMENT "${RENDER_LSAN}")

@@ -66,7 +66,7 @@ static void test_baseline_rgb(void)
         /* by content through ur_image_decode: the same pixels */
         ug_image again;
         CHECK(ur_image_decode(j, len, &again, err) == UG_OK);
-        CHECK(again.rgba && !memcmp(again.rgba, img.rgba, (size_t)w * h * 4));
+        CHECK(again.rgba && !memcmp(again.rgba, img.rgba, (size_t)w * (size_t)h * 4));
         ug_image_free(&again);
         ug_image_free(&img);
         free(j);
