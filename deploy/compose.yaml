@@ -1,4 +1,4 @@
-# deploy/compose.yaml - Understory scaled out on one Docker host:
+# deploy/compose.yaml - Understory scaled out on one Docker or Podman host:
 # Redis (the shared store), three stateless replicas, nginx (load balancer
 # and cache) in front on http://localhost:8080.
 #
@@ -6,6 +6,17 @@
 #   curl -s localhost:8080/healthz
 #   curl -s --data-binary @map.png -H 'Content-Type: image/png' localhost:8080/v1/maps
 #   docker compose -f deploy/compose.yaml down        (add -v to drop the volumes)
+#
+# The images are the public redis:7-bookworm and nginx:1.25-bookworm unless
+# these variables name others; without a registry, build the stand-ins from
+# Debian's packages (deploy/redis.Dockerfile, deploy/nginx.Dockerfile) and
+# run podman-compose (docs/deploy.md has both sequences, as tested by
+# tests/container/stack.sh):
+#   UNDERSTORY_IMAGE         the server image          [understory:latest]
+#   UNDERSTORY_DEBIAN_IMAGE  base of its build stages  [debian:bookworm-slim]
+#   UNDERSTORY_REDIS_IMAGE   Redis                     [redis:7-bookworm]
+#   UNDERSTORY_NGINX_IMAGE   nginx                     [nginx:1.25-bookworm]
+#   UNDERSTORY_PUBLISH       host side of nginx's port [8080], e.g. 127.0.0.1:18080
 #
 # Paths are relative to this file (deploy/); the build context is the
 # repository root. Configuration shared by the replicas is in the
@@ -15,10 +26,12 @@
 name: understory
 
 x-understory: &understory
-  image: understory:latest
+  image: ${UNDERSTORY_IMAGE:-understory:latest}
   build:
     context: ..
     dockerfile: deploy/Dockerfile
+    args:
+      DEBIAN_IMAGE: ${UNDERSTORY_DEBIAN_IMAGE:-debian:bookworm-slim}
   # The image's ENTRYPOINT is `understory`; these are `serve` options.
   command:
     - serve
@@ -43,6 +56,8 @@ x-understory: &understory
     redis:
       condition: service_healthy
   restart: unless-stopped
+  # Nothing is written outside the data directory (a volume of the image).
+  read_only: true
   # SIGTERM lets the server finish its requests (--shutdown-timeout 10 s).
   stop_signal: SIGTERM
   stop_grace_period: 15s
@@ -65,7 +80,7 @@ x-understory: &understory
 
 services:
   redis:
-    image: redis:7-bookworm
+    image: ${UNDERSTORY_REDIS_IMAGE:-redis:7-bookworm}
     # AOF persistence so uploaded maps survive a Redis restart; memory
     # capped; never evict (the store's quotas keep it within the cap, and
     # evicting an uploaded map would break content addressing).
@@ -79,6 +94,9 @@ services:
       - noeviction
     volumes:
       - redis-data:/data
+    read_only: true
+    # Redis writes its AOF on SIGTERM before it exits.
+    stop_grace_period: 15s
     healthcheck:
       test: ["CMD", "redis-cli", "ping"]
       interval: 5s
@@ -94,7 +112,7 @@ services:
     <<: *understory
 
   nginx:
-    image: nginx:1.25-bookworm
+    image: ${UNDERSTORY_NGINX_IMAGE:-nginx:1.25-bookworm}
     # deploy/nginx.conf is a template: the image's entrypoint substitutes
     # these variables (envsubst) into /tmp/nginx.conf, then runs nginx on it.
     command: ["nginx", "-c", "/tmp/nginx.conf", "-g", "daemon off;"]
@@ -110,11 +128,15 @@ services:
     volumes:
       - ./nginx.conf:/etc/nginx/templates/nginx.conf.template:ro
       - nginx-cache:/var/cache/nginx
+    # The filled-in template goes to /tmp; the cache is a volume.
+    read_only: true
+    tmpfs:
+      - /tmp
     # Unprivileged: uid 101 is the image's `nginx` user, owner of
     # /var/cache/nginx; it listens on 8080 (no root needed).
     user: "101:101"
     ports:
-      - "8080:8080"
+      - "${UNDERSTORY_PUBLISH:-8080}:8080"
     depends_on:
       replica1: { condition: service_healthy }
       replica2: { condition: service_healthy }
