@@ -8,7 +8,8 @@
 #   web/     browser tests in Chromium (playwright-core)
 #   viewer/  native viewer under Xvfb
 #   deploy/  replicas + redis + nginx
-foreach(tier unit golden cli fuzz http render web viewer deploy)
+#   container/  the images of deploy/ built and run (Podman, podman-compose)
+foreach(tier unit golden cli fuzz http render web viewer deploy container)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tier}/CMakeLists.txt)
     add_subdirectory(${tier})
   endif()
