@@ -29,8 +29,20 @@ if(DEPLOY_PYTHON3)
   set_tests_properties(deploy.manifests PROPERTIES LABELS deploy TIMEOUT 60)
 endif()
 
+# Kubernetes manifests against the API schemas of the Kubernetes version they
+# target (npm kubernetes-models, offline), unknown fields rejected.
+find_program(DEPLOY_NODE NAMES node nodejs)
+if(DEPLOY_NODE)
+  add_test(NAME deploy.k8s_schema
+           COMMAND ${DEPLOY_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/k8s_schema.mjs ${CMAKE_SOURCE_DIR})
+  set_tests_properties(deploy.k8s_schema PROPERTIES LABELS deploy TIMEOUT 60)
+else()
+  message(WARNING "node not found: deploy.k8s_schema is not registered")
+endif()
+
 # Scale-out on loopback: redis-server + three replicas + nginx from
-# deploy/nginx.conf (placeholders substituted), failover, Redis outage.
+# deploy/nginx.conf (placeholders substituted), failover, Redis outage; the
+# checks themselves are tests/deploy/checks.sh, shared with the container tier.
 add_test(NAME deploy.scaleout
          COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/scaleout.sh $<TARGET_FILE:understory>)
 set_tests_properties(deploy.scaleout PROPERTIES LABELS deploy TIMEOUT 240 SKIP_RETURN_CODE 77

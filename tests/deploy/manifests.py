@@ -105,6 +105,14 @@ for name in ("replica1", "replica2", "replica3"):
           "compose %s: waits for a healthy redis" % name)
     check(s.get("stop_grace_period") is not None, "compose %s: stop_grace_period" % name)
 check("healthcheck" in svcs.get("redis", {}), "compose redis: healthcheck")
+# Images selectable without editing the file, the public ones by default.
+for name, var, default in (("replica1", "UNDERSTORY_IMAGE", "understory:latest"),
+                           ("redis", "UNDERSTORY_REDIS_IMAGE", "redis:7-bookworm"),
+                           ("nginx", "UNDERSTORY_NGINX_IMAGE", "nginx:1.25-bookworm")):
+    check(svcs.get(name, {}).get("image") == "${%s:-%s}" % (var, default),
+          "compose %s: image ${%s:-%s}" % (name, var, default))
+for name in ("replica1", "replica2", "replica3", "redis", "nginx"):
+    check(svcs.get(name, {}).get("read_only") is True, "compose %s: read-only root filesystem" % name)
 ng = svcs.get("nginx", {})
 env = ng.get("environment", {})
 for p in PLACEHOLDERS:
@@ -274,10 +282,28 @@ if check(cmdm is not None, "Dockerfile: CMD"):
     cargs = re.findall(r'"([^"]*)"', cmdm.group(1))
     check(cargs[:1] == ["serve"], "Dockerfile: CMD runs serve")
     check_serve_args(cargs[1:], "Dockerfile CMD")
+# Every stage of every image starts FROM the one base image argument, so
+# they build from a local Debian as well as from a registry's.
+for fn in ("Dockerfile", "redis.Dockerfile", "nginx.Dockerfile"):
+    with open(os.path.join(DEPLOY, fn)) as f:
+        text = f.read()
+    froms = re.findall(r"^FROM\s+(\S+)", text, re.M)
+    check(bool(froms) and all(x == "${DEBIAN_IMAGE}" for x in froms),
+          "%s: every stage FROM ${DEBIAN_IMAGE} (got %s)" % (fn, froms))
+    check(re.search(r"^ARG DEBIAN_IMAGE=debian:bookworm-slim$", text, re.M) is not None,
+          "%s: ARG DEBIAN_IMAGE defaults to the public debian:bookworm-slim" % fn)
+    check("HEALTHCHECK" in text or fn == "nginx.Dockerfile", "%s: HEALTHCHECK" % fn)
+check("nodejs npm" in dockerfile, "Dockerfile: Node from Debian's nodejs and npm packages")
 # The runtime stage installs the package of every library the built program
-# needs directly (ELF NEEDED), found with ldd + dpkg -S on this Debian 12.
+# needs directly (ELF NEEDED), found with ldd + dpkg -S on this Debian 12 --
+# unless the build stage computes that list itself (objdump NEEDED + dpkg -S
+# into runtime-packages), which the container tier checks for real (ldd
+# inside the image).
 runtime = dockerfile.split("FROM ${DEBIAN_IMAGE}\n")[-1]
-if BIN and os.access(BIN, os.X_OK):
+computed = "runtime-packages" in runtime and re.search(r"objdump -p .*NEEDED", dockerfile) is not None
+if computed:
+    check("$(cat /tmp/runtime-packages)" in runtime, "Dockerfile: runtime stage installs the computed runtime-packages")
+if BIN and os.access(BIN, os.X_OK) and not computed:
     try:
         needed = re.findall(r"NEEDED\s+(\S+)", subprocess.run(["objdump", "-p", BIN], capture_output=True,
                                                                 text=True, timeout=30).stdout)
