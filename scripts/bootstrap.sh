@@ -2,7 +2,9 @@
 # Understory set-up on a fresh Debian 12 machine, then one of:
 #   scripts/bootstrap.sh serve [serve options]   install, build, start the server (127.0.0.1:8080)
 #   scripts/bootstrap.sh test                    install, build, run every test (ctest),
-#                                                then the ASan+UBSan build's tests
+#                                                the container tier (images built and
+#                                                run with Podman), then the ASan+UBSan
+#                                                build's tests
 #   scripts/bootstrap.sh bench                   install, build, run the benchmarks (prints figures)
 #   scripts/bootstrap.sh build                   install and build only
 # Needs root (or sudo) only to install missing Debian packages.
@@ -62,13 +64,19 @@ case "$mode" in
         rc=0
         build build-test -DUNDERSTORY_WERROR=$werror -DUNDERSTORY_FUZZ=ON -DCMAKE_C_COMPILER=clang
         log "running the test suite (clang, -O2)"
-        (cd build-test && ctest --output-on-failure -j2 --timeout 600 -LE bench) || rc=1
+        (cd build-test && ctest --output-on-failure -j2 --timeout 600 -LE 'bench|container') || rc=1
+        # The container tier on its own (it builds images with both cores):
+        # deploy/'s images built from a Debian base made from Debian's archive,
+        # run, and the compose stack under podman-compose (docs/deploy.md).
+        # Skipped, with the reason, where no container engine runs.
+        log "running the container tier (Podman)"
+        (cd build-test && ctest --output-on-failure --timeout 2400 -L container) || rc=1
         build build-asan -DUNDERSTORY_WERROR=$werror -DUNDERSTORY_SANITIZE=ON -DCMAKE_C_COMPILER=clang \
             -DCMAKE_BUILD_TYPE=Debug
         log "running the test suite under ASan + UBSan"
         (cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
             UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-            ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|bench|once') || rc=1
+            ctest --output-on-failure -j2 --timeout 900 -LE 'browser|deploy|container|bench|once') || rc=1
         # gcc sees other warnings than clang (e.g. -Wmaybe-uninitialized at -O3):
         # build everything with it too, and run the fast tiers whose outputs must
         # not depend on the compiler (generated textures and models, LOD, PNG,
