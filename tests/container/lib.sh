@@ -8,6 +8,7 @@
 # like the development one are explained there:
 #   --format docker           keeps the images' HEALTHCHECK (OCI images have none)
 #   --network=host            builds reach Debian's and npm's archives
+#   --jobs=2                  the web and build stages of deploy/Dockerfile at once
 #   --ulimit nofile=N:N --ulimit nproc=N:N
 #                             Podman's default limits for root (1048576) are
 #                             above the hard limits of some machines, where
@@ -71,7 +72,7 @@ ct_build() {
     shift 3
     log=$T/build-$(basename "$df").log
     t0=$(date +%s.%N)
-    if ! podman build --format docker --network=host "${CT_ULIMITS[@]}" \
+    if ! podman build --format docker --network=host --jobs=2 "${CT_ULIMITS[@]}" \
             --build-arg DEBIAN_IMAGE="$CT_BASE" "$@" -f "$df" -t "$tag" "$ctx" > "$log" 2>&1; then
         tail -40 "$log"
         echo "podman build of $df failed (log above)"

@@ -21,6 +21,15 @@ src=$(cd "$here/../.." && pwd)
 . "$src/tests/deploy/checks.sh"
 . "$here/lib.sh"
 container_need_engine curl podman-compose
+# Service names (redis, replica1...) resolve in a compose network only with
+# Podman's DNS: aardvark-dns under netavark, the dnsname plugin under CNI.
+if [ "$(podman info --format '{{.Host.NetworkBackend}}' 2>/dev/null)" = cni ] && \
+   ! ls /usr/lib/cni/dnsname /usr/libexec/cni/dnsname /opt/cni/bin/dnsname >/dev/null 2>&1; then
+    echo "Podman uses CNI networks here but the dnsname plugin is missing: compose services could not"
+    echo "find each other by name. Install golang-github-containernetworking-plugin-dnsname"
+    echo "(scripts/packages.txt lists it)."
+    exit 1
+fi
 for img in "$CT_IMAGE" "$CT_REDIS" "$CT_NGINX"; do
     podman image exists "$img" || { echo "no image $img: run tests/container/images.sh first (ctest fixture)"; exit 1; }
 done
