@@ -148,11 +148,7 @@ KILLED_PID=$(podman inspect --format '{{.State.Pid}}' "$(cname replica3)")
 checks_failover TERM 3 2000 20
 r=$(get "$PROXY/v1/scenes/3000?map=$MAP1" "$T/last")
 check "after the kills the proxy still serves ($r)" [ "${r%% *}" = 200 ]
-# restart: unless-stopped brings the killed replica back.
-for i in $(seq 1 150); do
-    [ "$(podman inspect --format '{{.State.Running}}' "$(cname replica2)")" = true ] && break
-    sleep 0.2
-done
+# What Podman's restart policy (unless-stopped) made of them.
 log "replica2 after SIGKILL: running=$(podman inspect --format '{{.State.Running}} restarts={{.RestartCount}}' "$(cname replica2)"); replica3 after SIGTERM: $(podman inspect --format 'running={{.State.Running}} exit={{.State.ExitCode}}' "$(cname replica3)")"
 checks_summary
 

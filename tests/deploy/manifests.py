@@ -7,12 +7,17 @@ resources, image, replica counts and HPA bounds, ConfigMap references and
 $(VAR) expansions, label selectors, Service ports, the nginx template's
 placeholders being set wherever it is used; that the Dockerfile's runtime
 stage installs the Debian package of every library the built program links
-(objdump, ldd, dpkg -S); and that every `understory serve` option written in
+(objdump, ldd, dpkg -S), or computes that list in its build stage; that
+every stage of the three Dockerfiles starts FROM ${DEBIAN_IMAGE}; that
+compose's images are variables defaulting to the public images, its roots
+read-only; and that every `understory serve` option written in
 compose, Kubernetes, the Dockerfile and the systemd unit is one the built
 program accepts (its --help).
 
 Usage: manifests.py SOURCE_DIR [UNDERSTORY_BIN]
 Exit status 0 when every check passes, 1 otherwise (each failure printed).
+The schema validation of the Kubernetes objects is k8s_schema.mjs; the images
+are built and run by the container tier (tests/container).
 """
 import os
 import re
