@@ -145,7 +145,7 @@ inflight() {
     echo $(( ${v:-1} - 1 ))
 }
 curl -s -o "$T/inflight.png" -w '%{http_code}' --max-time 60 \
-    "$URL/v1/scenes/99/render.png?width=960&height=720" > "$T/inflight.st" &
+    "$URL/v1/scenes/99/render.png?width=640&height=480" > "$T/inflight.st" &
 cpid=$!
 for i in $(seq 1 100); do [ "$(inflight)" -ge 1 ] && break; sleep 0.05; done
 busy=$(inflight)

@@ -23,8 +23,12 @@ src=$(cd "$here/../.." && pwd)
 container_need_engine curl podman-compose
 # Service names (redis, replica1...) resolve in a compose network only with
 # Podman's DNS: aardvark-dns under netavark, the dnsname plugin under CNI.
-if [ "$(podman info --format '{{.Host.NetworkBackend}}' 2>/dev/null)" = cni ] && \
-   ! ls /usr/lib/cni/dnsname /usr/libexec/cni/dnsname /opt/cni/bin/dnsname >/dev/null 2>&1; then
+have_dnsname() {
+    local d
+    for d in /usr/lib/cni /usr/libexec/cni /opt/cni/bin; do [ -x "$d/dnsname" ] && return 0; done
+    return 1
+}
+if [ "$(podman info --format '{{.Host.NetworkBackend}}' 2>/dev/null)" = cni ] && ! have_dnsname; then
     echo "Podman uses CNI networks here but the dnsname plugin is missing: compose services could not"
     echo "find each other by name. Install golang-github-containernetworking-plugin-dnsname"
     echo "(scripts/packages.txt lists it)."
