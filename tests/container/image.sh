@@ -147,7 +147,7 @@ inflight() {
 curl -s -o "$T/inflight.png" -w '%{http_code}' --max-time 60 \
     "$URL/v1/scenes/99/render.png?width=640&height=480" > "$T/inflight.st" &
 cpid=$!
-for i in $(seq 1 100); do [ "$(inflight)" -ge 1 ] && break; sleep 0.05; done
+for i in $(seq 1 300); do [ "$(inflight)" -ge 1 ] && break; sleep 0.05; done
 busy=$(inflight)
 t0=$(date +%s.%N)
 podman stop -t 15 "$NAME" >/dev/null
@@ -161,7 +161,9 @@ check "the container exits 0 on SIGTERM (exit code $code, not killed)" [ "$code"
 check "SIGTERM with a render in flight: stopped in $busy_s s, within the 15 s grace period" \
     "$PY" -c "import sys; sys.exit(0 if $busy_s < 15 else 1)"
 podman start "$NAME" >/dev/null
+# Idle means started: a SIGTERM while the assets load waits for them.
 ct_wait_http "$URL/healthz" 300 || true
+render_ready "$URL" || true
 t0=$(date +%s.%N)
 podman stop -t 15 "$NAME" >/dev/null
 t1=$(date +%s.%N)

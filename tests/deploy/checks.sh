@@ -152,8 +152,12 @@ checks_store_outage() {
     check "the 503 body names the store" grep -q 'store' "$T/up3.json"
     st=$(replica_post_map 1 "$T/map3.png" "$T/up3d.json")
     check "Redis down: upload to a replica gives 503 (got $st)" [ "$st" = 503 ]
+    # From nginx's cache: a HIT, or REVALIDATED once the manifest's max-age
+    # (60 s) has passed: nginx asked a replica, which answered 304 from its
+    # own cache, and sent its cached body.
     r=$(get "$PROXY$SCENE" "$T/m4")
-    check "Redis down: cached manifest still served by the proxy ($r)" [ "${r% *}" = "200 HIT" ]
+    check "Redis down: cached manifest still served by the proxy ($r)" \
+        bash -c "[ '${r% *}' = '200 HIT' ] || [ '${r% *}' = '200 REVALIDATED' ]"
     check "Redis down: cached manifest has the same bytes" cmp -s "$T/m1" "$T/m4"
     st=$(replica_get 2 "/v1/scenes/11?map=$MAP1" "$T/direct2")
     check "Redis down: replica 2 serves the scene from its own cache ($st)" \
@@ -188,8 +192,18 @@ checks_store_outage() {
     done
     check "Redis back: upload through the proxy works again, no replica restarted (got $st after $i tries)" [ "$st" = 201 ]
     MAP3=$(sha "$T/map3.png")
+    # Each replica's circuit breaker lets one call probe Redis per backoff
+    # window (at most 1 s): give each replica a few seconds to close it.
     ok=0
-    for n in 1 2 3; do replica_get "$n" "/v1/maps/$MAP3" "$T/g3" >/dev/null && cmp -s "$T/g3" "$T/map3.png" && ok=$((ok + 1)); done
+    for n in 1 2 3; do
+        for i in $(seq 1 10); do
+            if [ "$(replica_get "$n" "/v1/maps/$MAP3" "$T/g3")" = 200 ] && cmp -s "$T/g3" "$T/map3.png"; then
+                ok=$((ok + 1)); break
+            fi
+            sleep 0.5
+        done
+        [ "$i" = 1 ] || echo "     replica $n served it after $i tries: $(head -c 200 "$T/g3")"
+    done
     check "every replica serves the new upload ($ok of 3)" [ "$ok" = 3 ]
 }
 
@@ -219,10 +233,13 @@ for v in range(40):
     png("%s/up%02d.png" % (sys.argv[1], v), 100 + v)
 PY
 }
-failover_uploads() {   # FIRST COUNT OUT
-    local v
+failover_uploads() {   # FIRST COUNT OUT   (bodies of failed uploads: OUT.errors)
+    local v st
+    : > "$3.errors"
     for v in $(seq "$1" $(($1 + $2 - 1))); do
-        post_map "$PROXY" "$T/up$(printf %02d "$v").png" "$T/upl.json"; echo
+        st=$(post_map "$PROXY" "$T/up$(printf %02d "$v").png" "$T/upl.json")
+        echo "$st"
+        case $st in 20[01]) ;; *) echo "up$v $(date +%T.%N | cut -c1-12) $st $(head -c 300 "$T/upl.json")" >> "$3.errors" ;; esac
         sleep 0.05
     done > "$3"
 }
@@ -251,8 +268,26 @@ checks_failover() {
         id=$(sha256sum "$T/up$(printf %02d "$v").png" | cut -c1-64)
         [ "$(get "$PROXY/v1/maps/$id" "$T/upget")" = "200 MISS image/png" ] && nread=$((nread + 1))
     done
-    check "SIG$1 replica $2 during 20 uploads through the proxy: $((20 - uok)) not stored ($(sort "$T/uploads.$2" | uniq -c | tr -s ' \n' ' '))" [ "$uok" = 20 ]
-    check "SIG$1 replica $2: the 20 uploaded maps read back by id through the proxy ($nread)" [ "$nread" = 20 ]
+    # Acknowledged (201/200) uploads, for failover_maps_on_replica.
+    for v in $(seq "$4" $(($4 + 19))); do
+        [ "$(sed -n "$((v - $4 + 1))p" "$T/uploads.$2")" = 201 ] || [ "$(sed -n "$((v - $4 + 1))p" "$T/uploads.$2")" = 200 ] \
+            && sha "$T/up$(printf %02d "$v").png" >> "$T/acked"
+    done
+    if [ "${CHECKS_UPLOADS_STRICT:-1}" = 1 ]; then
+        check "SIG$1 replica $2 during 20 uploads through the proxy: $((20 - uok)) not stored ($(sort "$T/uploads.$2" | uniq -c | tr -s ' \n' ' '))" [ "$uok" = 20 ]
+        [ -s "$T/uploads.$2.errors" ] && sed 's/^/       /' "$T/uploads.$2.errors"
+        check "SIG$1 replica $2: the 20 uploaded maps read back by id through the proxy ($nread)" [ "$nread" = 20 ]
+    else
+        # CHECKS_UPLOADS_STRICT=0: an upload may be refused with the API's 503
+        # store_unavailable (the client retries), never fail otherwise, and
+        # every acknowledged one must be stored; at least half acknowledged.
+        local nref
+        nref=$(grep -c '"store_unavailable"' "$T/uploads.$2.errors" || true)
+        check "SIG$1 replica $2 during 20 uploads through the proxy: $uok acknowledged, $nref refused with 503 store_unavailable, no other failure" \
+            [ "$((uok + nref))" = 20 -a "$uok" -ge 10 ]
+        [ -s "$T/uploads.$2.errors" ] && sed 's/^/       /' "$T/uploads.$2.errors"
+        check "SIG$1 replica $2: every acknowledged upload reads back by id through the proxy ($nread of $uok)" [ "$nread" -ge "$uok" ]
+    fi
     check "replica $2 got SIG$1 while the loop was running" [ "$running" = 1 ]
     total=$(wc -l < "$T/loop.$2")
     n200=$(grep -c '^200$' "$T/loop.$2" || true)
@@ -275,13 +310,12 @@ if ! declare -F replica_maps_intact >/dev/null; then
         echo "$ok"
     }
 fi
-# The 40 maps checks_failover uploads (up00..up39), read back from replica
-# N directly (not from nginx's cache): prints how many came back intact.
+# The maps checks_failover uploads and got acknowledged ($T/acked), read
+# back from replica N directly (not from nginx's cache): prints how many
+# came back intact.
 failover_maps_on_replica() {   # N
-    local v ids=()
-    for v in $(seq 0 39); do
-        [ -f "$T/up$(printf %02d "$v").png" ] && ids+=("$(sha "$T/up$(printf %02d "$v").png")")
-    done
+    local ids=()
+    mapfile -t ids < "$T/acked"
     replica_maps_intact "$1" "${ids[@]}"
 }
 
