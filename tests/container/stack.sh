@@ -50,15 +50,27 @@ compose() {
         --podman-run-args="${CT_ULIMITS[*]}" "$@"
 }
 cname() { echo "${PROJECT}_$1_1"; }   # podman-compose's container names
+# The replicas' data directories are anonymous volumes (the image's VOLUME),
+# which `down -v` does not remove: noted here before each `down`.
+note_volumes() {
+    local c
+    for c in $(podman ps -a -q --filter "label=io.podman.compose.project=$PROJECT" 2>/dev/null); do
+        podman inspect --format '{{range .Mounts}}{{.Name}} {{end}}' "$c" 2>/dev/null | tr ' ' '\n' >> "$T/volumes" || true
+    done
+}
 cleanup() {
     local c
     if [ "${KEEP_STACK:-0}" != 1 ]; then
+        note_volumes
         compose down -v -t 2 > "$T/down-final.log" 2>&1 || true
         # Whatever a failed `down` left behind, by the project's label.
         for c in $(podman ps -a -q --filter "label=io.podman.compose.project=$PROJECT" 2>/dev/null); do
             podman rm -f -t 0 "$c" >/dev/null 2>&1 || true
         done
         for c in $(podman volume ls -q --filter "label=io.podman.compose.project=$PROJECT" 2>/dev/null); do
+            podman volume rm -f "$c" >/dev/null 2>&1 || true
+        done
+        for c in $(sort -u "$T/volumes" 2>/dev/null); do
             podman volume rm -f "$c" >/dev/null 2>&1 || true
         done
         podman network rm -f "${PROJECT}_default" >/dev/null 2>&1 || true
@@ -165,6 +177,7 @@ checks_summary
 
 # ---- 7. the stack restarted: data intact ------------------------------------
 t0=$(date +%s)
+note_volumes
 compose down -t 15 > "$T/down.log" 2>&1 || { tail -20 "$T/down.log"; fail "podman-compose down"; }
 check "stack down: no container of the project left" \
     [ "$(podman ps -a -q --filter "label=io.podman.compose.project=$PROJECT" | wc -l)" = 0 ]
