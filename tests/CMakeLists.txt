@@ -10,7 +10,8 @@
 #   deploy/  replicas + redis + nginx
 #   hostile/ raw-socket attacks, slow clients, crash-point injection (label hostile;
 #            its load harnesses are labelled bench and stress)
-foreach(tier unit golden cli fuzz http render web viewer deploy hostile)
+#   container/  the images of deploy/ built and run (Podman, podman-compose)
+foreach(tier unit golden cli fuzz http render web viewer deploy hostile container)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${tier}/CMakeLists.txt)
     add_subdirectory(${tier})
   endif()
