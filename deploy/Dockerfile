@@ -74,11 +74,16 @@ FROM ${DEBIAN_IMAGE} AS build
 COPY scripts/packages.txt /tmp/packages.txt
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-        build-essential cmake pkg-config binutils \
+        build-essential cmake pkg-config binutils curl ca-certificates \
         $(grep -E -- '-dev$' /tmp/packages.txt | grep -v -e '^libclang-rt' -e '^libglfw3-dev$') \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
+# libmicrohttpd 1.0.1 from Debian's source package, linked statically (the
+# server's HTTP framing, docs/api.md): reused when the context has the
+# host's .deps/mhd, else downloaded from Debian's archive and built; without
+# either, the system's 0.9.75 (libmicrohttpd-dev) is used.
+RUN scripts/libmicrohttpd.sh || echo "libmicrohttpd 1.0.1 unavailable: building with the system's"
 # Release build of the server program only; warnings are errors as in CI.
 # runtime-packages: the Debian package of each library the program links
 # directly (libc and libgcc are in every base image).
