@@ -52,7 +52,8 @@ void ur_camera_reference(ur_camera *c, float t);
 
 typedef struct ur_desc {
     ur_getproc_fn getproc;      /* required */
-    const ur_assets *assets;    /* required: textures, models, shader sources (ur_assets.h) */
+    const ur_assets *assets;    /* required: textures, models, shader sources (ur_assets.h);
+                                   borrowed: must outlive the renderer */
     int msaa_samples;           /* 0 = 4 */
     int max_asset_sets;         /* asset packs kept uploaded (ur_renderer_use_assets); 0 = UR_DEFAULT_ASSET_SETS */
     size_t max_asset_bytes;     /* their GPU bytes; 0 = UR_DEFAULT_ASSET_BYTES */

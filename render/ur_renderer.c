@@ -22,6 +22,7 @@
 #include "ur_lod.h"
 #include "ur_mip.h"
 #include "ur_models.h"
+#include "ur_renderer_priv.h"
 
 #define ERRSZ 256
 #define UR_MAX_SIDE 4096
@@ -90,6 +91,8 @@ struct ur_renderer {
     int max_sets;
     size_t max_set_bytes;
     ur_renderer_asset_stats set_stats;
+    const ur_assets *assets;     /* borrowed (ur_desc): shader sources of later programs */
+    struct ur_bake *bake;        /* ur_bake.c's programs, made on first use */
 };
 
 static int assets_init(ur_renderer *r, const ur_desc *desc, char *err);
@@ -341,6 +344,7 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
         free(r);
         return NULL;
     }
+    r->assets = desc->assets;
     ur_gl *gl = &r->gl;
     while (gl->GetError() != GL_NO_ERROR) {
     }
@@ -414,6 +418,7 @@ void ur_renderer_destroy(ur_renderer *r)
     ur_gl *gl = &r->gl;
     assets_free(r);   /* back to the built-in draw state, the sets' objects deleted */
     if (gl->DeleteProgram) {
+        ur_bake_free(r->bake, gl);
         for (int l = 0; l < 2; l++)
             if (r->tp[l].prog) gl->DeleteProgram(r->tp[l].prog);
         for (int v = 0; v < FP_COUNT; v++)
@@ -1118,4 +1123,34 @@ static void assets_free(ur_renderer *r)
     }
     free(r->builtin_mesh);
     r->builtin_mesh = NULL;
+}
+/* ------------------------------------------------------------ for ur_bake.c (ur_renderer_priv.h) */
+
+ur_gl *ur_renderer_gl(ur_renderer *r) { return &r->gl; }
+
+const ur_assets *ur_renderer_assets(const ur_renderer *r) { return r->assets; }
+
+struct ur_bake **ur_renderer_bake_slot(ur_renderer *r) { return &r->bake; }
+
+GLuint ur_renderer_terrain_program(ur_renderer *r, const char *frag_defines, char *err)
+{
+    return link(r, r->assets, "shaders/terrain.vert", "shaders/terrain.frag", frag_defines, err);
+}
+
+int ur_renderer_ground(const ur_renderer *r, ur_renderer_ground_view *g)
+{
+    memset(g, 0, sizeof *g);
+    if (!r->have_scene) return -1;
+    g->grid_w = r->grid_w;
+    g->grid_h = r->grid_h;
+    g->extent[0] = r->extent[0];
+    g->extent[1] = r->extent[1];
+    g->height_tex = r->height_tex;
+    g->variant_tex = r->variant_tex;
+    g->moss = r->tex[TEX_MOSS];
+    g->soil = r->tex[TEX_SOIL];
+    g->rock = r->tex[TEX_ROCK];
+    g->grid_vbo = r->grid_vbo;
+    g->max_rb = r->max_rb;
+    return 0;
 }

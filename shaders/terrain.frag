@@ -7,6 +7,13 @@
 //   #define UR_LEAF_LAYER 1   the leaf layer, alpha-tested (discard below the cut)
 //   #define UR_LEAF_LAYER 1 and #define UR_ALPHA_TO_COVERAGE 1
 //                             the leaf layer, multisampled: sharpened alpha
+//   #define UR_GROUND 1 and #define UR_BAKE 1
+//                             the ground's base colour for the glTF export
+//                             (render/ur_bake.c, docs/formats.md): drawn
+//                             top-down into the ground's texture square; the
+//                             same albedo and height darkening, no light term
+//                             (the engine lights the mesh), LOD bias 0 (the
+//                             texels are the bake's, seen face-on)
 // Compile-time variants rather than uniforms: llvmpipe runs both sides of
 // every branch, so the leaf layer would pay for the ground's fetches.
 precision highp float;
@@ -19,6 +26,9 @@ uniform sampler2D u_leaf;    // leaf layer top-down, 1.6 repeats / m (alpha mask
 #if defined(UR_GROUND) == defined(UR_LEAF_LAYER)
 #error "terrain.frag: define exactly one of UR_GROUND and UR_LEAF_LAYER"
 #endif
+#if defined(UR_BAKE) && !defined(UR_GROUND)
+#error "terrain.frag: UR_BAKE is a variant of UR_GROUND"
+#endif
 
 in vec3 v_world;
 in vec3 v_normal;
@@ -26,8 +36,13 @@ in float v_variant;
 
 out vec4 o_color;
 
+#ifdef UR_BAKE
+const float LOD_BIAS = 0.0;
+const float GRAD_SCALE = 1.0;          // 2^LOD_BIAS
+#else
 const float LOD_BIAS = -1.5;
 const float GRAD_SCALE = 0.35355339;   // 2^LOD_BIAS
+#endif
 const float ALPHA_CUT = 0.6;
 const vec3 LIGHT = vec3(0.40824829, 0.40824829, 0.81649658);  // normalize(0.5, 0.5, 1)
 
@@ -87,7 +102,9 @@ void main()
     if (c.a < ALPHA_CUT) discard;
 #endif
     vec3 col = c.rgb;
+#ifndef UR_BAKE
     col *= clamp(0.5 * dot(LIGHT, n) + 0.5, 0.0, 1.0);
+#endif
     col *= clamp(0.3 + 2.0 * v_world.z, 0.0, 1.0);
     o_color = vec4(col, a);
 }
