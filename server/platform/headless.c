@@ -13,6 +13,7 @@
 
 #include "context.h"
 #include "headless.h"
+#include "ur_bake.h"
 #include "ur_camera.h"
 
 /* The backends, in the order "auto" tries them. */
@@ -142,6 +143,37 @@ static uint64_t scene_digest(const ug_scene *s)
     return h;
 }
 
+/* Upload `scene` unless it is the one uploaded last. */
+static int upload_scene(plat_headless *h, const ug_scene *scene, char *err)
+{
+    uint64_t dg = scene_digest(scene);
+    if (!h->have_scene || h->scene_ptr != scene || h->scene_digest != dg) {
+        ur_scene_data d;
+        ur_scene_data_from_ug(&d, scene);
+        h->have_scene = 0;
+        if (ur_renderer_set_scene(h->renderer, &d, err)) return -1;
+        h->scene_ptr = scene;
+        h->scene_digest = dg;
+        h->have_scene = 1;
+    }
+    return 0;
+}
+
+int plat_headless_glb(plat_headless *h, const ug_scene *scene, const ur_gltf_options *opt, uint8_t **glb,
+                      size_t *glb_len, char *err)
+{
+    *glb = NULL;
+    *glb_len = 0;
+    if (!h || !scene) {
+        ug_errf(err, "headless: no context or scene");
+        return -1;
+    }
+    if (upload_scene(h, scene, err)) return -1;
+    ur_scene_data d;
+    ur_scene_data_from_ug(&d, scene);
+    return ur_renderer_glb(h->renderer, &d, scene->seed, opt, glb, glb_len, err);
+}
+
 int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_camera *cam, int width, int height,
                             uint8_t **png, size_t *png_len, char *err)
 {
@@ -155,16 +187,7 @@ int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_c
         ug_errf(err, "headless: size %dx%d outside 1..4096", width, height);
         return -1;
     }
-    uint64_t dg = scene_digest(scene);
-    if (!h->have_scene || h->scene_ptr != scene || h->scene_digest != dg) {
-        ur_scene_data d;
-        ur_scene_data_from_ug(&d, scene);
-        h->have_scene = 0;
-        if (ur_renderer_set_scene(h->renderer, &d, err)) return -1;
-        h->scene_ptr = scene;
-        h->scene_digest = dg;
-        h->have_scene = 1;
-    }
+    if (upload_scene(h, scene, err)) return -1;
     size_t need = (size_t)width * (size_t)height * 4;
     if (need > h->rgba_cap) {
         uint8_t *p = realloc(h->rgba, need);

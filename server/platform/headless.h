@@ -16,6 +16,7 @@
 
 #include "ug.h"
 #include "ur.h"
+#include "ur_gltf.h"
 
 typedef struct plat_headless plat_headless;
 
@@ -36,6 +37,15 @@ void plat_headless_destroy(plat_headless *h);   /* NULL ok */
  * uploaded again only when its content changed. 0 or -1 with err. */
 int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_camera *cam,
                              int width, int height, uint8_t **png, size_t *png_len, char *err);
+
+/* The scene as a binary glTF (render/ur_gltf.h): the ground's base colour
+ * baked by this context's renderer at opt->texture (render/ur_bake.h), then
+ * the writer with `opt` (scene uploaded again only when its content
+ * changed). The service's scene.glb and `understory generate --glb` both
+ * come from here, so one request gives one file. *glb malloc'd (caller
+ * frees). 0, or -1 with err filled. */
+int plat_headless_glb(plat_headless *h, const ug_scene *scene, const ur_gltf_options *opt, uint8_t **glb,
+                      size_t *glb_len, char *err);
 
 /* The PNG encoder of plat_headless_render_png, for benchmarks and tests: an
  * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
