@@ -736,14 +736,6 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         text(&js, ",\"extensionsUsed\":[\"EXT_mesh_gpu_instancing\"],"
                   "\"extensionsRequired\":[\"EXT_mesh_gpu_instancing\"]");
 
-    /* nodes: ground, leaf_layer, the kinds, camera, then (plain) the instances */
-    enum { N_GROUND, N_LEAF, N_KIND0, N_CAMERA = N_KIND0 + UG_KIND_COUNT, N_FIRST_INSTANCE };
-    text(&js, ",\"scene\":0,\"scenes\":[{\"name\":\"understory\",\"nodes\":[");
-    int top_nodes = o->camera ? N_CAMERA + 1 : N_CAMERA;
-    for (int i = 0; i < top_nodes; i++) text(&js, i ? ",%d" : "%d", i);
-    text(&js, "],\"extras\":%s}]", (const char *)ex.p);
-    free(ex.p);
-
     /* meshes and materials, one each: ground, leaf layer, the present kinds */
     int mesh_of_kind[UG_KIND_COUNT], nmeshes = 0;
     int mesh_leaf = -1;
@@ -751,16 +743,22 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     if (have_leaf) mesh_leaf = nmeshes++;
     for (int k = 0; k < UG_KIND_COUNT; k++) mesh_of_kind[k] = s->foliage[k].count > 0 ? nmeshes++ : -1;
 
+    /* nodes: ground, leaf_layer, the present kinds, camera (the scene's
+     * nodes), then (plain) the instances; absent things have no node */
+    int top_nodes = nmeshes + (o->camera ? 1 : 0);
+    text(&js, ",\"scene\":0,\"scenes\":[{\"name\":\"understory\",\"nodes\":[");
+    for (int i = 0; i < top_nodes; i++) text(&js, i ? ",%d" : "%d", i);
+    text(&js, "],\"extras\":%s}]", (const char *)ex.p);
+    free(ex.p);
+
     text(&js, ",\"nodes\":[{\"name\":\"ground\",\"mesh\":0}");
     if (have_leaf) text(&js, ",{\"name\":\"leaf_layer\",\"mesh\":%d}", mesh_leaf);
-    else text(&js, ",{\"name\":\"leaf_layer\"}");
-    int next_instance = N_FIRST_INSTANCE - (o->camera ? 0 : 1);
+    int next_instance = top_nodes;
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         const char *name = ug_kind_name((ug_kind)k);
         int n = s->foliage[k].count;
-        if (n == 0) {
-            text(&js, ",{\"name\":\"%s\"}", name);
-        } else if (!o->plain_nodes) {
+        if (n == 0) continue;
+        if (!o->plain_nodes) {
             text(&js,
                  ",{\"name\":\"%s\",\"mesh\":%d,\"extensions\":{\"EXT_mesh_gpu_instancing\":{\"attributes\":"
                  "{\"TRANSLATION\":%d,\"ROTATION\":%d,\"SCALE\":%d}}}}",

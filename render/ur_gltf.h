@@ -9,10 +9,13 @@
  * rotated -90 degrees about x, (x, y, z) -> (X, Y, Z) = (x, z, -y). The square
  * [0, ex] x [0, ey] of the ground lies at X in [0, ex], Z in [-ey, 0].
  *
- * Layout (indices in this order; a kind with no instances has its node but
- * no mesh, material or texture of its own):
+ * Layout (indices in this order; what the scene lacks, a kind without
+ * instances, a leaf layer without leaves, has no node, mesh, material or
+ * texture of its own, so the file holds nothing empty):
  *  - scene 0 "understory": nodes "ground", "leaf_layer", "sapling", "bush",
- *    "shrub", "tree", "camera".
+ *    "shrub", "tree", "camera" (node i + 1 follows node i in this list:
+ *    the ground is node 0 and mesh 0, a node's mesh and material share
+ *    their index); with plain nodes the instance nodes follow, kind by kind.
  *  - mesh "ground": one triangle primitive, the renderer's (W+2) x (H+2)
  *    vertex grid (a vertex at every texel centre plus the border ring at
  *    x, y = 0 and extent, heights clamped to the edge texel) and its split:

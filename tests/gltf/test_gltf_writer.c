@@ -23,8 +23,8 @@
 /* Golden digests of the synthetic scene's GLB (instancing, plain nodes).
  * They change when the layout changes on purpose (bump UR_GLTF_FORMAT);
  * the test prints the new ones. */
-#define GOLDEN_INSTANCED "985c260487d520e4be1d4799d897e5b22ef6ff47480f0ffa57453fd9bfb0e796"
-#define GOLDEN_PLAIN "6f40b93d2baccabf1536abf51bfd23cd6c1f2f249d2430f3818a8766f6de8523"
+#define GOLDEN_INSTANCED "9a9fe78adcb1def20ac7ac962358595327dbdb61c116e0e4e2eca16bcbf68eca"
+#define GOLDEN_PLAIN "f95d7390b98162a61123b373dd5e62e5a0a08fd2687c3800d969810d26dcef92"
 
 /* ------------------------------------------------------------ GLB reading */
 
@@ -390,15 +390,15 @@ static void check_instances(const glb *g, const ur_scene_data *d, int plain)
     const cJSON *nodes = arr(g, "nodes");
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         const cJSON *n = node_named(g, ug_kind_name((ug_kind)k));
-        CHECK(n != NULL);
-        if (!n) continue;
         int count = d->foliage[k].count;
-        const cJSON *ext = cJSON_GetObjectItemCaseSensitive(n, "extensions");
         if (count == 0) {
-            CHECK(!cJSON_GetObjectItemCaseSensitive(n, "mesh") && !ext &&
-                  !cJSON_GetObjectItemCaseSensitive(n, "children"));
+            CHECK_MSG(n == NULL && mesh_named(g, ug_kind_name((ug_kind)k)) < 0, "%s: no instances, no node",
+                      ug_kind_name((ug_kind)k));
             continue;
         }
+        CHECK(n != NULL);
+        if (!n) continue;
+        const cJSON *ext = cJSON_GetObjectItemCaseSensitive(n, "extensions");
         double worst = 0.0;
         acc T = {0}, R = {0}, S = {0};
         const cJSON *children = cJSON_GetObjectItemCaseSensitive(n, "children");
@@ -629,7 +629,8 @@ static void test_decompose(void)
     CHECK(ur_gltf_decompose(m, t, q, s) == -1);
 }
 
-static void check_common(const glb *g, int plain, int expect_meshes)
+/* names: the scene's nodes in order (the meshes' names, then "camera") */
+static void check_common(const glb *g, int plain, const char *const *names, int expect_meshes)
 {
     const cJSON *asset = arr(g, "asset");
     CHECK_STR(gets_(asset, "version"), "2.0");
@@ -643,10 +644,17 @@ static void check_common(const glb *g, int plain, int expect_meshes)
     CHECK(geti(ex, "texture", -1) == 512);
     const cJSON *sc = cJSON_GetArrayItem(arr(g, "scenes"), 0);
     CHECK(geti(g->json, "scene", -1) == 0);
-    CHECK(cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(sc, "nodes")) == 7);
+    const cJSON *scn = cJSON_GetObjectItemCaseSensitive(sc, "nodes");
+    CHECK(cJSON_GetArraySize(scn) == expect_meshes + 1);
     CHECK_STR(gets_(cJSON_GetObjectItemCaseSensitive(sc, "extras"), "format"), UR_GLTF_FORMAT);
-    static const char *const names[7] = {"ground", "leaf_layer", "sapling", "bush", "shrub", "tree", "camera"};
-    for (int i = 0; i < 7; i++) CHECK_STR(gets_(cJSON_GetArrayItem(arr(g, "nodes"), i), "name"), names[i]);
+    for (int i = 0; i <= expect_meshes; i++) {
+        CHECK(cJSON_GetArrayItem(scn, i) && cJSON_GetArrayItem(scn, i)->valueint == i);
+        CHECK_STR(gets_(cJSON_GetArrayItem(arr(g, "nodes"), i), "name"), names[i]);
+        if (i < expect_meshes) {
+            CHECK_STR(gets_(cJSON_GetArrayItem(arr(g, "meshes"), i), "name"), names[i]);
+            CHECK_STR(gets_(cJSON_GetArrayItem(arr(g, "materials"), i), "name"), names[i]);
+        }
+    }
     const cJSON *used = arr(g, "extensionsUsed"), *req = arr(g, "extensionsRequired");
     if (plain) CHECK(!used && !req);
     else {
@@ -741,7 +749,8 @@ static void test_synthetic(void)
         if (glb_open(&g, out, len) == 0) {
             check_all_accessors(&g);
             /* meshes: ground, leaf layer, sapling, shrub, tree (no bushes) */
-            check_common(&g, plain, 5);
+            static const char *const names[] = {"ground", "leaf_layer", "sapling", "shrub", "tree", "camera"};
+            check_common(&g, plain, names, 5);
             check_ground(&g, &s.d);
             check_leaf(&g, &s.d);
             check_instances(&g, &s.d, plain);
@@ -770,7 +779,7 @@ static void test_synthetic(void)
             CHECK(geti(cJSON_GetArrayItem(arr(&g, "samplers"), 0), "wrapS", 0) == 33071);
             CHECK(geti(cJSON_GetArrayItem(arr(&g, "samplers"), 1), "wrapS", 0) == 33648);
             int nodes = cJSON_GetArraySize(arr(&g, "nodes"));
-            CHECK(nodes == 7 + (plain ? 2 + 1 + 6 : 0));
+            CHECK(nodes == 6 + (plain ? 2 + 1 + 6 : 0));
             glb_close(&g);
         } else {
             free(out);
@@ -783,9 +792,11 @@ static void test_synthetic(void)
     CHECK(write_glb(&s.d, a, ground, 0, &cam, &out, &len, err) == UG_OK);
     glb g;
     if (out && glb_open(&g, out, len) == 0) {
-        CHECK(!cJSON_GetObjectItemCaseSensitive(node_named(&g, "leaf_layer"), "mesh"));
+        CHECK(node_named(&g, "leaf_layer") == NULL && mesh_named(&g, "leaf_layer") < 0);
         CHECK(cJSON_GetArraySize(arr(&g, "meshes")) == 4);
+        CHECK(cJSON_GetArraySize(arr(&g, "nodes")) == 5);
         CHECK(geti(node_named(&g, "tree"), "mesh", -1) == 3);
+        CHECK(geti(node_named(&g, "camera"), "camera", -1) == 0);
         check_all_accessors(&g);
         check_instances(&g, &s.d, 0);
         glb_close(&g);
@@ -899,7 +910,8 @@ static void test_default_scene(void)
         glb g;
         if (out && glb_open(&g, out, len) == 0) {
             check_all_accessors(&g);
-            check_common(&g, plain, 6);
+            static const char *const names[] = {"ground", "leaf_layer", "sapling", "bush", "shrub", "tree", "camera"};
+            check_common(&g, plain, names, 6);
             check_ground(&g, &d);
             check_leaf(&g, &d);
             check_instances(&g, &d, plain);
