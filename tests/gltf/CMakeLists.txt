@@ -5,6 +5,7 @@
 #                 texture, determinism, errors (label render: llvmpipe; node)
 #   gltf.three    three.js draws the file in Chromium, compared with
 #                 `understory render` of the same scene (label browser)
+#   gltf.button   the web page's "download .glb" link (label browser)
 #   bench.glb.*   size and time of the default scene's export (label bench)
 find_program(NODE_EXECUTABLE NAMES node nodejs)
 set(GLTF_LSAN "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0")
@@ -23,8 +24,11 @@ if(NODE_EXECUTABLE)
   add_test(NAME gltf.three COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_three.mjs)
   set_tests_properties(gltf.three PROPERTIES LABELS browser TIMEOUT 300 SKIP_RETURN_CODE 77
     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_GLTF_OUT=${CMAKE_CURRENT_BINARY_DIR}/three;${GLTF_LSAN}")
+  add_test(NAME gltf.button COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_button.mjs)
+  set_tests_properties(gltf.button PROPERTIES LABELS browser TIMEOUT 150 SKIP_RETURN_CODE 77
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
 else()
-  message(WARNING "node not found: gltf.export and gltf.three are not registered")
+  message(WARNING "node not found: gltf.export, gltf.three and gltf.button are not registered")
 endif()
 
 # Benchmarks (label bench): the default scene's GLB at texture 1024 and 2048,

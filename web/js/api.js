@@ -124,6 +124,11 @@ export function renderUrl(base, seed, map, recipe, extra = {}) {
   return `${base}/v1/scenes/${seed >>> 0}/render.png${s ? '?' + s : ''}`;
 }
 
+/** The scene as binary glTF (GET /v1/scenes/{seed}/scene.glb, docs/formats.md). */
+export function glbUrl(base, seed, map, recipe) {
+  return `${base}/v1/scenes/${seed >>> 0}/scene.glb${sceneQuery(map, recipe)}`;
+}
+
 function authHeaders(token) {
   return token ? { Authorization: `Bearer ${token}` } : {};
 }

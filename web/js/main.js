@@ -1,7 +1,7 @@
 // main.js - the Understory page: state, URL, interaction, frame loop, and the
 // test hook `window.understory` (docs/web.md).
 
-import { ApiError, getRecipe, postRecipe, uploadMap } from './api.js';
+import { ApiError, getRecipe, glbUrl, postRecipe, uploadMap } from './api.js';
 import { OrbitCamera, cameraFromManifest, referenceAt } from './camera.js';
 import { Renderer, fetchAssets } from './renderer.js';
 import { KINDS, loadScene } from './scene.js';
@@ -96,6 +96,9 @@ function updateUrl() {
   if (!state.bob) q.set('bob', '0');
   if (frozenTime !== null) q.set('t', String(frozenTime));
   history.replaceState(null, '', `${location.pathname}?${q}`);
+  // the "download .glb" link follows the scene on screen
+  $('download-glb').href = glbUrl(BASE, state.seed, state.map, state.recipe);
+  $('download-glb').download = `understory-seed${state.seed}.glb`;
 }
 
 function updateOverlay() {
