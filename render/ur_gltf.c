@@ -561,7 +561,10 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     const char *map_id = o->map_id ? o->map_id : "default", *recipe_id = o->recipe_id ? o->recipe_id : "default";
     if (!valid_id(map_id) || !valid_id(recipe_id))
         FAIL(UG_ERR_INVALID, "gltf: map and recipe ids must be \"default\" or 64 lowercase hex digits");
-    if (o->camera && !ur_camera_valid(o->camera)) FAIL(UG_ERR_INVALID, "gltf: invalid camera");
+    ur_camera cam;
+    if (o->camera) cam = *o->camera;
+    else ur_camera_reference(&cam, 0.0f);
+    if (!ur_camera_valid(&cam)) FAIL(UG_ERR_INVALID, "gltf: invalid camera");
     int w = s->width, h = s->height;
     if (w < 1 || h < 1 || w > UG_MAX_GRID || h > UG_MAX_GRID)
         FAIL(UG_ERR_INVALID, "gltf: grid %dx%d outside 1..%d", w, h, UG_MAX_GRID);
@@ -745,7 +748,7 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
 
     /* nodes: ground, leaf_layer, the present kinds, camera (the scene's
      * nodes), then (plain) the instances; absent things have no node */
-    int top_nodes = nmeshes + (o->camera ? 1 : 0);
+    int top_nodes = nmeshes + 1;
     text(&js, ",\"scene\":0,\"scenes\":[{\"name\":\"understory\",\"nodes\":[");
     for (int i = 0; i < top_nodes; i++) text(&js, i ? ",%d" : "%d", i);
     text(&js, "],\"extras\":%s}]", (const char *)ex.p);
@@ -770,8 +773,8 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
             next_instance += n;
         }
     }
-    if (o->camera) {
-        const ur_camera *c = o->camera;
+    {
+        const ur_camera *c = &cam;
         /* +Y up: (x, y, z) -> (x, z, -y) */
         double eye[3] = {c->eye[0], c->eye[2], -(double)c->eye[1]};
         double tgt[3] = {c->target[0], c->target[2], -(double)c->target[1]};
@@ -809,8 +812,8 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         }
     text(&js, "]");
 
-    if (o->camera) {
-        const ur_camera *c = o->camera;
+    {
+        const ur_camera *c = &cam;
         float yfov = (float)((double)c->fov_y_deg * (3.14159265358979323846 / 180.0));
         text(&js, ",\"cameras\":[{\"name\":\"camera\",\"type\":\"perspective\",\"perspective\":{\"yfov\":");
         text_float(&js, yfov);

@@ -54,8 +54,8 @@
  *    node per instance, each with the kind's mesh and the same T, R, S
  *    (geometry never duplicated), for engines without the extension.
  *    Reconstructing T R S reproduces each matrix to 1e-5.
- *  - node "camera": the caller's camera (the reference camera at t = 0 from
- *    the CLI and the service), perspective, yfov in radians, znear, zfar.
+ *  - node "camera": the reference camera at t = 0 (or the caller's),
+ *    perspective, yfov in radians, znear, zfar, no aspect ratio.
  *  - asset.generator is UG_GENERATOR_VERSION; asset.extras and the scene's
  *    extras hold {"format": UR_GLTF_FORMAT, "seed", "map", "recipe",
  *    "extent", "grid", "texture", "instancing"}.
@@ -100,7 +100,8 @@ typedef struct ur_gltf_options {
                                (the service's instancing=0) */
     const char *map_id;     /* "default" or 64 lowercase hex digits; NULL = "default" */
     const char *recipe_id;  /* the same */
-    const ur_camera *camera;/* NULL = no camera node; callers pass ur_camera_reference(t = 0) */
+    const ur_camera *camera;/* the camera node; NULL = the reference camera at t = 0
+                               (ur_camera_reference), what the CLI and the service use */
 } ur_gltf_options;
 
 typedef struct ur_gltf_desc {

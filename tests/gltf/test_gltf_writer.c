@@ -741,6 +741,11 @@ static void test_synthetic(void)
         CHECK(write_glb(&s.d, a, ground, plain, &cam, &out2, &len2, err) == UG_OK);
         CHECK_MSG(len == len2 && out && out2 && !memcmp(out, out2, len), "two writes differ");
         free(out2);
+        /* camera NULL is the reference camera at t = 0 */
+        out2 = NULL;
+        CHECK(write_glb(&s.d, a, ground, plain, NULL, &out2, &len2, err) == UG_OK);
+        CHECK_MSG(len == len2 && out && out2 && !memcmp(out, out2, len), "camera NULL is not the reference camera");
+        free(out2);
         if (!out) continue;
         ug_sha256_hex(out, len, hex);
         const char *want = plain ? GOLDEN_PLAIN : GOLDEN_INSTANCED;
