@@ -588,7 +588,7 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
      * of JSON an instance, the texture's raw size (a PNG bound) */
     {
         size_t nv = ((size_t)w + 2) * ((size_t)h + 2), nc = ((size_t)w + 1) * ((size_t)h + 1);
-        size_t est = 2 * (nv * 36 + nc * 24) + instances * (40 + (o->plain_nodes ? 160 : 0)) +
+        size_t est = 2 * (nv * 36 + nc * 24) + instances * (o->plain_nodes ? 200u : 40u) +
                      (size_t)tex * (size_t)tex * 3 + (1u << 20);
         if (est > UR_GLTF_MAX_BYTES)
             FAIL(UG_ERR_LIMIT, "gltf: the file would exceed %zu bytes", (size_t)UR_GLTF_MAX_BYTES);
