@@ -594,6 +594,23 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
             FAIL(UG_ERR_LIMIT, "gltf: the file would exceed %zu bytes", (size_t)UR_GLTF_MAX_BYTES);
     }
 
+    /* ---- the ground texture first: then the BIN chunk's size is known
+     * closely and its buffer is allocated once (no growth, no copies) */
+    {
+        char perr[ERRSZ] = "";
+        if (ug_png_encode_rgb_up_bands(d->ground_rgba, tex, tex, tex * 4, GROUND_PNG_LEVEL, GROUND_PNG_STRATEGY,
+                                       GROUND_PNG_BANDS, &ground_png, &ground_png_len, perr) != UG_OK)
+            FAIL(UG_ERR_NOMEM, "gltf: ground texture: %.200s", perr);
+        size_t nv = ((size_t)w + 2) * ((size_t)h + 2), nc = ((size_t)w + 1) * ((size_t)h + 1);
+        size_t want = 64 * 1024 + ground_png_len + 2 * (nv * 36 + nc * 24) + instances * (o->plain_nodes ? 0u : 40u);
+        for (int t = 0; t < 3; t++) {
+            const uint8_t *png;
+            size_t plen;
+            if (!ur_assets_file(d->assets, tex_asset[t], &png, &plen, NULL)) want += plen + 4;
+        }
+        if (bytes_reserve(&g.bin, want)) FAIL(UG_ERR_NOMEM, "gltf: out of memory for %zu bytes", want);
+    }
+
     /* ---- ground and leaf layer */
     if (build_grid(s, 0, &ground) || build_grid(s, 1, &leaf)) FAIL(UG_ERR_NOMEM, "gltf: out of memory for the grid");
     prim pg, pl = {-1, -1, -1, -1, -1};
@@ -699,16 +716,10 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     int use_tex[3] = {have_leaf || s->foliage[UG_BUSH].count > 0, s->foliage[UG_SHRUB].count > 0,
                       s->foliage[UG_TREE].count > 0};
     int image_view[4], tex_index[3] = {-1, -1, -1}, nimages = 1;
-    {
-        char perr[ERRSZ] = "";
-        if (ug_png_encode_rgb_up_bands(d->ground_rgba, tex, tex, tex * 4, GROUND_PNG_LEVEL, GROUND_PNG_STRATEGY,
-                                       GROUND_PNG_BANDS, &ground_png, &ground_png_len, perr) != UG_OK)
-            FAIL(UG_ERR_NOMEM, "gltf: ground texture: %.200s", perr);
-        image_view[0] = add_view(&g, ground_png, ground_png_len, 0);
-        if (image_view[0] < 0) FAIL(UG_ERR_NOMEM, "gltf: out of memory for the ground texture");
-        free(ground_png);
-        ground_png = NULL;
-    }
+    image_view[0] = add_view(&g, ground_png, ground_png_len, 0);
+    if (image_view[0] < 0) FAIL(UG_ERR_NOMEM, "gltf: out of memory for the ground texture");
+    free(ground_png);
+    ground_png = NULL;
     for (int t = 0; t < 3; t++) {
         if (!use_tex[t]) continue;
         const uint8_t *png;
@@ -929,8 +940,13 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         size_t total = 12 + 8 + json_len + 8 + bin_len;
         if (total > UR_GLTF_MAX_BYTES)
             FAIL(UG_ERR_LIMIT, "gltf: the file would be %zu bytes, over %zu", total, (size_t)UR_GLTF_MAX_BYTES);
-        uint8_t *out = malloc(total);
-        if (!out) FAIL(UG_ERR_NOMEM, "gltf: out of memory for %zu bytes", total);
+        /* in place: the BIN chunk's buffer grows to the file and its
+         * contents move up behind the header and the JSON chunk */
+        if (bytes_reserve(&g.bin, total - g.bin.n)) FAIL(UG_ERR_NOMEM, "gltf: out of memory for %zu bytes", total);
+        uint8_t *out = g.bin.p;
+        size_t bin_at = 20 + json_len + 8;
+        memmove(out + bin_at, out, g.bin.n);
+        memset(out + bin_at + g.bin.n, 0, bin_len - g.bin.n);
         put_le32(out, 0x46546C67u);   /* "glTF" */
         put_le32(out + 4, 2);
         put_le32(out + 8, (uint32_t)total);
@@ -938,11 +954,9 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         put_le32(out + 16, 0x4E4F534Au);   /* "JSON" */
         memcpy(out + 20, js.p, js.n);
         memset(out + 20 + js.n, ' ', json_len - js.n);
-        uint8_t *bc = out + 20 + json_len;
-        put_le32(bc, (uint32_t)bin_len);
-        put_le32(bc + 4, 0x004E4942u);   /* "BIN\0" */
-        memcpy(bc + 8, g.bin.p, g.bin.n);
-        memset(bc + 8 + g.bin.n, 0, bin_len - g.bin.n);
+        put_le32(out + 20 + json_len, (uint32_t)bin_len);
+        put_le32(out + 24 + json_len, 0x004E4942u);   /* "BIN\0" */
+        g.bin.p = NULL;   /* now the caller's */
         *glb = out;
         *len = total;
     }
