@@ -6,9 +6,12 @@
  * line: ur_lod_lines with no pixel limit, the renderer's split) with
  * terrain.vert unchanged and terrain.frag's UR_GROUND + UR_BAKE variant.
  * The view-projection matrix is the top-down orthographic map of the square
- * onto clip space, x' = 2 x / ex - 1, y' = 2 y / ey - 1, z' = 0: every
- * texel centre lies on exactly one ground triangle (the ground is a height
- * field over the square), so there is no depth test and no multisampling.
+ * onto clip space, x' = 2 x / ex - 1, y' = 1 - 2 y / ey, z' = 0 (y turned
+ * over: GL's first row, which glReadPixels returns first, is then the far
+ * edge y = ey, the image's top row, and no flip is needed): every texel
+ * centre lies on exactly one ground triangle (the ground is a height field
+ * over the square), so there is no depth test, no culling (the turn reverses
+ * the winding) and no multisampling.
  * The program is made on first use and kept with the renderer.
  */
 #include <stdio.h>
@@ -134,9 +137,9 @@ int ur_renderer_bake_ground(ur_renderer *r, int size, uint8_t *rgba, char *err)
 
     float vp[16] = {0};
     vp[0] = 2.0f / g.extent[0];
-    vp[5] = 2.0f / g.extent[1];
+    vp[5] = -2.0f / g.extent[1];
     vp[12] = -1.0f;
-    vp[13] = -1.0f;
+    vp[13] = 1.0f;
     vp[15] = 1.0f;
     gl->Viewport(0, 0, size, size);
     gl->Disable(GL_BLEND);
@@ -168,9 +171,6 @@ int ur_renderer_bake_ground(ur_renderer *r, int size, uint8_t *rgba, char *err)
     gl->UseProgram(0);
     gl->ActiveTexture(GL_TEXTURE0);
     if (gl_fail(gl, "ground bake", err)) goto done;
-    /* GL rows are bottom first (y = 0); the image's top row is y = ey */
-    ur_flip_rows_rgba(rgba, size, size);
-    for (size_t i = 0; i < (size_t)size * (size_t)size; i++) rgba[i * 4 + 3] = 255;
     rc = 0;
 done:
     gl->BindVertexArray(0);

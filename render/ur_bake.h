@@ -25,7 +25,8 @@ extern "C" {
 #endif
 
 /* Bake the ground of the scene last given to ur_renderer_set_scene into
- * rgba (size * size * 4 bytes, caller-provided, top row first, alpha 255).
+ * rgba (size * size * 4 bytes, caller-provided, top row first, alpha 255:
+ * the ground variant writes alpha 1).
  * size in UR_GLTF_TEXTURE_MIN..UR_GLTF_TEXTURE_MAX and at most the
  * context's renderbuffer limit. 0, or -1 with err filled (no scene, bad
  * size, shader or GL failure). */
