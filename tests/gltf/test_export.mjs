@@ -278,7 +278,7 @@ try {
     [['--texture', '511'], '--texture: expected an integer in [512, 4096]'],
     [['--texture', '4097'], '--texture: expected an integer in [512, 4096]'],
     [['--texture', 'x'], '--texture: expected'],
-    [['--instancing', '2'], '--instancing: expected 0 or 1'],
+    [['--instancing', '2'], '--instancing: expected an integer in [0, 1]'],
     [['--bench', '0'], '--bench: expected'],
   ]) {
     const r = run(['generate', '--seed', '1', '--glb', bad, ...args], { expectStatus: 2 });
