@@ -584,8 +584,9 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         instances += (size_t)n;
     }
     /* the limit, before anything sized by the input is allocated: two grid
-     * meshes (36 bytes a vertex, 24 a cell), 40 bytes and at most 160 bytes
-     * of JSON an instance, the texture's raw size (a PNG bound) */
+     * meshes (36 bytes a vertex, 24 a cell), 40 bytes of accessors or at
+     * most 200 bytes of JSON an instance, the texture's raw size (a PNG
+     * bound) */
     {
         size_t nv = ((size_t)w + 2) * ((size_t)h + 2), nc = ((size_t)w + 1) * ((size_t)h + 1);
         size_t est = 2 * (nv * 36 + nc * 24) + instances * (o->plain_nodes ? 200u : 40u) +
