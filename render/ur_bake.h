@@ -11,6 +11,10 @@
  * ground at x = (i + 0.5) ex / size, y = ey - (j + 0.5) ey / size, i.e. the
  * glTF ground mesh's TEXCOORD_0 (u = x / ex, v = 1 - y / ey).
  * Deterministic on one GL driver (bytes may differ between drivers).
+ * Both use the renderer's built-in assets (ur_desc.assets): the bake its
+ * moss, soil and rock textures and the writer its models and leaf and bark
+ * textures, whatever asset pack ur_renderer_use_assets put in use (a GLB of
+ * a pack is not made yet).
  */
 #ifndef UR_BAKE_H
 #define UR_BAKE_H
