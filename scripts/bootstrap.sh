@@ -86,7 +86,7 @@ case "$mode" in
         # unit digests; golden.determinism compares the scenes themselves).
         build build-gcc -DUNDERSTORY_WERROR=$werror -DCMAKE_C_COMPILER=gcc -DCMAKE_BUILD_TYPE=Release || rc=1
         log "running the compiler-independence tests (gcc, -O3)"
-        (cd build-gcc && ctest --output-on-failure -j2 --timeout 300 -R '^(unit\..*|render\.(assets|lod|camera))$') || rc=1
+        (cd build-gcc && ctest --output-on-failure -j2 --timeout 300 -R '^(unit\..*|render\.(assets|lod|camera|asset_.*|pack_draw)|gltf\.writer)$') || rc=1
         [ $rc -eq 0 ] && log "all tests passed" || log "some tests FAILED"
         exit $rc
         ;;
