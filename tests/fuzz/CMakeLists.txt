@@ -34,7 +34,7 @@ if(UNDERSTORY_FUZZ_LIBFUZZER)
   # The decoders under test, instrumented for coverage (the normal library is
   # not built with -fsanitize=fuzzer-no-link).
   add_library(understory_gen_fuzz STATIC
-    ${CMAKE_SOURCE_DIR}/gen/png.c ${CMAKE_SOURCE_DIR}/gen/recipe.c
+    ${CMAKE_SOURCE_DIR}/gen/png.c ${CMAKE_SOURCE_DIR}/gen/recipe.c ${CMAKE_SOURCE_DIR}/gen/parse.c
     ${CMAKE_SOURCE_DIR}/gen/recipe_default.c ${CMAKE_SOURCE_DIR}/gen/serialize.c)
   target_include_directories(understory_gen_fuzz PUBLIC ${CMAKE_SOURCE_DIR}/gen)
   target_compile_options(understory_gen_fuzz PRIVATE -fsanitize=fuzzer-no-link,address,undefined
