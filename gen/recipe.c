@@ -445,6 +445,260 @@ static ug_status parse_object(ug_recipe *r, const cJSON *obj, const char *prefix
     return UG_OK;
 }
 
+/* ------------------------------------------------------------ strict JSON
+ *
+ * cJSON is lenient: it takes leading zeros ("01"), "15." and "15.e1",
+ * "\u0000" (which ends its C strings early), raw control characters and
+ * bytes that are not UTF-8 inside strings. A recipe must be strict RFC 8259
+ * JSON, checked here before cJSON sees it, without recursion: */
+
+#define JSON_MAX_DEPTH 64   /* objects and arrays inside each other */
+
+/* Length of the well-formed UTF-8 sequence at p (RFC 3629: no overlong
+ * forms, no surrogates, nothing past U+10FFFF), 0 if it is not one. */
+static size_t utf8_len(const unsigned char *p, size_t avail)
+{
+    unsigned c = p[0];
+    size_t n = c < 0x80 ? 1 : (c >= 0xc2 && c <= 0xdf) ? 2 : (c >= 0xe0 && c <= 0xef) ? 3
+                            : (c >= 0xf0 && c <= 0xf4) ? 4 : 0;
+    if (!n || n > avail)
+        return 0;
+    for (size_t i = 1; i < n; i++)
+        if ((p[i] & 0xc0) != 0x80)
+            return 0;
+    if (n == 3 && ((c == 0xe0 && p[1] < 0xa0) || (c == 0xed && p[1] > 0x9f)))
+        return 0;
+    if (n == 4 && ((c == 0xf0 && p[1] < 0x90) || (c == 0xf4 && p[1] > 0x8f)))
+        return 0;
+    return n;
+}
+
+static int hex4(const unsigned char *p, size_t avail, unsigned *out)
+{
+    if (avail < 4)
+        return -1;
+    unsigned v = 0;
+    for (int i = 0; i < 4; i++) {
+        unsigned c = p[i], d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
+                                : c >= 'A' && c <= 'F' ? c - 'A' + 10 : 16;
+        if (d > 15)
+            return -1;
+        v = v * 16 + d;
+    }
+    *out = v;
+    return 0;
+}
+
+/* A string from its opening quote: offset past the closing one, or 0 with
+ * *why. Escapes are those of RFC 8259; \u0000 and unpaired surrogates are
+ * refused too (a recipe's strings are text). */
+static size_t json_string(const unsigned char *s, size_t len, size_t i, const char **why)
+{
+    for (i++; i < len;) {
+        unsigned c = s[i];
+        if (c == '"')
+            return i + 1;
+        if (c < 0x20) {
+            *why = "raw control character in a string (escape it)";
+            return 0;
+        }
+        if (c == '\\') {
+            if (i + 1 >= len)
+                break;
+            unsigned e = s[i + 1];
+            if (e != 'u') {
+                if (!strchr("\"\\/bfnrt", (int)e) || !e) {
+                    *why = "unknown escape in a string";
+                    return 0;
+                }
+                i += 2;
+                continue;
+            }
+            unsigned u;
+            if (hex4(s + i + 2, len - i - 2, &u)) {
+                *why = "\\u not followed by 4 hex digits";
+                return 0;
+            }
+            i += 6;
+            if (u == 0) {
+                *why = "\\u0000 in a string";
+                return 0;
+            }
+            if (u >= 0xdc00 && u <= 0xdfff) {
+                *why = "unpaired low surrogate escape";
+                return 0;
+            }
+            if (u >= 0xd800 && u <= 0xdbff) {
+                unsigned lo;
+                if (i + 1 >= len || s[i] != '\\' || s[i + 1] != 'u' || hex4(s + i + 2, len - i - 2, &lo) ||
+                    lo < 0xdc00 || lo > 0xdfff) {
+                    *why = "unpaired high surrogate escape";
+                    return 0;
+                }
+                i += 6;
+            }
+            continue;
+        }
+        size_t n = utf8_len(s + i, len - i);
+        if (!n) {
+            *why = "invalid UTF-8 in a string";
+            return 0;
+        }
+        i += n;
+    }
+    *why = "unterminated string";
+    return 0;
+}
+
+/* A number (RFC 8259 6): offset past it, or 0 with *why. */
+static size_t json_number(const unsigned char *s, size_t len, size_t i, const char **why)
+{
+#define DIGIT(k) ((k) < len && s[k] >= '0' && s[k] <= '9')
+    if (i < len && s[i] == '-')
+        i++;
+    if (!DIGIT(i)) {
+        *why = "a number needs a digit";
+        return 0;
+    }
+    if (s[i] == '0') {
+        i++;
+        if (DIGIT(i)) {
+            *why = "leading zero in a number";
+            return 0;
+        }
+    } else {
+        while (DIGIT(i))
+            i++;
+    }
+    if (i < len && s[i] == '.') {
+        i++;
+        if (!DIGIT(i)) {
+            *why = "a digit must follow the decimal point";
+            return 0;
+        }
+        while (DIGIT(i))
+            i++;
+    }
+    if (i < len && (s[i] == 'e' || s[i] == 'E')) {
+        i++;
+        if (i < len && (s[i] == '+' || s[i] == '-'))
+            i++;
+        if (!DIGIT(i)) {
+            *why = "a digit must follow the exponent";
+            return 0;
+        }
+        while (DIGIT(i))
+            i++;
+    }
+    return i;
+#undef DIGIT
+}
+
+ug_status ug_json_check_strict(const char *json, size_t len, char *err)
+{
+    const unsigned char *s = (const unsigned char *)(json ? json : "");
+    char stack[JSON_MAX_DEPTH];   /* '{' or '[' */
+    int depth = 0;
+    /* what may come next: a value; a value or ']' (after '['); a key or
+     * '}' (after '{'); a key (after ','); ':'; ',' or the container's end */
+    enum { VALUE, VALUE_OR_END, KEY_OR_END, KEY, COLON, NEXT } want = VALUE;
+    const char *why = NULL;
+    size_t i = 0;
+    int done = 0;
+    while (!why) {
+        while (i < len && (s[i] == ' ' || s[i] == '\t' || s[i] == '\n' || s[i] == '\r'))
+            i++;
+        if (i >= len)
+            break;
+        if (done) {
+            why = "trailing data after the document";
+            break;
+        }
+        unsigned c = s[i];
+        if (want == COLON) {
+            if (c != ':')
+                why = "expected ':' after a key";
+            i++;
+            want = VALUE;
+            continue;
+        }
+        if (want == NEXT) {
+            char top = stack[depth - 1];
+            if (c == ',') {
+                want = top == '{' ? KEY : VALUE;
+                i++;
+            } else if (c == (top == '{' ? '}' : ']')) {
+                depth--;
+                i++;
+                want = NEXT;
+                done = depth == 0;
+            } else {
+                why = top == '{' ? "expected ',' or '}'" : "expected ',' or ']'";
+            }
+            continue;
+        }
+        if ((want == VALUE_OR_END && c == ']') || (want == KEY_OR_END && c == '}')) {
+            depth--;
+            i++;
+            want = NEXT;
+            done = depth == 0;
+            continue;
+        }
+        if (want == KEY || want == KEY_OR_END) {
+            if (c != '"') {
+                why = "expected a string key";
+                break;
+            }
+            size_t e = json_string(s, len, i, &why);
+            if (!e)
+                break;
+            i = e;
+            want = COLON;
+            continue;
+        }
+        /* a value */
+        if (c == '{' || c == '[') {
+            if (depth == JSON_MAX_DEPTH) {
+                why = "nested deeper than 64 levels";
+                break;
+            }
+            stack[depth++] = (char)c;
+            i++;
+            want = c == '{' ? KEY_OR_END : VALUE_OR_END;
+            continue;
+        }
+        size_t e = 0;
+        if (c == '"')
+            e = json_string(s, len, i, &why);
+        else if (c == '-' || (c >= '0' && c <= '9'))
+            e = json_number(s, len, i, &why);
+        else if (len - i >= 4 && !memcmp(s + i, "true", 4))
+            e = i + 4;
+        else if (len - i >= 5 && !memcmp(s + i, "false", 5))
+            e = i + 5;
+        else if (len - i >= 4 && !memcmp(s + i, "null", 4))
+            e = i + 4;
+        else
+            why = "expected a value";
+        if (!e)
+            break;
+        i = e;
+        want = NEXT;
+        done = depth == 0;
+        /* a literal or number runs into the next token only through a delimiter */
+        if (i < len && ((s[i] >= 'a' && s[i] <= 'z') || (s[i] >= 'A' && s[i] <= 'Z') || s[i] == '.' ||
+                        (s[i] >= '0' && s[i] <= '9') || s[i] == '+' || s[i] == '-'))
+            why = c == '"' ? "expected ',' or the end after a string" : "malformed number or literal";
+    }
+    if (!why && !done)
+        why = i >= len && len ? "unexpected end of the document" : "empty document";
+    if (why) {
+        set_err(err, "recipe: invalid JSON at offset %zu: %s", i < len ? i : len, why);
+        return UG_ERR_FORMAT;
+    }
+    return UG_OK;
+}
+
 ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *err)
 {
     if (!out) {
@@ -468,6 +722,9 @@ ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *er
                 (size_t)((const char *)memchr(json, '\0', len) - json));
         return UG_ERR_FORMAT;
     }
+    ug_status strict = ug_json_check_strict(json, len, err);
+    if (strict != UG_OK)
+        return strict;
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(json, len, &end, 0);
     if (!root) {

@@ -207,6 +207,12 @@ ug_status ug_recipe_validate(const ug_recipe *r, char *err);
  * expected an integer in [0, 200000]"). Input is limited to UG_RECIPE_MAX_BYTES. */
 #define UG_RECIPE_MAX_BYTES (64u << 10)
 ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *err);
+/* The syntax ug_recipe_parse accepts, checked before cJSON: strict RFC 8259
+ * JSON (no leading zeros, "15." or "15.e1", comments, trailing commas, raw
+ * control characters or invalid UTF-8 in strings), nested at most 64 deep,
+ * and no "\u0000" or unpaired surrogate escapes. UG_OK, or UG_ERR_FORMAT
+ * with err giving the offset and the reason (never echoing the input). */
+ug_status ug_json_check_strict(const char *json, size_t len, char *err);
 /* Complete JSON of a recipe (every field, "$comment"s documenting them when
  * `documented`). Canonical: same recipe -> same bytes. malloc'd; free(). */
 char *ug_recipe_to_json(const ug_recipe *r, int documented);

@@ -161,9 +161,9 @@ static void test_errors(void)
            "foliage.sapling: up to 1000000 instances could be drawn (density * bounds area * "
            "(channel_gain + channel_bias) + chunks[0] * chunks[1]), the limit is 200000");
     /* syntax */
-    expect("", UG_ERR_FORMAT, "recipe: invalid JSON near offset 0");
-    expect("{\"grid\":[8,8]", UG_ERR_FORMAT, "recipe: invalid JSON near offset 12");
-    expect("{} {}", UG_ERR_FORMAT, "recipe: invalid JSON (trailing data at offset 3)");
+    expect("", UG_ERR_FORMAT, "recipe: invalid JSON at offset 0: empty document");
+    expect("{\"grid\":[8,8]", UG_ERR_FORMAT, "recipe: invalid JSON at offset 13: unexpected end of the document");
+    expect("{} {}", UG_ERR_FORMAT, "recipe: invalid JSON at offset 3: trailing data after the document");
     expect("[1,2]", UG_ERR_INVALID, "recipe: expected a JSON object at the top level, got an array");
     ug_recipe r;
     char err[UG_ERR_SIZE];
@@ -256,12 +256,108 @@ static void test_doc_markdown_in_docs(void)
     free(md);
 }
 
+/* The strict syntax check (ug_json_check_strict) before cJSON: what cJSON
+ * would take but RFC 8259 (or a recipe's text) does not. */
+static void strict_case(const char *json, size_t len, int ok, const char *why)
+{
+    char err[UG_ERR_SIZE] = "";
+    ug_status st = ug_json_check_strict(json, len, err);
+    CHECK_MSG(ok ? st == UG_OK : st == UG_ERR_FORMAT, "%s: %s", why, err);
+    if (!ok) {
+        CHECK_MSG(strstr(err, "offset") != NULL, "%s: %s", why, err);
+        /* the message never quotes the input: plain ASCII */
+        for (const char *p = err; *p; p++)
+            CHECK_MSG((unsigned char)*p >= 0x20 && (unsigned char)*p < 0x7f, "%s: byte in %s", why, err);
+        ug_recipe r;
+        char e2[UG_ERR_SIZE] = "";
+        CHECK_MSG(ug_recipe_parse(json, len, &r, e2) == UG_ERR_FORMAT, "%s: parse %s", why, e2);
+    }
+}
+#define STRICT(lit, ok) strict_case(lit, sizeof lit - 1, ok, #lit)
+
+static void test_strict_json(void)
+{
+    STRICT("{}", 1);
+    STRICT(" {\"a\": [1, -0.5, 2e3, 1E+2, 0, -0, true, false, null, \"x\", {}], \"b\": {\"c\": []}}\n", 1);
+    STRICT("{\"s\":\"caf\xc3\xa9 \xe6\x9c\xa8 \xf0\x9f\x8c\xb2 \x7f\"}", 1);
+    STRICT("{\"s\":\"\\\" \\\\ \\/ \\b \\f \\n \\r \\t \\u00e9 \\ud83c\\udf32\"}", 1);
+    STRICT("1", 1);   /* syntax only: the object is required later */
+    /* numbers */
+    STRICT("{\"a\":01}", 0);
+    STRICT("{\"a\":-015}", 0);
+    STRICT("{\"a\":00}", 0);
+    STRICT("{\"a\":15.}", 0);
+    STRICT("{\"a\":15.e1}", 0);
+    STRICT("{\"a\":.5}", 0);
+    STRICT("{\"a\":+1}", 0);
+    STRICT("{\"a\":1e}", 0);
+    STRICT("{\"a\":-}", 0);
+    STRICT("{\"a\":0x10}", 0);
+    STRICT("{\"a\":NaN}", 0);
+    STRICT("{\"a\":Infinity}", 0);
+    STRICT("{\"a\":1.5.5}", 0);
+    STRICT("{\"a\":truex}", 0);
+    /* strings */
+    STRICT("{\"a\":\"x\\u0000y\"}", 0);
+    STRICT("{\"a\\u0000\":1}", 0);
+    STRICT("{\"a\":\"x\x01y\"}", 0);
+    STRICT("{\"a\":\"x\ty\"}", 0);
+    STRICT("{\"a\":\"x\ny\"}", 0);
+    STRICT("{\"a\":\"\xff\"}", 0);
+    STRICT("{\"a\":\"\x80\"}", 0);
+    STRICT("{\"a\":\"\xc3\"}", 0);
+    STRICT("{\"a\":\"\xc0\xaf\"}", 0);
+    STRICT("{\"a\":\"\xed\xa0\x80\"}", 0);
+    STRICT("{\"a\":\"\xf4\x90\x80\x80\"}", 0);
+    STRICT("{\"\xff\xfe\":1}", 0);
+    STRICT("{\"a\":\"\\ud800\"}", 0);
+    STRICT("{\"a\":\"\\udc00\"}", 0);
+    STRICT("{\"a\":\"\\ud800\\u0041\"}", 0);
+    STRICT("{\"a\":\"\\x41\"}", 0);
+    STRICT("{\"a\":\"\\u12\"}", 0);
+    STRICT("{\"a\":\"open}", 0);
+    /* structure */
+    STRICT("", 0);
+    STRICT("   ", 0);
+    STRICT("{", 0);
+    STRICT("{\"a\":1,}", 0);
+    STRICT("[1,]", 0);
+    STRICT("{\"a\" 1}", 0);
+    STRICT("{'a':1}", 0);
+    STRICT("{a:1}", 0);
+    STRICT("{}x", 0);
+    STRICT("{} {}", 0);
+    STRICT("{}//", 0);
+    STRICT("{/*c*/}", 0);
+    STRICT("{\"a\":1]", 0);
+    STRICT("[1}", 0);
+    STRICT("]", 0);
+    /* depth: 64 levels pass, 65 do not */
+    char deep[200];
+    for (int n = 64; n <= 65; n++) {
+        memset(deep, '[', (size_t)n);
+        memset(deep + n, ']', (size_t)n);
+        strict_case(deep, (size_t)(2 * n), n == 64, n == 64 ? "64 deep" : "65 deep");
+    }
+    /* the canonical JSON of a recipe passes */
+    ug_recipe r;
+    ug_recipe_default(&r);
+    for (int documented = 0; documented < 2; documented++) {
+        char *j = ug_recipe_to_json(&r, documented);
+        CHECK(j != NULL);
+        if (j)
+            strict_case(j, strlen(j), 1, "canonical JSON");
+        free(j);
+    }
+}
+
 int main(void)
 {
     RUN(test_defaults);
     RUN(test_round_trip);
     RUN(test_partial_override);
     RUN(test_errors);
+    RUN(test_strict_json);
     RUN(test_id);
     RUN(test_doc_markdown_in_docs);
     return REPORT();
