@@ -155,8 +155,29 @@ api_static *api_static_create(const char *web_root, const char *vendor_root)
     if (!vendor_root || !realpath(vendor_root, st->vendor_root))
         st->vendor_root[0] = 0;
     if (!st->web_root[0])
-        fprintf(stderr, "HTTP: web root %s not found: / and /web/ answer 404\n",
+        fprintf(stderr, "HTTP: warning: web root %s not found: / and /web/ answer 404\n",
                 web_root ? web_root : "(none)");
+    /* What the page cannot start without (web/index.html and its import
+     * map): say so at start rather than leave a blank page. */
+    static const struct {
+        int vendor;
+        const char *rel, *hint;
+    } needs[] = {
+        {0, "index.html", "/ answers 404"},
+        {0, "js/main.js", "the page cannot start"},
+        {1, "gl-matrix/esm/index.js", "the page cannot load its modules (run `npm ci`)"},
+    };
+    for (size_t i = 0; i < sizeof needs / sizeof needs[0]; i++) {
+        const char *root = needs[i].vendor ? st->vendor_root : st->web_root;
+        char path[PATH_MAX + 64];
+        struct stat sb;
+        if (!root[0] && !needs[i].vendor)
+            continue;   /* said above */
+        snprintf(path, sizeof path, "%s/%s", root, needs[i].rel);
+        if (!root[0] || stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+            fprintf(stderr, "HTTP: warning: %s root %s lacks %s: %s\n", needs[i].vendor ? "vendor" : "web",
+                    root[0] ? root : (vendor_root ? vendor_root : "(none)"), needs[i].rel, needs[i].hint);
+    }
     return st;
 }
 

@@ -43,7 +43,7 @@ enum {
     HTTP_OTHER = 1u << 4,   /* any other method: never in a route's set */
 };
 
-#define HTTP_MAX_SEGS 32        /* path segments (414 beyond) */
+#define HTTP_MAX_SEGS 32        /* path segments (404 beyond: no route has more) */
 #define HTTP_MAX_QUERY 16       /* query parameters (400 beyond) */
 #define HTTP_MAX_PATH 1024      /* raw path bytes (414 beyond) */
 #define HTTP_MAX_QUERY_BYTES 4096

@@ -19,6 +19,8 @@ typedef struct http_conn {
     int fd;
     double since;                 /* start of what is awaited: a head, or a body */
     int state;                    /* CONN_HEAD, CONN_BODY, CONN_BUSY (handler/answer) */
+    int partial;                  /* a request line arrived, its request is not over */
+    unsigned answered;            /* status the watchdog wrote itself (408, 400), 0 = none */
     struct http_conn *prev, *next;
 } http_conn;
 
@@ -39,7 +41,10 @@ struct http_server {
     atomic_int stop_watchdog;
 };
 
-enum { PHASE_NEW = 0, PHASE_BODY, PHASE_ANSWERED };
+/* PHASE_DEFERRED: a request without a body, decided on libmicrohttpd's
+ * final call (an answer queued on the first call would be "early" and
+ * close the connection). */
+enum { PHASE_NEW = 0, PHASE_DEFERRED, PHASE_BODY, PHASE_ANSWERED };
 
 struct http_req {
     http_server *srv;

@@ -89,6 +89,11 @@ unsigned http_parse_target(const char *raw, http_target *r, const char **code, c
         *why = "fragment in request target";
         return 400;
     }
+    for (const unsigned char *b = (const unsigned char *)raw; *b; b++)
+        if (*b >= 0x80) {
+            *why = "raw non-ASCII byte in request target (percent-encode it)";
+            return 400;
+        }
     /* segments */
     size_t i = 1;
     while (i < plen) {
@@ -102,8 +107,10 @@ unsigned http_parse_target(const char *raw, http_target *r, const char **code, c
             return 400;
         }
         if (r->nsegs >= HTTP_MAX_SEGS) {
-            *why = "too many path segments";
-            return 414;
+            /* no route has that many: not found (the path is not long) */
+            *code = "not_found";
+            *why = "no such resource (no route has more than 32 path segments)";
+            return 404;
         }
         char *seg = pct_decode(raw + i, j - i, 0, why);
         if (!seg)

@@ -24,7 +24,8 @@ typedef struct http_target {
 
 /* Parse raw (NUL-terminated) into a zeroed *t (malloc'd strings: free with
  * http_target_free, also on failure). Returns 0, or an HTTP status (400,
- * 414) with *code ("bad_path" for the path, "bad_parameter" for the query)
+ * 404 for more than HTTP_MAX_SEGS segments, 414) with *code ("bad_path" for
+ * the path, "bad_parameter" for the query, "not_found")
  * and *why (a static reason) set. */
 unsigned http_parse_target(const char *raw, http_target *t, const char **code, const char **why);
 void http_target_free(http_target *t);

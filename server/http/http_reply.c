@@ -14,7 +14,7 @@
 const char *const http_layer_codes[] = {
     "bad_path", "bad_parameter", "uri_too_long", "unknown_parameter", "not_found",
     "method_not_allowed", "unauthorized", "payload_too_large", "internal_error", "bad_request",
-    "not_implemented", "unavailable", NULL,
+    "not_implemented", "unavailable", "request_timeout", NULL,
 };
 
 static const struct {
@@ -22,7 +22,8 @@ static const struct {
     const char *code;
 } status_codes[] = {
     {400, "bad_request"},          {401, "unauthorized"},     {403, "forbidden"},
-    {404, "not_found"},            {405, "method_not_allowed"}, {411, "length_required"},
+    {404, "not_found"},            {405, "method_not_allowed"}, {408, "request_timeout"},
+    {411, "length_required"},
     {413, "payload_too_large"},    {414, "uri_too_long"},     {415, "unsupported_media_type"},
     {422, "unprocessable_entity"}, {500, "internal_error"},   {501, "not_implemented"},
     {503, "unavailable"},          {507, "insufficient_storage"},

@@ -163,6 +163,47 @@ static void on_connection(void *cls, struct MHD_Connection *conn, void **socket_
     }
 }
 
+/* Answer a request the watchdog ends itself, straight on the socket: only
+ * while libmicrohttpd is still receiving it (CONN_HEAD with a request line
+ * in, or CONN_BODY), so no byte of another answer has been written. The
+ * JSON error of http_reply.c, with its CORS headers and Connection: close. */
+static void watchdog_answer(http_conn *c, unsigned status, const char *reason, const char *code,
+                            const char *message)
+{
+    char date[64] = "";
+    time_t now = time(NULL);
+    struct tm tm;
+    if (gmtime_r(&now, &tm))
+        strftime(date, sizeof date, "%a, %d %b %Y %H:%M:%S GMT", &tm);
+    char body[512], msg[1024];
+    int bn = snprintf(body, sizeof body, "{\"error\":{\"status\":%u,\"code\":\"%s\",\"message\":\"%s\"}}\n",
+                      status, code, message);
+    if (bn < 0 || (size_t)bn >= sizeof body)
+        return;
+    int n = snprintf(msg, sizeof msg,
+                     "HTTP/1.1 %u %s\r\nDate: %s\r\nConnection: close\r\n"
+                     "Access-Control-Allow-Origin: *\r\n"
+                     "Access-Control-Expose-Headers: ETag, Content-Length, Content-Encoding, Retry-After\r\n"
+                     "Content-Type: application/json\r\nCache-Control: no-store\r\n"
+                     "Content-Length: %d\r\n\r\n%s",
+                     status, reason, date, bn, body);
+    if (n < 0 || (size_t)n >= sizeof msg)
+        return;
+    /* The socket is non-blocking and nothing was written on it: the whole
+     * answer fits its send buffer. */
+    if (send(c->fd, msg, (size_t)n, MSG_NOSIGNAL | MSG_DONTWAIT) == n)
+        c->answered = status;
+}
+
+/* The client closed its sending side with a body still incomplete: the
+ * body can never arrive. (libmicrohttpd sees that end of stream only when
+ * more data comes.) A peek sees it once libmicrohttpd has read the rest. */
+static int peer_finished(int fd)
+{
+    char b;
+    return recv(fd, &b, 1, MSG_PEEK | MSG_DONTWAIT) == 0;
+}
+
 static void *watchdog_main(void *arg)
 {
     http_server *s = arg;
@@ -175,12 +216,30 @@ static void *watchdog_main(void *arg)
         int pressure = s->nconns * 2 > s->desc.max_connections;
         double head_limit = pressure && (head <= 0 || head > 1.0) ? 1.0 : head;
         for (http_conn *c = s->conns; c; c = c->next) {
-            double limit = c->state == CONN_HEAD ? head_limit : c->state == CONN_BODY ? body : 0;
-            if (limit > 0 && c->fd >= 0 && now - c->since > limit) {
-                shutdown(c->fd, SHUT_RDWR);
-                c->state = CONN_BUSY;   /* once */
+            if (c->fd < 0 || (c->state != CONN_HEAD && c->state != CONN_BODY))
+                continue;
+            double limit = c->state == CONN_HEAD ? head_limit : body;
+            int late = limit > 0 && now - c->since > limit;
+            int cut = c->state == CONN_BODY && !late && peer_finished(c->fd);
+            if (!late && !cut)
+                continue;
+            if (cut) {
+                watchdog_answer(c, 400, "Bad Request", "bad_request",
+                                "the client closed its side of the connection before the request body "
+                                "was complete");
+            } else if (c->state == CONN_BODY || c->partial) {
+                char m[160];
+                snprintf(m, sizeof m, "the request %s did not arrive within %g s",
+                         c->state == CONN_BODY ? "body" : "head", limit);
+                watchdog_answer(c, 408, "Request Timeout", "request_timeout", m);
                 atomic_fetch_add(&s->deadline_closes, 1);
+            } else {
+                atomic_fetch_add(&s->deadline_closes, 1);   /* idle: closed without a word */
             }
+            /* libmicrohttpd then reads the end of the stream and closes the
+             * connection on its own thread. */
+            shutdown(c->fd, SHUT_RDWR);
+            c->state = CONN_BUSY;   /* once */
         }
         pthread_mutex_unlock(&s->conn_lock);
     }
@@ -202,6 +261,11 @@ static void *on_uri(void *cls, const char *uri, struct MHD_Connection *conn)
     r->t0 = http__now();
     const union MHD_ConnectionInfo *ci = MHD_get_connection_info(conn, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
     r->track = ci ? ci->socket_context : NULL;
+    if (r->track) {
+        pthread_mutex_lock(&s->conn_lock);
+        r->track->partial = 1;   /* a deadline now answers 408 */
+        pthread_mutex_unlock(&s->conn_lock);
+    }
     atomic_fetch_add(&s->inflight, 1);
     return r;
 }
@@ -228,6 +292,15 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     *req_cls = NULL;
     double dt = http__now() - r->t0;
     unsigned status = r->status;
+    int dying = 0;
+    if (r->track) {
+        pthread_mutex_lock(&s->conn_lock);
+        if (!status && r->track->answered)
+            status = r->track->answered;   /* the watchdog's 408 or 400 */
+        dying = r->track->answered != 0;
+        r->track->partial = 0;
+        pthread_mutex_unlock(&s->conn_lock);
+    }
     if (toe != MHD_REQUEST_TERMINATED_COMPLETED_OK && !status)
         status = 499;   /* client went away (or the server gave up) before an answer */
     if (s->desc.on_done)
@@ -235,25 +308,45 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     if (s->desc.log_requests)
         fprintf(stderr, "HTTP: %s %.200s %u %.2fms%s\n", http_method_name(r), r->raw ? r->raw : "",
                 status, dt * 1e3, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " (incomplete)");
-    conn_set(s, r->track, CONN_HEAD);   /* the next request's head is awaited from now */
+    if (!dying)
+        conn_set(s, r->track, CONN_HEAD);   /* the next request's head is awaited from now */
     request_free(r);
     atomic_fetch_sub(&s->inflight, 1);
 }
 
+/* "Authorization: Bearer <token>": the scheme is case-insensitive (RFC
+ * 9110 11.1), one or more spaces before the token; libmicrohttpd has
+ * stripped the value's surrounding whitespace. Compared in constant time. */
 static int token_ok(const http_server *s, const http_req *r)
 {
     const char *want = s->desc.token;
     if (!want)
         return 1;
     const char *h = http_header(r, "Authorization");
-    if (!h || strncmp(h, "Bearer ", 7) != 0)
+    if (!h || strncasecmp(h, "Bearer ", 7) != 0)
         return 0;
     h += 7;
+    while (*h == ' ')
+        h++;
     size_t a = strlen(h), b = strlen(want);
     unsigned diff = (unsigned)(a ^ b);
     for (size_t i = 0; i < a && i < b; i++)
         diff |= (unsigned)(h[i] ^ want[i]);
     return diff == 0 && a == b;
+}
+
+/* RFC 9110 5.6.2: tchar, the characters of a method or a field name. */
+static int is_token(const char *p, size_t n)
+{
+    if (!n)
+        return 0;
+    for (size_t i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)p[i];
+        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+              (c && strchr("!#$%&'*+-.^_`|~", c))))
+            return 0;
+    }
+    return 1;
 }
 
 static unsigned method_bit(const char *m)
@@ -329,9 +422,8 @@ static http_outcome call_handler(http_req *r)
 typedef struct head_scan {
     int content_length;        /* Content-Length fields */
     int transfer_encoding;
-    int host;
-    int bad_cl, bad_te, bad_bytes;
-    const char *bad_name;
+    int host, authorization;
+    int bad_cl, bad_te, bad_bytes, bad_name;
 } head_scan;
 
 static int bad_byte(const char *p, size_t n)
@@ -353,10 +445,10 @@ static enum MHD_Result scan_header(void *cls, enum MHD_ValueKind kind, const cha
         return MHD_YES;
     /* a NUL inside shows as a size beyond the C string */
     if (strlen(key) != key_size || strlen(value) != value_size || bad_byte(key, key_size) ||
-        bad_byte(value, value_size)) {
+        bad_byte(value, value_size))
         h->bad_bytes = 1;
-        h->bad_name = key;
-    }
+    else if (!is_token(key, key_size))
+        h->bad_name = 1;
     if (!strcasecmp(key, "Content-Length")) {
         h->content_length++;
         int digits = value_size > 0 && value_size <= 15;
@@ -370,6 +462,8 @@ static enum MHD_Result scan_header(void *cls, enum MHD_ValueKind kind, const cha
             h->bad_te = 1;
     } else if (!strcasecmp(key, "Host")) {
         h->host++;
+    } else if (!strcasecmp(key, "Authorization")) {
+        h->authorization++;
     }
     return MHD_YES;
 }
@@ -377,9 +471,11 @@ static enum MHD_Result scan_header(void *cls, enum MHD_ValueKind kind, const cha
 /* Refuse what a proxy in front could read differently (RFC 9112 6.1-6.3):
  * two Content-Length fields, Content-Length with Transfer-Encoding, a
  * Content-Length that is not plain digits, a transfer coding other than
- * chunked (501); control or NUL bytes in a field; HTTP/1.1 without exactly
- * one Host. The answer closes the connection: what follows on it cannot be
- * trusted to start a request. 0 = answered. */
+ * chunked (501), Transfer-Encoding in HTTP/1.0 (6.1: faulty framing); a
+ * method or field name that is not a token, control or NUL bytes in a
+ * field; HTTP/1.1 without exactly one Host; two Authorization fields. The
+ * answer closes the connection: what follows on it cannot be trusted to
+ * start a request. 0 = answered. */
 static int framing_ok(http_req *r, const char *version, http_outcome *out)
 {
     head_scan h;
@@ -387,9 +483,15 @@ static int framing_ok(http_req *r, const char *version, http_outcome *out)
     MHD_get_connection_values_n(r->conn, MHD_HEADER_KIND, scan_header, &h);
     unsigned st = 0;
     const char *code = "bad_request", *why = NULL;
-    if (h.bad_bytes) {
+    if (!is_token(r->method_name, strlen(r->method_name))) {
+        st = 400;
+        why = "the method is not a token (RFC 9110 9.1)";
+    } else if (h.bad_bytes) {
         st = 400;
         why = "control or NUL byte in a header field";
+    } else if (h.bad_name) {
+        st = 400;
+        why = "a header field name that is not a token (RFC 9110 5.1)";
     } else if (h.bad_te) {
         st = 501;
         code = "not_implemented";
@@ -406,9 +508,15 @@ static int framing_ok(http_req *r, const char *version, http_outcome *out)
     } else if (h.bad_cl) {
         st = 400;
         why = "Content-Length must be a decimal number of bytes";
+    } else if (h.transfer_encoding && version && !strcmp(version, "HTTP/1.0")) {
+        st = 400;
+        why = "Transfer-Encoding in an HTTP/1.0 request (RFC 9112 6.1)";
     } else if (version && !strcmp(version, "HTTP/1.1") && h.host != 1) {
         st = 400;
         why = h.host ? "more than one Host field" : "HTTP/1.1 request without Host";
+    } else if (h.authorization > 1) {
+        st = 400;
+        why = "more than one Authorization field";
     }
     if (!st)
         return 1;
@@ -425,8 +533,11 @@ static enum MHD_Result on_head(http_server *s, http_req *r, const char *version)
         return result(framing);
     const char *code = NULL, *why = NULL;
     unsigned st = http_parse_target(r->raw, &r->target, &code, &why);
-    if (st)
+    if (st) {
+        if (st == 414)   /* as for a head too large: this client is not worth keeping */
+            MHD_set_connection_value(r->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONNECTION, "close");
         return result(http_reply_error(r, st, st == 414 ? "uri_too_long" : code, "%s", why));
+    }
     unsigned allowed = 0;
     r->route = http_route_find(s->desc.routes, s->desc.nroutes, &r->target, r->method, &r->match,
                                &allowed);
@@ -527,6 +638,14 @@ static enum MHD_Result on_body(http_server *s, http_req *r, const char *data, si
     return result(call_handler(r));
 }
 
+/* Does the head announce a body (a Content-Length other than 0, or a
+ * Transfer-Encoding)? */
+static int announces_body(const http_req *r)
+{
+    const char *cl = http_header(r, "Content-Length");
+    return (cl && strcmp(cl, "0")) || http_header(r, "Transfer-Encoding") != NULL;
+}
+
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const char *url,
                                   const char *method, const char *version, const char *upload_data,
                                   size_t *upload_data_size, void **req_cls)
@@ -540,9 +659,25 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
     if (r->phase == PHASE_NEW) {
         r->method_name = method;
         r->method = method_bit(method);
+        if (!announces_body(r)) {
+            /* Decided on the final call: answered then, a keep-alive
+             * connection stays open (a 404 is not "early"). */
+            r->phase = PHASE_DEFERRED;
+            conn_set(s, r->track, CONN_BUSY);
+            return MHD_YES;
+        }
         enum MHD_Result ret = on_head(s, r, version);
         conn_set(s, r->track, r->phase == PHASE_BODY && r->body_limit ? CONN_BODY : CONN_BUSY);
         return ret;
+    }
+    if (r->phase == PHASE_DEFERRED) {
+        *upload_data_size = 0;   /* none was announced */
+        r->phase = PHASE_NEW;
+        enum MHD_Result ret = on_head(s, r, version);
+        if (r->phase != PHASE_BODY)
+            return ret;
+        size_t none = 0;
+        return on_body(s, r, NULL, &none);
     }
     if (r->phase == PHASE_BODY)
         return on_body(s, r, upload_data, upload_data_size);
@@ -611,22 +746,26 @@ http_server *http_start(const http_desc *d, int *port, char *err)
     atomic_init(&s->deadline_closes, 0);
     atomic_init(&s->stop_watchdog, 0);
     pthread_mutex_init(&s->conn_lock, NULL);
-    struct MHD_OptionItem opts[] = {
-        {MHD_OPTION_SOCK_ADDR, 0, sa},
-        {MHD_OPTION_THREAD_POOL_SIZE, d->threads > 0 ? d->threads : 1, NULL},
-        {MHD_OPTION_CONNECTION_TIMEOUT, d->connection_timeout, NULL},
-        {MHD_OPTION_CONNECTION_LIMIT, d->max_connections, NULL},
-        {MHD_OPTION_PER_IP_CONNECTION_LIMIT, d->per_ip_connections, NULL},
-        {MHD_OPTION_CONNECTION_MEMORY_LIMIT, (intptr_t)d->connection_memory, NULL},
-        {MHD_OPTION_LISTEN_BACKLOG_SIZE, 511, NULL},
-        {MHD_OPTION_SIGPIPE_HANDLED_BY_APP, 1, NULL},
+    struct MHD_OptionItem opts[16];
+    size_t no = 0;
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_SOCK_ADDR, 0, sa};
+    /* one thread: the internal polling thread alone (libmicrohttpd warns
+     * about a pool of one) */
+    if (d->threads > 1)
+        opts[no++] = (struct MHD_OptionItem){MHD_OPTION_THREAD_POOL_SIZE, d->threads, NULL};
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_CONNECTION_TIMEOUT, d->connection_timeout, NULL};
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_CONNECTION_LIMIT, d->max_connections, NULL};
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_PER_IP_CONNECTION_LIMIT, d->per_ip_connections, NULL};
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_CONNECTION_MEMORY_LIMIT, (intptr_t)d->connection_memory,
+                                         NULL};
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_LISTEN_BACKLOG_SIZE, 511, NULL};
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_SIGPIPE_HANDLED_BY_APP, 1, NULL};
 #if MHD_VERSION >= 0x00097701
-        /* "more strict protocol interpretation, within the limits set by
-         * RFCs for HTTP servers": for public servers, says its manual */
-        {MHD_OPTION_CLIENT_DISCIPLINE_LVL, 1, NULL},
+    /* "more strict protocol interpretation, within the limits set by RFCs
+     * for HTTP servers": for public servers, says its manual */
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_CLIENT_DISCIPLINE_LVL, 1, NULL};
 #endif
-        {MHD_OPTION_END, 0, NULL},
-    };
+    opts[no++] = (struct MHD_OptionItem){MHD_OPTION_END, 0, NULL};
     s->daemon = MHD_start_daemon(flags, 0, NULL, NULL, on_request, s,
                                  MHD_OPTION_EXTERNAL_LOGGER, on_log, s,
                                  MHD_OPTION_URI_LOG_CALLBACK, on_uri, s,
