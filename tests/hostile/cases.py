@@ -71,9 +71,9 @@ PROFILES = {
     "token_env": {"args": ["--render-backend", "none", "--threads", "2", "--log-requests"],
                   "env": {"UNDERSTORY_TOKEN": TOKEN}},
     # Item 3: deadlines for a complete request head and a whole upload
-    # (proposed options; defaults would be about 10 s and 120 s).
+    # (--header-timeout, default 10 s; --body-timeout, default 120 s).
     "deadlines": {"args": ["--render-backend", "none", "--threads", "2", "--log-requests",
-                           "--head-timeout", "2", "--upload-timeout", "4"]},
+                           "--header-timeout", "2", "--body-timeout", "4"]},
     # Item 9: a FIFO under the web root must not block the only worker.
     "fifo": {"args": ["--render-backend", "none", "--threads", "1", "--log-requests",
                       "--web-root", "{tmp}/fifo-web"],
@@ -137,68 +137,68 @@ cl_case("two Content-Length (37, then 2)", ["37", "2"], b"{}" + (RS % s).encode(
 s = smug("cl-2-2")
 cl_case("two identical Content-Length (2, 2)", ["2", "2"], b"{}" + (RS % s).encode(), 400, 1, smuggle=s)
 s = smug("cl-list")
-cl_case("Content-Length: 2, 2 (a list)", ["2, 2"], b"{}" + (RS % s).encode(), 400, 2, smuggle=s)
+cl_case("Content-Length: 2, 2 (a list)", ["2, 2"], b"{}" + (RS % s).encode(), 400, 2, smuggle=s, mhd="malformed Content-Length")
 s = smug("cl-list2")
 cl_case("Content-Length: 37, 2 (a list of different values)", ["37, 2"], b"{}" + (RS % s).encode(), 400,
-        2, smuggle=s)
+        2, smuggle=s, mhd="malformed Content-Length")
 case(G, "two Content-Length differing in case (Content-Length 2, content-length 37)",
      [(POSTR + "Content-Length: 2\r\ncontent-length: 37\r\n\r\n{}" + RS % smug("cl-case")).encode()],
      400, item=1, close=True, smuggle=smug("cl-case"))
-cl_case("Content-Length: -1", ["-1"], b"{}", 400, 2)
-cl_case("Content-Length: +2", ["+2"], b"{}", 400, 2)
-cl_case("Content-Length: 0x2", ["0x2"], b"{}", 400, 2)
-cl_case("Content-Length: (empty)", [""], b"{}", 400, 2)
-cl_case("Content-Length: abc", ["abc"], b"{}", 400, 2)
-cl_case("Content-Length: 1e3", ["1e3"], b"{}", 400, 2)
-cl_case("Content-Length: 2.0", ["2.0"], b"{}", 400, 2)
-cl_case("Content-Length: 2 with a NUL after it", ["2\x00"], b"{}", 400, 2)
+cl_case("Content-Length: -1", ["-1"], b"{}", 400, 2, mhd="malformed Content-Length")
+cl_case("Content-Length: +2", ["+2"], b"{}", 400, 2, mhd="malformed Content-Length")
+cl_case("Content-Length: 0x2", ["0x2"], b"{}", 400, 2, mhd="malformed Content-Length")
+cl_case("Content-Length: (empty)", [""], b"{}", 400, 2, mhd="malformed Content-Length")
+cl_case("Content-Length: abc", ["abc"], b"{}", 400, 2, mhd="malformed Content-Length")
+cl_case("Content-Length: 1e3", ["1e3"], b"{}", 400, 2, mhd="malformed Content-Length")
+cl_case("Content-Length: 2.0", ["2.0"], b"{}", 400, 2, mhd="malformed Content-Length")
+cl_case("Content-Length: 2 with a NUL after it", ["2\x00"], b"{}", 400, 2, mhd="malformed Content-Length")
 cl_case("Content-Length: 99999999999999999999999 (overflows 64 bits: too large)",
-        ["99999999999999999999999"], b"", 413, 2, code="payload_too_large")
+        ["99999999999999999999999"], b"", 413, 2, code="payload_too_large", mhd="Content-Length too large")
 cl_case("Content-Length: 0002 (leading zeros are digits)", ["0002"], b"{}", 200, None)
 case(G, "Content-Length with tabs as whitespace (OWS)",
      [(POSTR + "Content-Length:\t2\t\r\nConnection: close\r\n\r\n{}").encode()], 200, item=2)
 s = smug("clte")
 case(G, "Content-Length and Transfer-Encoding: chunked (CL first)",
      [(POSTR + "Content-Length: 40\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n" + RS % s).encode()],
-     400, item=1, close=True, smuggle=s)
+     400, item=1, close=True, smuggle=s, mhd="Content-Length with Transfer-Encoding")
 s = smug("tecl")
 case(G, "Transfer-Encoding: chunked and Content-Length (TE first)",
      [(POSTR + "Transfer-Encoding: chunked\r\nContent-Length: 3\r\n\r\n2\r\n{}\r\n0\r\n\r\n" + RS % s).encode()],
-     400, item=1, close=True, smuggle=s)
+     400, item=1, close=True, smuggle=s, mhd="Content-Length with Transfer-Encoding")
 s = smug("clte0")
 case(G, "Content-Length: 0 and Transfer-Encoding: chunked",
      [(POSTR + "Content-Length: 0\r\nTransfer-Encoding: chunked\r\n\r\n" + "%x\r\n" % len(RS % s)
-       + RS % s + "\r\n0\r\n\r\n").encode()], 400, item=1, close=True, smuggle=s)
+       + RS % s + "\r\n0\r\n\r\n").encode()], 400, item=1, close=True, smuggle=s, mhd="Content-Length with Transfer-Encoding")
 case(G, "Content-Length and Transfer-Encoding on GET /healthz",
      raw("GET /healthz HTTP/1.1", "Host: 127.0.0.1", "Content-Length: 5", "Transfer-Encoding: chunked",
-         body=b"0\r\n\r\n"), 400, item=1, close=True)
+         body=b"0\r\n\r\n"), 400, item=1, close=True, mhd="Content-Length with Transfer-Encoding")
 s = smug("te-space")
 case(G, "'Transfer-Encoding : chunked' (space before the colon) with Content-Length",
      [(POSTR + "Content-Length: 2\r\nTransfer-Encoding : chunked\r\n\r\n{}" + RS % s).encode()],
-     400, item=1, close=True, smuggle=s)
+     400, item=1, close=True, smuggle=s, mhd="whitespace before a field's colon")
 s = smug("te-ows")
 case(G, "Transfer-Encoding with leading whitespace in the value, and Content-Length",
      [(POSTR + "Content-Length: 44\r\nTransfer-Encoding:  \tchunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n" + RS % s).encode()],
-     400, item=1, close=True, smuggle=s)
+     400, item=1, close=True, smuggle=s, mhd="Content-Length with Transfer-Encoding")
 case(G, "'Content-Length : 2' (space before the colon)",
-     [(POSTR + "Content-Length : 2\r\n\r\n{}").encode()], 400, item=2, close=True)
-case(G, "Transfer-Encoding: gzip", [(POSTR + "Transfer-Encoding: gzip\r\n\r\n{}").encode()], 501, item=2,
-     close=True)
+     [(POSTR + "Content-Length : 2\r\n\r\n{}").encode()], 400, item=2, close=True, mhd="whitespace before a field's colon")
+case(G, "Transfer-Encoding: gzip", [(POSTR + "Transfer-Encoding: gzip\r\n\r\n{}").encode()], 400, item=2,
+     close=True, mhd="unsupported Transfer-Encoding")
 case(G, "Transfer-Encoding: gzip, chunked",
-     [(POSTR + "Transfer-Encoding: gzip, chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()], 501, item=2, close=True)
+     [(POSTR + "Transfer-Encoding: gzip, chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()], 400, item=2, close=True, mhd="unsupported Transfer-Encoding")
 case(G, "Transfer-Encoding: chunked, gzip",
-     [(POSTR + "Transfer-Encoding: chunked, gzip\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()], 501, item=2, close=True)
-case(G, "Transfer-Encoding: identity", [(POSTR + "Transfer-Encoding: identity\r\n\r\n{}").encode()], 501,
-     item=2, close=True)
-case(G, "Transfer-Encoding: xchunked", [(POSTR + "Transfer-Encoding: xchunked\r\n\r\n{}").encode()], 501,
-     item=2, close=True)
+     [(POSTR + "Transfer-Encoding: chunked, gzip\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()], 400, item=2, close=True, mhd="unsupported Transfer-Encoding")
+case(G, "Transfer-Encoding: identity", [(POSTR + "Transfer-Encoding: identity\r\n\r\n{}").encode()], 400,
+     item=2, close=True, mhd="unsupported Transfer-Encoding")
+case(G, "Transfer-Encoding: xchunked", [(POSTR + "Transfer-Encoding: xchunked\r\n\r\n{}").encode()], 400,
+     item=2, close=True, mhd="unsupported Transfer-Encoding")
 case(G, "Transfer-Encoding: chunked then a second header Transfer-Encoding: identity",
      [(POSTR + "Transfer-Encoding: chunked\r\nTransfer-Encoding: identity\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()],
      501, item=2, close=True)
 s = smug("te-twice")
 case(G, "Transfer-Encoding: chunked, chunked",
      [(POSTR + "Transfer-Encoding: chunked, chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n" + RS % s).encode()],
-     400, item=2, close=True, smuggle=s)
+     400, item=2, close=True, smuggle=s, mhd="unsupported Transfer-Encoding")
 case(G, "two Transfer-Encoding: chunked headers",
      [(POSTR + "Transfer-Encoding: chunked\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()],
      400, item=2, close=True)
@@ -206,14 +206,14 @@ case(G, "Transfer-Encoding: chunked in an HTTP/1.0 request (faulty framing, RFC 
      [b"POST /v1/recipes HTTP/1.0\r\nHost: 127.0.0.1\r\nTransfer-Encoding: chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n"],
      400, item=2, close=True)
 case(G, "Transfer-Encoding: (empty value)", [(POSTR + "Transfer-Encoding: \r\n\r\n{}").encode()], 400,
-     item=2, close=True)
+     item=2, close=True, mhd="unsupported Transfer-Encoding")
 # valid chunked bodies (baselines: strictness must not break them)
 case(G, "chunked body {} (valid)",
      [(POSTR + "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()], 200)
 case(G, "Transfer-Encoding: CHUNKED (codings are case-insensitive)",
      [(POSTR + "Transfer-Encoding: CHUNKED\r\nConnection: close\r\n\r\n2\r\n{}\r\n0\r\n\r\n").encode()], 200)
 case(G, "chunked body with a chunk extension (2;x=y)",
-     [(POSTR + "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n2;x=y\r\n{}\r\n0\r\n\r\n").encode()], 200)
+     [(POSTR + "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n2;x=y\r\n{}\r\n0\r\n\r\n").encode()], 400, mhd="malformed chunked body")
 case(G, "chunked body split in one-byte chunks and a trailer field",
      [(POSTR + "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n1\r\n{\r\n1\r\n}\r\n0\r\nX-T: 1\r\n\r\n")
       .encode()], 200)
@@ -225,24 +225,24 @@ for nm, body in [("a chunk size that is not hex (zz)", "zz\r\n{}\r\n0\r\n\r\n"),
                  ("chunk lines ending in bare LF", "2\n{}\n0\n\n"),
                  ("a chunk size with a space inside (2 0)", "2 0\r\n{}\r\n0\r\n\r\n")]:
     case(G, "chunked body with " + nm, [(POSTR + "Transfer-Encoding: chunked\r\n\r\n" + body).encode()], 400,
-         item=2, close=True)
+         item=2, close=True, mhd="malformed chunked body")
 case(G, "chunked body with a chunk size of 17 hex digits (overflows 64 bits: too large)",
      [(POSTR + "Transfer-Encoding: chunked\r\n\r\n1" + "f" * 16 + "\r\n{}\r\n0\r\n\r\n").encode()], 413,
-     item=2, close=True, code="payload_too_large")
+     item=2, close=True, code="payload_too_large", mhd="chunk size too large")
 # request line
-case(G, "GARBAGE request line", [b"GARBAGE\r\n\r\n"], 400, item=2, close=True)
-case(G, "request line of a method alone (GET)", [b"GET\r\n\r\n"], 400, item=2, close=True)
-case(G, "HTTP/0.9 style request line (GET /healthz)", [b"GET /healthz\r\n\r\n"], 400, item=2, close=True)
-case(G, "request line with a fourth word", raw("GET /healthz HTTP/1.1 extra", "Host: x"), 400, item=2, close=True)
-case(G, "request line with two spaces", raw("GET  /healthz HTTP/1.1", "Host: x"), 400, item=2, close=True)
-case(G, "request line separated by tabs", raw("GET\t/healthz\tHTTP/1.1", "Host: x"), 400, item=2, close=True)
-case(G, "lowercase protocol name (http/1.1)", raw("GET /healthz http/1.1", "Host: x"), 400, item=2, close=True)
-case(G, "version HTTP/01.1", raw("GET /healthz HTTP/01.1", "Host: x"), 400, item=2, close=True)
+case(G, "GARBAGE request line", [b"GARBAGE\r\n\r\n"], None, item=2, close=True, mhd="unparseable request line")
+case(G, "request line of a method alone (GET)", [b"GET\r\n\r\n"], None, item=2, close=True, mhd="unparseable request line")
+case(G, "HTTP/0.9 style request line (GET /healthz)", [b"GET /healthz\r\n\r\n"], 400, item=2, close=True, mhd="malformed request line")
+case(G, "request line with a fourth word", raw("GET /healthz HTTP/1.1 extra", "Host: x"), 400, item=2, close=True, mhd="malformed request line")
+case(G, "request line with two spaces", raw("GET  /healthz HTTP/1.1", "Host: x"), 400, item=2, close=True, mhd="malformed request line")
+case(G, "request line separated by tabs", raw("GET\t/healthz\tHTTP/1.1", "Host: x"), None, item=2, close=True, mhd="unparseable request line")
+case(G, "lowercase protocol name (http/1.1)", raw("GET /healthz http/1.1", "Host: x"), 400, item=2, close=True, mhd="malformed request line")
+case(G, "version HTTP/01.1", raw("GET /healthz HTTP/01.1", "Host: x"), 400, item=2, close=True, mhd="malformed request line")
 case(G, "version HTTP/2.0 on the HTTP/1 port", raw("GET /healthz HTTP/2.0", "Host: x"), 505, item=2,
-     close=True)
-case(G, "version HTTP/3.0", raw("GET /healthz HTTP/3.0", "Host: x"), 505, item=2, close=True)
+     close=True, mhd="HTTP/2 or HTTP/3")
+case(G, "version HTTP/3.0", raw("GET /healthz HTTP/3.0", "Host: x"), 505, item=2, close=True, mhd="HTTP/2 or HTTP/3")
 case(G, "HTTP/2 connection preface (PRI * HTTP/2.0)", [b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n"], 505, item=2,
-     close=True)
+     close=True, mhd="HTTP/2 or HTTP/3")
 case(G, "asterisk-form target on GET", raw("GET * HTTP/1.1", "Host: x"), 400, item=None)
 case(G, "unknown method FOO", [R("FOO", "/healthz")], 405, item=None,
      headers={"Allow": "^GET, HEAD, OPTIONS$"})
@@ -250,43 +250,45 @@ case(G, "lowercase method (get is another method)", [R("get", "/healthz")], 405,
      headers={"Allow": "^GET, HEAD, OPTIONS$"})
 case(G, "method with a character outside token (G@T)", raw("G@T /healthz HTTP/1.1", "Host: x"), 400, item=2,
      close=True)
-case(G, "NUL byte in the raw request target", raw("GET /heal\x00thz HTTP/1.1", "Host: x"), 400, item=2,
-     close=True)
+case(G, "NUL byte in the raw request target", raw("GET /heal\x00thz HTTP/1.1", "Host: x"), None, item=2,
+     close=True, mhd="unparseable request line")
 case(G, "raw space inside the target (GET /a b HTTP/1.1)", raw("GET /web/a b HTTP/1.1", "Host: x"), 400,
-     item=2, close=True)
+     item=2, close=True, mhd="malformed request line")
 case(G, "raw non-ASCII byte in the target", raw("GET /web/\xe9.html HTTP/1.1", "Host: x"), 400, item=2)
-case(G, "empty lines before the request line are ignored (RFC 9112 2.2)",
-     [b"\r\n\r\n" + R("GET", "/healthz")], 200)
+case(G, "an empty line before the request line is ignored (RFC 9112 2.2: at least one)",
+     [b"\r\n" + R("GET", "/healthz")], 200)
+case(G, "two empty lines before the request line", [b"\r\n\r\n" + R("GET", "/healthz")], None,
+     mhd="unparseable request line")
 # line endings
 case(G, "whole request with bare LF line endings", [b"GET /healthz HTTP/1.1\nHost: x\n\n"], 400, item=2,
-     close=True)
+     close=True, mhd="malformed field line")
 case(G, "bare LF ending one header line", [b"GET /healthz HTTP/1.1\r\nHost: x\nX-A: 1\r\n\r\n"], 400, item=2,
-     close=True)
+     close=True, mhd="malformed field line")
 case(G, "bare CR inside a header value", [b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-A: 1\r2\r\n\r\n"], 400,
-     item=2, close=True)
+     item=2, close=True, mhd="malformed field line")
 case(G, "obs-fold (a header line continued by a line starting with a space)",
-     [b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-A: 1\r\n 2\r\n\r\n"], 400, item=2, close=True)
+     [b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-A: 1\r\n 2\r\n\r\n"], 400, item=2, close=True, mhd="malformed field line")
 case(G, "header line without a colon", raw("GET /healthz HTTP/1.1", "Host: x", "NoColonHere"), 400, item=2,
-     close=True)
+     close=True, mhd="malformed field line")
 case(G, "header with an empty name (': x')", raw("GET /healthz HTTP/1.1", "Host: x", ": x"), 400, item=2,
-     close=True)
+     close=True, mhd="malformed field line")
 case(G, "header name with a space inside ('Bad Name: x')", raw("GET /healthz HTTP/1.1", "Host: x", "Bad Name: x"),
-     400, item=2, close=True)
+     400, item=2, close=True, mhd="malformed field line")
 case(G, "header name with a character outside token ('X(y): z')",
      raw("GET /healthz HTTP/1.1", "Host: x", "X(y): z"), 400, item=2, close=True)
 # Host
 case(G, "HTTP/1.1 request without Host", [b"GET /healthz HTTP/1.1\r\nConnection: close\r\n\r\n"], 400,
-     item=2, close=True)
+     item=2, close=True, mhd="HTTP/1.1 without Host")
 case(G, "two Host headers", raw("GET /healthz HTTP/1.1", "Host: a", "Host: b"), 400, item=2, close=True)
 case(G, "HTTP/1.0 request without Host", [b"GET /healthz HTTP/1.0\r\n\r\n"], 200)
 # sizes
 case(G, "request line of 16 KiB", raw("GET /web/" + "a" * 16384 + " HTTP/1.1", "Host: x"), 414, item=2,
      close=True)
 case(G, "one header line of 200 KiB", raw("GET /healthz HTTP/1.1", "Host: x", "X-Big: " + "a" * 204800), 431,
-     item=2, close=True)
+     item=2, close=True, mhd="request head too large")
 case(G, "1000 header lines of 200 bytes", raw("GET /healthz HTTP/1.1", "Host: x",
                                                *["X-H%d: %s" % (i, "b" * 190) for i in range(1000)]),
-     431, item=2, close=True)
+     431, item=2, close=True, mhd="request head too large")
 # keep-alive and pipelining (baselines)
 case(G, "two pipelined GETs in one write", [R("GET", "/healthz", close=False) + R("GET", "/healthz")], 200,
      responses=2, statuses=[200, 200])
@@ -304,17 +306,17 @@ for nm, val in [("NUL", b"a\x00b"), ("SOH (0x01)", b"a\x01b"), ("ESC (0x1b)", b"
                 ("DEL (0x7f)", b"a\x7fb"), ("VT (0x0b)", b"a\x0bb"), ("FF (0x0c)", b"a\x0cb"),
                 ("NUL at the end", b"ab\x00")]:
     case(G, "%s in a header value (X-Test)" % nm, [R("GET", "/healthz", [("X-Test", val)])], 400, item=2,
-         close=True)
-case(G, "NUL in User-Agent", [R("GET", "/healthz", [("User-Agent", b"curl\x00/8")])], 400, item=2, close=True)
+         close=True, mhd="NUL in a field value" if b"\x00" in val else None)
+case(G, "NUL in User-Agent", [R("GET", "/healthz", [("User-Agent", b"curl\x00/8")])], 400, item=2, close=True, mhd="NUL in a field value")
 case(G, "NUL in If-None-Match", [R("GET", "/v1/maps/default", [("If-None-Match", b"\"x\x00\"")])], 400, item=2,
-     close=True)
+     close=True, mhd="NUL in a field value")
 case(G, "NUL in Accept-Encoding", [R("GET", "/openapi.json", [("Accept-Encoding", b"gzip\x00")])], 400, item=2,
-     close=True)
-case(G, "NUL in Host", [R("GET", "/healthz", [("Host", b"a\x00b")], host=False)], 400, item=2, close=True)
+     close=True, mhd="NUL in a field value")
+case(G, "NUL in Host", [R("GET", "/healthz", [("Host", b"a\x00b")], host=False)], 400, item=2, close=True, mhd="NUL in a field value")
 case(G, "control byte (0x01) in a header name", [R("GET", "/healthz", [(b"X-\x01", b"1")])], 400, item=2,
      close=True)
 case(G, "NUL in Content-Type of an upload",
-     [R("POST", "/v1/recipes", [("Content-Type", b"application/json\x00x")], b"{}")], 400, item=2, close=True)
+     [R("POST", "/v1/recipes", [("Content-Type", b"application/json\x00x")], b"{}")], 400, item=2, close=True, mhd="NUL in a field value")
 case(G, "tab inside a header value (allowed)", [R("GET", "/healthz", [("X-Test", b"a\tb")])], 200)
 case(G, "obs-text byte 0xE9 in a header value (allowed)", [R("GET", "/healthz", [("User-Agent", b"caf\xe9")])],
      200)
@@ -372,9 +374,11 @@ case(G, "100 segments in 200 bytes (short: no route, not too long)", GET("/a" * 
 # params: unknown and repeated keys on every route, empty ids, ranges
 # ======================================================================
 G = "params"
-for p in ["/?foo=1", "/web/index.html?foo=1", "/vendor/gl-matrix/esm/index.js?v=1", "/assets/index.json?x=1",
+for p in ["/web/index.html?foo=1", "/vendor/gl-matrix/esm/index.js?v=1", "/assets/index.json?x=1",
           "/assets/textures/moss.png?x=1"]:
     case(G, "unknown query key on a static route: GET %s" % p, GET(p), 400, code="unknown_parameter", item=9)
+# "/" is the page, and its query is the page's own permalink (docs/api.md, docs/web.md): any key
+case(G, "a query on / is the page's permalink: GET /?foo=1", GET("/?foo=1"), 200, item=9)
 for p in ["/healthz?x=1", "/readyz?x", "/metrics?x=1", "/openapi.json?x=1", "/v1/maps?x=1", "/v1/recipes?x=1",
           "/v1/maps/default?x=1", "/v1/recipes/default?x=1", "/v1/scenes/1?x=1",
           "/v1/scenes/1/height.f32?width=5", "/v1/scenes/1/render.png?x=1", "/v1/scenes/1?MAP=default"]:
@@ -387,9 +391,11 @@ for p in ["/v1/scenes/1?map=default&map=default", "/v1/scenes/1?recipe=default&r
     case(G, "repeated query key: GET %s" % p[:70], GET(p), 400)
 case(G, "percent-encoded key (?m%61p=default = map)", GET("/v1/scenes/1?m%61p=default"), 200)
 case(G, "empty query (/healthz?)", GET("/healthz?"), 200)
+# an empty map= / recipe= is refused, not taken as "default" (docs/api.md, Scenes: 400 bad_parameter)
 for p in ["/v1/scenes/1?map=", "/v1/scenes/1?map", "/v1/scenes/1?recipe=", "/v1/scenes/1/height.f32?map=",
-          "/v1/scenes/1/render.png?recipe=", "/v1/scenes/1?map=%20"]:
-    case(G, "empty or blank id is an unknown id: GET %s" % p, GET(p), 404, item=9)
+          "/v1/scenes/1/render.png?recipe="]:
+    case(G, "empty id is refused: GET %s" % p, GET(p), 400, code="bad_parameter", item=9)
+case(G, "blank id is an unknown id: GET /v1/scenes/1?map=%20", GET("/v1/scenes/1?map=%20"), 404, item=9)
 for p in ["/v1/scenes/1?map=" + "A" * 64, "/v1/scenes/1?map=" + "0" * 63, "/v1/scenes/1?map=" + "0" * 65,
           "/v1/scenes/1?recipe=..%2F..%2Fetc%2Fpasswd", "/v1/scenes/1?map=" + Z64]:
     case(G, "unknown id: GET %s" % p[:70], GET(p), 404)
@@ -458,7 +464,7 @@ case(G, "slow but steady body: a recipe one byte per 0.1 s (2.4 s)",
 case(G, "slow but steady head: one header line per 0.3 s (1.5 s)",
      [b"GET /healthz HTTP/1.1\r\n", 0.3, b"Host: x\r\n", 0.3, b"X-A: 1\r\n", 0.3, b"X-B: 2\r\n", 0.3,
       b"Connection: close\r\n", 0.3, b"\r\n"], 200)
-# Item 3: deadlines (profile "deadlines": --head-timeout 2 --upload-timeout 4)
+# Item 3: deadlines (profile "deadlines": --header-timeout 2 --body-timeout 4)
 case(G, "request head never completed (a header line per second for 8 s): 408 within the head deadline",
      [b"GET /healthz HTTP/1.1\r\n"] + [x for i in range(8) for x in (b"X-%d: 1\r\n" % i, 1.0)],
      408, item=3, profile="deadlines", close=True, within=4.5, timeout=10)
@@ -751,7 +757,7 @@ case(G, "a prefix of the token", auth_rec("Bearer " + TOKEN[:-1], 3), 401, profi
 case(G, "the token with trailing junk", auth_rec("Bearer " + TOKEN + "x", 4), 401, profile=T)
 case(G, "the token, a space and junk", auth_rec("Bearer " + TOKEN + " junk", 5), 401, profile=T)
 case(G, "the token followed by NUL and junk", auth_rec(b"Bearer " + TOKEN.encode() + b"\x00junk", 6), 400,
-     profile=T, item=2, close=True)
+     profile=T, item=2, close=True, mhd="NUL in a field value")
 case(G, "the token followed by a control byte", auth_rec(b"Bearer " + TOKEN.encode() + b"\x01", 7), 400,
      profile=T, item=2, close=True)
 case(G, "Basic credentials", auth_rec("Basic dXNlcjpwYXNz", 8), 401, profile=T)

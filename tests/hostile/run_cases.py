@@ -153,6 +153,18 @@ def evaluate(c, ex, srv, ctx):
         p.append("%d bytes after the last response: %r" % (len(ex.rest), ex.rest[:80]))
     if "interim" in c and [x.status for x in ex.interims] != c["interim"]:
         p.append("interim responses %s, want %s" % ([x.status for x in ex.interims], c["interim"]))
+    if c.get("mhd"):
+        # libmicrohttpd answers this one itself, before the server sees the
+        # request (docs/api.md, "Answers libmicrohttpd writes itself"): its
+        # own page, no CORS, no JSON, the connection closed
+        if r.header("access-control-allow-origin") is not None or b"<html>" not in r.body:
+            p.append("answered by the server itself, not by libmicrohttpd: update the case and docs/api.md "
+                     "(Content-Type %r, body %r)" % (r.header("content-type"), r.body[:80]))
+        if not ex.closed:
+            p.append("the connection is still open after libmicrohttpd's answer")
+        if c.get("check"):
+            p += c["check"](ctx, ex)
+        return p
     for i, x in enumerate(ex.finals):
         for q in H.cors_problems(x):
             p.append(("response %d: " % (i + 1) if i else "") + q)
@@ -226,6 +238,37 @@ def run_case(c, profiles, log_marks):
     return p
 
 
+def mhd_doc_problems():
+    """docs/api.md, "Answers libmicrohttpd writes itself": one row per mhd
+    label the cases use, with the cases' status, and no other row."""
+    path = os.path.join(HERE, "..", "..", "docs", "api.md")
+    try:
+        text = open(path, encoding="utf-8").read()
+    except OSError as e:
+        return ["docs/api.md: %s" % e]
+    m = re.search(r"^## Answers libmicrohttpd writes itself\n(.*?)^## ", text, re.S | re.M)
+    if not m:
+        return ["docs/api.md has no section 'Answers libmicrohttpd writes itself'"]
+    rows = {}
+    for mo in re.finditer(r"^\| ([^|]+?) \| ([^|]+?) \|", m.group(1), re.M):
+        if mo.group(1) not in ("request", "---"):
+            st = mo.group(2).strip()
+            rows[mo.group(1).strip()] = None if st.startswith("none") else int(st)
+    used = {}
+    for c in C.CASES:
+        if c.get("mhd"):
+            used.setdefault(c["mhd"], set()).add(c["status"])
+    p = []
+    for label, sts in sorted(used.items()):
+        if label not in rows:
+            p.append("docs/api.md does not list '%s' (cases answered by libmicrohttpd)" % label)
+        elif sts != {rows[label]}:
+            p.append("docs/api.md gives %s for '%s', the cases %s" % (rows[label], label, sorted(sts, key=str)))
+    for label in sorted(set(rows) - set(used)):
+        p.append("docs/api.md lists '%s' among libmicrohttpd's answers, but no case does" % label)
+    return p
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", help="regex on case names")
@@ -279,6 +322,8 @@ def main():
                         print("FAIL [%s #%d] %s\n     - smuggled request logged later" % (c["group"], c["id"],
                                                                                         c["name"]))
         final = profiles.stop_all()
+        if not a.only and not a.group:
+            final += mhd_doc_problems()
     finally:
         for srv in profiles.servers.values():
             srv.kill()
