@@ -9,6 +9,7 @@ struct api {
     http_server *http;
     api_static *statics;
     char openapi_etag[40];       /* of the embedded document */
+    uint64_t upload_memory;      /* the HTTP layer's upload budget, for the memory figures */
 };
 
 api *api_create(const api_desc *d)
@@ -34,9 +35,10 @@ void api_destroy(api *a)
     free(a);
 }
 
-void api_set_http(api *a, http_server *h)
+void api_set_http(api *a, http_server *h, uint64_t upload_memory)
 {
     a->http = h;
+    a->upload_memory = upload_memory;
 }
 
 svc *api_svc(const http_req *r)
@@ -61,10 +63,20 @@ int api_http_draining(const http_req *r)
     return a->http ? http_draining(a->http) : 0;
 }
 
-int api_http_inflight(const http_req *r)
+void api_http_figures(const http_req *r, svc_http_figures *f)
 {
     api *a = http_app(r);
-    return a->http ? http_inflight(a->http) : 0;
+    memset(f, 0, sizeof *f);
+    if (!a->http)
+        return;
+    f->inflight = http_inflight(a->http);
+    int n = http_connections(a->http);
+    f->connections = n > 0 ? (uint64_t)n : 0;
+    f->connection_bytes = http_connection_bytes(a->http);
+    int mc = http_max_connections(a->http);
+    f->max_connections = mc > 0 ? (uint64_t)mc : 0;
+    f->upload_bytes = http_upload_bytes(a->http);
+    f->upload_limit = a->upload_memory;
 }
 
 size_t api_route_labels(const char **labels, size_t max)

@@ -27,9 +27,10 @@ typedef struct api_desc {
 
 api *api_create(const api_desc *d);
 void api_destroy(api *a);   /* NULL ok */
-/* The HTTP server, once started: /readyz says "stopping" while it drains
- * and /metrics counts its requests in flight. */
-void api_set_http(api *a, http_server *h);
+/* The HTTP server, once started: /readyz says "stopping" while it drains,
+ * /metrics counts its requests in flight, connections and upload bytes
+ * (upload_memory: the budget it was given, http_desc.upload_memory). */
+void api_set_http(api *a, http_server *h, uint64_t upload_memory);
 
 /* The route table (routes.c) and its metric labels. */
 extern const http_route api_routes[];

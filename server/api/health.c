@@ -8,7 +8,7 @@
 #include "api.h"
 
 int api_http_draining(const http_req *r);   /* api.c */
-int api_http_inflight(const http_req *r);
+void api_http_figures(const http_req *r, svc_http_figures *f);
 const char *api_openapi_etag(const http_req *r);
 
 http_outcome api_healthz(http_req *r)
@@ -59,7 +59,9 @@ http_outcome api_readyz(http_req *r)
 
 http_outcome api_metrics(http_req *r)
 {
-    char *text = svc_metrics_text(api_svc(r), api_http_inflight(r));
+    svc_http_figures f;
+    api_http_figures(r, &f);
+    char *text = svc_metrics_text(api_svc(r), &f);
     if (!text)
         return http_reply_error(r, 503, NULL, "out of memory");
     return http_reply(r, 200, &(http_body){.type = "text/plain; version=0.0.4; charset=utf-8",

@@ -63,6 +63,73 @@ static const char *part_type(int part)
     return "application/octet-stream";
 }
 
+/* A scene request waiting for its generation (suspended: no worker
+ * thread waits). */
+typedef struct part_wait {
+    svc_waiter w;
+    http_req *r;
+    svc *svc;
+    svc_scene_ref ref;            /* map/recipe point into the request's query */
+    int part;
+    svc_scene_wait *wait;         /* NULL when the scene came at once or was refused */
+    svc_scene *scene;
+    svc_status st;
+    char msg[UG_ERR_SIZE];
+} part_wait;
+
+static void part_wait_free(void *p)
+{
+    part_wait *pw = p;
+    svc_scene_leave(pw->svc, pw->wait, &pw->w);
+    svc_scene_release(pw->svc, pw->scene);
+    free(pw);
+}
+
+static void part_ready(void *user)
+{
+    part_wait *pw = user;
+    http_resume(pw->r);
+}
+
+/* The scene is there (or refused): answer with the part. */
+static http_outcome send_part(http_req *r, const svc_scene_ref *ref, int part, svc_scene *sc)
+{
+    svc *s = api_svc(r);
+    char plain[48], gzt[48];
+    part_etag(ref, part, 0, plain);
+    part_etag(ref, part, 1, gzt);
+    int gz = http_accepts_gzip(r);
+    int compressible = svc_part_compressible(part);
+    const char *cc = ref->variant == 0 ? API_CC_IMMUTABLE : API_CC_SHORT;
+    char prefix[64], suffix[200], err[UG_ERR_SIZE] = "";
+    snprintf(prefix, sizeof prefix, "/v1/scenes/%u/", (unsigned)ref->seed);
+    snprintf(suffix, sizeof suffix, "?map=%s&recipe=%s", ref->map, ref->recipe);
+    svc_blob *blob = NULL;
+    int is_gz = 0;
+    svc_status st = svc_scene_part(s, sc, ref, part, gz, prefix, suffix, &blob, &is_gz, err);
+    if (st != SVC_OK)
+        return api_fail(r, st, err);
+    return http_reply(r, 200, &(http_body){
+        .type = part_type(part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
+        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
+        .etag = is_gz ? gzt : plain, .cache_control = cc,
+        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
+        .encoding = is_gz ? "gzip" : NULL});
+}
+
+static http_outcome part_resumed(http_req *r)
+{
+    part_wait *pw = http_state(r);
+    if (pw->wait) {
+        pw->st = svc_scene_outcome(pw->svc, pw->wait, &pw->scene, pw->msg);
+        svc_scene_leave(pw->svc, pw->wait, &pw->w);
+        pw->wait = NULL;
+    }
+    if (pw->st != SVC_OK)
+        return api_fail(r, pw->st, pw->msg);
+    return send_part(r, &pw->ref, pw->part, pw->scene);   /* the scene is released with the state */
+}
+
 static http_outcome serve_part(http_req *r, int part)
 {
     svc *s = api_svc(r);
@@ -82,25 +149,32 @@ static http_outcome serve_part(http_req *r, int part)
     if (inm && !strchr(inm, '*') && (http_etag_matches(r, plain) || http_etag_matches(r, gzt)))
         return http_reply_not_modified(r, gz && compressible ? gzt : plain, cc, compressible);
     svc_scene *sc = NULL;
-    char err[UG_ERR_SIZE] = "";
-    svc_status st = svc_scene_acquire(s, &ref, &sc, err);
-    if (st != SVC_OK)
-        return api_fail(r, st, err);
-    char prefix[64], suffix[200];
-    snprintf(prefix, sizeof prefix, "/v1/scenes/%u/", (unsigned)ref.seed);
-    snprintf(suffix, sizeof suffix, "?map=%s&recipe=%s", ref.map, ref.recipe);
-    svc_blob *blob = NULL;
-    int is_gz = 0;
-    st = svc_scene_part(s, sc, &ref, part, gz, prefix, suffix, &blob, &is_gz, err);
-    svc_scene_release(s, sc);
-    if (st != SVC_OK)
-        return api_fail(r, st, err);
-    return http_reply(r, 200, &(http_body){
-        .type = part_type(part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
-        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
-        .etag = is_gz ? gzt : plain, .cache_control = cc,
-        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
-        .encoding = is_gz ? "gzip" : NULL});
+    if (svc_scene_lookup(s, &ref, &sc) == SVC_OK) {
+        http_outcome sent = send_part(r, &ref, part, sc);   /* cached: at once, no suspension */
+        svc_scene_release(s, sc);
+        return sent;
+    }
+    part_wait *pw = calloc(1, sizeof *pw);
+    if (!pw)
+        return http_reply_error(r, 503, NULL, "out of memory");
+    pw->w.fn = part_ready;
+    pw->w.user = pw;
+    pw->r = r;
+    pw->svc = s;
+    pw->ref = ref;
+    pw->part = part;
+    http_set_state(r, pw, part_wait_free);
+    /* A cached scene is answered now; a scene being made parks the request
+     * until its generation thread calls back (suspend first: it may call
+     * back before svc_scene_start returns). */
+    http_outcome o = http_suspend(r, part_resumed);
+    svc_status st = svc_scene_start(s, &ref, &pw->w, &sc, &pw->wait, pw->msg);
+    if (st != SVC_PENDING) {
+        pw->st = st;
+        pw->scene = sc;
+        http_resume(r);   /* answered on the resumed call, from this worker */
+    }
+    return o;
 }
 
 http_outcome api_scene_part(http_req *r)

@@ -25,6 +25,10 @@ static const struct {
     {SVC_ASSETS_UNAVAILABLE, 503, "assets_unavailable"},
     {SVC_INTERNAL, 500, "internal_error"},
     {SVC_DISK_FULL, 507, "insufficient_storage"},
+    {SVC_GEN_BUSY, 503, "generation_queue_full"},
+    {SVC_TOO_COSTLY, 422, "scene_too_costly"},
+    {SVC_RENDER_TOO_LARGE, 422, "render_too_large"},
+    {SVC_BUSY, 503, "unavailable"},
 };
 #define NSTATUSES (sizeof statuses / sizeof statuses[0])
 
@@ -33,7 +37,8 @@ const char *const api_error_codes[] = {
     "not_found", "empty_body", "not_png", "bad_png", "invalid_recipe", "generation_failed",
     "quota_exceeded", "store_unavailable", "store_error", "unavailable", "render_unavailable",
     "render_queue_full", "render_failed", "assets_unavailable", "internal_error",
-    "insufficient_storage", "bad_seed", "bad_parameter", "unknown_kind", NULL,
+    "insufficient_storage", "generation_queue_full", "scene_too_costly", "render_too_large",
+    "bad_seed", "bad_parameter", "unknown_kind", NULL,
 };
 
 unsigned api_http_status(svc_status st)
@@ -48,6 +53,8 @@ http_outcome api_fail(http_req *r, svc_status st, const char *msg)
 {
     for (size_t i = 0; i < NSTATUSES; i++)
         if (statuses[i].st == st)
-            return http_reply_error(r, statuses[i].http, statuses[i].code, "%s", msg);
+            return http_reply_error_retry(r, statuses[i].http, statuses[i].code,
+                                          statuses[i].http == 503 ? svc_retry_after(api_svc(r), st) : 0,
+                                          "%s", msg);
     return http_reply_error(r, 500, "internal_error", "%s", msg);
 }

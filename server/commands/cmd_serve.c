@@ -7,6 +7,7 @@
  * background thread (seconds: textures are generated, GL contexts made);
  * requests that need those wait suspended until it ends. */
 #include <errno.h>
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -76,6 +77,9 @@ typedef struct serve_opts {
     const char *host, *ready_file, *data_dir, *store, *token, *token_file, *render_backend, *textures;
     const char *web_root, *vendor_root;
     int port, threads, cache_mb, max_maps, max_recipes, render_threads, render_queue, gen_threads;
+    int gen_workers, gen_queue, gen_memory_mb, upload_memory_mb;
+    float max_scene_cost;
+    uint64_t max_render_pixels;
     int max_connections, per_ip_connections, connection_timeout, shutdown_timeout, log_requests;
     float header_timeout, body_timeout;
     uint64_t max_map_bytes, connection_memory;
@@ -88,7 +92,9 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
         .host = "127.0.0.1", .data_dir = "./data", .store = "", .render_backend = "auto",
         .web_root = UNDERSTORY_SOURCE_DIR "/web", .vendor_root = UNDERSTORY_SOURCE_DIR "/node_modules",
         .port = 8080, .threads = 4, .cache_mb = 256, .max_maps = 10000, .max_recipes = 10000,
-        .render_threads = 1, .render_queue = 8, .gen_threads = 1, .max_connections = 4096, .per_ip_connections = 64,
+        .render_threads = 1, .render_queue = 8, .gen_threads = 1, .gen_workers = 2, .gen_queue = 8,
+        .gen_memory_mb = 256, .max_scene_cost = 400.0f, .max_render_pixels = 4096u * 4096u,
+        .upload_memory_mb = 64, .max_connections = 4096, .per_ip_connections = 64,
         .header_timeout = 10.0f, .body_timeout = 120.0f,
         .connection_timeout = 30, .shutdown_timeout = 10, .max_map_bytes = 1ull << 30,
         .connection_memory = 128u << 10,
@@ -133,6 +139,21 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
          .help = "node_modules for /vendor/ [<source>/node_modules]"},
         {.name = "gen-threads", .type = CLI_INT, .out = &o->gen_threads, .arg = "N",
          .help = "threads per scene generation [1]", .lo = 1, .hi = 64},
+        {.name = "gen-workers", .type = CLI_INT, .out = &o->gen_workers, .arg = "N",
+         .help = "scene generations running at once, each on its own thread [2]", .lo = 1, .hi = 64},
+        {.name = "gen-queue", .type = CLI_INT, .out = &o->gen_queue, .arg = "N",
+         .help = "scene generations queued or running before 503 [8]", .lo = 1, .hi = 4096},
+        {.name = "gen-memory-mb", .type = CLI_INT, .out = &o->gen_memory_mb, .arg = "N",
+         .help = "MiB of working memory of the generations running at once (and of maps being "
+                 "decoded) [256]", .lo = 16, .hi = 1 << 20},
+        {.name = "max-scene-cost", .type = CLI_FLOAT, .out = &o->max_scene_cost, .arg = "M",
+         .help = "ceiling of a scene's generation cost, millions of units (docs/api.md), 0 = none "
+                 "[400]"},
+        {.name = "max-render-pixels", .type = CLI_SIZE, .out = &o->max_render_pixels, .arg = "N",
+         .help = "width x height of one render at most (K/M suffix) [16M]", .lo = 1,
+         .hi = 4096ll * 4096ll},
+        {.name = "upload-memory-mb", .type = CLI_INT, .out = &o->upload_memory_mb, .arg = "N",
+         .help = "MiB of request bodies being received at once (503 beyond) [64]", .lo = 16, .hi = 1 << 20},
         {.name = "max-connections", .type = CLI_INT, .out = &o->max_connections, .arg = "N",
          .help = "simultaneous connections (lowered to what the file-descriptor limit allows) [4096]",
          .lo = 1, .hi = 65536},
@@ -163,6 +184,10 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
     }
     static char token_buf[TOKEN_MAX + 1];   /* lives as long as the server */
     *exit_status = 2;
+    if (!(o->max_scene_cost >= 0 && o->max_scene_cost <= 1e6f)) {
+        fprintf(stderr, "understory serve: --max-scene-cost: 0..1000000 (millions of units)\n");
+        return -1;
+    }
     if (!(o->header_timeout >= 0 && o->header_timeout <= 3600) ||
         !(o->body_timeout >= 0 && o->body_timeout <= 86400)) {
         fprintf(stderr, "understory serve: --header-timeout: 0..3600 s, --body-timeout: 0..86400 s\n");
@@ -194,6 +219,12 @@ int cmd_serve(int argc, char **argv)
     /* Signals: SIGPIPE ignored (a client closing early must not kill us);
      * SIGINT/SIGTERM blocked here and so in every thread, taken by sigwait. */
     signal(SIGPIPE, SIG_IGN);
+    /* Memory given back when freed (docs/api.md, Memory): blocks of 1 MiB
+     * and more (framebuffers, grids, blobs) are mapped on their own rather
+     * than from a heap that grows and does not shrink, and a handful of
+     * arenas instead of one per thread (8 per core). */
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
+    mallopt(M_ARENA_MAX, 4);
     sigset_t stop_set;
     sigemptyset(&stop_set);
     sigaddset(&stop_set, SIGINT);
@@ -210,6 +241,11 @@ int cmd_serve(int argc, char **argv)
                   .max_bytes = {o.max_map_bytes, 0}},
         .cache_bytes = (uint64_t)o.cache_mb << 20,
         .gen_threads = o.gen_threads,
+        .gen_workers = o.gen_workers,
+        .gen_queue = o.gen_queue,
+        .gen_memory = (uint64_t)o.gen_memory_mb << 20,
+        .max_scene_cost = (double)o.max_scene_cost * 1e6,
+        .max_render_pixels = o.max_render_pixels,
         .textures = o.textures,
         .render_backend = o.render_backend,
         .render_threads = o.render_threads,
@@ -250,6 +286,7 @@ int cmd_serve(int argc, char **argv)
         .max_connections = o.max_connections, .per_ip_connections = o.per_ip_connections,
         .head_timeout = o.header_timeout, .body_timeout = o.body_timeout,
         .connection_memory = (size_t)o.connection_memory,
+        .upload_memory = (uint64_t)o.upload_memory_mb << 20,
         .token = o.token, .routes = api_routes, .nroutes = api_nroutes, .app = a,
         .on_done = api_on_done, .on_body_rejected = api_on_body_rejected, .log_requests = o.log_requests,
     };
@@ -258,7 +295,7 @@ int cmd_serve(int argc, char **argv)
         fprintf(stderr, "HTTP: %s\n", err);
         goto out;
     }
-    api_set_http(a, h);
+    api_set_http(a, h, (uint64_t)o.upload_memory_mb << 20);
     if (svc_start(s, err) != 0) {
         fprintf(stderr, "SERVE: %s\n", err);
         goto out;

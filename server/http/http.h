@@ -87,6 +87,8 @@ typedef struct http_desc {
                                      0 = only connection_timeout */
     double body_timeout;          /* seconds for a whole request body; 0 = none */
     size_t connection_memory;     /* per-connection buffer (request head) */
+    uint64_t upload_memory;       /* bytes of request bodies being received at once
+                                     (503 beyond); 0 = no limit */
     const char *token;            /* NULL = no route needs one */
     const http_route *routes;     /* borrowed for the server's life */
     size_t nroutes;
@@ -118,6 +120,13 @@ int http_inflight(const http_server *s);
 const char *http_library_version(void);
 /* Connections open now, and those closed for missing their deadline. */
 int http_connections(const http_server *s);
+/* Bytes of request bodies reserved now (against upload_memory). */
+uint64_t http_upload_bytes(const http_server *s);
+/* What one connection may hold: the connection memory and libmicrohttpd's
+ * and this layer's state for it (HTTP_CONNECTION_OVERHEAD). */
+#define HTTP_CONNECTION_OVERHEAD 4096u
+uint64_t http_connection_bytes(const http_server *s);
+int http_max_connections(const http_server *s);
 uint64_t http_deadline_closes(const http_server *s);
 /* 1 once http_quiesce has begun. */
 int http_draining(const http_server *s);

@@ -36,6 +36,7 @@ struct http_server {
     http_conn *conns;
     int nconns;
     atomic_uint_fast64_t deadline_closes;
+    atomic_uint_fast64_t upload_used;   /* bytes of bodies reserved (desc.upload_memory) */
     pthread_t watchdog;
     int watchdog_started;
     atomic_int stop_watchdog;
@@ -62,7 +63,10 @@ struct http_req {
     uint8_t *body;
     size_t body_len, body_cap, body_limit;
     int body_too_large;
+    int body_busy;                /* the upload budget could not take it: 503 at its end */
     size_t drained;
+    size_t declared;              /* Content-Length, 0 when chunked */
+    uint64_t reserved;            /* of srv->upload_used */
     /* handler state and suspension */
     void *state;
     void (*state_cleanup)(void *state);

@@ -108,7 +108,7 @@ static void utf8_sanitize(char *s)
 }
 
 static http_outcome error_v(http_req *r, unsigned status, const char *code, const char *allow,
-                            const char *fmt, va_list ap)
+                            unsigned retry_after, const char *fmt, va_list ap)
 {
     char msg[1024];
     vsnprintf(msg, sizeof msg, fmt, ap);
@@ -142,8 +142,11 @@ static http_outcome error_v(http_req *r, unsigned status, const char *code, cons
     MHD_add_response_header(resp, "Cache-Control", "no-store");
     if (allow)
         MHD_add_response_header(resp, "Allow", allow);
-    if (status == 503)
-        MHD_add_response_header(resp, "Retry-After", "1");
+    if (status == 503) {
+        char ra[16];
+        snprintf(ra, sizeof ra, "%u", retry_after ? retry_after : 1);
+        MHD_add_response_header(resp, "Retry-After", ra);
+    }
     if (status == 401)
         MHD_add_response_header(resp, "WWW-Authenticate", "Bearer realm=\"understory\"");
     http_outcome ret = http__queue(r, status, resp);
@@ -155,7 +158,17 @@ http_outcome http_reply_error(http_req *r, unsigned status, const char *code, co
 {
     va_list ap;
     va_start(ap, fmt);
-    http_outcome ret = error_v(r, status, code, NULL, fmt, ap);
+    http_outcome ret = error_v(r, status, code, NULL, 1, fmt, ap);
+    va_end(ap);
+    return ret;
+}
+
+http_outcome http_reply_error_retry(http_req *r, unsigned status, const char *code, unsigned retry_after,
+                                    const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    http_outcome ret = error_v(r, status, code, NULL, retry_after, fmt, ap);
     va_end(ap);
     return ret;
 }
@@ -164,7 +177,7 @@ http_outcome http__reply_method(http_req *r, const char *allow, const char *fmt,
 {
     va_list ap;
     va_start(ap, fmt);
-    http_outcome ret = error_v(r, 405, NULL, allow, fmt, ap);
+    http_outcome ret = error_v(r, 405, NULL, allow, 0, fmt, ap);
     va_end(ap);
     return ret;
 }

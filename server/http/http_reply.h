@@ -55,6 +55,10 @@ http_outcome http_reply_json(http_req *r, unsigned status, char *json, const cha
 http_outcome http_reply_error(http_req *r, unsigned status, const char *code, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
 
+/* The same with the 503's Retry-After in seconds (0 = 1). */
+http_outcome http_reply_error_retry(http_req *r, unsigned status, const char *code, unsigned retry_after,
+                                    const char *fmt, ...) __attribute__((format(printf, 5, 6)));
+
 /* 304 with the validator (and Vary when vary). */
 http_outcome http_reply_not_modified(http_req *r, const char *etag, const char *cache_control,
                                      int vary);

@@ -94,6 +94,39 @@ uint64_t http_deadline_closes(const http_server *s)
     return (uint64_t)atomic_load(&((http_server *)s)->deadline_closes);
 }
 
+uint64_t http_upload_bytes(const http_server *s)
+{
+    return (uint64_t)atomic_load(&((http_server *)s)->upload_used);
+}
+
+uint64_t http_connection_bytes(const http_server *s)
+{
+    return (uint64_t)s->desc.connection_memory + HTTP_CONNECTION_OVERHEAD;
+}
+
+int http_max_connections(const http_server *s)
+{
+    return s->desc.max_connections;
+}
+
+/* Take n more bytes of the upload budget for r: 0, or -1 when they do not fit. */
+static int upload_reserve(http_req *r, uint64_t n)
+{
+    http_server *s = r->srv;
+    if (!s->desc.upload_memory) {
+        atomic_fetch_add(&s->upload_used, n);
+        r->reserved += n;
+        return 0;
+    }
+    uint_fast64_t cur = atomic_load(&s->upload_used);
+    do {
+        if (cur + n > s->desc.upload_memory)
+            return -1;
+    } while (!atomic_compare_exchange_weak(&s->upload_used, &cur, cur + n));
+    r->reserved += n;
+    return 0;
+}
+
 int http_connections(const http_server *s)
 {
     http_server *m = (http_server *)s;
@@ -272,6 +305,8 @@ static void *on_uri(void *cls, const char *uri, struct MHD_Connection *conn)
 
 static void request_free(http_req *r)
 {
+    if (r->reserved)
+        atomic_fetch_sub(&r->srv->upload_used, r->reserved);
     if (r->state && r->state_cleanup)
         r->state_cleanup(r->state);
     http_target_free(&r->target);
@@ -577,6 +612,12 @@ static enum MHD_Result on_head(http_server *s, http_req *r, const char *version)
                                                "body of %.40s bytes exceeds the limit of %zu bytes",
                                                cl, r->route->body_limit));
             }
+            /* the whole body's room, before a byte of it is read */
+            r->declared = (size_t)n;
+            if (upload_reserve(r, n))
+                return result(http_reply_error(r, 503, NULL,
+                                               "the server is receiving as many uploads as it takes at "
+                                               "once (--upload-memory-mb); retry"));
         }
         r->body_limit = r->route->body_limit;
         r->phase = PHASE_BODY;
@@ -597,7 +638,7 @@ static enum MHD_Result on_body(http_server *s, http_req *r, const char *data, si
     if (*size) {
         size_t n = *size;
         *size = 0;
-        if (r->body_too_large) {
+        if (r->body_too_large || r->body_busy) {
             /* libmicrohttpd cannot answer in the middle of a body: drain
              * (never buffering) up to HTTP_DRAIN_MAX more, then drop. */
             r->drained += n;
@@ -619,6 +660,17 @@ static enum MHD_Result on_body(http_server *s, http_req *r, const char *data, si
                 nc *= 2;
             if (nc > r->body_limit)
                 nc = r->body_limit;
+            if (r->declared && nc > r->declared)
+                nc = r->declared;   /* exactly what was reserved */
+            if (nc > r->reserved && upload_reserve(r, nc - r->reserved)) {
+                /* a chunked body the upload budget cannot take now */
+                r->body_busy = 1;
+                r->drained = r->body_len + n;
+                free(r->body);
+                r->body = NULL;
+                r->body_len = r->body_cap = 0;
+                return MHD_YES;
+            }
             uint8_t *nb = realloc(r->body, nc);
             if (!nb)
                 return result(http_reply_error(r, 503, NULL, "out of memory receiving the body"));
@@ -629,6 +681,9 @@ static enum MHD_Result on_body(http_server *s, http_req *r, const char *data, si
         r->body_len += n;
         return MHD_YES;
     }
+    if (r->body_busy)
+        return result(http_reply_error(r, 503, NULL, "the server is receiving as many uploads as it takes "
+                                       "at once (--upload-memory-mb); retry"));
     if (r->body_too_large) {
         if (!r->body_limit)
             return result(http_reply_error(r, 413, NULL, "this route takes no request body"));
@@ -744,6 +799,7 @@ http_server *http_start(const http_desc *d, int *port, char *err)
     atomic_init(&s->inflight, 0);
     atomic_init(&s->draining, 0);
     atomic_init(&s->deadline_closes, 0);
+    atomic_init(&s->upload_used, 0);
     atomic_init(&s->stop_watchdog, 0);
     pthread_mutex_init(&s->conn_lock, NULL);
     struct MHD_OptionItem opts[16];

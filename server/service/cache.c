@@ -14,6 +14,7 @@ struct svc_cache_entry {
     uint32_t hash;
     int state;
     int indexed;               /* in the hash table and LRU list */
+    int held;                  /* out of the index, still referenced: its bytes count as held */
     unsigned refs;
     void *value;
     svc_cache_free_fn free_fn;
@@ -31,6 +32,7 @@ struct svc_cache {
     size_t nbuckets, nentries;
     svc_cache_entry *head, *tail;
     uint64_t bytes, capacity, evictions;
+    uint64_t held;             /* bytes of entries evicted (or never indexed) while in use */
 };
 
 static uint32_t hash_str(const char *s)
@@ -171,14 +173,21 @@ static void unindex(svc_cache *c, svc_cache_entry *e)
     e->indexed = 0;
     c->nentries--;
     c->bytes -= e->bytes;
-    if (--e->refs == 0)
+    if (--e->refs == 0) {
         entry_free(e);
+    } else {
+        /* still in use: resident until the last release */
+        e->held = 1;
+        c->held += e->bytes;
+    }
 }
 
+/* Drop least recently used ready entries until what is resident (the
+ * index and the entries still in use outside it) fits the capacity. */
 static void evict(svc_cache *c)
 {
     svc_cache_entry *e = c->tail;
-    while (c->bytes > c->capacity && e) {
+    while (c->bytes + c->held > c->capacity && e) {
         svc_cache_entry *p = e->prev;
         if (e->state == ST_READY) {
             unindex(c, e);
@@ -274,8 +283,11 @@ svc_cache_entry *svc_cache_put(svc_cache *c, const char *key, void *value, size_
     e->refs++;
     if (e->indexed) {
         c->bytes += bytes;
-        evict(c);
+    } else {
+        e->held = 1;
+        c->held += bytes;
     }
+    evict(c);
     pthread_mutex_unlock(&c->lock);
     return e;
 }
@@ -314,10 +326,11 @@ void svc_cache_add_bytes(svc_cache *c, svc_cache_entry *e, size_t bytes)
 {
     pthread_mutex_lock(&c->lock);
     e->bytes += bytes;
-    if (e->indexed) {
+    if (e->indexed)
         c->bytes += bytes;
-        evict(c);
-    }
+    else if (e->held)
+        c->held += bytes;
+    evict(c);
     pthread_mutex_unlock(&c->lock);
 }
 
@@ -327,9 +340,18 @@ void svc_cache_release(svc_cache *c, svc_cache_entry *e)
         return;
     pthread_mutex_lock(&c->lock);
     int last = --e->refs == 0;
+    if (last && e->held)
+        c->held -= e->bytes;
     pthread_mutex_unlock(&c->lock);
     if (last)
         entry_free(e);
+}
+
+void svc_cache_ref(svc_cache *c, svc_cache_entry *e)
+{
+    pthread_mutex_lock(&c->lock);
+    e->refs++;
+    pthread_mutex_unlock(&c->lock);
 }
 
 void *svc_cache_value(const svc_cache_entry *e)
@@ -351,6 +373,7 @@ void svc_cache_get_stats(svc_cache *c, svc_cache_stats *st)
 {
     pthread_mutex_lock(&c->lock);
     st->bytes = c->bytes;
+    st->held = c->held;
     st->entries = c->nentries;
     st->capacity = c->capacity;
     st->evictions = c->evictions;

@@ -7,7 +7,9 @@
  * declares (svc_cache_publish / svc_cache_add_bytes); when the total exceeds
  * the capacity, least recently used ready entries are dropped from the index.
  * A dropped entry is freed (value destroy callback) when the last reference
- * is released, so a value never disappears under a request that uses it.
+ * is released, so a value never disappears under a request that uses it;
+ * until then its bytes count as held, and the index keeps bytes + held
+ * within the capacity (only the entries in use can push it over).
  *
  * Single flight: svc_cache_acquire on a missing key inserts a pending entry
  * and makes the caller its producer; concurrent acquirers of the same key
@@ -56,6 +58,8 @@ void svc_cache_fail(svc_cache *c, svc_cache_entry *e, int status, const char *me
 void svc_cache_add_bytes(svc_cache *c, svc_cache_entry *e, size_t bytes);
 
 void svc_cache_release(svc_cache *c, svc_cache_entry *e);   /* NULL ok */
+/* One more reference to an entry already held. */
+void svc_cache_ref(svc_cache *c, svc_cache_entry *e);
 
 void *svc_cache_value(const svc_cache_entry *e);
 int svc_cache_fail_status(const svc_cache_entry *e);
@@ -63,6 +67,7 @@ const char *svc_cache_fail_message(const svc_cache_entry *e);
 
 typedef struct svc_cache_stats {
     uint64_t bytes, entries, capacity, evictions;
+    uint64_t held;       /* bytes of entries out of the index but still in use */
 } svc_cache_stats;
 void svc_cache_get_stats(svc_cache *c, svc_cache_stats *st);
 

@@ -30,7 +30,7 @@ struct svc_metrics {
     atomic_uint_fast64_t requests[SVC_METRICS_MAX_ROUTES + 1][N_STATUS];
     histo latency[SVC_METRICS_MAX_ROUTES + 1];
     atomic_uint_fast64_t cache_hits, cache_misses;
-    atomic_uint_fast64_t generations, generation_failures;
+    atomic_uint_fast64_t generations, generation_failures, generation_refused;
     histo generation;
     atomic_uint_fast64_t render_hits, renders, render_failures, render_rejected;
     histo render;
@@ -91,6 +91,7 @@ void svc_metrics_cache_miss(svc_metrics *m) { atomic_fetch_add(&m->cache_misses,
 void svc_metrics_render_cache_hit(svc_metrics *m) { atomic_fetch_add(&m->render_hits, 1); }
 void svc_metrics_render_rejected(svc_metrics *m) { atomic_fetch_add(&m->render_rejected, 1); }
 void svc_metrics_upload_rejected(svc_metrics *m) { atomic_fetch_add(&m->upload_rejected, 1); }
+void svc_metrics_generation_refused(svc_metrics *m) { atomic_fetch_add(&m->generation_refused, 1); }
 
 void svc_metrics_generation(svc_metrics *m, double seconds, int ok)
 {
@@ -232,12 +233,27 @@ char *svc_metrics_text_of(const svc_metrics *m, const svc_metrics_gauges *g)
             g ? g->cache_evictions : 0);
     gauge(&b, "understory_cache_bytes", "Bytes held by the cache (scenes, blobs, maps, renders).",
           g ? g->cache_bytes : 0);
+    gauge(&b, "understory_cache_held_bytes",
+          "Bytes of entries evicted while in use, resident until released (counted in the budget).",
+          g ? g->cache_held : 0);
     gauge(&b, "understory_cache_entries", "Entries in the cache.", g ? g->cache_entries : 0);
     gauge(&b, "understory_cache_capacity_bytes", "Configured cache size (--cache-mb).",
           g ? g->cache_capacity : 0);
     counter(&b, "understory_scene_generations_total", "Scenes generated.", ld(&m->generations));
     counter(&b, "understory_scene_generation_failures_total", "Scene generations that failed.",
             ld(&m->generation_failures));
+    counter(&b, "understory_scene_generation_refused_total",
+            "Scene requests refused with 422: generation cost over --max-scene-cost.",
+            ld(&m->generation_refused));
+    counter(&b, "understory_scene_generation_rejected_total",
+            "Scene generations refused with 503: the generation queue was full.",
+            g ? g->gen_rejected : 0);
+    gauge(&b, "understory_generation_queue_depth", "Scene generations queued or running.",
+          g ? g->gen_queue_depth : 0);
+    gauge(&b, "understory_generation_queue_capacity", "Generation queue size (--gen-queue).",
+          g ? g->gen_queue_capacity : 0);
+    gauge(&b, "understory_generations_running", "Scene generations running now.", g ? g->gen_running : 0);
+    gauge(&b, "understory_generation_workers", "Generation threads (--gen-workers).", g ? g->gen_workers : 0);
     sb_printf(&b, "# HELP understory_scene_generation_seconds Scene generation time.\n"
                   "# TYPE understory_scene_generation_seconds histogram\n");
     histo_text(&b, "understory_scene_generation_seconds", "", &m->generation);
@@ -266,6 +282,21 @@ char *svc_metrics_text_of(const svc_metrics *m, const svc_metrics_gauges *g)
           g ? g->render_threads_ready : 0);
     gauge(&b, "understory_http_inflight_requests", "Requests being processed.",
           g ? g->inflight_requests : 0);
+    gauge(&b, "understory_http_connections", "Connections open.", g ? g->connections : 0);
+    if (g && g->memory_names) {
+        gauge(&b, "understory_memory_budget_bytes",
+              "The memory budget: the sum of the parts' limits (docs/api.md, Memory).", g->memory_budget);
+        for (int i = 0; i < SVC_METRICS_MEM_PARTS; i++) {
+            char name[96], help[160];
+            snprintf(name, sizeof name, "understory_memory_%s_bytes", g->memory_names[i]);
+            snprintf(help, sizeof help, "Memory of the budget's part '%s' in use now (estimate).",
+                     g->memory_names[i]);
+            gauge(&b, name, help, g->memory_used[i]);
+            snprintf(name, sizeof name, "understory_memory_%s_limit_bytes", g->memory_names[i]);
+            snprintf(help, sizeof help, "The bound of the budget's part '%s'.", g->memory_names[i]);
+            gauge(&b, name, help, g->memory_limit[i]);
+        }
+    }
     if (b.oom) {
         free(b.p);
         return NULL;

@@ -15,11 +15,16 @@
 typedef struct svc_metrics svc_metrics;
 
 /* Values read at export time from other modules (cache, store, renderer). */
+#define SVC_METRICS_MEM_PARTS 6   /* SVC_MEM_PARTS (svc.h) */
 typedef struct svc_metrics_gauges {
-    uint64_t cache_bytes, cache_entries, cache_capacity, cache_evictions;
+    uint64_t cache_bytes, cache_held, cache_entries, cache_capacity, cache_evictions;
     uint64_t maps_count, maps_bytes, recipes_count, recipes_bytes;
     uint64_t render_queue_depth, render_queue_capacity, render_threads_ready;
-    uint64_t inflight_requests;
+    uint64_t gen_queue_depth, gen_queue_capacity, gen_running, gen_workers, gen_rejected;
+    uint64_t inflight_requests, connections;
+    /* the memory budget by part (names: svc_memory_part_names) */
+    uint64_t memory_used[SVC_METRICS_MEM_PARTS], memory_limit[SVC_METRICS_MEM_PARTS], memory_budget;
+    const char *const *memory_names;
 } svc_metrics_gauges;
 
 /* labels: the route labels of the request counters (the HTTP route
@@ -35,6 +40,7 @@ void svc_metrics_request(svc_metrics *m, const char *route, unsigned status, dou
 void svc_metrics_cache_hit(svc_metrics *m);
 void svc_metrics_cache_miss(svc_metrics *m);
 void svc_metrics_generation(svc_metrics *m, double seconds, int ok);
+void svc_metrics_generation_refused(svc_metrics *m);   /* over the cost ceiling */
 /* Render PNG cache and renders. */
 void svc_metrics_render_cache_hit(svc_metrics *m);
 void svc_metrics_render(svc_metrics *m, double seconds, int ok);

@@ -22,10 +22,13 @@ struct svc_render_wait {
     svc_render_job job;
     svc *srv;
     svc_scene *scene;           /* held while the job runs */
+    svc_scene_wait *scene_wait; /* while the scene is being generated */
+    svc_waiter scene_waiter;
     svc_cache_entry *result;    /* the PNG in the cache (ok only) */
     atomic_int refs;            /* requests attached */
     svc_waiter *waiters;
     svc_status refused;         /* SVC_OK, or why the job was not run */
+    char msg[UG_ERR_SIZE];      /* why, when the scene could not be had */
     char key[SVC_RENDER_KEY_MAX];
     struct svc_render_wait *next_inflight;
 };
@@ -87,7 +90,18 @@ static svc_cache_entry *publish_png(svc_render_wait *rw)
     return svc_cache_put(s->cache, rw->key, p, sizeof *p + len, render_png_free);
 }
 
-/* The job is over (rendered, failed or refused): call every waiter. */
+static void wait_unref(svc *s, svc_render_wait *rw)
+{
+    if (atomic_fetch_sub(&rw->refs, 1) == 1) {
+        svc_cache_release(s->cache, rw->result);
+        svc_scene_release(s, rw->scene);
+        free(rw->job.png);
+        free(rw);
+    }
+}
+
+/* The job is over (rendered, failed or refused): call every waiter, then
+ * drop the reference the render held on itself while in flight. */
 static void finish(svc_render_wait *rw)
 {
     svc *s = rw->srv;
@@ -111,6 +125,7 @@ static void finish(svc_render_wait *rw)
         w->fn(w->user);
         w = n;
     }
+    wait_unref(s, rw);
 }
 
 static void job_done(svc_render_job *job)
@@ -132,27 +147,52 @@ static svc_render_wait *join_locked(svc *s, const char *key, svc_waiter *w)
     return x;
 }
 
-static svc_render_wait *join(svc *s, const char *key, svc_waiter *w)
+/* The scene is there: queue the render (or finish refused). */
+static void submit(svc_render_wait *rw)
 {
-    pthread_mutex_lock(&s->render_lock);
-    svc_render_wait *x = join_locked(s, key, w);
-    pthread_mutex_unlock(&s->render_lock);
-    if (x)
-        svc_metrics_render_cache_hit(s->metrics);
-    return x;
+    svc *s = rw->srv;
+    rw->job.scene = svc_scene_get(rw->scene);
+    int sub = svc_render_pool_submit(svc__render_pool(s), &rw->job);
+    if (sub != SVC_RENDER_POOL_QUEUED) {
+        rw->refused = sub == SVC_RENDER_POOL_FULL ? SVC_RENDER_BUSY : SVC_RENDER_UNAVAILABLE;
+        if (sub == SVC_RENDER_POOL_FULL)
+            svc_metrics_render_rejected(s->metrics);
+        finish(rw);
+    }
+}
+
+/* The scene's generation is over (on a generation thread). */
+static void scene_ready(void *user)
+{
+    svc_render_wait *rw = user;
+    svc *s = rw->srv;
+    svc_status st = svc_scene_outcome(s, rw->scene_wait, &rw->scene, rw->msg);
+    svc_scene_leave(s, rw->scene_wait, &rw->scene_waiter);
+    rw->scene_wait = NULL;
+    if (st != SVC_OK) {
+        rw->refused = st;
+        finish(rw);
+        return;
+    }
+    submit(rw);
 }
 
 svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, svc_waiter *w,
                             svc_render_wait **wait, char *err)
 {
     *wait = NULL;
+    uint64_t pixels = (uint64_t)q->width * (uint64_t)q->height;
+    if (pixels > svc_max_render_pixels(s)) {
+        ug_errf(err, "a %dx%d render is %llu pixels, over this server's budget of %llu pixels "
+                "(--max-render-pixels)", q->width, q->height, (unsigned long long)pixels,
+                (unsigned long long)svc_max_render_pixels(s));
+        return SVC_RENDER_TOO_LARGE;
+    }
     svc_render_pool *rp = svc__render_pool(s);
     if (!svc_render_pool_available(rp)) {
         ug_errf(err, "rendering is unavailable on this server: %s", svc_render_pool_error(rp));
         return SVC_RENDER_UNAVAILABLE;
     }
-    if ((*wait = join(s, key, w)) != NULL)
-        return SVC_PENDING;
     svc_render_wait *rw = calloc(1, sizeof *rw);
     if (!rw) {
         ug_errf(err, "out of memory");
@@ -160,23 +200,19 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
     }
     rw->srv = s;
     snprintf(rw->key, sizeof rw->key, "%s", key);
-    svc_status st = svc_scene_acquire(s, &q->ref, &rw->scene, err);
-    if (st != SVC_OK) {
-        free(rw);
-        return st;
-    }
-    rw->job.scene = svc_scene_get(rw->scene);
     rw->job.camera = q->camera;
     rw->job.width = q->width;
     rw->job.height = q->height;
     rw->job.done = job_done;
     rw->job.user = rw;
-    atomic_init(&rw->refs, 1);
+    rw->scene_waiter.fn = scene_ready;
+    rw->scene_waiter.user = rw;
+    atomic_init(&rw->refs, 2);   /* the request, and the render while in flight */
     w->next = NULL;
     rw->waiters = w;
+    /* Join the render in progress for the same picture, or be it (from
+     * now, later requests join this one while its scene is made). */
     pthread_mutex_lock(&s->render_lock);
-    /* The scene may have taken a while: another request may have started
-     * the same render meanwhile. */
     svc_render_wait *other = join_locked(s, key, w);
     if (!other) {
         rw->next_inflight = s->renders_inflight;
@@ -184,20 +220,23 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
     }
     pthread_mutex_unlock(&s->render_lock);
     if (other) {
-        svc_scene_release(s, rw->scene);
         free(rw);
         svc_metrics_render_cache_hit(s->metrics);
         *wait = other;
         return SVC_PENDING;
     }
     *wait = rw;
-    int sub = svc_render_pool_submit(rp, &rw->job);
-    if (sub != SVC_RENDER_POOL_QUEUED) {
-        rw->refused = sub == SVC_RENDER_POOL_FULL ? SVC_RENDER_BUSY : SVC_RENDER_UNAVAILABLE;
-        if (sub == SVC_RENDER_POOL_FULL)
-            svc_metrics_render_rejected(s->metrics);
+    /* The scene, from the cache or its generation (never waited for here). */
+    /* rw->scene_wait is written before scene_ready can run */
+    svc_status st = svc_scene_start(s, &q->ref, &rw->scene_waiter, &rw->scene, &rw->scene_wait, rw->msg);
+    if (st == SVC_PENDING)
+        return SVC_PENDING;   /* rw may be gone already */
+    if (st != SVC_OK) {
+        rw->refused = st;
         finish(rw);
+        return SVC_PENDING;
     }
+    submit(rw);
     return SVC_PENDING;
 }
 
@@ -209,8 +248,12 @@ svc_status svc_render_outcome(svc *s, svc_render_wait *rw, svc_render_result *re
                 svc_render_pool_capacity(svc__render_pool(s)));
         return SVC_RENDER_BUSY;
     }
-    if (rw->refused != SVC_OK) {
+    if (rw->refused == SVC_RENDER_UNAVAILABLE) {
         ug_errf(err, "rendering is unavailable: %s", svc_render_pool_error(svc__render_pool(s)));
+        return rw->refused;
+    }
+    if (rw->refused != SVC_OK) {   /* the scene could not be had */
+        ug_errf(err, "%s", rw->msg);
         return rw->refused;
     }
     if (!rw->job.ok) {
@@ -227,10 +270,6 @@ svc_status svc_render_outcome(svc *s, svc_render_wait *rw, svc_render_result *re
 
 void svc_render_leave(svc *s, svc_render_wait *rw)
 {
-    if (rw && atomic_fetch_sub(&rw->refs, 1) == 1) {
-        svc_cache_release(s->cache, rw->result);
-        svc_scene_release(s, rw->scene);
-        free(rw->job.png);
-        free(rw);
-    }
+    if (rw)
+        wait_unref(s, rw);
 }

@@ -7,6 +7,7 @@
 
 #include "headless.h"
 #include "render_pool.h"
+#include "svc.h"
 
 struct svc_render_pool {
     pthread_mutex_t lock;
@@ -22,6 +23,7 @@ struct svc_render_pool {
     const char *want;
     const ur_assets *assets;
     svc_metrics *metrics;
+    uint64_t held;             /* svc_render_bytes kept by the threads' renderers */
 };
 
 static double now_s(void)
@@ -54,6 +56,7 @@ static void *render_main(void *arg)
         pthread_mutex_unlock(&r->lock);
         return NULL;
     }
+    uint64_t kept = 0;   /* svc_render_bytes this thread's renderer holds */
     for (;;) {
         while (!r->head && !r->stop)
             pthread_cond_wait(&r->cond, &r->lock);
@@ -63,26 +66,51 @@ static void *render_main(void *arg)
         r->head = job->next;
         if (!r->head)
             r->tail = NULL;
+        uint64_t pixels = (uint64_t)job->width * (uint64_t)job->height;
+        uint64_t cells = (uint64_t)job->scene->width * (uint64_t)job->scene->height, inst = 0;
+        for (int k = 0; k < UG_KIND_COUNT; k++)
+            inst += (uint64_t)job->scene->foliage[k].count;
+        /* this thread now holds what this render needs, instead of what it kept */
+        uint64_t need = svc_render_bytes(pixels, cells, inst);
+        r->held = r->held - kept + need;
+        kept = need;
         pthread_mutex_unlock(&r->lock);
 
         double t0 = now_s();
         job->err[0] = 0;
         job->png = NULL;
         job->png_len = 0;
-        job->ok = plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
-                                          &job->png, &job->png_len, job->err) == 0;
+        if (!h)   /* lost after a large render: try again */
+            h = plat_headless_create(r->want, r->assets, 0, NULL, 0, job->err);
+        job->ok = h && plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
+                                                &job->png, &job->png_len, job->err) == 0;
         job->seconds = now_s() - t0;
         if (!job->ok && !job->err[0])
             snprintf(job->err, sizeof job->err, "render failed");
         if (r->metrics)
             svc_metrics_render(r->metrics, job->seconds, job->ok);
-
         pthread_mutex_lock(&r->lock);
         r->depth--;
         pthread_mutex_unlock(&r->lock);
         job->done(job);   /* the job may be gone after this */
+
+        /* Large framebuffers and scenes are not kept for the next render:
+         * the context goes and a new one is made (a few hundred ms, after
+         * the answer): Mesa keeps a deleted renderbuffer's storage for as
+         * long as its context lives. */
+        if (pixels > SVC_RENDER_KEEP_PIXELS || cells > SVC_RENDER_KEEP_CELLS) {
+            plat_headless_destroy(h);
+            h = plat_headless_create(r->want, r->assets, 0, NULL, 0, err);
+            if (!h)
+                fprintf(stderr, "RENDER: a new context after a large render failed: %s\n", err);
+            pthread_mutex_lock(&r->lock);
+            r->held -= kept;
+            kept = 0;
+            pthread_mutex_unlock(&r->lock);
+        }
         pthread_mutex_lock(&r->lock);
     }
+    r->held -= kept;
     pthread_mutex_unlock(&r->lock);
     plat_headless_destroy(h);
     return NULL;
@@ -195,6 +223,16 @@ size_t svc_render_pool_depth(svc_render_pool *r)
 size_t svc_render_pool_capacity(const svc_render_pool *r)
 {
     return r ? r->capacity : 0;
+}
+
+uint64_t svc_render_pool_target_bytes(svc_render_pool *r)
+{
+    if (!r)
+        return 0;
+    pthread_mutex_lock(&r->lock);
+    uint64_t b = r->held;
+    pthread_mutex_unlock(&r->lock);
+    return b;
 }
 
 int svc_render_pool_submit(svc_render_pool *r, svc_render_job *job)

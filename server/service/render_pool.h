@@ -56,6 +56,9 @@ const char *svc_render_pool_backend(const svc_render_pool *r); /* e.g. "EGL surf
 const char *svc_render_pool_error(const svc_render_pool *r);   /* why none started, "" otherwise */
 size_t svc_render_pool_depth(svc_render_pool *r);
 size_t svc_render_pool_capacity(const svc_render_pool *r);
+/* What the threads' renderers hold now (svc_render_bytes of what each keeps:
+ * nothing after a large render, whose targets and scene are released). */
+uint64_t svc_render_pool_target_bytes(svc_render_pool *r);
 
 enum { SVC_RENDER_POOL_QUEUED = 0, SVC_RENDER_POOL_FULL = -1, SVC_RENDER_POOL_UNAVAILABLE = -2 };
 int svc_render_pool_submit(svc_render_pool *r, svc_render_job *job);

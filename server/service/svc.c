@@ -38,6 +38,8 @@ svc *svc_create(const svc_desc *desc, char *err)
     atomic_init(&s->ready, 0);
     pthread_mutex_init(&s->ready_lock, NULL);
     pthread_mutex_init(&s->render_lock, NULL);
+    pthread_mutex_init(&s->gen_lock, NULL);
+    atomic_init(&s->base_bytes, 0);
     char e[UG_ERR_SIZE] = "";
     svc_defaults *d = &s->defaults;
     d->map_png = ug_default_map_png(&d->map_len);
@@ -57,7 +59,11 @@ svc *svc_create(const svc_desc *desc, char *err)
     }
     s->cache = svc_cache_create(desc->cache_bytes);
     s->metrics = svc_metrics_create(desc->route_labels, desc->nroute_labels);
-    if (!s->default_recipe_json || !s->cache || !s->metrics) {
+    s->gen = svc_gen_pool_create(&(svc_gen_pool_desc){
+        .threads = desc->gen_workers > 0 ? desc->gen_workers : 1,
+        .queue = desc->gen_queue > 0 ? desc->gen_queue : 8,
+        .memory = desc->gen_memory ? desc->gen_memory : (256ull << 20)});
+    if (!s->default_recipe_json || !s->cache || !s->metrics || !s->gen) {
         ug_errf(err, "out of memory");
         goto fail;
     }
@@ -99,6 +105,9 @@ static void *init_main(void *arg)
     else
         fprintf(stderr, "RENDER: unavailable (%s): render.png answers 503\n",
                 svc_render_pool_error(s->render));
+    /* What the process holds once started (program, libraries, GL driver,
+     * assets): the fixed part of the memory budget (memory.c). */
+    atomic_store(&s->base_bytes, svc_memory_peak_now());
     pthread_mutex_lock(&s->ready_lock);
     atomic_store(&s->ready, 1);
     svc_waiter *w = s->ready_waiters;
@@ -130,6 +139,9 @@ void svc_stop(svc *s)
         pthread_join(s->init_tid, NULL);   /* parked requests are resumed when it ends */
         s->init_started = 0;
     }
+    /* Queued generations finish (their waiters are called, renders among
+     * them queue their jobs), then the render threads finish theirs. */
+    svc_gen_pool_stop(s->gen);
     svc_render_pool_stop(s->render);
 }
 
@@ -138,6 +150,7 @@ void svc_destroy(svc *s)
     if (!s)
         return;
     svc_stop(s);
+    svc_gen_pool_destroy(s->gen);
     svc_render_pool_destroy(s->render);
     ur_assets_destroy(s->assets);
     svc_cache_destroy(s->cache);
@@ -147,6 +160,7 @@ void svc_destroy(svc *s)
     ug_image_free(&s->default_map);
     pthread_mutex_destroy(&s->ready_lock);
     pthread_mutex_destroy(&s->render_lock);
+    pthread_mutex_destroy(&s->gen_lock);
     free(s);
 }
 
@@ -208,13 +222,14 @@ void svc_get_health(svc *s, svc_health *h)
     h->uptime_s = svc_now() - s->started;
 }
 
-char *svc_metrics_text(svc *s, int inflight)
+char *svc_metrics_text(svc *s, const svc_http_figures *http)
 {
     svc_metrics_gauges g;
     memset(&g, 0, sizeof g);
     svc_cache_stats cs;
     svc_cache_get_stats(s->cache, &cs);
     g.cache_bytes = cs.bytes;
+    g.cache_held = cs.held;
     g.cache_entries = cs.entries;
     g.cache_capacity = cs.capacity;
     g.cache_evictions = cs.evictions;
@@ -233,8 +248,35 @@ char *svc_metrics_text(svc *s, int inflight)
     g.render_queue_depth = svc_render_pool_depth(rp);
     g.render_queue_capacity = svc_render_pool_capacity(rp);
     g.render_threads_ready = (uint64_t)svc_render_pool_available(rp);
-    g.inflight_requests = inflight > 0 ? (uint64_t)inflight : 0;
+    svc_gen_pool_stats gs;
+    svc_gen_pool_get_stats(s->gen, &gs);
+    g.gen_queue_depth = gs.depth;
+    g.gen_queue_capacity = gs.capacity;
+    g.gen_running = gs.running;
+    g.gen_workers = gs.threads;
+    g.gen_rejected = gs.rejected;
+    g.inflight_requests = http && http->inflight > 0 ? (uint64_t)http->inflight : 0;
+    g.connections = http ? http->connections : 0;
+    svc_memory mem;
+    svc_memory_get(s, http, &mem);
+    for (int i = 0; i < SVC_MEM_PARTS; i++) {
+        g.memory_used[i] = mem.used[i];
+        g.memory_limit[i] = mem.limit[i];
+    }
+    g.memory_budget = mem.budget;
+    g.memory_names = svc_memory_part_names;
     return svc_metrics_text_of(s->metrics, &g);
+}
+
+unsigned svc_retry_after(svc *s, svc_status st)
+{
+    if (st != SVC_GEN_BUSY)
+        return 1;
+    /* about the time for one of the jobs ahead to end */
+    svc_gen_pool_stats gs;
+    svc_gen_pool_get_stats(s->gen, &gs);
+    double t = gs.mean_seconds * (double)(gs.depth ? gs.depth : 1) / (double)(gs.threads ? gs.threads : 1);
+    return t < 1.0 ? 1u : t > 60.0 ? 60u : (unsigned)(t + 0.999);
 }
 
 void svc_count_request(svc *s, const char *route_label, unsigned status, double seconds)

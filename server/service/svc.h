@@ -45,6 +45,10 @@ typedef enum svc_status {
     SVC_ASSETS_UNAVAILABLE = -15,
     SVC_INTERNAL = -16,        /* a stored object that no longer decodes, ... */
     SVC_DISK_FULL = -17,       /* the store's disk has no space left */
+    SVC_GEN_BUSY = -18,        /* the generation queue is full (retry later) */
+    SVC_TOO_COSTLY = -19,      /* a scene whose generation cost is over the server's ceiling */
+    SVC_RENDER_TOO_LARGE = -20,/* a render over the pixel budget */
+    SVC_BUSY = -21,            /* working memory taken for now (retry later) */
 } svc_status;
 
 /* The store's status as a service status (written once, here). */
@@ -58,6 +62,12 @@ typedef struct svc_desc {
     svc_store_desc store;
     uint64_t cache_bytes;        /* byte budget of the cache */
     int gen_threads;             /* threads per scene generation */
+    int gen_workers;             /* scene generations running at once (threads of the pool) */
+    int gen_queue;               /* generations queued or running before SVC_GEN_BUSY */
+    uint64_t gen_memory;         /* bytes of working memory of the generations running at
+                                    once, and of uploaded maps being decoded */
+    double max_scene_cost;       /* ceiling of svc_scene_cost (units); 0 = none */
+    uint64_t max_render_pixels;  /* width * height of one render; 0 = 4096 * 4096 */
     const char *textures;        /* texture override directory, NULL = generated */
     const char *render_backend;  /* plat_headless_create's want */
     int render_threads;          /* 0 = no rendering */
@@ -100,9 +110,56 @@ typedef struct svc_health {
 } svc_health;
 void svc_get_health(svc *s, svc_health *h);
 
-/* Prometheus text of every counter and gauge (malloc'd). inflight: the
- * HTTP layer's requests in flight. */
-char *svc_metrics_text(svc *s, int inflight);
+/* What the HTTP layer reports of itself, for the metrics and the memory
+ * budget (the service knows nothing of HTTP). */
+typedef struct svc_http_figures {
+    int inflight;                /* requests in flight */
+    uint64_t connections;        /* open now */
+    uint64_t connection_bytes;   /* what one connection may hold (its memory limit + overhead) */
+    uint64_t max_connections;
+    uint64_t upload_bytes;       /* request bodies being received, reserved */
+    uint64_t upload_limit;       /* their budget */
+} svc_http_figures;
+
+/* Prometheus text of every counter and gauge (malloc'd). */
+char *svc_metrics_text(svc *s, const svc_http_figures *http);
+
+/* The memory budget (docs/api.md, "Memory"): one bound per part, their
+ * sum the budget the process's resident memory stays under, and what each
+ * part holds now (estimates of the same quantities). */
+enum {
+    SVC_MEM_BASE = 0,          /* the resident peak once started: program, libraries, GL, assets */
+    SVC_MEM_CACHE,             /* --cache-mb: scenes, blobs, decoded maps, renders */
+    SVC_MEM_GENERATION,        /* --gen-memory-mb: generations running, maps being decoded */
+    SVC_MEM_RENDER,            /* render threads x framebuffers of --max-render-pixels */
+    SVC_MEM_CONNECTIONS,       /* --max-connections x (--connection-memory + overhead) */
+    SVC_MEM_UPLOADS,           /* --upload-memory-mb: request bodies being received */
+    SVC_MEM_PARTS
+};
+extern const char *const svc_memory_part_names[SVC_MEM_PARTS];   /* "base", "cache", ... */
+typedef struct svc_memory {
+    uint64_t used[SVC_MEM_PARTS], limit[SVC_MEM_PARTS];
+    uint64_t budget;           /* sum of the limits */
+} svc_memory;
+void svc_memory_get(svc *s, const svc_http_figures *http, svc_memory *out);
+/* What a render holds on its render thread (memory.c, measured with
+ * Mesa llvmpipe and 4x multisampling, an upper bound for GPU backends):
+ * per pixel the multisampled colour and depth, the resolve buffer, the
+ * read-back frame and the PNG; per grid cell of the scene its textures,
+ * mesh and level-of-detail scratch; per instance its matrices and buffers;
+ * plus a fixed part. After a render over the KEEP sizes, its thread makes
+ * a new GL context, giving that memory back. */
+#define SVC_RENDER_BYTES_PER_PIXEL 48u
+#define SVC_RENDER_BYTES_PER_CELL 80u
+#define SVC_RENDER_BYTES_PER_INSTANCE 1024u
+#define SVC_RENDER_FIXED_BYTES (16u << 20)
+#define SVC_RENDER_KEEP_PIXELS (1920u * 1080u)
+#define SVC_RENDER_KEEP_CELLS (512u * 512u)
+uint64_t svc_render_bytes(uint64_t pixels, uint64_t cells, uint64_t instances);
+/* The pixel budget of one render (svc_desc.max_render_pixels or 4096^2). */
+uint64_t svc_max_render_pixels(const svc *s);
+/* The process's peak resident size so far (VmHWM), bytes; 0 if unknown. */
+uint64_t svc_memory_peak_now(void);
 /* One finished HTTP request, for the metrics. */
 void svc_count_request(svc *s, const char *route_label, unsigned status, double seconds);
 void svc_count_upload_rejected(svc *s);
@@ -169,8 +226,38 @@ int svc_valid_id(const char *s);
 svc_status svc_resolve(svc *s, svc_scene_ref *ref, char *err);
 
 typedef struct svc_scene svc_scene;   /* a held cache entry */
-/* The scene (generated now if needed, once for concurrent requests). */
+
+/* Scenes not in the cache are generated on the service's generation
+ * threads, one job per scene shared by every request for it, admitted by
+ * their cost (svc_scene_cost <= max_scene_cost, else SVC_TOO_COSTLY), by
+ * the queue (SVC_GEN_BUSY when gen_queue jobs are queued or running) and by
+ * memory (a job starts once its svc_scene_scratch fits in gen_memory beside
+ * those running).
+ *
+ * Non-blocking, for HTTP handlers: SVC_OK with *out when the scene is in
+ * the cache; SVC_PENDING with *wait when it is being made (w->fn is called
+ * once, on another thread, possibly before this returns; then
+ * svc_scene_outcome gives the scene or the error); another status (the
+ * recipe unknown or too costly, ...) at once. Every *wait is left with
+ * svc_scene_leave, after the outcome or when the request goes away. */
+typedef struct svc_scene_wait svc_scene_wait;
+/* The scene if it is in the cache now (SVC_OK), else SVC_NOT_FOUND. */
+svc_status svc_scene_lookup(svc *s, const svc_scene_ref *ref, svc_scene **out);
+svc_status svc_scene_start(svc *s, const svc_scene_ref *ref, svc_waiter *w, svc_scene **out,
+                           svc_scene_wait **wait, char *err);
+svc_status svc_scene_outcome(svc *s, svc_scene_wait *wait, svc_scene **out, char *err);
+void svc_scene_leave(svc *s, svc_scene_wait *wait, svc_waiter *w);
+/* The same, blocking until the scene is made (never on an HTTP thread
+ * that must stay free: a generation can take seconds). */
 svc_status svc_scene_acquire(svc *s, const svc_scene_ref *ref, svc_scene **out, char *err);
+/* The generation cost of a recipe in units (one noise octave at one
+ * sample) and the working memory a generation of it reserves, bytes
+ * (map_cached = 0: the map must be decoded too). Formulas: cost.c,
+ * docs/api.md "Generation cost". */
+double svc_scene_cost(const ug_recipe *r);
+uint64_t svc_scene_scratch(const ug_recipe *r, int map_cached);
+/* Seconds a client refused with SVC_GEN_BUSY should wait (Retry-After). */
+unsigned svc_retry_after(svc *s, svc_status st);
 const ug_scene *svc_scene_get(const svc_scene *sc);
 void svc_scene_release(svc *s, svc_scene *sc);   /* NULL ok */
 

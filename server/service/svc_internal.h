@@ -9,6 +9,7 @@
 #include <stdatomic.h>
 
 #include "cache.h"
+#include "gen_pool.h"
 #include "metrics.h"
 #include "render_pool.h"
 #include "svc.h"
@@ -30,6 +31,12 @@ struct svc {
     /* Renders in progress (render.c), for joining. */
     pthread_mutex_t render_lock;
     void *renders_inflight;
+    /* Scene generation (scene.c): its threads and the jobs in flight. */
+    svc_gen_pool *gen;
+    pthread_mutex_t gen_lock;
+    void *scenes_inflight;
+    /* Memory (memory.c): the resident size once started, the base of the budget. */
+    atomic_uint_fast64_t base_bytes;
     /* The built-in defaults, resolved once. */
     svc_defaults defaults;
     ug_image default_map;         /* decoded once at start */

@@ -25,10 +25,28 @@ svc_status svc_map_put(svc *s, const void *png, size_t len, svc_upload *out, cha
         ug_errf(err, "empty body: POST the PNG file's bytes");
         return SVC_EMPTY;
     }
+    /* Decoding takes up to 4 bytes per pixel of IHDR's size (what the
+     * generation budget lends, never waiting): a PNG without a readable
+     * IHDR reserves nothing and fails at once. */
+    uint64_t need = 0;
+    const uint8_t *b = png;
+    if (len >= 24 && !memcmp(b + 12, "IHDR", 4)) {
+        uint64_t w = ((uint64_t)b[16] << 24) | ((uint64_t)b[17] << 16) | ((uint64_t)b[18] << 8) | b[19];
+        uint64_t h = ((uint64_t)b[20] << 24) | ((uint64_t)b[21] << 16) | ((uint64_t)b[22] << 8) | b[23];
+        if (w <= UG_MAP_MAX_DIM && h <= UG_MAP_MAX_DIM)
+            need = 4 * w * h;
+    }
+    if (need && svc_gen_pool_try_reserve(s->gen, need)) {
+        ug_errf(err, "the server's working memory is taken by generations and other uploads now "
+                "(--gen-memory-mb); retry");
+        return SVC_BUSY;
+    }
     ug_image *img = calloc(1, sizeof *img);
     char e[UG_ERR_SIZE] = "";
     ug_status gs = img ? ug_png_decode(png, len, img, e) : UG_ERR_NOMEM;
     if (gs != UG_OK) {
+        if (need)
+            svc_gen_pool_release(s->gen, need);
         free(img);
         if (gs == UG_ERR_FORMAT) {
             ug_errf(err, "not a PNG file: %s", e);
@@ -45,6 +63,8 @@ svc_status svc_map_put(svc *s, const void *png, size_t len, svc_upload *out, cha
     int st = svc_store_put(s->store, SVC_BUCKET_MAPS, out->id, png, len, e);
     if (st != SVC_STORE_OK && st != SVC_STORE_EXISTS) {
         image_free(img);
+        if (need)
+            svc_gen_pool_release(s->gen, need);
         fprintf(stderr, "STORE: map %s: %s\n", out->id, e);
         ug_errf(err, "%s", e);
         return svc_status_of_store(st);
@@ -56,6 +76,8 @@ svc_status svc_map_put(svc *s, const void *png, size_t len, svc_upload *out, cha
     char key[80];
     snprintf(key, sizeof key, "m:%s", out->id);
     svc_cache_release(s->cache, svc_cache_put(s->cache, key, img, image_bytes(img), image_free));
+    if (need)
+        svc_gen_pool_release(s->gen, need);   /* the image is the cache's now */
     return st == SVC_STORE_EXISTS ? SVC_EXISTS : SVC_OK;
 }
 

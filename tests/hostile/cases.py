@@ -49,6 +49,8 @@ import re
 import struct
 import zlib
 
+import json
+
 from hostile import (chunk, ihdr, png, PNG_SIG, raw_rows, request, split_idat)
 
 CASES = []
@@ -85,6 +87,9 @@ PROFILES = {
                  "dirs": ["empty-vendor"]},
     "noweb": {"args": ["--render-backend", "none", "--threads", "1", "--web-root", "{tmp}/empty-web"],
               "dirs": ["empty-web"]},
+    # Item 4: a generation cost ceiling (millions of units) and a render pixel budget.
+    "ceilings": {"args": ["--render-backend", "none", "--threads", "2", "--log-requests",
+                          "--max-scene-cost", "10", "--max-render-pixels", "1M"]},
 }
 
 _n = [0]
@@ -792,3 +797,45 @@ case(G, "serve warns at start when the vendor root lacks gl-matrix", None, None,
      log=r"(?i)warn.*gl-matrix|gl-matrix.*(missing|not found)")
 case(G, "serve warns at start when the web root lacks index.html", None, None, profile="noweb", item=10,
      log=r"(?i)warn.*index\.html|index\.html.*(missing|not found)")
+
+# ======================================================================
+# admission: the generation cost ceiling and the render pixel budget
+# (profile "ceilings": --max-scene-cost 10, --max-render-pixels 1M)
+# ======================================================================
+G = "admission"
+_heavy_id = {}
+
+
+def remember_heavy(ctx, ex):
+    try:
+        _heavy_id[ctx.port] = json.loads(ex.first.body)["id"]
+        return []
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
+        return ["no recipe id in the answer: %s" % e]
+
+
+def heavy_scene(path_fmt, headers=()):
+    """A request for the heavy recipe's scene (uploaded by the first case)."""
+    def send(ctx):
+        return [request("GET", path_fmt % _heavy_id.get(ctx.port, "0" * 64), list(headers))]
+    return send
+
+
+C = "ceilings"
+case(G, "the heavy recipe is legal: stored (201)", rec(HEAVY), 201, item=4, profile=C, check=remember_heavy)
+case(G, "the heavy recipe over the cost ceiling: 422 naming the cost and the ceiling",
+     heavy_scene("/v1/scenes/1?recipe=%s"), 422, item=4, profile=C, code="scene_too_costly",
+     message=r"cost is 355\.\d M units.*ceiling of 10\.0 M")
+case(G, "a blob of the heavy recipe's scene: 422 too", heavy_scene("/v1/scenes/2/height.f32?recipe=%s"), 422,
+     item=4, profile=C, code="scene_too_costly")
+case(G, "If-None-Match: * on the heavy recipe's scene: 422, not 304", heavy_scene("/v1/scenes/3?recipe=%s", INM), 422,
+     item=4, profile=C, code="scene_too_costly")
+case(G, "the default recipe under the ceiling: 200", GET("/v1/scenes/1"), 200, item=4, profile=C, timeout=30)
+case(G, "a render over the pixel budget (2048x1024 > 1M): 422 before the backend's 503",
+     GET("/v1/scenes/1/render.png?width=2048&height=1024"), 422, item=5, profile=C, code="render_too_large",
+     message=r"2097152 pixels.*1048576", timeout=30)   # answered once the service has started
+case(G, "a render within the pixel budget (1024x1024): the missing backend's 503",
+     GET("/v1/scenes/1/render.png?width=1024&height=1024"), 503, item=5, profile=C, code="render_unavailable")
+case(G, "the memory budget and its parts in /metrics", GET("/metrics"), 200, item=5, profile=C,
+     body=rb"understory_memory_budget_bytes \d+\n(.|\n)*understory_memory_generation_limit_bytes 268435456")
+

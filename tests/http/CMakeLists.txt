@@ -12,6 +12,16 @@ set_target_properties(test_srv_cache PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE
 add_test(NAME http.cache COMMAND test_srv_cache)
 set_tests_properties(http.cache PROPERTIES LABELS http TIMEOUT 60)
 
+# Scene generation admission on its own (no HTTP): the generation pool's
+# queue and memory admission, the cost and scratch formulas of docs/api.md.
+add_executable(test_svc_gen test_svc_gen.c ${CMAKE_SOURCE_DIR}/server/service/gen_pool.c
+               ${CMAKE_SOURCE_DIR}/server/service/cost.c)
+target_include_directories(test_svc_gen PRIVATE ${CMAKE_SOURCE_DIR}/server/service)
+target_link_libraries(test_svc_gen PRIVATE understory_gen understory_render Threads::Threads m)
+set_target_properties(test_svc_gen PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME http.generation COMMAND test_svc_gen)
+set_tests_properties(http.generation PROPERTIES LABELS http TIMEOUT 60)
+
 # The HTTP layer on its own: a throw-away route table on a real daemon.
 add_executable(test_http_table test_http_table.c)
 target_link_libraries(test_http_table PRIVATE understory_http PkgConfig::CURL Threads::Threads)

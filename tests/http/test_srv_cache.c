@@ -56,10 +56,21 @@ static void test_referenced_values_survive_eviction(void)
     svc_cache_entry *a = svc_cache_put(c, "a", val(), 100, count_free);
     svc_cache_release(c, svc_cache_put(c, "b", val(), 100, count_free));   /* evicts a */
     CHECK(svc_cache_lookup(c, "a") == NULL);
-    CHECK(atomic_load(&freed) == 0);          /* still referenced */
-    CHECK(svc_cache_value(a) != NULL);
-    svc_cache_release(c, a);
+    CHECK(svc_cache_value(a) != NULL);        /* still referenced: not freed */
+    /* a stays resident while in use and counts against the budget (held):
+     * b, which does not fit beside it, was dropped once released */
     CHECK(atomic_load(&freed) == 1);
+    svc_cache_stats st;
+    svc_cache_get_stats(c, &st);
+    CHECK(st.held == 100 && st.bytes == 0);
+    svc_cache_release(c, a);
+    CHECK(atomic_load(&freed) == 2);
+    svc_cache_get_stats(c, &st);
+    CHECK(st.held == 0 && st.bytes == 0);
+    svc_cache_release(c, svc_cache_put(c, "b", val(), 100, count_free));   /* fits again */
+    svc_cache_entry *b = svc_cache_lookup(c, "b");
+    CHECK(b != NULL);
+    svc_cache_release(c, b);
     /* an entry larger than the whole budget is handed out, then dropped */
     svc_cache_entry *big = svc_cache_put(c, "big", val(), 1000, count_free);
     CHECK(big != NULL && svc_cache_value(big) != NULL);
