@@ -6,7 +6,8 @@
  *
  * Input: "TARGET\nIF-NONE-MATCH\nACCEPT-ENCODING" (later parts optional).
  * Properties: no crash, leak or undefined behaviour; a rejected target has a
- * status 400/414, a code and a reason; an accepted one has at most HTTP_MAX_SEGS
+ * status 400/404/414 (404: more than HTTP_MAX_SEGS segments), a code and a
+ * reason; an accepted one has at most HTTP_MAX_SEGS
  * non-empty segments without '/', '\\', control characters, "." or "..", at
  * most HTTP_MAX_QUERY distinct keys, and written back fully percent-encoded
  * it parses to the same segments and query; an accepted seed is the
@@ -143,7 +144,7 @@ static void check_target(const char *target)
     const char *why = NULL, *code = NULL;
     unsigned st = http_parse_target(target, &r, &code, &why);
     if (st != 0) {
-        if ((st != 400 && st != 414) || !why || !why[0] || !code)
+        if ((st != 400 && st != 404 && st != 414) || !why || !why[0] || !code)
             abort();
         http_target_free(&r);
         return;
