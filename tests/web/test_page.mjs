@@ -321,7 +321,20 @@ const cases = {
         await noGl.close();
       }
     }
-    // 6. the server goes away
+    // 6. a module that cannot be loaded (gl-matrix missing under /vendor/:
+    // the server was built without `npm ci`): main.js never runs, the page says so
+    {
+      const { page } = await newPage(browser);
+      await page.route(/\/vendor\/gl-matrix\/esm\/index\.js/, (route) => route.fulfill({
+        status: 404, contentType: 'application/json', body: '{"error":{"status":404,"code":"not_found","message":"no"}}' }));
+      await page.goto(`${server.url}/?seed=13&t=0`);
+      await page.waitForSelector('#error:not([hidden])', { timeout: 30000 });
+      const msg = await textOf(page, '#error-text');
+      console.log(`module missing -> "${msg}"`);
+      check(/gl-matrix\/esm\/index\.js answered HTTP 404.*npm ci/.test(msg), 'a missing module is named on the page');
+      check(await page.evaluate(() => window.understory === undefined), 'main.js did not run');
+    }
+    // 7. the server goes away
     {
       const { page } = await newPage(browser);
       await page.goto(`${server.url}/?seed=13&t=0`);
