@@ -61,36 +61,67 @@ static http_outcome resumed(http_req *r)
     return reply_png(r, rw->etag, &res);
 }
 
-static http_outcome start(http_req *r)
+/* The request's scene, size and camera, validated (0), or answered. */
+#define REFUSE(...)                                 \
+    do {                                            \
+        *answered = http_reply_error(__VA_ARGS__);  \
+        return -1;                                  \
+    } while (0)
+static int render_request(http_req *r, svc_render_req *q_out, http_outcome *answered)
 {
     svc *s = api_svc(r);
     svc_render_req q;
     http_outcome out;
-    if (api_scene_ref(r, &q.ref, &out))
-        return out;
+    if (api_scene_ref(r, &q.ref, &out)) {
+        *answered = out;
+        return -1;
+    }
     q.width = 1280;
     q.height = 720;
     float t = 0.0f, fov = 0.0f, eye[3], target[3];
     int have_eye = 0, have_target = 0;
     const char *v;
     if ((v = http_query(r, "width")) && ug_parse_int(v, 1, 4096, &q.width))
-        return http_reply_error(r, 400, "bad_parameter", "width '%.40s': expected an integer 1..4096", v);
+        REFUSE(r, 400, "bad_parameter", "width '%.40s': expected an integer 1..4096", v);
     if ((v = http_query(r, "height")) && ug_parse_int(v, 1, 4096, &q.height))
-        return http_reply_error(r, 400, "bad_parameter", "height '%.40s': expected an integer 1..4096", v);
+        REFUSE(r, 400, "bad_parameter", "height '%.40s': expected an integer 1..4096", v);
     if ((v = http_query(r, "t")) && ug_parse_float(v, &t))
-        return http_reply_error(r, 400, "bad_parameter", "t '%.40s': expected a finite number (seconds)", v);
+        REFUSE(r, 400, "bad_parameter", "t '%.40s': expected a finite number (seconds)", v);
     if ((v = http_query(r, "eye")) && (have_eye = 1, ug_parse_vec3(v, eye)))
-        return http_reply_error(r, 400, "bad_parameter", "eye '%.60s': expected x,y,z (finite numbers)", v);
+        REFUSE(r, 400, "bad_parameter", "eye '%.60s': expected x,y,z (finite numbers)", v);
     if ((v = http_query(r, "target")) && (have_target = 1, ug_parse_vec3(v, target)))
-        return http_reply_error(r, 400, "bad_parameter", "target '%.60s': expected x,y,z (finite numbers)",
+        REFUSE(r, 400, "bad_parameter", "target '%.60s': expected x,y,z (finite numbers)",
                                 v);
     if ((v = http_query(r, "fov")) && (ug_parse_float(v, &fov) || !(fov > 0.0f && fov < 180.0f)))
-        return http_reply_error(r, 400, "bad_parameter", "fov '%.40s': expected degrees in (0, 180)", v);
+        REFUSE(r, 400, "bad_parameter", "fov '%.40s': expected degrees in (0, 180)", v);
     /* The camera checks of `understory render`: both refuse the same
      * cameras (eye == target, a vertical view, ...). */
     char err[UG_ERR_SIZE] = "";
-    if (plat_camera(&q.camera, t, have_eye ? eye : NULL, have_target ? target : NULL, fov, err))
-        return http_reply_error(r, 400, "bad_parameter", "camera: %s", err);
+    if (plat_camera(&q.camera, t, have_eye ? eye : NULL, have_target ? target : NULL, fov, err)) {
+        *answered = http_reply_error(r, 400, "bad_parameter", "camera: %s", err);
+        return -1;
+    }
+    /* the pixel budget is a parameter check too: before waiting for the render threads */
+    uint64_t pixels = (uint64_t)q.width * (uint64_t)q.height;
+    if (pixels > svc_max_render_pixels(s)) {
+        *answered = http_reply_error(r, 422, "render_too_large",
+                                     "a %dx%d render is %llu pixels, over this server's budget of %llu pixels "
+                                     "(--max-render-pixels)", q.width, q.height, (unsigned long long)pixels,
+                                     (unsigned long long)svc_max_render_pixels(s));
+        return -1;
+    }
+    *q_out = q;
+    return 0;
+}
+#undef REFUSE
+
+static http_outcome start(http_req *r)
+{
+    svc *s = api_svc(r);
+    svc_render_req q;
+    http_outcome out;
+    if (render_request(r, &q, &out))
+        return out;
     char key[SVC_RENDER_KEY_MAX];
     svc_render_key(s, &q, key);
     char tagin[512], etag[40];
@@ -131,6 +162,11 @@ static http_outcome start(http_req *r)
 
 http_outcome api_render(http_req *r)
 {
-    /* Rendering needs the assets and the render threads. */
+    /* Parameters first, then rendering, which needs the assets and the
+     * render threads (waited for). */
+    svc_render_req q;
+    http_outcome out;
+    if (render_request(r, &q, &out))
+        return out;
     return api_after_start(r, start);
 }

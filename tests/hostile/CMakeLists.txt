@@ -3,8 +3,9 @@
 # servers on free loopback ports (tests/hostile/README.md).
 #   hostile.client     the case table (cases.py) run by run_cases.py
 #   hostile.slowloris  slow clients: /healthz must keep answering (functional)
-#   hostile.crash_dir  crash-point injection: SIGKILL at every N-th file call
-#                      of an upload (libcrashpoint.so), then restart and check
+#   hostile.crash_dir  crash-point injection: SIGKILL at the N-th file call of
+#                      an upload (libcrashpoint.so), then restart and check:
+#                      the first half of the N (hostile.crash_dir_full: every N)
 #   hostile.crash_enospc  the full disk: 507, no server path in the message
 #   hostile.crash_redis   Redis SIGSTOPped / SIGKILLed under uploads
 # The load harnesses print figures and are labelled bench (the normal and the
@@ -32,7 +33,9 @@ set(H ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_test(NAME hostile.client COMMAND ${HOSTILE_PYTHON3} ${H}/run_cases.py)
 add_test(NAME hostile.slowloris COMMAND ${HOSTILE_PYTHON3} ${H}/slowloris.py --functional)
-add_test(NAME hostile.crash_dir COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py dir --shim $<TARGET_FILE:crashpoint>)
+add_test(NAME hostile.crash_dir
+         COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py dir --sample --shim $<TARGET_FILE:crashpoint>)
+add_test(NAME hostile.crash_dir_full COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py dir --shim $<TARGET_FILE:crashpoint>)
 add_test(NAME hostile.crash_enospc
          COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py enospc --shim $<TARGET_FILE:crashpoint>)
 add_test(NAME hostile.crash_redis COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py redis)
@@ -41,11 +44,16 @@ set_tests_properties(hostile.slowloris hostile.crash_enospc hostile.crash_redis 
 set_tests_properties(hostile.crash_dir PROPERTIES TIMEOUT 1200)
 set_tests_properties(hostile.client hostile.slowloris hostile.crash_dir hostile.crash_enospc hostile.crash_redis
                      PROPERTIES LABELS hostile SKIP_RETURN_CODE 77 ENVIRONMENT "${HOSTILE_ENV}")
-# The sweep restarts the server twice per crash point (about 70 starts): the
-# sanitizer pass skips it (label "once"; 520 s under ASan on 2 loaded cores,
-# and a SIGKILLed process has no error path left to check). The full-disk and
-# Redis tests, which do exercise error paths, run in both passes.
+# The sweep restarts the server twice per crash point (about 70 starts for
+# every N): CI runs the first half of the N (the first map's and recipe's
+# uploads: every kind of call of both), once (label "once": the sanitizer
+# pass skips it; a SIGKILLed process has no error path left to check); the
+# whole sweep is hostile.crash_dir_full, with the load harnesses (ctest -L
+# stress). The full-disk and Redis tests, which do exercise error paths, run
+# in both passes.
 set_tests_properties(hostile.crash_dir PROPERTIES LABELS "hostile;once")
+set_tests_properties(hostile.crash_dir_full PROPERTIES LABELS "bench;stress;once" TIMEOUT 1800 SKIP_RETURN_CODE 77
+                     ENVIRONMENT "${HOSTILE_ENV}")
 
 add_test(NAME bench.hostile_slowloris COMMAND ${HOSTILE_PYTHON3} ${H}/slowloris.py)
 add_test(NAME bench.hostile_saturate COMMAND ${HOSTILE_PYTHON3} ${H}/saturate.py)

@@ -839,3 +839,13 @@ case(G, "a render within the pixel budget (1024x1024): the missing backend's 503
 case(G, "the memory budget and its parts in /metrics", GET("/metrics"), 200, item=5, profile=C,
      body=rb"understory_memory_budget_bytes \d+\n(.|\n)*understory_memory_generation_limit_bytes 268435456")
 
+
+# Requests for /assets/ and render.png wait for the service's start (the
+# generated textures and the render threads: seconds, a minute under ASan on
+# loaded cores; docs/api.md "Start-up"): their read timeout is longer, and
+# the runner takes them last in their profile, while the server starts.
+for _c in CASES:
+    _s = _c["send"]
+    if isinstance(_s, list) and any(isinstance(x, bytes) and (b" /assets/" in x or b"/render.png" in x) for x in _s):
+        _c["timeout"] = max(_c.get("timeout", 0), 90)
+        _c["after_start"] = True

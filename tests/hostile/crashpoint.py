@@ -3,6 +3,7 @@
 as SQLite tests its journal (libcrashpoint.so, tests/hostile/crashpoint.c).
 
   crashpoint.py dir      [--shim libcrashpoint.so]   kill at every N (then torn writes)
+  crashpoint.py dir --sample                         the first half of the N only (CI)
   crashpoint.py enospc   [--shim libcrashpoint.so]   the full disk only
   crashpoint.py redis                                Redis SIGSTOPped / SIGKILLed mid-upload
 
@@ -189,14 +190,24 @@ def verify(bin, tmp, data, ref, acked, label, runs):
         srv.stop()
 
 
-def sweep(bin, shim, tmp, ref, torn, max_n):
-    """Crash at N = 1, 2, ... until a run completes without a crash."""
+def sweep(bin, shim, tmp, ref, torn, max_n, sample=False):
+    """Crash at N = 1, 2, ... until a run completes without a crash.
+    sample: only the first half of the counted calls (the first map's and
+    the first recipe's uploads: every kind of call of both), then a run
+    without a crash; the full sweep also crashes the second map and recipe."""
     mode = "torn write" if torn else "kill before the call"
     points = 0
     n = 0
+    last = None
+    if sample:
+        total = count_calls(bin, shim, tmp, ref, torn)
+        last = (total + 1) // 2
+        print("%s: sampled sweep, N = 1..%d of %d counted calls" % (mode, last, total), flush=True)
     while True:
         n += 1
-        if n > max_n:
+        if last is not None and n > last:
+            n = 10 ** 9   # the run that completes
+        if n > max_n and n != 10 ** 9:
             fail("%s: still crashing at N = %d (more counted calls than expected?)" % (mode, n))
             return
         base = os.path.join(tmp, "%s-%d" % ("torn" if torn else "kill", n))
@@ -228,8 +239,8 @@ def sweep(bin, shim, tmp, ref, torn, max_n):
         if not died:
             srv.stop()
             calls = open(log).read().splitlines() if os.path.exists(log) else []
-            ok("%s: no crash at N = %d: %d crash points tested (%d counted calls in a full run)" % (
-                mode, n, points, len(calls)))
+            ok("%s: no crash at N = %s: %d crash points tested (%d counted calls in a full run)" % (
+                mode, "(none)" if n == 10 ** 9 else n, points, len(calls)))
             if len(calls) == 0:
                 fail("%s: the shim counted no call: is it loaded (LD_PRELOAD)?" % mode)
             return
@@ -245,6 +256,30 @@ def sweep(bin, shim, tmp, ref, torn, max_n):
             print("ok   %s: %d acknowledged, intact" % (label, len(acked)), flush=True)
         if not os.environ.get("HOSTILE_KEEP"):
             shutil.rmtree(base, ignore_errors=True)
+
+
+def count_calls(bin, shim, tmp, ref, torn):
+    """The counted calls of the whole workload (a run with the shim, no crash)."""
+    base = os.path.join(tmp, "count-%s" % ("torn" if torn else "kill"))
+    os.makedirs(base)
+    data = os.path.realpath(os.path.join(base, "data"))
+    log = os.path.join(base, "calls.log")
+    srv = H.Server(bin, base, name="count", data=data, preload=shim,
+                   args=["--render-backend", "none", "--threads", "2"])
+    srv.env = {"CRASHPOINT_DIR": data, "CRASHPOINT_ARM": os.path.join(base, "count-ready-1"),
+               "CRASHPOINT_AT": str(10 ** 9), "CRASHPOINT_LOG": log, "CRASHPOINT_TORN": "0",
+               "CRASHPOINT_CALLS": "write" if torn else "write,fsync,close,rename,unlink,mkdir"}
+    why = srv.start()
+    if why:
+        fail("counting run: the server did not start: %s" % why)
+        return 0
+    for kind, body, oid, stored in ref:
+        upload(srv.port, kind, body)
+    srv.stop()
+    n = len(open(log).read().splitlines()) if os.path.exists(log) else 0
+    if not os.environ.get("HOSTILE_KEEP"):
+        shutil.rmtree(base, ignore_errors=True)
+    return n
 
 
 # ---------------------------------------------------------------- ENOSPC
@@ -464,6 +499,9 @@ def main():
     ap.add_argument("what", choices=["dir", "enospc", "redis"])
     ap.add_argument("--shim", default=os.environ.get("CRASHPOINT_SHIM"))
     ap.add_argument("--max-n", type=int, default=400)
+    ap.add_argument("--sample", action="store_true",
+                    help="dir: crash only within the first half of the counted calls (CI); the full sweep "
+                         "is hostile.crash_dir_full")
     a = ap.parse_args()
     bin = H.bin_from_env()
     tmp = os.path.realpath(H.make_tmp("understory-crash."))
@@ -479,8 +517,8 @@ def main():
         shim = os.path.realpath(a.shim)
         ref = reference(bin, tmp, workload())
         if a.what == "dir":
-            sweep(bin, shim, tmp, ref, torn=False, max_n=a.max_n)
-            sweep(bin, shim, tmp, ref, torn=True, max_n=a.max_n)
+            sweep(bin, shim, tmp, ref, torn=False, max_n=a.max_n, sample=a.sample)
+            sweep(bin, shim, tmp, ref, torn=True, max_n=a.max_n, sample=a.sample)
         else:
             enospc(bin, shim, tmp, ref)
     print("%s: %d failure(s)" % (a.what, len(FAILS)))

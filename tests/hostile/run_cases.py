@@ -301,7 +301,8 @@ def main():
     # group the cases by profile (each server started once), keep the order otherwise
     order = []
     for prof in C.PROFILES:
-        order += [c for c in cases if c["profile"] == prof]
+        # those that wait for the service's start last: the other cases run meanwhile
+        order += sorted((c for c in cases if c["profile"] == prof), key=lambda c: bool(c.get("after_start")))
     try:
         for c in order:
             t = time.monotonic()

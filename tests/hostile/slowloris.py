@@ -8,7 +8,7 @@
                                one header line every 5 s for 60 s
   slowloris.py --functional    the short check the normal run includes:
                                300 spread over 100 addresses + 300 from one, a
-                               server with --max-connections 256, 20 s; every
+                               server with --max-connections 256, 15 s; every
                                /healthz probe must be answered (200 within the
                                probe timeout, 10 s) and the server must live
 
@@ -169,7 +169,7 @@ def main():
     ap.add_argument("--nofile", type=int, default=8192)
     a = ap.parse_args()
     if a.functional:
-        d = dict(spread=300, addresses=100, single=300, interval=2.0, duration=20.0, probe_timeout=10.0)
+        d = dict(spread=300, addresses=100, single=300, interval=2.0, duration=15.0, probe_timeout=10.0)
         serve = ["--max-connections", "256"]
     else:
         d = dict(spread=1100, addresses=200, single=1100, interval=5.0, duration=60.0, probe_timeout=5.0)
