@@ -22,6 +22,14 @@ set_target_properties(test_svc_gen PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 add_test(NAME http.generation COMMAND test_svc_gen)
 set_tests_properties(http.generation PROPERTIES LABELS http TIMEOUT 60)
 
+# The service's scenes on their own (no HTTP): blocking and non-blocking
+# acquisition through one generation pool, queue full, cost ceiling.
+add_executable(test_svc_scene test_svc_scene.c)
+target_link_libraries(test_svc_scene PRIVATE understory_service Threads::Threads)
+set_target_properties(test_svc_scene PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME http.scenes COMMAND test_svc_scene)
+set_tests_properties(http.scenes PROPERTIES LABELS http TIMEOUT 300)
+
 # The HTTP layer on its own: a throw-away route table on a real daemon.
 add_executable(test_http_table test_http_table.c)
 target_link_libraries(test_http_table PRIVATE understory_http PkgConfig::CURL Threads::Threads)
