@@ -19,6 +19,8 @@ typedef struct http_conn {
     int fd;
     double since;                 /* start of what is awaited: a head, or a body */
     int state;                    /* CONN_HEAD, CONN_BODY, CONN_BUSY (handler/answer) */
+    int partial;                  /* a request line arrived, its request is not over */
+    unsigned answered;            /* status the watchdog wrote itself (408, 400), 0 = none */
     struct http_conn *prev, *next;
 } http_conn;
 
@@ -34,12 +36,16 @@ struct http_server {
     http_conn *conns;
     int nconns;
     atomic_uint_fast64_t deadline_closes;
+    atomic_uint_fast64_t upload_used;   /* bytes of bodies reserved (desc.upload_memory) */
     pthread_t watchdog;
     int watchdog_started;
     atomic_int stop_watchdog;
 };
 
-enum { PHASE_NEW = 0, PHASE_BODY, PHASE_ANSWERED };
+/* PHASE_DEFERRED: a request without a body, decided on libmicrohttpd's
+ * final call (an answer queued on the first call would be "early" and
+ * close the connection). */
+enum { PHASE_NEW = 0, PHASE_DEFERRED, PHASE_BODY, PHASE_ANSWERED };
 
 struct http_req {
     http_server *srv;
@@ -57,7 +63,10 @@ struct http_req {
     uint8_t *body;
     size_t body_len, body_cap, body_limit;
     int body_too_large;
+    int body_busy;                /* the upload budget could not take it: 503 at its end */
     size_t drained;
+    size_t declared;              /* Content-Length, 0 when chunked */
+    uint64_t reserved;            /* of srv->upload_used */
     /* handler state and suspension */
     void *state;
     void (*state_cleanup)(void *state);

@@ -14,7 +14,7 @@
 const char *const http_layer_codes[] = {
     "bad_path", "bad_parameter", "uri_too_long", "unknown_parameter", "not_found",
     "method_not_allowed", "unauthorized", "payload_too_large", "internal_error", "bad_request",
-    "not_implemented", "unavailable", NULL,
+    "not_implemented", "unavailable", "request_timeout", NULL,
 };
 
 static const struct {
@@ -22,7 +22,8 @@ static const struct {
     const char *code;
 } status_codes[] = {
     {400, "bad_request"},          {401, "unauthorized"},     {403, "forbidden"},
-    {404, "not_found"},            {405, "method_not_allowed"}, {411, "length_required"},
+    {404, "not_found"},            {405, "method_not_allowed"}, {408, "request_timeout"},
+    {411, "length_required"},
     {413, "payload_too_large"},    {414, "uri_too_long"},     {415, "unsupported_media_type"},
     {422, "unprocessable_entity"}, {500, "internal_error"},   {501, "not_implemented"},
     {503, "unavailable"},          {507, "insufficient_storage"},
@@ -107,7 +108,7 @@ static void utf8_sanitize(char *s)
 }
 
 static http_outcome error_v(http_req *r, unsigned status, const char *code, const char *allow,
-                            const char *fmt, va_list ap)
+                            unsigned retry_after, const char *fmt, va_list ap)
 {
     char msg[1024];
     vsnprintf(msg, sizeof msg, fmt, ap);
@@ -141,8 +142,11 @@ static http_outcome error_v(http_req *r, unsigned status, const char *code, cons
     MHD_add_response_header(resp, "Cache-Control", "no-store");
     if (allow)
         MHD_add_response_header(resp, "Allow", allow);
-    if (status == 503)
-        MHD_add_response_header(resp, "Retry-After", "1");
+    if (status == 503) {
+        char ra[16];
+        snprintf(ra, sizeof ra, "%u", retry_after ? retry_after : 1);
+        MHD_add_response_header(resp, "Retry-After", ra);
+    }
     if (status == 401)
         MHD_add_response_header(resp, "WWW-Authenticate", "Bearer realm=\"understory\"");
     http_outcome ret = http__queue(r, status, resp);
@@ -154,7 +158,17 @@ http_outcome http_reply_error(http_req *r, unsigned status, const char *code, co
 {
     va_list ap;
     va_start(ap, fmt);
-    http_outcome ret = error_v(r, status, code, NULL, fmt, ap);
+    http_outcome ret = error_v(r, status, code, NULL, 1, fmt, ap);
+    va_end(ap);
+    return ret;
+}
+
+http_outcome http_reply_error_retry(http_req *r, unsigned status, const char *code, unsigned retry_after,
+                                    const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    http_outcome ret = error_v(r, status, code, NULL, retry_after, fmt, ap);
     va_end(ap);
     return ret;
 }
@@ -163,7 +177,7 @@ http_outcome http__reply_method(http_req *r, const char *allow, const char *fmt,
 {
     va_list ap;
     va_start(ap, fmt);
-    http_outcome ret = error_v(r, 405, NULL, allow, fmt, ap);
+    http_outcome ret = error_v(r, 405, NULL, allow, 0, fmt, ap);
     va_end(ap);
     return ret;
 }
