@@ -14,10 +14,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <zlib.h>
 
 #include "ur_camera.h"
 #include "ur_gltf.h"
+#include "ur_jpeg_encode.h"
 #include "ur_lod.h"
 #include "ur_models.h"
 
@@ -521,16 +521,10 @@ static void normalize3d(double v[3])
     for (int i = 0; i < 3; i++) v[i] /= l;
 }
 
-/* Ground PNG: RGB, rows filtered "Up", zlib level 1 with the Huffman-only
- * strategy, two bands compressed at once (ug_png_encode_rgb_up_bands; the
- * bytes depend on the band count only), as the service's render PNGs. The
- * bake is texel-level detail: on the default scene at 2048 LZ77 matching
- * (level 1..2, any filter) saves 2-6 % of the bytes for 1.3-1.7x the time
- * (docs/formats.md, "Binary glTF"). */
-#define GROUND_PNG_LEVEL 1
-#define GROUND_PNG_STRATEGY Z_HUFFMAN_ONLY
-#define GROUND_PNG_BANDS 2
-
+/* The ground texture is a JPEG (ur_jpeg_encode.h: baseline, 4:2:0, the
+ * integer DCT, optimised Huffman tables, quality UR_JPEG_GROUND_QUALITY):
+ * the bake is texel-level detail that no PNG encoding gets under 7.2 MB at
+ * 2048 (docs/formats.md, "Binary glTF"), the JPEG is 1.2 MB at 37 dB. */
 static const char *const tex_asset[3] = {"textures/leaf_bush.png", "textures/leaf_shrub.png", "textures/bark.png"};
 enum { TA_LEAF_BUSH, TA_LEAF_SHRUB, TA_BARK };
 
@@ -544,8 +538,8 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     ur_mesh model[UG_KIND_COUNT];
     memset(model, 0, sizeof model);
     float *trs[UG_KIND_COUNT] = {0};
-    uint8_t *ground_png = NULL;
-    size_t ground_png_len = 0;
+    uint8_t *ground_jpg = NULL;
+    size_t ground_jpg_len = 0;
     if (glb) *glb = NULL;
     if (len) *len = 0;
 
@@ -585,8 +579,8 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     }
     /* the limit, before anything sized by the input is allocated: two grid
      * meshes (36 bytes a vertex, 24 a cell), 40 bytes of accessors or at
-     * most 200 bytes of JSON an instance, the texture's raw size (a PNG
-     * bound) */
+     * most 200 bytes of JSON an instance, the texture's raw RGB size (well
+     * above its JPEG) */
     {
         size_t nv = ((size_t)w + 2) * ((size_t)h + 2), nc = ((size_t)w + 1) * ((size_t)h + 1);
         size_t est = 2 * (nv * 36 + nc * 24) + instances * (o->plain_nodes ? 200u : 40u) +
@@ -599,11 +593,11 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
      * closely and its buffer is allocated once (no growth, no copies) */
     {
         char perr[ERRSZ] = "";
-        if (ug_png_encode_rgb_up_bands(d->ground_rgba, tex, tex, tex * 4, GROUND_PNG_LEVEL, GROUND_PNG_STRATEGY,
-                                       GROUND_PNG_BANDS, &ground_png, &ground_png_len, perr) != UG_OK)
-            FAIL(UG_ERR_NOMEM, "gltf: ground texture: %.200s", perr);
+        ug_status je = ur_jpeg_encode_rgbx(d->ground_rgba, tex, tex, (size_t)tex * 4, UR_JPEG_GROUND_QUALITY,
+                                           &ground_jpg, &ground_jpg_len, perr);
+        if (je != UG_OK) FAIL(je == UG_ERR_NOMEM ? UG_ERR_NOMEM : UG_ERR_INVALID, "gltf: ground texture: %.200s", perr);
         size_t nv = ((size_t)w + 2) * ((size_t)h + 2), nc = ((size_t)w + 1) * ((size_t)h + 1);
-        size_t want = 64 * 1024 + ground_png_len + 2 * (nv * 36 + nc * 24) + instances * (o->plain_nodes ? 0u : 40u);
+        size_t want = 64 * 1024 + ground_jpg_len + 2 * (nv * 36 + nc * 24) + instances * (o->plain_nodes ? 0u : 40u);
         for (int t = 0; t < 3; t++) {
             const uint8_t *png;
             size_t plen;
@@ -717,10 +711,10 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     int use_tex[3] = {have_leaf || s->foliage[UG_BUSH].count > 0, s->foliage[UG_SHRUB].count > 0,
                       s->foliage[UG_TREE].count > 0};
     int image_view[4], tex_index[3] = {-1, -1, -1}, nimages = 1;
-    image_view[0] = add_view(&g, ground_png, ground_png_len, 0);
+    image_view[0] = add_view(&g, ground_jpg, ground_jpg_len, 0);
     if (image_view[0] < 0) FAIL(UG_ERR_NOMEM, "gltf: out of memory for the ground texture");
-    free(ground_png);
-    ground_png = NULL;
+    free(ground_jpg);
+    ground_jpg = NULL;
     for (int t = 0; t < 3; t++) {
         if (!use_tex[t]) continue;
         const uint8_t *png;
@@ -903,7 +897,7 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
              FILTER_LINEAR_MIPMAP_LINEAR, WRAP_MIRROR, WRAP_MIRROR);
     text(&js, "],\"images\":[");
     static const char *const image_name[3] = {"leaf_bush", "leaf_shrub", "bark"};
-    text(&js, "{\"name\":\"ground\",\"mimeType\":\"image/png\",\"bufferView\":%d}", image_view[0]);
+    text(&js, "{\"name\":\"ground\",\"mimeType\":\"image/jpeg\",\"bufferView\":%d}", image_view[0]);
     for (int t = 0; t < 3; t++)
         if (tex_index[t] >= 0)
             text(&js, ",{\"name\":\"%s\",\"mimeType\":\"image/png\",\"bufferView\":%d}", image_name[t],
@@ -964,7 +958,7 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
 done:
     free(js.p);
     free(g.bin.p);
-    free(ground_png);
+    free(ground_jpg);
     grid_mesh_free(&ground);
     grid_mesh_free(&leaf);
     for (int k = 0; k < UG_KIND_COUNT; k++) {

@@ -25,8 +25,9 @@
  *    NORMAL (the renderer's central differences, unit length), TEXCOORD_0
  *    (u = x / ex, v = 1 - y / ey: the image is the square seen from above,
  *    far edge y = ey at the top, as scene maps are), indices uint32.
- *    Material "ground": the baked base colour (an RGB PNG, clamp to edge),
- *    opaque, single-sided, metallic 0, roughness 1.
+ *    Material "ground": the baked base colour (a JPEG, ur_jpeg_encode.h at
+ *    UR_JPEG_GROUND_QUALITY; clamp to edge), opaque, single-sided,
+ *    metallic 0, roughness 1.
  *  - mesh "leaf_layer": the grid cells the renderer draws leaves on (some
  *    corner's variant >= 0.42), at the leaf layer's heights. POSITION,
  *    NORMAL, TEXCOORD_0 = 1.6 * (x, y) (the renderer's top-down mapping),
@@ -59,15 +60,17 @@
  *  - asset.generator is UG_GENERATOR_VERSION; asset.extras and the scene's
  *    extras hold {"format": UR_GLTF_FORMAT, "seed", "map", "recipe",
  *    "extent", "grid", "texture", "instancing"}.
- *  - images: the ground PNG, then leaf_bush, leaf_shrub, bark as the assets
- *    serve them (their bytes unchanged), all embedded in the BIN chunk.
+ *  - images: the ground JPEG (image/jpeg), then leaf_bush, leaf_shrub, bark
+ *    as the assets serve them (PNG, their bytes unchanged: they carry the
+ *    alpha the MASK materials cut), all embedded in the BIN chunk.
  *  - Colours: the renderer shades in gamma space; glTF factors and vertex
  *    colours are linear, so constant colours are decoded from sRGB; the
  *    textures (sRGB in glTF) are the renderer's bytes. The light (the
  *    renderer's half-Lambert term) is not baked: engines light the meshes.
  *
  * Deterministic: the same inputs give the same bytes (fixed order, no
- * clocks, floats printed as the shortest text that reads back the same).
+ * clocks, floats printed as the shortest text that reads back the same,
+ * the JPEG's fixed settings: the same bytes with the same libjpeg-turbo).
  */
 #ifndef UR_GLTF_H
 #define UR_GLTF_H
@@ -83,7 +86,7 @@ extern "C" {
 #endif
 
 /* Version of this layout (asset.extras.format); bumped when it changes. */
-#define UR_GLTF_FORMAT "understory-glb/1"
+#define UR_GLTF_FORMAT "understory-glb/2"   /* 2: the ground texture is a JPEG (1: a PNG) */
 
 /* Ground base-colour texture: texture x texture texels. */
 #define UR_GLTF_TEXTURE_MIN 512

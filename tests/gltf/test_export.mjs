@@ -10,9 +10,11 @@
 //    the plain-node file carries the same T R S;
 //  - assimp (a second, independent reader) imports each file with the
 //    expected mesh, material, texture, camera and node counts;
-//  - the baked ground texture: its size, and its layout against the scene's
-//    own grids (soil where the variant map is high, rock where the ground is
-//    steep, row 0 the far edge);
+//  - the baked ground texture: a JPEG (decoded by tests/gltf/glb_image, the
+//    project's libjpeg-turbo decoder), its size, and its layout against the
+//    scene's own grids (soil where the variant map is high, rock where the
+//    ground is steep, row 0 the far edge); the tile textures PNGs;
+//  - the size goal: the default scene under 8 MB at texture 2048;
 //  - the same command twice gives the same bytes; usage errors exit 2; with
 //    no renderer (--backend none) the command fails and writes nothing.
 // Exit 77 (skipped) when node_modules lacks gltf-validator or pngjs.
@@ -35,8 +37,9 @@ try {
   console.log(`SKIP: node_modules lacks gltf-validator or pngjs (npm ci in ${ROOT}): ${e.message}`);
   process.exit(77);
 }
-const BIN = process.env.UNDERSTORY_BIN;
+const BIN = process.env.UNDERSTORY_BIN, GLB_IMAGE = process.env.GLB_IMAGE;
 if (!BIN || !fs.existsSync(BIN)) throw new Error(`UNDERSTORY_BIN is not the understory binary (${BIN})`);
+if (!GLB_IMAGE || !fs.existsSync(GLB_IMAGE)) throw new Error(`GLB_IMAGE is not the glb_image tool (${GLB_IMAGE})`);
 
 let passed = 0, failed = 0;
 function check(cond, msg) {
@@ -74,11 +77,17 @@ function accessor(g, i) {
     g.bin.byteOffset + off + a.count * comps * 4)) : null;
   return { ...a, comps, data, inView: off + a.count * comps * (a.componentType === 5126 ? 4 : 1) <= v.byteOffset + v.byteLength };
 }
-function imageOf(g, name) {
-  const im = g.json.images.find((i) => i.name === name);
-  const v = g.json.bufferViews[im.bufferView];
-  return PNG.sync.read(Buffer.from(g.bin.subarray(v.byteOffset, v.byteOffset + v.byteLength)));
+/* An image of the file as decoded by the project's decoders (ur_image: PNG
+ * or JPEG by its bytes), through tests/gltf/glb_image and a PNG. */
+function imageOf(file, name) {
+  const out = path.join(TMP, `${path.basename(file)}.${name}.png`);
+  const r = spawnSync(GLB_IMAGE, [file, name, out], { encoding: 'utf8' });
+  if (r.status !== 0) throw new Error(`glb_image ${file} ${name}: ${r.stderr}`);
+  const [mime, bytes] = r.stdout.trim().split(' ');
+  return { mime, bytes: Number(bytes), img: PNG.sync.read(fs.readFileSync(out)) };
 }
+
+const g_textures = (g) => g.json.images.map((i) => i.name).filter((n) => n !== 'ground');
 
 /* ---- inputs: a test-made map (gradients, a bright disc) and a partial recipe */
 function makeMap(file) {
@@ -210,10 +219,19 @@ try {
       `${field('Cameras')} camera, ${field('Nodes')} nodes (want ${c.meshes}, ${c.meshes}, ${c.textures}, 1, ${nodes})`);
   }
 
-  // ---- the baked ground: size, and where soil and rock are
+  // ---- the size goal (docs/formats.md): the default scene under 8 MB at 2048
+  if (cases[0].g) check(cases[0].g.bytes.length < 8e6, `default scene at texture 2048: ${(cases[0].g.bytes.length / 1e6).toFixed(2)} MB < 8 MB`);
+
+  // ---- the baked ground: a JPEG, its size, and where soil and rock are
   for (const c of cases.slice(0, 2)) {
     if (!c.g) continue;
-    const img = imageOf(c.g, 'ground');
+    const file = path.join(TMP, c.glb);
+    const ground = imageOf(file, 'ground'), img = ground.img;
+    check(ground.mime === 'image/jpeg', `${c.name}: the ground texture is a JPEG (${ground.bytes} bytes), decoded by libjpeg-turbo`);
+    for (const t of g_textures(c.g)) {
+      const im = imageOf(file, t);
+      check(im.mime === 'image/png', `${c.name}: ${t} is a PNG (${im.bytes} bytes, ${im.img.width}x${im.img.height})`);
+    }
     check(img.width === c.texture && img.height === c.texture, `${c.name}: ground texture ${img.width}x${img.height}`);
     const grid = JSON.parse(fs.readFileSync(path.join(TMP, c.out, 'manifest.json'), 'utf8')).grids;
     const f32 = (n) => f32file(path.join(TMP, c.out, `${n}.f32`));

@@ -6,6 +6,10 @@
  * every instance matrix to 1e-5), the plain-node form, the camera, the
  * decomposition on its own, determinism (same inputs, same bytes; a golden
  * digest of a small synthetic scene with its own assets), and the errors.
+ * The ground texture's JPEG encoder (render/ur_jpeg_encode.h): its fixed
+ * settings read back from the file's markers (baseline, 4:2:0, JFIF, no
+ * restarts), the pixels against the input, the same bytes twice, a row
+ * stride wider than the row, its errors.
  * On the default scene (seed 13): every instance stands on the GLB's ground
  * mesh to 1e-5 m. */
 #include <cjson/cJSON.h>
@@ -19,12 +23,16 @@
 #include "ug.h"
 #include "ur.h"
 #include "ur_gltf.h"
+#include "ur_image.h"
+#include "ur_jpeg_encode.h"
 
 /* Golden digests of the synthetic scene's GLB (instancing, plain nodes).
  * They change when the layout changes on purpose (bump UR_GLTF_FORMAT);
- * the test prints the new ones. */
-#define GOLDEN_INSTANCED "9a9fe78adcb1def20ac7ac962358595327dbdb61c116e0e4e2eca16bcbf68eca"
-#define GOLDEN_PLAIN "f95d7390b98162a61123b373dd5e62e5a0a08fd2687c3800d969810d26dcef92"
+ * the test prints the new ones. They include the ground JPEG, so they also
+ * hold the JPEG encoder's bytes to one libjpeg-turbo (2.1.5, Debian 12):
+ * another version may encode otherwise (then they are printed anew). */
+#define GOLDEN_INSTANCED "99d17b38d7724862a75f083d6a72d0ac774ef6e495dd15ddadbe6ce984727180"
+#define GOLDEN_PLAIN "cc2a1c858c023771486c35612b35c9e1e5b74eba1480dae9389a6e09d4dd7fb4"
 
 /* ------------------------------------------------------------ GLB reading */
 
@@ -317,18 +325,130 @@ static ur_assets *test_assets(void)
     return a;
 }
 
+/* The test's "bake": smooth gradients (red along x, green along y: row 0
+ * has green 0) and 64-texel blue squares, a picture a JPEG keeps close. */
 static uint8_t *ground_image(int n)
 {
     uint8_t *p = malloc((size_t)n * (size_t)n * 4);
     for (int j = 0; j < n; j++)
         for (int i = 0; i < n; i++) {
             uint8_t *q = p + ((size_t)j * (size_t)n + (size_t)i) * 4;
-            q[0] = (uint8_t)(i / 4);
-            q[1] = (uint8_t)(j / 4);
-            q[2] = (uint8_t)((i ^ j) & 255);
-            q[3] = 255;
+            q[0] = (uint8_t)(i * 255 / (n - 1));
+            q[1] = (uint8_t)(j * 255 / (n - 1));
+            q[2] = ((i / 64 + j / 64) & 1) ? 200 : 60;
+            q[3] = (uint8_t)(i & 255);   /* ignored */
         }
     return p;
+}
+
+/* Mean absolute difference per channel of two RGBA images (alpha ignored),
+ * and the largest one. */
+static void image_diff(const uint8_t *a, const uint8_t *b, size_t pixels, double mean[3], int *max)
+{
+    double sum[3] = {0, 0, 0};
+    *max = 0;
+    for (size_t i = 0; i < pixels; i++)
+        for (int c = 0; c < 3; c++) {
+            int d = abs((int)a[i * 4 + (size_t)c] - (int)b[i * 4 + (size_t)c]);
+            sum[c] += d;
+            if (d > *max) *max = d;
+        }
+    for (int c = 0; c < 3; c++) mean[c] = sum[c] / (double)pixels;
+}
+
+/* The JPEG's markers: SOI, JFIF APP0, baseline SOF0 with Y 2x2 and Cb, Cr
+ * 1x1, no DRI (restarts), no progressive or arithmetic frame, EOI last. */
+static void check_jpeg_markers(const uint8_t *p, size_t n, int width, int height)
+{
+    CHECK(n > 4 && p[0] == 0xFF && p[1] == 0xD8 && p[n - 2] == 0xFF && p[n - 1] == 0xD9);
+    int sof0 = 0, other_sof = 0, dri = 0, jfif = 0, app_other = 0;
+    size_t i = 2;
+    while (i + 4 <= n && p[i] == 0xFF) {
+        int m = p[i + 1];
+        size_t l = (size_t)p[i + 2] << 8 | p[i + 3];
+        if (m == 0xE0 && i + 9 <= n && !memcmp(p + i + 4, "JFIF\0", 5)) jfif = p[i + 9] == 1 && p[i + 10] == 1;
+        else if (m >= 0xE0 && m <= 0xEF) app_other++;
+        if (m == 0xFE) app_other++;   /* a comment */
+        if (m == 0xDD) dri = 1;
+        if (m == 0xC0 && i + 19 <= n) {
+            sof0 = p[i + 4] == 8 && (p[i + 5] << 8 | p[i + 6]) == height && (p[i + 7] << 8 | p[i + 8]) == width &&
+                   p[i + 9] == 3 && p[i + 11] == 0x22 && p[i + 14] == 0x11 && p[i + 17] == 0x11;
+        } else if (m >= 0xC1 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) {
+            other_sof = 1;
+        }
+        if (m == 0xDA) break;   /* the scan: entropy-coded data follows */
+        i += 2 + l;
+    }
+    CHECK_MSG(jfif, "JFIF 1.01 APP0");
+    CHECK_MSG(sof0, "baseline SOF0, 8-bit, %dx%d, Y 2x2, Cb and Cr 1x1", width, height);
+    CHECK_MSG(!other_sof && !dri && !app_other, "no other frame type, restarts, APPn or comment");
+}
+
+static void test_jpeg_encode(void)
+{
+    char err[UG_ERR_SIZE] = "";
+    const int n = 512;
+    uint8_t *img = ground_image(n), *a = NULL, *b = NULL;
+    size_t la = 0, lb = 0;
+    CHECK_MSG(ur_jpeg_encode_rgbx(img, n, n, (size_t)n * 4, UR_JPEG_GROUND_QUALITY, &a, &la, err) == UG_OK, "%s", err);
+    CHECK(ur_jpeg_encode_rgbx(img, n, n, (size_t)n * 4, UR_JPEG_GROUND_QUALITY, &b, &lb, err) == UG_OK);
+    CHECK_MSG(a && b && la == lb && !memcmp(a, b, la), "the same pixels twice: the same bytes");
+    printf("  512x512 test picture at quality %d: %zu bytes\n", UR_JPEG_GROUND_QUALITY, la);
+    if (a) check_jpeg_markers(a, la, n, n);
+    ug_image dec;
+    memset(&dec, 0, sizeof dec);
+    CHECK_MSG(a && ur_jpeg_decode(a, la, &dec, err) == UG_OK, "%s", err);
+    if (dec.rgba) {
+        CHECK(dec.width == n && dec.height == n);
+        double mean[3];
+        int mx;
+        image_diff(dec.rgba, img, (size_t)n * (size_t)n, mean, &mx);
+        printf("  decoded: mean |difference| %.2f %.2f %.2f, max %d\n", mean[0], mean[1], mean[2], mx);
+        CHECK_MSG(mean[0] < 1.5 && mean[1] < 1.5 && mean[2] < 3.0, "close to the input");
+        /* the top row first: row 0 has green 0, the last row green 255 */
+        CHECK(dec.rgba[1] < 8 && dec.rgba[((size_t)(n - 1) * (size_t)n) * 4 + 1] > 247);
+        /* alpha is not kept */
+        CHECK(dec.rgba[3] == 255 && dec.rgba[(size_t)100 * 4 + 3] == 255);
+        ug_image_free(&dec);
+    }
+    /* a stride wider than the row: the same picture from inside a wider one */
+    uint8_t *wide = calloc((size_t)n * (size_t)(n + 3) * 4, 1), *c = NULL;
+    size_t lc = 0;
+    for (int j = 0; j < n; j++) memcpy(wide + (size_t)j * (size_t)(n + 3) * 4, img + (size_t)j * (size_t)n * 4, (size_t)n * 4);
+    CHECK(ur_jpeg_encode_rgbx(wide, n, n, (size_t)(n + 3) * 4, UR_JPEG_GROUND_QUALITY, &c, &lc, err) == UG_OK);
+    CHECK_MSG(c && lc == la && !memcmp(a, c, la), "a wider stride: the same bytes");
+    free(c);
+    free(wide);
+    /* quality changes the bytes and the size */
+    c = NULL;
+    CHECK(ur_jpeg_encode_rgbx(img, n, n, (size_t)n * 4, 50, &c, &lc, err) == UG_OK);
+    CHECK(c && lc < la);
+    free(c);
+    /* odd sizes (partial MCUs) */
+    c = NULL;
+    CHECK(ur_jpeg_encode_rgbx(img, 17, 5, (size_t)n * 4, 90, &c, &lc, err) == UG_OK);
+    if (c) check_jpeg_markers(c, lc, 17, 5);
+    free(c);
+    /* errors: nothing allocated, a message */
+    static const struct { int w, h, q; size_t stride; const char *what; } bad[] = {
+        {0, 8, 90, 2048, "width 0"},          {8, 0, 90, 2048, "height 0"},
+        {UR_JPEG_ENCODE_MAX_DIM + 1, 1, 90, (size_t)(UR_JPEG_ENCODE_MAX_DIM + 1) * 4, "width over the limit"},
+        {8, 8, 0, 32, "quality 0"},           {8, 8, 101, 32, "quality 101"},
+        {8, 8, 90, 31, "stride below 4 x width"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        uint8_t *o = (uint8_t *)1;
+        size_t lo = 1;
+        err[0] = 0;
+        CHECK_MSG(ur_jpeg_encode_rgbx(img, bad[k].w, bad[k].h, bad[k].stride, bad[k].q, &o, &lo, err) == UG_ERR_INVALID &&
+                  o == NULL && lo == 0 && !strncmp(err, "jpeg: ", 6), "%s", bad[k].what);
+    }
+    uint8_t *o = NULL;
+    size_t lo = 0;
+    CHECK(ur_jpeg_encode_rgbx(NULL, 8, 8, 32, 90, &o, &lo, err) == UG_ERR_INVALID && o == NULL);
+    free(a);
+    free(b);
+    free(img);
 }
 
 static ur_camera test_camera(void)
@@ -666,23 +786,39 @@ static void check_common(const glb *g, int plain, const char *const *names, int 
     int nimages = cJSON_GetArraySize(arr(g, "images"));
     CHECK(cJSON_GetArraySize(arr(g, "textures")) == nimages);
     const cJSON *im;
+    int ii = 0;
     cJSON_ArrayForEach(im, arr(g, "images"))
     {
-        CHECK_STR(gets_(im, "mimeType"), "image/png");
+        /* the ground a JPEG, the tile textures the assets' PNGs */
+        CHECK_STR(gets_(im, "mimeType"), ii == 0 ? "image/jpeg" : "image/png");
         const cJSON *v = cJSON_GetArrayItem(arr(g, "bufferViews"), geti(im, "bufferView", -1));
         const uint8_t *p = g->bin + geti(v, "byteOffset", 0);
-        CHECK(!memcmp(p, "\x89PNG\r\n\x1a\n", 8));
+        CHECK(ii == 0 ? !memcmp(p, "\xFF\xD8\xFF", 3) : !memcmp(p, "\x89PNG\r\n\x1a\n", 8));
+        ii++;
     }
-    /* the ground image: 512 x 512 RGB */
+    /* the ground image: the JPEG of the given 512 x 512 texels (settings as
+     * ur_jpeg_encode.h says), decoding close to them */
     const cJSON *v0 = cJSON_GetArrayItem(arr(g, "bufferViews"), geti(cJSON_GetArrayItem(arr(g, "images"), 0), "bufferView", -1));
+    const uint8_t *jp = g->bin + geti(v0, "byteOffset", 0);
+    size_t jl = (size_t)geti(v0, "byteLength", 0);
+    check_jpeg_markers(jp, jl, 512, 512);
     ug_image img;
+    memset(&img, 0, sizeof img);
     char err[UG_ERR_SIZE];
-    CHECK(ug_png_decode(g->bin + geti(v0, "byteOffset", 0), (size_t)geti(v0, "byteLength", 0), &img, err) == UG_OK);
-    CHECK(img.width == 512 && img.height == 512);
-    uint8_t *want = ground_image(512);
-    int diff = 0;
-    for (size_t i = 0; i < 512u * 512u * 4u; i++) diff += img.rgba[i] != want[i];
-    CHECK_MSG(diff == 0, "ground image differs in %d bytes", diff);
+    CHECK_MSG(ur_jpeg_decode(jp, jl, &img, err) == UG_OK, "%s", err);
+    uint8_t *want = ground_image(512), *enc = NULL;
+    size_t enc_len = 0;
+    CHECK(ur_jpeg_encode_rgbx(want, 512, 512, 512 * 4, UR_JPEG_GROUND_QUALITY, &enc, &enc_len, err) == UG_OK);
+    CHECK_MSG(enc && enc_len == jl && !memcmp(enc, jp, jl), "the ground image is ur_jpeg_encode_rgbx of the texels");
+    free(enc);
+    if (img.rgba) {
+        CHECK(img.width == 512 && img.height == 512);
+        double mean[3];
+        int mx;
+        image_diff(img.rgba, want, 512u * 512u, mean, &mx);
+        CHECK_MSG(mean[0] < 1.5 && mean[1] < 1.5 && mean[2] < 3.0, "ground image: mean difference %.2f %.2f %.2f", mean[0],
+                  mean[1], mean[2]);
+    }
     free(want);
     ug_image_free(&img);
     /* every mesh: its material exists; every material metallic 0 roughness 1 */
@@ -934,6 +1070,7 @@ static void test_default_scene(void)
 
 int main(void)
 {
+    RUN(test_jpeg_encode);
     RUN(test_decompose);
     RUN(test_synthetic);
     RUN(test_errors);
