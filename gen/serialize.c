@@ -217,8 +217,23 @@ static cJSON *url(const char *prefix, ug_blob b, const char *suffix)
     return s;
 }
 
+static char *manifest(const ug_scene *s, const char *map_id, const char *recipe_id, const char *url_prefix,
+                      const char *url_suffix, int served);
+
 char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe_id,
                        const char *url_prefix, const char *url_suffix)
+{
+    return manifest(s, map_id, recipe_id, url_prefix, url_suffix, 0);
+}
+
+char *ug_manifest_json_served(const ug_scene *s, const char *map_id, const char *recipe_id,
+                              const char *url_prefix, const char *url_suffix)
+{
+    return manifest(s, map_id, recipe_id, url_prefix, url_suffix, 1);
+}
+
+static char *manifest(const ug_scene *s, const char *map_id, const char *recipe_id, const char *url_prefix,
+                      const char *url_suffix, int served)
 {
     if (!s || !map_id || !recipe_id)
         return NULL;
@@ -296,6 +311,20 @@ char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe
 
     static const float sky[3] = {186.0f, 219.0f, 222.0f};
     add(root, "sky", arr_f(sky, 3), &ok);
+
+    if (served) {
+        /* made on request by the service's renderer, never a file beside a
+         * file manifest */
+        cJSON *glb = cJSON_CreateObject();
+        size_t n = strlen(pre) + sizeof "scene.glb" + strlen(suf);
+        char *u = malloc(n);
+        if (u)
+            snprintf(u, n, "%sscene.glb%s", pre, suf);
+        add(glb, "url", u ? cJSON_CreateString(u) : NULL, &ok);
+        free(u);
+        add(glb, "type", cJSON_CreateString("model/gltf-binary"), &ok);
+        add(root, "glb", glb, &ok);
+    }
 
     char *txt = ok ? cJSON_Print(root) : NULL;
     cJSON_Delete(root);

@@ -318,6 +318,12 @@ ug_status ug_scene_blob(const ug_scene *s, ug_blob b, uint8_t **out, size_t *len
  * "?map=...&recipe=..." for the service. malloc'd NUL-terminated string. */
 char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe_id,
                        const char *url_prefix, const char *url_suffix);
+/* The service's manifest: ug_manifest_json's keys, then "glb": {"url":
+ * url_prefix + "scene.glb" + url_suffix, "type": "model/gltf-binary"}, the
+ * scene as a binary glTF file that the service makes on request (a file
+ * manifest has none: `understory generate --out` writes no GLB beside it). */
+char *ug_manifest_json_served(const ug_scene *s, const char *map_id, const char *recipe_id,
+                              const char *url_prefix, const char *url_suffix);
 
 /* gzip (RFC 1952) of bytes at zlib level 1..9 (the transport encoding of
  * blobs); malloc'd, NULL when out of memory. */

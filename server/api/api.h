@@ -71,7 +71,8 @@ http_outcome api_recipe_post(http_req *r);
 http_outcome api_upload_get(http_req *r);       /* arg: svc_bucket */
 http_outcome api_scene_part(http_req *r);       /* scenes.c; arg: the part (int) */
 http_outcome api_scene_instances(http_req *r);
-http_outcome api_render(http_req *r);           /* render.c */
+http_outcome api_render(http_req *r);           /* render.c: render.png */
+http_outcome api_scene_glb(http_req *r);        /* render.c: scene.glb */
 enum { API_STATIC_ROOT, API_STATIC_WEB, API_STATIC_VENDOR };   /* api_static_file's arg */
 http_outcome api_static_file(http_req *r);      /* static.c: /, /web/, /vendor/ */
 http_outcome api_asset(http_req *r);            /* /assets/... */

@@ -1,9 +1,13 @@
-/* render.c - /v1/scenes/{seed}/render.png (api.h, docs/rendering.md).
+/* render.c - what the render threads make: /v1/scenes/{seed}/render.png
+ * (docs/rendering.md) and /v1/scenes/{seed}/scene.glb (docs/formats.md,
+ * "Binary glTF"); api.h.
  *
- * The picture is cached by its key (scene, size, camera, backend); a
- * request for a picture being rendered joins that render. A request that
- * must wait is suspended (no worker thread waits) and answered when the
- * render thread calls back. */
+ * The bytes are cached by their key (scene, size, camera, backend; or
+ * scene, texture, instancing, backend); a request for bytes being made
+ * joins that job. A request that must wait is suspended (no worker thread
+ * waits) and answered when the render thread calls back. Both answer alike:
+ * ETag from the generator version and the key, Cache-Control public,
+ * max-age=60 (the bytes are the machine's renderer's), X-Render-Ms. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,6 +26,7 @@ typedef struct render_wait {
     svc_status refused;           /* then: why */
     char msg[UG_ERR_SIZE];
     char etag[40];
+    const char *type;             /* Content-Type of the answer */
 } render_wait;
 
 static void wait_free(void *p)
@@ -37,12 +42,12 @@ static void rendered(void *user)
     http_resume(rw->r);
 }
 
-static http_outcome reply_png(http_req *r, const char *etag, const svc_render_result *res)
+static http_outcome reply_bytes(http_req *r, const char *type, const char *etag, const svc_render_result *res)
 {
     char ms[32];
     snprintf(ms, sizeof ms, "%.1f", res->ms);
     return http_reply(r, 200, &(http_body){
-        .type = "image/png", .data = svc_blob_data(res->png), .len = svc_blob_len(res->png),
+        .type = type, .data = svc_blob_data(res->png), .len = svc_blob_len(res->png),
         .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = res->png,
         .etag = etag, .cache_control = API_CC_SHORT, .extra_name = "X-Render-Ms",
         .extra_value = ms});
@@ -58,13 +63,71 @@ static http_outcome resumed(http_req *r)
     svc_status st = svc_render_outcome(rw->svc, rw->wait, &res, err);
     if (st != SVC_OK)
         return api_fail(r, st, err);   /* the wait is left when the request ends */
-    return reply_png(r, rw->etag, &res);
+    return reply_bytes(r, rw->type, rw->etag, &res);
+}
+
+/* What the two routes share once their query is checked: the cached bytes,
+ * a 304, or a job started (or joined) through start() and the request
+ * suspended until it ends. */
+typedef svc_status (*job_start)(svc *s, const void *q, const char *key, svc_waiter *w, svc_render_wait **wait,
+                                char *err);
+
+static http_outcome answer(http_req *r, const char *type, const char *key, const void *q, job_start start_fn)
+{
+    svc *s = api_svc(r);
+    char tagin[512], etag[40];
+    int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, key);
+    http_etag_of(tagin, (size_t)n, etag);
+    svc_render_result res;
+    if (svc_render_lookup(s, key, &res) == SVC_OK)
+        return reply_bytes(r, type, etag, &res);
+    /* The validator names these inputs on this backend: a client holding
+     * it holds these bytes (a "*" proves nothing: the map may not exist). */
+    if (http_etag_matches(r, etag)) {
+        const char *inm = http_header(r, "If-None-Match");
+        if (inm && !strchr(inm, '*'))
+            return http_reply_not_modified(r, etag, API_CC_SHORT, 0);
+    }
+    render_wait *rw = calloc(1, sizeof *rw);
+    if (!rw)
+        return http_reply_error(r, 503, NULL, "out of memory");
+    rw->w.fn = rendered;
+    rw->w.user = rw;
+    rw->r = r;
+    rw->svc = s;
+    rw->type = type;
+    memcpy(rw->etag, etag, sizeof etag);
+    http_set_state(r, rw, wait_free);
+    /* Suspend before the job may call back (it can, before start returns). */
+    http_outcome o = http_suspend(r, resumed);
+    svc_status st = start_fn(s, q, key, &rw->w, &rw->wait, rw->msg);
+    if (st != SVC_PENDING) {
+        /* Not started (no renderer, unknown map, ...): the request is
+         * suspended already, so resume it to an answer with the error. */
+        rw->wait = NULL;
+        rw->refused = st;
+        http_resume(r);
+    }
+    return o;
+}
+
+static svc_status start_png(svc *s, const void *q, const char *key, svc_waiter *w, svc_render_wait **wait,
+                            char *err)
+{
+    return svc_render_start(s, q, key, w, wait, err);
+}
+
+static svc_status start_glb(svc *s, const void *q, const char *key, svc_waiter *w, svc_render_wait **wait,
+                            char *err)
+{
+    return svc_glb_start(s, q, key, w, wait, err);
 }
 
 static http_outcome start(http_req *r)
 {
     svc *s = api_svc(r);
     svc_render_req q;
+    memset(&q, 0, sizeof q);
     http_outcome out;
     if (api_scene_ref(r, &q.ref, &out))
         return out;
@@ -93,40 +156,35 @@ static http_outcome start(http_req *r)
         return http_reply_error(r, 400, "bad_parameter", "camera: %s", err);
     char key[SVC_RENDER_KEY_MAX];
     svc_render_key(s, &q, key);
-    char tagin[512], etag[40];
-    int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, key);
-    http_etag_of(tagin, (size_t)n, etag);
-    svc_render_result res;
-    if (svc_render_lookup(s, key, &res) == SVC_OK)
-        return reply_png(r, etag, &res);
-    /* The picture must be the one rendered for this key: a validator the
-     * client has can be answered only once it exists (etag depends on the
-     * backend too). */
-    if (http_etag_matches(r, etag)) {
-        const char *inm = http_header(r, "If-None-Match");
-        if (inm && !strchr(inm, '*'))
-            return http_reply_not_modified(r, etag, API_CC_SHORT, 0);
-    }
-    render_wait *rw = calloc(1, sizeof *rw);
-    if (!rw)
-        return http_reply_error(r, 503, NULL, "out of memory");
-    rw->w.fn = rendered;
-    rw->w.user = rw;
-    rw->r = r;
-    rw->svc = s;
-    memcpy(rw->etag, etag, sizeof etag);
-    http_set_state(r, rw, wait_free);
-    /* Suspend before the render may call back (it can, before start returns). */
-    http_outcome o = http_suspend(r, resumed);
-    svc_status st = svc_render_start(s, &q, key, &rw->w, &rw->wait, rw->msg);
-    if (st != SVC_PENDING) {
-        /* Not started (no renderer, unknown map, ...): the request is
-         * suspended already, so resume it to an answer with the error. */
-        rw->wait = NULL;
-        rw->refused = st;
-        http_resume(r);
-    }
-    return o;
+    return answer(r, "image/png", key, &q, start_png);
+}
+
+static http_outcome start_scene_glb(http_req *r)
+{
+    svc *s = api_svc(r);
+    svc_glb_req q;
+    http_outcome out;
+    if (api_scene_ref(r, &q.ref, &out))
+        return out;
+    q.texture = UR_GLTF_TEXTURE_DEFAULT;
+    q.instancing = 1;
+    const char *v;
+    if ((v = http_query(r, "texture")) && ug_parse_int(v, UR_GLTF_TEXTURE_MIN, UR_GLTF_TEXTURE_MAX, &q.texture))
+        return http_reply_error(r, 400, "bad_parameter", "texture '%.40s': expected an integer %d..%d", v,
+                                UR_GLTF_TEXTURE_MIN, UR_GLTF_TEXTURE_MAX);
+    if ((v = http_query(r, "instancing")) && ug_parse_int(v, 0, 1, &q.instancing))
+        return http_reply_error(r, 400, "bad_parameter",
+                                "instancing '%.40s': expected 1 (EXT_mesh_gpu_instancing) or 0 (a node per instance)",
+                                v);
+    char key[SVC_RENDER_KEY_MAX];
+    svc_glb_key(s, &q, key);
+    return answer(r, "model/gltf-binary", key, &q, start_glb);
+}
+
+http_outcome api_scene_glb(http_req *r)
+{
+    /* The bake needs the assets and the render threads. */
+    return api_after_start(r, start_scene_glb);
 }
 
 http_outcome api_render(http_req *r)

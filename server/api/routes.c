@@ -13,6 +13,7 @@ static const int root = API_STATIC_ROOT, web = API_STATIC_WEB, vendor = API_STAT
 static const char *const scene_query[] = {"map", "recipe", NULL};
 static const char *const render_query[] = {"map", "recipe", "width", "height", "t",
                                            "eye", "target", "fov", NULL};
+static const char *const glb_query[] = {"map", "recipe", "texture", "instancing", NULL};
 
 const http_route api_routes[] = {
     {HTTP_GET, "/healthz", api_healthz, "healthz", NULL, 0, 0, NULL, "liveness"},
@@ -40,6 +41,8 @@ const http_route api_routes[] = {
      NULL, "instance matrices of one foliage kind"},
     {HTTP_GET, "/v1/scenes/{seed}/render.png", api_render, "render", render_query, 0, 0, NULL,
      "a picture rendered by the server"},
+    {HTTP_GET, "/v1/scenes/{seed}/scene.glb", api_scene_glb, "glb", glb_query, 0, 0, NULL,
+     "the scene as one binary glTF file"},
     {HTTP_GET, "/", api_static_file, "root", http_any_query, 0, 0, &root,
      "the web page (its query is the page's own permalink)"},
     {HTTP_GET, "/web/{path+}", api_static_file, "web", NULL, 0, 0, &web, "the web page's files"},

@@ -34,6 +34,8 @@ struct svc_metrics {
     histo generation;
     atomic_uint_fast64_t render_hits, renders, render_failures, render_rejected;
     histo render;
+    atomic_uint_fast64_t glbs, glb_failures;
+    histo glb;
     atomic_uint_fast64_t upload_rejected;
 };
 
@@ -109,6 +111,16 @@ void svc_metrics_render(svc_metrics *m, double seconds, int ok)
         histo_add(&m->render, seconds);
     } else {
         atomic_fetch_add(&m->render_failures, 1);
+    }
+}
+
+void svc_metrics_glb(svc_metrics *m, double seconds, int ok)
+{
+    if (ok) {
+        atomic_fetch_add(&m->glbs, 1);
+        histo_add(&m->glb, seconds);
+    } else {
+        atomic_fetch_add(&m->glb_failures, 1);
     }
 }
 
@@ -249,7 +261,7 @@ char *svc_metrics_text_of(const svc_metrics *m, const svc_metrics_gauges *g)
           g ? g->recipes_bytes : 0);
     counter(&b, "understory_uploads_rejected_too_large_total", "Uploads refused with 413.",
             ld(&m->upload_rejected));
-    counter(&b, "understory_render_cache_hits_total", "Render requests served from the cache.",
+    counter(&b, "understory_render_cache_hits_total", "Render and GLB requests served from the cache or joining one in progress.",
             ld(&m->render_hits));
     counter(&b, "understory_renders_total", "Renders completed.", ld(&m->renders));
     counter(&b, "understory_render_failures_total", "Renders that failed.", ld(&m->render_failures));
@@ -258,6 +270,11 @@ char *svc_metrics_text_of(const svc_metrics *m, const svc_metrics_gauges *g)
     sb_printf(&b, "# HELP understory_render_seconds Render + PNG encode time on a render thread.\n"
                   "# TYPE understory_render_seconds histogram\n");
     histo_text(&b, "understory_render_seconds", "", &m->render);
+    counter(&b, "understory_glb_exports_total", "Binary glTF exports completed (scene.glb).", ld(&m->glbs));
+    counter(&b, "understory_glb_failures_total", "Binary glTF exports that failed.", ld(&m->glb_failures));
+    sb_printf(&b, "# HELP understory_glb_seconds Ground bake + GLB write time on a render thread.\n"
+                  "# TYPE understory_glb_seconds histogram\n");
+    histo_text(&b, "understory_glb_seconds", "", &m->glb);
     gauge(&b, "understory_render_queue_depth", "Render jobs waiting or running.",
           g ? g->render_queue_depth : 0);
     gauge(&b, "understory_render_queue_capacity", "Render queue size (--render-queue).",

@@ -39,6 +39,9 @@ void svc_metrics_generation(svc_metrics *m, double seconds, int ok);
 void svc_metrics_render_cache_hit(svc_metrics *m);
 void svc_metrics_render(svc_metrics *m, double seconds, int ok);
 void svc_metrics_render_rejected(svc_metrics *m);   /* queue full */
+/* GLB exports (scene.glb) on the render threads; their cache hits, joins
+ * and refusals count with the renders' above. */
+void svc_metrics_glb(svc_metrics *m, double seconds, int ok);
 void svc_metrics_upload_rejected(svc_metrics *m);   /* 413 */
 
 /* Read back (tests, logs). */

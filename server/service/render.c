@@ -1,10 +1,11 @@
-/* render.c - renders as cache values, and the join-in state of a render
- * in progress (svc.h).
+/* render.c - renders and GLB exports as cache values, and the join-in state
+ * of a job in progress on the render threads (svc.h).
  *
- * One render in progress is shared by every request for the same picture
- * that arrives while it runs: they all join its wait list, one job is
- * queued. The render thread publishes the PNG in the cache ("r:<key>") and
- * calls every waiter; the last to leave frees the state. */
+ * One job in progress is shared by every request for the same picture (or
+ * the same GLB) that arrives while it runs: they all join its wait list, one
+ * job is queued. The render thread publishes the bytes in the cache under
+ * the key ("r:..." for a PNG, "g:..." for a GLB) and calls every waiter; the
+ * last to leave frees the state. */
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -27,6 +28,7 @@ struct svc_render_wait {
     svc_waiter *waiters;
     svc_status refused;         /* SVC_OK, or why the job was not run */
     char key[SVC_RENDER_KEY_MAX];
+    char map_as[65], recipe_as[65];   /* a GLB's ids as the request named them (job.glb points here) */
     struct svc_render_wait *next_inflight;
 };
 
@@ -94,7 +96,7 @@ static void finish(svc_render_wait *rw)
     if (rw->refused == SVC_OK && rw->job.ok)
         rw->result = publish_png(rw);
     else if (rw->refused == SVC_OK)
-        fprintf(stderr, "RENDER: %s\n", rw->job.err);
+        fprintf(stderr, "%s: %s\n", rw->job.kind == SVC_JOB_GLB ? "GLB" : "RENDER", rw->job.err);
     svc_scene_release(s, rw->scene);
     rw->scene = NULL;
     pthread_mutex_lock(&s->render_lock);
@@ -142,8 +144,19 @@ static svc_render_wait *join(svc *s, const char *key, svc_waiter *w)
     return x;
 }
 
-svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, svc_waiter *w,
-                            svc_render_wait **wait, char *err)
+void svc_glb_key(svc *s, const svc_glb_req *q, char key[SVC_RENDER_KEY_MAX])
+{
+    const svc_scene_ref *r = &q->ref;
+    /* variant: which of the two were named "default" (the file's extras) */
+    snprintf(key, SVC_RENDER_KEY_MAX, "g:%u:%s:%s:variant=%d:texture=%d:instancing=%d:%s:%s", (unsigned)r->seed,
+             r->map_id, r->recipe_id, r->variant & 3, q->texture, q->instancing, UR_GLTF_FORMAT,
+             svc_render_pool_backend(svc__render_pool(s)));
+}
+
+/* Start the job of `png` or `glb` (one of them), or join the one in
+ * progress for key. */
+static svc_status start_job(svc *s, const svc_scene_ref *ref, const svc_render_req *png, const svc_glb_req *glb,
+                            const char *key, svc_waiter *w, svc_render_wait **wait, char *err)
 {
     *wait = NULL;
     svc_render_pool *rp = svc__render_pool(s);
@@ -160,15 +173,24 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
     }
     rw->srv = s;
     snprintf(rw->key, sizeof rw->key, "%s", key);
-    svc_status st = svc_scene_acquire(s, &q->ref, &rw->scene, err);
+    svc_status st = svc_scene_acquire(s, ref, &rw->scene, err);
     if (st != SVC_OK) {
         free(rw);
         return st;
     }
     rw->job.scene = svc_scene_get(rw->scene);
-    rw->job.camera = q->camera;
-    rw->job.width = q->width;
-    rw->job.height = q->height;
+    if (glb) {
+        snprintf(rw->map_as, sizeof rw->map_as, "%s", ref->map ? ref->map : "default");
+        snprintf(rw->recipe_as, sizeof rw->recipe_as, "%s", ref->recipe ? ref->recipe : "default");
+        rw->job.kind = SVC_JOB_GLB;
+        rw->job.glb = (ur_gltf_options){.texture = glb->texture, .plain_nodes = !glb->instancing,
+                                        .map_id = rw->map_as, .recipe_id = rw->recipe_as};
+    } else {
+        rw->job.kind = SVC_JOB_PNG;
+        rw->job.camera = png->camera;
+        rw->job.width = png->width;
+        rw->job.height = png->height;
+    }
     rw->job.done = job_done;
     rw->job.user = rw;
     atomic_init(&rw->refs, 1);
@@ -176,7 +198,7 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
     rw->waiters = w;
     pthread_mutex_lock(&s->render_lock);
     /* The scene may have taken a while: another request may have started
-     * the same render meanwhile. */
+     * the same job meanwhile. */
     svc_render_wait *other = join_locked(s, key, w);
     if (!other) {
         rw->next_inflight = s->renders_inflight;
@@ -201,6 +223,25 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
     return SVC_PENDING;
 }
 
+svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, svc_waiter *w,
+                            svc_render_wait **wait, char *err)
+{
+    return start_job(s, &q->ref, q, NULL, key, w, wait, err);
+}
+
+svc_status svc_glb_start(svc *s, const svc_glb_req *q, const char *key, svc_waiter *w,
+                         svc_render_wait **wait, char *err)
+{
+    if (q->texture < UR_GLTF_TEXTURE_MIN || q->texture > UR_GLTF_TEXTURE_MAX ||
+        (q->instancing != 0 && q->instancing != 1)) {
+        *wait = NULL;
+        ug_errf(err, "glb: texture %d outside %d..%d or instancing %d not 0 or 1", q->texture,
+                UR_GLTF_TEXTURE_MIN, UR_GLTF_TEXTURE_MAX, q->instancing);
+        return SVC_INTERNAL;
+    }
+    return start_job(s, &q->ref, NULL, q, key, w, wait, err);
+}
+
 svc_status svc_render_outcome(svc *s, svc_render_wait *rw, svc_render_result *res, char *err)
 {
     memset(res, 0, sizeof *res);
@@ -214,7 +255,7 @@ svc_status svc_render_outcome(svc *s, svc_render_wait *rw, svc_render_result *re
         return rw->refused;
     }
     if (!rw->job.ok) {
-        ug_errf(err, "render failed: %s", rw->job.err);
+        ug_errf(err, "%s failed: %s", rw->job.kind == SVC_JOB_GLB ? "glb export" : "render", rw->job.err);
         return SVC_RENDER_FAILED;
     }
     if (!rw->result) {

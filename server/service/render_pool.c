@@ -69,12 +69,18 @@ static void *render_main(void *arg)
         job->err[0] = 0;
         job->png = NULL;
         job->png_len = 0;
-        job->ok = plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
-                                          &job->png, &job->png_len, job->err) == 0;
+        int glb = job->kind == SVC_JOB_GLB;
+        if (glb)
+            job->ok = plat_headless_glb(h, job->scene, &job->glb, &job->png, &job->png_len, job->err) == 0;
+        else
+            job->ok = plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
+                                              &job->png, &job->png_len, job->err) == 0;
         job->seconds = now_s() - t0;
         if (!job->ok && !job->err[0])
-            snprintf(job->err, sizeof job->err, "render failed");
-        if (r->metrics)
+            snprintf(job->err, sizeof job->err, glb ? "glb export failed" : "render failed");
+        if (r->metrics && glb)
+            svc_metrics_glb(r->metrics, job->seconds, job->ok);
+        else if (r->metrics)
             svc_metrics_render(r->metrics, job->seconds, job->ok);
 
         pthread_mutex_lock(&r->lock);

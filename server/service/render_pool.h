@@ -5,6 +5,9 @@
  * and keeps it for the life of the server. HTTP threads never wait on a
  * render: they submit a job (or get "full"), suspend their connection, and
  * the job's done callback (called on the render thread) resumes it.
+ * A job is a picture (kind SVC_JOB_PNG: plat_headless_render_png) or the
+ * scene's binary glTF (SVC_JOB_GLB: plat_headless_glb, whose ground bake
+ * needs the thread's GL context too).
  */
 #ifndef SVC_RENDER_POOL_H
 #define SVC_RENDER_POOL_H
@@ -16,8 +19,11 @@
 #include "ug.h"
 #include "ur.h"
 #include "ur_assets.h"
+#include "ur_gltf.h"
 
 typedef struct svc_render_pool svc_render_pool;
+
+enum { SVC_JOB_PNG = 0, SVC_JOB_GLB = 1 };   /* svc_render_job.kind */
 
 typedef struct svc_render_job {
     /* inputs (owned by the submitter, valid until done is called) */
@@ -33,6 +39,10 @@ typedef struct svc_render_job {
     double seconds;
     char err[UG_ERR_SIZE];
     struct svc_render_job *next;
+    /* the job's kind (0, the zero value: a PNG of camera, width, height) */
+    int kind;                  /* SVC_JOB_PNG or SVC_JOB_GLB */
+    ur_gltf_options glb;       /* SVC_JOB_GLB: the writer's options (camera, width and height unused;
+                                  its ids owned by the submitter); the file comes back in png / png_len */
 } svc_render_job;
 
 typedef struct svc_render_pool_desc {

@@ -222,7 +222,7 @@ svc_status svc_scene_part(svc *s, svc_scene *h, const svc_scene_ref *ref, int pa
         uint8_t *data = NULL;
         size_t len = 0;
         if (part_ix == SVC_PART_MANIFEST) {
-            char *j = ug_manifest_json(sc->scene, ref->map, ref->recipe, url_prefix, url_suffix);
+            char *j = ug_manifest_json_served(sc->scene, ref->map, ref->recipe, url_prefix, url_suffix);
             if (j) {
                 data = (uint8_t *)j;
                 len = strlen(j);

@@ -201,7 +201,7 @@ void svc_render_key(svc *s, const svc_render_req *q, char key[SVC_RENDER_KEY_MAX
 
 typedef struct svc_render_wait svc_render_wait;   /* one request's share of a render */
 typedef struct svc_render_result {
-    svc_blob *png;               /* referenced */
+    svc_blob *png;               /* referenced: the PNG (or the GLB of svc_glb_start) */
     double ms;                   /* the render's time on its thread */
 } svc_render_result;
 
@@ -216,5 +216,29 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
 svc_status svc_render_outcome(svc *s, svc_render_wait *wait, svc_render_result *res, char *err);
 /* Leave the render (after the outcome, or when the request goes away). */
 void svc_render_leave(svc *s, svc_render_wait *wait);
+
+/* ---- binary glTF (scene.glb): made on the render threads (the ground is
+ * baked by their GL context: plat_headless_glb, the same bytes as
+ * `understory generate --glb`), cached, joined and refused as renders are:
+ * svc_render_lookup, svc_render_outcome (res->png is then the GLB) and
+ * svc_render_leave take what these give. */
+
+typedef struct svc_glb_req {
+    svc_scene_ref ref;           /* resolved (svc_resolve) */
+    int texture;                 /* ground texture side, UR_GLTF_TEXTURE_MIN..MAX */
+    int instancing;              /* 1 EXT_mesh_gpu_instancing, 0 a node per instance */
+} svc_glb_req;
+
+/* The cache key of a GLB: equal keys, equal files. It names the seed, the
+ * resolved map and recipe ids and whether each was named "default" (the
+ * file's extras say which: ref.variant), the texture, the instancing, the layout version
+ * (UR_GLTF_FORMAT) and the render backend (the bake's bytes are the
+ * driver's). */
+void svc_glb_key(svc *s, const svc_glb_req *q, char key[SVC_RENDER_KEY_MAX]);
+/* Start the export, or join the one in progress for the same key: as
+ * svc_render_start (SVC_RENDER_UNAVAILABLE when no render thread has a
+ * context: never another file). */
+svc_status svc_glb_start(svc *s, const svc_glb_req *q, const char *key, svc_waiter *w,
+                         svc_render_wait **wait, char *err);
 
 #endif

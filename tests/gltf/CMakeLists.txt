@@ -3,7 +3,10 @@
 #   gltf.writer   the writer without GL (label unit: no GL, no node)
 #   gltf.export   the CLI's files: Khronos glTF-Validator, assimp, the baked
 #                 texture, determinism, errors (label render: llvmpipe; node)
-#   gltf.three    three.js draws the file in Chromium, compared with
+#   gltf.route    GET /v1/scenes/{seed}/scene.glb of a real server: the CLI's
+#                 bytes, validator, assimp, manifest, ETag/304, HEAD, joins,
+#                 bad input (label render: llvmpipe; node)
+#   gltf.three    three.js draws the server's file in Chromium, compared with
 #                 `understory render` of the same scene (label browser)
 #   gltf.button   the web page's "download .glb" link (label browser)
 #   bench.glb.*   size and time of the default scene's export (label bench)
@@ -17,9 +20,18 @@ set_target_properties(test_gltf_writer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 add_test(NAME gltf.writer COMMAND test_gltf_writer)
 set_tests_properties(gltf.writer PROPERTIES LABELS unit TIMEOUT 300)
 
+# One image of a GLB decoded by ur_image (PNG or JPEG) into a PNG, for the
+# node tests (node has no JPEG decoder).
+add_executable(glb_image glb_image.c)
+target_link_libraries(glb_image PRIVATE understory_render understory_gen PkgConfig::CJSON)
+set_target_properties(glb_image PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
 if(NODE_EXECUTABLE)
   add_test(NAME gltf.export COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_export.mjs)
   set_tests_properties(gltf.export PROPERTIES LABELS render TIMEOUT 600 SKIP_RETURN_CODE 77
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;GLB_IMAGE=$<TARGET_FILE:glb_image>;${GLTF_LSAN}")
+  add_test(NAME gltf.route COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_route.mjs)
+  set_tests_properties(gltf.route PROPERTIES LABELS render TIMEOUT 600 SKIP_RETURN_CODE 77
     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;${GLTF_LSAN}")
   add_test(NAME gltf.three COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_three.mjs)
   set_tests_properties(gltf.three PROPERTIES LABELS browser TIMEOUT 300 SKIP_RETURN_CODE 77

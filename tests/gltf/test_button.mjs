@@ -1,9 +1,11 @@
 // test_button.mjs - the web page's "download .glb" link, in Chromium against
 // the real server: it names GET /v1/scenes/{seed}/scene.glb with the scene
 // on screen's map and recipe query, and a file name with the seed, and
-// follows seed changes. (The route itself is the service's: its bytes are
-// checked where it is served.)
+// follows seed changes; clicking it downloads the server's file (a GLB, the
+// bytes GET answers for that URL, under that file name). (The route itself
+// is checked in test_route.mjs.)
 
+import fs from 'node:fs';
 import { check, newPage, runCase, waitScene } from '../web/lib.mjs';
 
 await runCase('gltf_button', async ({ server, browser }) => {
@@ -43,5 +45,12 @@ await runCase('gltf_button', async ({ server, browser }) => {
   await waitScene(page);
   l = await link();
   check(l.href === `${server.url}/v1/scenes/22/scene.glb?recipe=${recipe.id}`, 'the default map leaves map= out');
+
+  // a click downloads the file the link names
+  const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 180000 }), page.click('#download-glb')]);
+  const got = fs.readFileSync(await dl.path());
+  const want = Buffer.from(await (await fetch(l.href)).arrayBuffer());
+  check(dl.suggestedFilename() === 'understory-seed22.glb' && got.length > 20 && got.readUInt32LE(0) === 0x46546c67 &&
+    got.equals(want), `a click downloads ${dl.suggestedFilename()}: a GLB of ${got.length} bytes, the bytes GET answers`);
   check(errors.length === 0, `no page errors ${JSON.stringify(errors.slice(0, 3))}`);
 });

@@ -1,7 +1,10 @@
-// test_three.mjs - three.js (npm three, GLTFLoader) loads the GLB of
-// `understory generate --glb` in headless Chromium (SwiftShader WebGL2) and
-// draws it from the file's camera node (the reference camera at t = 0); the
-// picture is compared with `understory render` of the same scene.
+// test_three.mjs - three.js (npm three, GLTFLoader) loads the GLB served by
+// `understory serve` (GET /v1/scenes/13/scene.glb?texture=1024, fetched by
+// the page across origins: the route's CORS) in headless Chromium
+// (SwiftShader WebGL2) and draws it from the file's camera node (the
+// reference camera at t = 0); the served file is first checked to be the
+// bytes of `understory generate --glb`; the picture is compared with
+// `understory render` of the same scene.
 //
 // The two pictures share the layout, not the pixels: three.js lights the
 // meshes physically (linear colour, its own mipmaps without the renderer's
@@ -27,7 +30,7 @@ import http from 'node:http';
 import os from 'node:os';
 import path from 'node:path';
 import { spawnSync } from 'node:child_process';
-import { ROOT, launchBrowser, loadDeps, newPage } from '../web/lib.mjs';
+import { ROOT, launchBrowser, loadDeps, newPage, startServer } from '../web/lib.mjs';
 
 const SKY_IOU = 0.75, TREE_IOU = 0.6, BLOCK_CORR = 0.85, BLOCK_MAD = 15;
 const W = 640, H = 360, SKY = [186, 219, 222];
@@ -50,7 +53,8 @@ function run(args) {
   if (r.status !== 0) throw new Error(`understory ${args.join(' ')} -> ${r.status}: ${r.stderr}`);
 }
 
-/* A static server for the page, three's modules and the GLB (no understory server). */
+/* A static server for the page and three's modules (the GLB comes from the
+ * understory server, another origin). */
 function serve(files) {
   const srv = http.createServer((req, res) => {
     const u = new URL(req.url, 'http://x');
@@ -111,7 +115,7 @@ const corr = (a, b) => {
 };
 const mad = (a, b) => a.reduce((s, x, i) => s + Math.abs(x - b[i]), 0) / a.length;
 
-let browser = null, srv = null;
+let browser = null, srv = null, us = null;
 try {
   // the scene, its GLB, the server's pictures with and without trees
   const glb = path.join(TMP, 'scene.glb'), dir = path.join(TMP, 'scene'), notree = path.join(TMP, 'notree.json');
@@ -124,12 +128,26 @@ try {
   const server = rgb(PNG.sync.read(fs.readFileSync(path.join(TMP, 'server.png'))));
   const serverNoTree = rgb(PNG.sync.read(fs.readFileSync(path.join(TMP, 'server_notree.png'))));
 
-  srv = await serve({ '/page.html': path.join(ROOT, 'tests', 'gltf', 'three.html'), '/scene.glb': glb });
+  // the file as the server answers it: the CLI's bytes
+  us = await startServer(['--render-threads', '1']);
+  const glbUrl = `${us.url}/v1/scenes/13/scene.glb?texture=1024`;
+  const served = await fetch(glbUrl);
+  const servedBytes = Buffer.from(await served.arrayBuffer());
+  if (served.status === 503) {
+    console.log(`SKIP: the server cannot render here: ${servedBytes.toString('utf8')}`);
+    await us.stop();
+    fs.rmSync(TMP, { recursive: true, force: true });
+    process.exit(77);
+  }
+  check(served.status === 200 && servedBytes.equals(fs.readFileSync(glb)),
+    `GET ${glbUrl.replace(us.url, '')}: ${served.status}, the bytes of understory generate --glb (${servedBytes.length})`);
+
+  srv = await serve({ '/page.html': path.join(ROOT, 'tests', 'gltf', 'three.html') });
   const base = `http://127.0.0.1:${srv.address().port}`;
   browser = await launchBrowser();
   const draw = async (hide) => {
     const { context, page, errors } = await newPage(browser, { width: W, height: H });
-    await page.goto(`${base}/page.html?glb=/scene.glb&w=${W}&h=${H}${hide ? `&hide=${hide}` : ''}`);
+    await page.goto(`${base}/page.html?glb=${encodeURIComponent(glbUrl)}&w=${W}&h=${H}${hide ? `&hide=${hide}` : ''}`);
     const info = await page.evaluate(() => window.result);
     await context.close();
     const png = Buffer.from(info.dataUrl.split(',')[1], 'base64');
@@ -175,6 +193,7 @@ try {
 } finally {
   if (browser) await browser.close().catch(() => {});
   if (srv) srv.close();
+  if (us) await us.stop();
   fs.rmSync(TMP, { recursive: true, force: true });
 }
 console.log(`${passed} passed, ${failed} failed`);

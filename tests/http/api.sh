@@ -93,6 +93,12 @@ def strip(x):
     if isinstance(x, list):
         return [strip(v) for v in x]
     return x
+# the service's manifest ends with "glb" (made on request; no file beside a
+# file manifest): the same keys before it
+keys = list(s)
+assert keys[-1] == "glb" and keys[:-1] == list(g), keys
+assert s["glb"] == {"url": "/v1/scenes/13/scene.glb?map=default&recipe=default", "type": "model/gltf-binary"}, s["glb"]
+del s["glb"]
 a = strip(s); server_urls = list(urls); b = strip(g)
 assert a == b, "differ"
 assert len(server_urls) >= 8, server_urls
@@ -122,8 +128,18 @@ def walk(x):
         for v in x: walk(v)
 walk(json.load(open('$TEST_TMP/manifest13.json')))" > "$TEST_TMP/urls"
 while read -r u; do
-    c=$(curl -s -o /dev/null -w '%{http_code}' "$URL$u")
-    check "manifest url $u answers 200" [ "$c" = 200 ]
+    case "$u" in
+    */scene.glb\?*)
+        # this server does not render (--render-backend none): the GLB is
+        # refused, never replaced (tests/gltf/test_route.mjs serves it)
+        req GET "$u"
+        expect_error 503 "manifest glb url without a renderer"
+        expect_header Retry-After '^[0-9]+$' "manifest glb url: Retry-After"
+        check "manifest glb url: render_unavailable" grep -q render_unavailable "$BODY" ;;
+    *)
+        c=$(curl -s -o /dev/null -w '%{http_code}' "$URL$u")
+        check "manifest url $u answers 200" [ "$c" = 200 ] ;;
+    esac
 done < "$TEST_TMP/urls"
 
 # ---- ETag / If-None-Match / content addressing

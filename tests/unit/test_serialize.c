@@ -236,8 +236,26 @@ static void test_manifest(void)
     CHECK(f && strstr(f, "\"url\":\t\"instances/bush.bin\"") != NULL);
     CHECK(f && f[strlen(f) - 1] == '\n');
     free(f);
+    /* the service's manifest: the same bytes up to "sky", then "glb" */
+    char *sv = ug_manifest_json_served(&s, "default", "abc", "/v1/scenes/4000000000/", "?map=default");
+    CHECK(sv != NULL);
+    if (sv && m) {
+        const char *at = strstr(m, "\t\"sky\":");
+        size_t upto = at ? (size_t)(strchr(at, ']') - m) + 1 : 0;
+        CHECK(upto > 0 && !strncmp(sv, m, upto));
+        CHECK(!strcmp(sv + upto, ",\n\t\"glb\":\t{\n\t\t\"url\":\t\"/v1/scenes/4000000000/scene.glb?map=default\","
+                                 "\n\t\t\"type\":\t\"model/gltf-binary\"\n\t}\n}\n"));
+        cJSON *js = cJSON_Parse(sv);
+        CHECK(js && !strcmp(js->child->string, "generator"));
+        cJSON *last = js ? js->child : NULL;
+        while (last && last->next) last = last->next;
+        CHECK(last && !strcmp(last->string, "glb"));
+        cJSON_Delete(js);
+    }
+    free(sv);
     free(m);
     CHECK(ug_manifest_json(NULL, "a", "b", "", "") == NULL);
+    CHECK(ug_manifest_json_served(NULL, "a", "b", "", "") == NULL);
 }
 
 static void test_sha256(void)
