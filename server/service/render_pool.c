@@ -66,7 +66,9 @@ static void *render_main(void *arg)
         r->head = job->next;
         if (!r->head)
             r->tail = NULL;
-        uint64_t pixels = (uint64_t)job->width * (uint64_t)job->height;
+        /* a GLB bakes its ground into a texture x texture framebuffer */
+        uint64_t pixels = job->kind == SVC_JOB_GLB ? (uint64_t)job->glb.texture * (uint64_t)job->glb.texture
+                                                   : (uint64_t)job->width * (uint64_t)job->height;
         uint64_t cells = (uint64_t)job->scene->width * (uint64_t)job->scene->height, inst = 0;
         for (int k = 0; k < UG_KIND_COUNT; k++)
             inst += (uint64_t)job->scene->foliage[k].count;
@@ -82,12 +84,18 @@ static void *render_main(void *arg)
         job->png_len = 0;
         if (!h)   /* lost after a large render: try again */
             h = plat_headless_create(r->want, r->assets, 0, NULL, 0, job->err);
-        job->ok = h && plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
-                                                &job->png, &job->png_len, job->err) == 0;
+        int glb = job->kind == SVC_JOB_GLB;
+        if (glb)
+            job->ok = h && plat_headless_glb(h, job->scene, &job->glb, &job->png, &job->png_len, job->err) == 0;
+        else
+            job->ok = h && plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
+                                                    &job->png, &job->png_len, job->err) == 0;
         job->seconds = now_s() - t0;
         if (!job->ok && !job->err[0])
-            snprintf(job->err, sizeof job->err, "render failed");
-        if (r->metrics)
+            snprintf(job->err, sizeof job->err, glb ? "glb export failed" : "render failed");
+        if (r->metrics && glb)
+            svc_metrics_glb(r->metrics, job->seconds, job->ok);
+        else if (r->metrics)
             svc_metrics_render(r->metrics, job->seconds, job->ok);
         pthread_mutex_lock(&r->lock);
         r->depth--;
