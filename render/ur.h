@@ -98,6 +98,13 @@ typedef struct ur_renderer_asset_stats {
 } ur_renderer_asset_stats;
 void ur_renderer_get_asset_stats(const ur_renderer *r, ur_renderer_asset_stats *out);
 
+/* Delete the uploaded packs no ur_renderer_use_assets has named for more
+ * than max_idle_s seconds (monotonic clock), the pack in use included (the
+ * built-in assets are then in use until the next ur_renderer_use_assets):
+ * a pack used once does not stay on the GPU. Returns how many were
+ * deleted (counted in the stats' evictions). */
+int ur_renderer_trim_assets(ur_renderer *r, double max_idle_s);
+
 /* Flip an RGBA8 image in place, top row <-> bottom row (GL reads rows
  * bottom first; images and PNGs are top first). Needs no allocation. */
 void ur_flip_rows_rgba(uint8_t *rgba, int width, int height);

@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 #include "ur.h"
 #include "ur_assets_priv.h"
@@ -945,6 +946,7 @@ typedef struct kind_mesh {
  * those draw with the built-in objects, which are never duplicated). */
 typedef struct gpu_set {
     char id[65];
+    double used_at;              /* monotonic seconds of its last ur_renderer_use_assets */
     GLuint tex[TEX_WHITE];
     kind_mesh mesh[UG_KIND_COUNT];
     size_t bytes;                /* texture levels + vertex and index buffers */
@@ -989,6 +991,13 @@ static int assets_init(ur_renderer *r, const ur_desc *desc, char *err)
     r->max_sets = desc->max_asset_sets > 0 ? desc->max_asset_sets : UR_DEFAULT_ASSET_SETS;
     r->max_set_bytes = desc->max_asset_bytes > 0 ? desc->max_asset_bytes : UR_DEFAULT_ASSET_BYTES;
     return 0;
+}
+
+static double mono_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
 /* Draw with set g from now on (NULL: the built-in assets). */
@@ -1081,6 +1090,7 @@ int ur_renderer_use_assets(ur_renderer *r, const ur_assetset *set, char *err)
     }
     g->next = r->sets;
     r->sets = g;
+    g->used_at = mono_seconds();
     /* bounds: the least recently used sets go first; the one in use stays
      * even when it alone is over the byte budget */
     for (;;) {
@@ -1098,6 +1108,26 @@ int ur_renderer_use_assets(ur_renderer *r, const ur_assetset *set, char *err)
     }
     apply_set(r, g);
     return 0;
+}
+
+int ur_renderer_trim_assets(ur_renderer *r, double max_idle_s)
+{
+    if (!r || !r->builtin_mesh) return 0;
+    double now = mono_seconds();
+    int n = 0;
+    for (gpu_set **p = &r->sets; *p;) {
+        gpu_set *g = *p;
+        if (now - g->used_at <= max_idle_s) {
+            p = &g->next;
+            continue;
+        }
+        if (g == r->sets && r->set_stats.active) apply_set(r, NULL);   /* the head is the one in use */
+        *p = g->next;
+        delete_set(r, g);
+        r->set_stats.evictions++;
+        n++;
+    }
+    return n;
 }
 
 void ur_renderer_get_asset_stats(const ur_renderer *r, ur_renderer_asset_stats *out)

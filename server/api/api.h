@@ -75,6 +75,16 @@ http_outcome api_render(http_req *r);           /* render.c */
 enum { API_STATIC_ROOT, API_STATIC_WEB, API_STATIC_VENDOR };   /* api_static_file's arg */
 http_outcome api_static_file(http_req *r);      /* static.c: /, /web/, /vendor/ */
 http_outcome api_asset(http_req *r);            /* /assets/... */
+http_outcome api_asset_file_list(http_req *r);  /* assets.c: /v1/assets/files, /v1/assets/packs */
+http_outcome api_asset_file_post(http_req *r);
+http_outcome api_asset_file_get(http_req *r);
+http_outcome api_pack_list(http_req *r);
+http_outcome api_pack_post(http_req *r);
+http_outcome api_pack_get(http_req *r);
+http_outcome api_pack_model(http_req *r);
+/* assets.c: the assets= query of a consumer: 0 with *id NULL (absent) or a
+ * 64-hex pack id, or -1 with *out answered (empty: 400, malformed: 404). */
+int api_assets_param(http_req *r, const char **id, http_outcome *out);
 
 /* static.c's state inside api */
 typedef struct api_static api_static;

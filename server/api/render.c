@@ -64,9 +64,12 @@ static http_outcome resumed(http_req *r)
 static http_outcome start(http_req *r)
 {
     svc *s = api_svc(r);
-    svc_render_req q;
+    svc_render_req q = {0};
     http_outcome out;
     if (api_scene_ref(r, &q.ref, &out))
+        return out;
+    /* assets=<pack id>: the pack's textures and models (docs/assets.md). */
+    if (api_assets_param(r, &q.assets, &out))
         return out;
     q.width = 1280;
     q.height = 720;
@@ -93,7 +96,7 @@ static http_outcome start(http_req *r)
         return http_reply_error(r, 400, "bad_parameter", "camera: %s", err);
     char key[SVC_RENDER_KEY_MAX];
     svc_render_key(s, &q, key);
-    char tagin[512], etag[40];
+    char tagin[SVC_RENDER_KEY_MAX + 64], etag[40];
     int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, key);
     http_etag_of(tagin, (size_t)n, etag);
     svc_render_result res;

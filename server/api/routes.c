@@ -12,7 +12,7 @@ static const int root = API_STATIC_ROOT, web = API_STATIC_WEB, vendor = API_STAT
 
 static const char *const scene_query[] = {"map", "recipe", NULL};
 static const char *const render_query[] = {"map", "recipe", "width", "height", "t",
-                                           "eye", "target", "fov", NULL};
+                                           "eye", "target", "fov", "assets", NULL};
 
 const http_route api_routes[] = {
     {HTTP_GET, "/healthz", api_healthz, "healthz", NULL, 0, 0, NULL, "liveness"},
@@ -26,6 +26,18 @@ const http_route api_routes[] = {
     {HTTP_POST, "/v1/recipes", api_recipe_post, "recipes", NULL, UG_RECIPE_MAX_BYTES, 1, NULL,
      "upload a recipe"},
     {HTTP_GET, "/v1/recipes/{id}", api_upload_get, "recipe", NULL, 0, 0, &recipes, "a recipe's JSON"},
+    {HTTP_GET, "/v1/assets/files", api_asset_file_list, "asset_files", NULL, 0, 0, NULL,
+     "list asset files"},
+    {HTTP_POST, "/v1/assets/files", api_asset_file_post, "asset_files", NULL, SVC_ASSET_FILE_MAX_BYTES, 1,
+     NULL, "upload a texture (PNG, JPEG) or a model (OBJ)"},
+    {HTTP_GET, "/v1/assets/files/{id}", api_asset_file_get, "asset_file", NULL, 0, 0, NULL,
+     "an asset file's bytes"},
+    {HTTP_GET, "/v1/assets/packs", api_pack_list, "packs", NULL, 0, 0, NULL, "list asset packs"},
+    {HTTP_POST, "/v1/assets/packs", api_pack_post, "packs", NULL, SVC_PACK_MAX_BYTES, 1, NULL,
+     "upload an asset pack"},
+    {HTTP_GET, "/v1/assets/packs/{id}", api_pack_get, "pack", NULL, 0, 0, NULL, "an asset pack's canonical JSON"},
+    {HTTP_GET, "/v1/assets/packs/{id}/models/{slot}.obj", api_pack_model, "pack", NULL, 0, 0, NULL,
+     "a pack's model as the renderer draws it"},
     {HTTP_GET, "/v1/scenes/{seed}", api_scene_part, "scene", scene_query, 0, 0, &manifest,
      "a scene's manifest"},
     {HTTP_GET, "/v1/scenes/{seed}/height.f32", api_scene_part, "blob", scene_query, 0, 0, &height_f32,

@@ -25,6 +25,10 @@ static const struct {
     {SVC_ASSETS_UNAVAILABLE, 503, "assets_unavailable"},
     {SVC_INTERNAL, 500, "internal_error"},
     {SVC_DISK_FULL, 507, "insufficient_storage"},
+    {SVC_BAD_TYPE, 415, "unsupported_media_type"},
+    {SVC_BAD_ASSET, 422, "bad_asset"},
+    {SVC_BAD_PACK, 422, "invalid_pack"},
+    {SVC_MISSING_FILE, 422, "missing_file"},
 };
 #define NSTATUSES (sizeof statuses / sizeof statuses[0])
 
@@ -33,7 +37,8 @@ const char *const api_error_codes[] = {
     "not_found", "empty_body", "not_png", "bad_png", "invalid_recipe", "generation_failed",
     "quota_exceeded", "store_unavailable", "store_error", "unavailable", "render_unavailable",
     "render_queue_full", "render_failed", "assets_unavailable", "internal_error",
-    "insufficient_storage", "bad_seed", "bad_parameter", "unknown_kind", NULL,
+    "insufficient_storage", "bad_seed", "bad_parameter", "unknown_kind", "unsupported_media_type",
+    "bad_asset", "invalid_pack", "missing_file", NULL,
 };
 
 unsigned api_http_status(svc_status st)

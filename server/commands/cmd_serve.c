@@ -79,6 +79,9 @@ typedef struct serve_opts {
     int max_connections, per_ip_connections, connection_timeout, shutdown_timeout, log_requests;
     float header_timeout, body_timeout;
     uint64_t max_map_bytes, connection_memory;
+    int max_asset_files, max_packs, asset_cache_mb;
+    uint64_t max_asset_bytes;
+    float asset_idle_s;
 } serve_opts;
 
 /* Parse argv into *o: 0, or the command's exit status (0 after --help). */
@@ -92,6 +95,8 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
         .header_timeout = 10.0f, .body_timeout = 120.0f,
         .connection_timeout = 30, .shutdown_timeout = 10, .max_map_bytes = 1ull << 30,
         .connection_memory = 128u << 10,
+        .max_asset_files = 10000, .max_packs = 10000, .max_asset_bytes = 4ull << 30, .asset_cache_mb = 512,
+        .asset_idle_s = 300.0f,
     };
     const cli_option opts[] = {
         {.name = "host", .type = CLI_STRING, .out = &o->host, .arg = "ADDR",
@@ -119,6 +124,17 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
          .help = "quota: total bytes of stored maps (K/M/G suffix), 0 = unlimited [1G]", .hi = 1ll << 50},
         {.name = "max-recipes", .type = CLI_INT, .out = &o->max_recipes, .arg = "N",
          .help = "quota: stored recipes, 0 = unlimited [10000]", .hi = 100000000},
+        {.name = "max-asset-files", .type = CLI_INT, .out = &o->max_asset_files, .arg = "N",
+         .help = "quota: stored asset files (textures, models), 0 = unlimited [10000]", .hi = 100000000},
+        {.name = "max-asset-bytes", .type = CLI_SIZE, .out = &o->max_asset_bytes, .arg = "N",
+         .help = "quota: total bytes of stored asset files (K/M/G suffix), 0 = unlimited [4G]", .hi = 1ll << 50},
+        {.name = "max-packs", .type = CLI_INT, .out = &o->max_packs, .arg = "N",
+         .help = "quota: stored asset packs, 0 = unlimited [10000]", .hi = 100000000},
+        {.name = "asset-cache-mb", .type = CLI_INT, .out = &o->asset_cache_mb, .arg = "N",
+         .help = "budget of decoded asset-pack files (textures with mips, models) in MiB [512]", .lo = 1,
+         .hi = 1 << 20},
+        {.name = "asset-idle-s", .type = CLI_FLOAT, .out = &o->asset_idle_s, .arg = "S",
+         .help = "drop decoded pack files and GPU uploads unused this long, 0 = only the budgets [300]"},
         {.name = "render-backend", .type = CLI_CHOICE, .out = &o->render_backend, .arg = "B",
          .help = "auto|egl-device|egl-surfaceless|osmesa|none [auto]", .choices = backends},
         {.name = "render-threads", .type = CLI_INT, .out = &o->render_threads, .arg = "N",
@@ -163,6 +179,10 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
     }
     static char token_buf[TOKEN_MAX + 1];   /* lives as long as the server */
     *exit_status = 2;
+    if (!(o->asset_idle_s >= 0 && o->asset_idle_s <= 86400 * 365)) {
+        fprintf(stderr, "understory serve: --asset-idle-s: 0..31536000 s\n");
+        return -1;
+    }
     if (!(o->header_timeout >= 0 && o->header_timeout <= 3600) ||
         !(o->body_timeout >= 0 && o->body_timeout <= 86400)) {
         fprintf(stderr, "understory serve: --header-timeout: 0..3600 s, --body-timeout: 0..86400 s\n");
@@ -206,8 +226,9 @@ int cmd_serve(int argc, char **argv)
     size_t nlabels = api_route_labels(labels, SVC_MAX_ROUTE_LABELS);
     svc_desc sd = {
         .store = {.spec = o.store, .data_dir = o.data_dir,
-                  .max_count = {(size_t)o.max_maps, (size_t)o.max_recipes},
-                  .max_bytes = {o.max_map_bytes, 0}},
+                  .max_count = {(size_t)o.max_maps, (size_t)o.max_recipes, (size_t)o.max_asset_files,
+                                (size_t)o.max_packs},
+                  .max_bytes = {o.max_map_bytes, 0, o.max_asset_bytes, 0}},
         .cache_bytes = (uint64_t)o.cache_mb << 20,
         .gen_threads = o.gen_threads,
         .textures = o.textures,
@@ -216,6 +237,8 @@ int cmd_serve(int argc, char **argv)
         .render_queue = o.render_queue,
         .route_labels = labels,
         .nroute_labels = nlabels,
+        .asset_cache_bytes = (uint64_t)o.asset_cache_mb << 20,
+        .asset_idle_s = o.asset_idle_s,
     };
     svc *s = svc_create(&sd, err);
     if (!s) {

@@ -179,6 +179,25 @@ int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_c
     return plat_encode_png(h->rgba, width, height, png, png_len, err);
 }
 
+int plat_headless_use_assets(plat_headless *h, const ur_assetset *set, char *err)
+{
+    if (!h) {
+        ug_errf(err, "headless: no context");
+        return -1;
+    }
+    return ur_renderer_use_assets(h->renderer, set, err);
+}
+
+int plat_headless_trim_assets(plat_headless *h, double max_idle_s)
+{
+    return h ? ur_renderer_trim_assets(h->renderer, max_idle_s) : 0;
+}
+
+void plat_headless_asset_stats(const plat_headless *h, ur_renderer_asset_stats *out)
+{
+    ur_renderer_get_asset_stats(h ? h->renderer : NULL, out);
+}
+
 /* ------------------------------------------------------------ PNG */
 
 /* RGB, rows filtered "Up", zlib level 1 with the Huffman-only strategy, in

@@ -37,6 +37,15 @@ void plat_headless_destroy(plat_headless *h);   /* NULL ok */
 int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_camera *cam,
                              int width, int height, uint8_t **png, size_t *png_len, char *err);
 
+/* Asset packs (docs/assets.md): the next renders draw with `set`'s
+ * textures and models (NULL: the built-in ones; ur_renderer_use_assets:
+ * uploaded once per context, a bounded number kept); drop the packs not
+ * used for max_idle_s (ur_renderer_trim_assets, returns how many); this
+ * context's uploads. */
+int plat_headless_use_assets(plat_headless *h, const ur_assetset *set, char *err);
+int plat_headless_trim_assets(plat_headless *h, double max_idle_s);
+void plat_headless_asset_stats(const plat_headless *h, ur_renderer_asset_stats *out);
+
 /* The PNG encoder of plat_headless_render_png, for benchmarks and tests: an
  * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
  * filtered "Up", deflated with zlib's Huffman-only strategy, level 1 (measured

@@ -22,6 +22,7 @@ struct svc_render_wait {
     svc_render_job job;
     svc *srv;
     svc_scene *scene;           /* held while the job runs */
+    ur_assetset *assets;        /* the pack's set, held while the job runs (NULL: built-in) */
     svc_cache_entry *result;    /* the PNG in the cache (ok only) */
     atomic_int refs;            /* requests attached */
     svc_waiter *waiters;
@@ -33,12 +34,14 @@ struct svc_render_wait {
 void svc_render_key(svc *s, const svc_render_req *q, char key[SVC_RENDER_KEY_MAX])
 {
     const ur_camera *c = &q->camera;
-    snprintf(key, SVC_RENDER_KEY_MAX,
+    int n = snprintf(key, SVC_RENDER_KEY_MAX,
              "r:%u:%s:%s:%dx%d:eye=%.9g,%.9g,%.9g:target=%.9g,%.9g,%.9g:fov=%.9g:%s",
              (unsigned)q->ref.seed, q->ref.map_id, q->ref.recipe_id, q->width, q->height,
              (double)c->eye[0], (double)c->eye[1], (double)c->eye[2], (double)c->target[0],
              (double)c->target[1], (double)c->target[2], (double)c->fov_y_deg,
              svc_render_pool_backend(svc__render_pool(s)));
+    if (q->assets && n > 0 && (size_t)n < SVC_RENDER_KEY_MAX)
+        snprintf(key + n, SVC_RENDER_KEY_MAX - (size_t)n, ":a=%.64s", q->assets);
 }
 
 static void render_png_free(void *v)
@@ -97,6 +100,8 @@ static void finish(svc_render_wait *rw)
         fprintf(stderr, "RENDER: %s\n", rw->job.err);
     svc_scene_release(s, rw->scene);
     rw->scene = NULL;
+    ur_assetset_release(rw->assets);
+    rw->assets = NULL;
     pthread_mutex_lock(&s->render_lock);
     svc_render_wait **pp = (svc_render_wait **)&s->renders_inflight;
     while (*pp && *pp != rw)
@@ -165,6 +170,12 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
         free(rw);
         return st;
     }
+    if (q->assets && (st = svc_pack_acquire(s, q->assets, &rw->assets, err)) != SVC_OK) {
+        svc_scene_release(s, rw->scene);
+        free(rw);
+        return st;
+    }
+    rw->job.assets = rw->assets;
     rw->job.scene = svc_scene_get(rw->scene);
     rw->job.camera = q->camera;
     rw->job.width = q->width;
@@ -185,6 +196,7 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
     pthread_mutex_unlock(&s->render_lock);
     if (other) {
         svc_scene_release(s, rw->scene);
+        ur_assetset_release(rw->assets);
         free(rw);
         svc_metrics_render_cache_hit(s->metrics);
         *wait = other;
@@ -230,6 +242,7 @@ void svc_render_leave(svc *s, svc_render_wait *rw)
     if (rw && atomic_fetch_sub(&rw->refs, 1) == 1) {
         svc_cache_release(s->cache, rw->result);
         svc_scene_release(s, rw->scene);
+        ur_assetset_release(rw->assets);
         free(rw->job.png);
         free(rw);
     }

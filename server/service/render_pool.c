@@ -1,4 +1,5 @@
 /* render_pool.c - render threads and their bounded queue (render_pool.h). */
+#include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,7 +23,44 @@ struct svc_render_pool {
     const char *want;
     const ur_assets *assets;
     svc_metrics *metrics;
+    double asset_idle_s;
+    size_t asset_sets, asset_bytes;   /* uploaded packs, summed over the threads */
 };
+
+/* This thread's uploaded packs into the pool's sums. Lock held. */
+static void publish_asset_stats(svc_render_pool *r, plat_headless *h, size_t *sets, size_t *bytes)
+{
+    ur_renderer_asset_stats st;
+    plat_headless_asset_stats(h, &st);
+    r->asset_sets = r->asset_sets - *sets + (size_t)st.sets;
+    r->asset_bytes = r->asset_bytes - *bytes + st.bytes;
+    *sets = (size_t)st.sets;
+    *bytes = st.bytes;
+}
+
+/* Wait for a job or stop; with idle packs to drop, wake up to drop them.
+ * Lock held. */
+static void wait_for_job(svc_render_pool *r, plat_headless *h, size_t *sets, size_t *bytes)
+{
+    while (!r->head && !r->stop) {
+        if (r->asset_idle_s <= 0 || *sets == 0) {
+            pthread_cond_wait(&r->cond, &r->lock);
+            continue;
+        }
+        double period = r->asset_idle_s / 4 < 0.25 ? 0.25 : r->asset_idle_s / 4;
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        double t = (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9 + (period > 30 ? 30 : period);
+        ts.tv_sec = (time_t)t;
+        ts.tv_nsec = (long)((t - (double)ts.tv_sec) * 1e9);
+        if (pthread_cond_timedwait(&r->cond, &r->lock, &ts) == ETIMEDOUT && !r->head && !r->stop) {
+            pthread_mutex_unlock(&r->lock);
+            plat_headless_trim_assets(h, r->asset_idle_s);
+            pthread_mutex_lock(&r->lock);
+            publish_asset_stats(r, h, sets, bytes);
+        }
+    }
+}
 
 static double now_s(void)
 {
@@ -54,9 +92,9 @@ static void *render_main(void *arg)
         pthread_mutex_unlock(&r->lock);
         return NULL;
     }
+    size_t my_sets = 0, my_bytes = 0;
     for (;;) {
-        while (!r->head && !r->stop)
-            pthread_cond_wait(&r->cond, &r->lock);
+        wait_for_job(r, h, &my_sets, &my_bytes);
         if (!r->head && r->stop)
             break;
         svc_render_job *job = r->head;
@@ -69,9 +107,13 @@ static void *render_main(void *arg)
         job->err[0] = 0;
         job->png = NULL;
         job->png_len = 0;
-        job->ok = plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
-                                          &job->png, &job->png_len, job->err) == 0;
+        /* Every job names its assets: a pack, or NULL for the built-in ones. */
+        job->ok = plat_headless_use_assets(h, job->assets, job->err) == 0 &&
+                  plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
+                                           &job->png, &job->png_len, job->err) == 0;
         job->seconds = now_s() - t0;
+        if (r->asset_idle_s > 0)
+            plat_headless_trim_assets(h, r->asset_idle_s);
         if (!job->ok && !job->err[0])
             snprintf(job->err, sizeof job->err, "render failed");
         if (r->metrics)
@@ -79,10 +121,13 @@ static void *render_main(void *arg)
 
         pthread_mutex_lock(&r->lock);
         r->depth--;
+        publish_asset_stats(r, h, &my_sets, &my_bytes);
         pthread_mutex_unlock(&r->lock);
         job->done(job);   /* the job may be gone after this */
         pthread_mutex_lock(&r->lock);
     }
+    r->asset_sets -= my_sets;
+    r->asset_bytes -= my_bytes;
     pthread_mutex_unlock(&r->lock);
     plat_headless_destroy(h);
     return NULL;
@@ -99,6 +144,7 @@ svc_render_pool *svc_render_pool_create(const svc_render_pool_desc *desc)
     r->want = desc->backend ? desc->backend : "auto";
     r->assets = desc->assets;
     r->metrics = desc->metrics;
+    r->asset_idle_s = desc->asset_idle_s;
     if (desc->threads <= 0) {
         snprintf(r->error, sizeof r->error, "rendering disabled (--render-threads 0)");
         return r;
@@ -195,6 +241,19 @@ size_t svc_render_pool_depth(svc_render_pool *r)
 size_t svc_render_pool_capacity(const svc_render_pool *r)
 {
     return r ? r->capacity : 0;
+}
+
+void svc_render_pool_asset_stats(const svc_render_pool *r, size_t *sets, size_t *bytes)
+{
+    *sets = 0;
+    *bytes = 0;
+    if (!r)
+        return;
+    svc_render_pool *w = (svc_render_pool *)r;   /* the lock only */
+    pthread_mutex_lock(&w->lock);
+    *sets = w->asset_sets;
+    *bytes = w->asset_bytes;
+    pthread_mutex_unlock(&w->lock);
 }
 
 int svc_render_pool_submit(svc_render_pool *r, svc_render_job *job)

@@ -24,6 +24,7 @@ typedef struct svc_render_job {
     const ug_scene *scene;
     ur_camera camera;
     int width, height;
+    const ur_assetset *assets;   /* the asset pack to draw with (held by the submitter), NULL = built-in */
     void (*done)(struct svc_render_job *job);   /* on the render thread; last access to job */
     void *user;
     /* outputs */
@@ -41,6 +42,9 @@ typedef struct svc_render_pool_desc {
     int queue;                 /* jobs waiting or running before "full"; 0 = 8 */
     const ur_assets *assets;   /* NULL: every thread fails to start */
     svc_metrics *metrics;
+    double asset_idle_s;       /* > 0: a thread drops the asset packs its context uploaded that no
+                                  render has used for this long (checked after each job and
+                                  while idle) */
 } svc_render_pool_desc;
 
 /* Starts the threads and waits until each has its context or has failed.
@@ -56,6 +60,9 @@ const char *svc_render_pool_backend(const svc_render_pool *r); /* e.g. "EGL surf
 const char *svc_render_pool_error(const svc_render_pool *r);   /* why none started, "" otherwise */
 size_t svc_render_pool_depth(svc_render_pool *r);
 size_t svc_render_pool_capacity(const svc_render_pool *r);
+/* Asset packs uploaded to the threads' contexts now, and their GPU bytes
+ * (ur_renderer_get_asset_stats summed over the threads). */
+void svc_render_pool_asset_stats(const svc_render_pool *r, size_t *sets, size_t *bytes);
 
 enum { SVC_RENDER_POOL_QUEUED = 0, SVC_RENDER_POOL_FULL = -1, SVC_RENDER_POOL_UNAVAILABLE = -2 };
 int svc_render_pool_submit(svc_render_pool *r, svc_render_job *job);

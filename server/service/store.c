@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "store.h"
+#include "ug.h"
 
 struct svc_store {
     const svc_store_ops *ops;
@@ -80,4 +81,21 @@ void svc_store_free_list(char **ids, size_t n)
     for (size_t i = 0; i < n; i++)
         free(ids[i]);
     free(ids);
+}
+
+size_t svc_bucket_max_object(svc_bucket b)
+{
+    switch (b) {
+    case SVC_BUCKET_MAPS: return UG_MAP_MAX_BYTES;
+    case SVC_BUCKET_RECIPES: return UG_RECIPE_MAX_BYTES;
+    case SVC_BUCKET_ASSET_FILES: return SVC_ASSET_FILE_MAX_BYTES;
+    case SVC_BUCKET_PACKS: return SVC_PACK_MAX_BYTES;
+    default: return 0;
+    }
+}
+
+const char *svc_bucket_noun(svc_bucket b)
+{
+    static const char *const nouns[SVC_BUCKET_COUNT] = {"map", "recipe", "asset file", "pack"};
+    return (unsigned)b < SVC_BUCKET_COUNT ? nouns[b] : "object";
 }

@@ -1,9 +1,12 @@
 /*
- * store.h - where uploaded maps and recipes live, content-addressed.
+ * store.h - where uploaded maps, recipes, asset files and asset packs live,
+ * content-addressed.
  *
  * Two backends behind one interface:
- *   - the local data directory (default): DATA_DIR/maps/<id>.png and
- *     DATA_DIR/recipes/<id>.json, each written to a temporary file in the same
+ *   - the local data directory (default): DATA_DIR/maps/<id>.png,
+ *     DATA_DIR/recipes/<id>.json, DATA_DIR/assets/files/<id> (a texture or
+ *     model, as uploaded) and DATA_DIR/assets/packs/<id>.json (a canonical
+ *     pack), each written to a temporary file in the same
  *     directory, fsynced, renamed, and the directory fsynced; stale temporary
  *     files are removed at open;
  *   - Redis (spec "redis://HOST:PORT[/DB]"), shared by every replica.
@@ -17,7 +20,24 @@
 #include <stddef.h>
 #include <stdint.h>
 
-typedef enum svc_bucket { SVC_BUCKET_MAPS = 0, SVC_BUCKET_RECIPES, SVC_BUCKET_COUNT } svc_bucket;
+typedef enum svc_bucket {
+    SVC_BUCKET_MAPS = 0,
+    SVC_BUCKET_RECIPES,
+    SVC_BUCKET_ASSET_FILES,    /* textures (PNG, JPEG) and models (OBJ) of asset packs */
+    SVC_BUCKET_PACKS,          /* asset packs, canonical JSON (render/ur_pack.h) */
+    SVC_BUCKET_COUNT
+} svc_bucket;
+
+/* Largest object of a bucket, put or read back: maps UG_MAP_MAX_BYTES,
+ * recipes UG_RECIPE_MAX_BYTES, asset files SVC_ASSET_FILE_MAX_BYTES (the
+ * texture and OBJ limit, UR_IMAGE_MAX_BYTES = UR_OBJ_MAX_BYTES), packs
+ * SVC_PACK_MAX_BYTES (UR_PACK_MAX_BYTES; checked equal in packs.c). */
+#define SVC_ASSET_FILE_MAX_BYTES (16u << 20)
+#define SVC_PACK_MAX_BYTES (16u << 10)
+size_t svc_bucket_max_object(svc_bucket b);
+/* What one object of a bucket is called in messages: "map", "recipe",
+ * "asset file", "pack". */
+const char *svc_bucket_noun(svc_bucket b);
 
 typedef enum svc_store_status {
     SVC_STORE_OK = 0,          /* created / found */

@@ -1,6 +1,7 @@
 /* store_dir.c - the local data-directory backend of the store (store.h).
  *
- * Layout: DATA_DIR/maps/<id>.png and DATA_DIR/recipes/<id>.json, id = 64
+ * Layout: DATA_DIR/maps/<id>.png, DATA_DIR/recipes/<id>.json,
+ * DATA_DIR/assets/files/<id> and DATA_DIR/assets/packs/<id>.json, id = 64
  * lowercase hex digits. A put writes DIR/.tmp.<id>.<pid>.<n>, fsyncs it,
  * renames it onto the final name and fsyncs the directory, so a crash at any
  * point leaves either no object or the whole object. Files named .tmp.* are
@@ -39,8 +40,8 @@ typedef struct dir_store {
     unsigned long tmp_counter;
 } dir_store;
 
-static const char *const bucket_dir[SVC_BUCKET_COUNT] = {"maps", "recipes"};
-static const char *const bucket_ext[SVC_BUCKET_COUNT] = {".png", ".json"};
+static const char *const bucket_dir[SVC_BUCKET_COUNT] = {"maps", "recipes", "assets/files", "assets/packs"};
+static const char *const bucket_ext[SVC_BUCKET_COUNT] = {".png", ".json", "", ".json"};
 
 static int valid_id(const char *id)
 {
@@ -153,7 +154,7 @@ static int dir_put(void *self, svc_bucket b, const char *id, const void *data, s
     if ((bk->max_count && bk->count + 1 > bk->max_count) ||
         (bk->max_bytes && bk->bytes + len > bk->max_bytes)) {
         snprintf(err, ERRSZ, "store: %s quota reached (%zu of %zu objects, %llu + %zu of %llu bytes)",
-                 bucket_dir[b], bk->count, bk->max_count, (unsigned long long)bk->bytes, len,
+                 svc_bucket_noun(b), bk->count, bk->max_count, (unsigned long long)bk->bytes, len,
                  (unsigned long long)bk->max_bytes);
         pthread_mutex_unlock(&s->lock);
         return SVC_STORE_FULL;
@@ -167,7 +168,7 @@ static int dir_put(void *self, svc_bucket b, const char *id, const void *data, s
         fprintf(stderr, "STORE: %s\n", e);   /* the path stays in the log */
         snprintf(err, ERRSZ, full ? "store: no space left on the server's disk"
                                   : "store: the %s could not be written (see the server log)",
-                 b == SVC_BUCKET_MAPS ? "map" : "recipe");
+                 svc_bucket_noun(b));
         return full ? SVC_STORE_NOSPACE : SVC_STORE_IO;
     }
     if (rc > 0) /* The object is in place; durability of the rename is uncertain. */
@@ -336,7 +337,7 @@ void *svc_store_dir_open(const svc_store_desc *desc, const svc_store_ops **ops, 
         snprintf(bk->path, sizeof bk->path, "%s/%s", root, bucket_dir[b]);
         bk->max_count = desc->max_count[b];
         bk->max_bytes = desc->max_bytes[b];
-        bk->max_object = b == SVC_BUCKET_MAPS ? UG_MAP_MAX_BYTES : UG_RECIPE_MAX_BYTES;
+        bk->max_object = svc_bucket_max_object((svc_bucket)b);
         if (mkdir_p(bk->path, err) != 0 || scan_bucket(bk, (svc_bucket)b, err) != 0) {
             dir_close(s);
             return NULL;

@@ -9,7 +9,7 @@
  * UNDERSTORY_REDIS_PASSWORD (kept out of the command line and the logs).
  *
  * Keys (binary-safe values; ids must be 64 lowercase hex digits and objects
- * at most UG_MAP_MAX_BYTES / UG_RECIPE_MAX_BYTES, as in the dir backend:
+ * at most svc_bucket_max_object bytes, as in the dir backend:
  * other ids answer IO on put and NOTFOUND on get, larger puts FULL):
  *   understory:map:<id>        STRING   the uploaded PNG bytes
  *   understory:recipe:<id>     STRING   the uploaded recipe JSON bytes
@@ -17,6 +17,9 @@
  *   understory:recipes         ZSET     returns the ids in byte order
  *   understory:maps:bytes      STRING   integer: total bytes of the maps
  *   understory:recipes:bytes   STRING   integer: total bytes of the recipes
+ * and the same three keys for asset files (understory:assetfile:<id>,
+ * understory:assetfiles, understory:assetfiles:bytes) and asset packs
+ * (understory:pack:<id>, understory:packs, understory:packs:bytes).
  * A put is one Lua script, atomic on the Redis server: when the object exists
  * it answers EXISTS and changes nothing (SETNX semantics); otherwise it checks
  * the quotas against ZCARD and the byte counter, then SET + ZADD + INCRBY. So
@@ -179,11 +182,17 @@ void *svc_store_redis_open(const svc_store_desc *desc, const svc_store_ops **ops
 #define RS_BACKOFF_MAX_MS 1000     /* longest wait between connect attempts */
 #define RS_ID_LEN 64               /* ids: lowercase hex SHA-256 */
 
-static const char *const rs_obj_prefix[SVC_BUCKET_COUNT] = { "understory:map:", "understory:recipe:" };
-static const char *const rs_index_key[SVC_BUCKET_COUNT] = { "understory:maps", "understory:recipes" };
-static const char *const rs_bytes_key[SVC_BUCKET_COUNT] = { "understory:maps:bytes", "understory:recipes:bytes" };
+static const char *const rs_obj_prefix[SVC_BUCKET_COUNT] = { "understory:map:", "understory:recipe:",
+                                                             "understory:assetfile:", "understory:pack:" };
+static const char *const rs_index_key[SVC_BUCKET_COUNT] = { "understory:maps", "understory:recipes",
+                                                            "understory:assetfiles", "understory:packs" };
+static const char *const rs_bytes_key[SVC_BUCKET_COUNT] = { "understory:maps:bytes", "understory:recipes:bytes",
+                                                            "understory:assetfiles:bytes", "understory:packs:bytes" };
+/* As svc_bucket_noun (store.c, not linked into the spec parser's fuzz target). */
+static const char *const rs_noun[SVC_BUCKET_COUNT] = { "map", "recipe", "asset file", "pack" };
 /* Largest object per bucket, put or read back (as the dir backend). */
-static const size_t rs_max_object[SVC_BUCKET_COUNT] = { UG_MAP_MAX_BYTES, UG_RECIPE_MAX_BYTES };
+static const size_t rs_max_object[SVC_BUCKET_COUNT] = { UG_MAP_MAX_BYTES, UG_RECIPE_MAX_BYTES,
+                                                        SVC_ASSET_FILE_MAX_BYTES, SVC_PACK_MAX_BYTES };
 
 /* KEYS: object, index, byte counter. ARGV: bytes, id, max count, max bytes
  * (0 = unlimited). Returns 0 created, 1 exists, -2 quota full. */
@@ -477,7 +486,7 @@ static int rs_put(void *self, svc_bucket b, const char *id, const void *data, si
     if (v == 1) return SVC_STORE_EXISTS;
     if (v == -2) {
         rs_err(err, "%s quota reached (%zu objects, %llu bytes at most)",
-               b == SVC_BUCKET_MAPS ? "map" : "recipe", s->max_count[b],
+               rs_noun[b], s->max_count[b],
                (unsigned long long)s->max_bytes[b]);
         return SVC_STORE_FULL;
     }
@@ -499,7 +508,7 @@ static int rs_get(void *self, svc_bucket b, const char *id, uint8_t **data, size
     if (st != SVC_STORE_OK) return st;
     if (r->type == REDIS_REPLY_NIL) {
         freeReplyObject(r);
-        rs_err(err, "%s '%s' not found", b == SVC_BUCKET_MAPS ? "map" : "recipe", id);
+        rs_err(err, "%s '%s' not found", rs_noun[b], id);
         return SVC_STORE_NOTFOUND;
     }
     if (r->type == REDIS_REPLY_ERROR) return rs_reply_error(s, r, "get", err);

@@ -61,6 +61,8 @@ svc *svc_create(const svc_desc *desc, char *err)
         ug_errf(err, "out of memory");
         goto fail;
     }
+    if (svc__packs_create(s, err))
+        goto fail;
     return s;
 fail:
     svc_destroy(s);
@@ -89,6 +91,7 @@ static void *init_main(void *arg)
         .queue = s->desc.render_queue,
         .assets = s->assets,
         .metrics = s->metrics,
+        .asset_idle_s = s->desc.asset_idle_s,
     };
     t0 = svc_now();
     s->render = svc_render_pool_create(&rd);
@@ -119,6 +122,7 @@ int svc_start(svc *s, char *err)
         return -1;
     }
     s->init_started = 1;
+    svc__packs_start(s);
     return 0;
 }
 
@@ -131,6 +135,7 @@ void svc_stop(svc *s)
         s->init_started = 0;
     }
     svc_render_pool_stop(s->render);
+    svc__packs_stop(s);
 }
 
 void svc_destroy(svc *s)
@@ -138,7 +143,8 @@ void svc_destroy(svc *s)
     if (!s)
         return;
     svc_stop(s);
-    svc_render_pool_destroy(s->render);
+    svc_render_pool_destroy(s->render);   /* its jobs release their asset sets */
+    svc__packs_destroy(s);
     ur_assets_destroy(s->assets);
     svc_cache_destroy(s->cache);
     svc_metrics_destroy(s->metrics);
@@ -234,7 +240,7 @@ char *svc_metrics_text(svc *s, int inflight)
     g.render_queue_capacity = svc_render_pool_capacity(rp);
     g.render_threads_ready = (uint64_t)svc_render_pool_available(rp);
     g.inflight_requests = inflight > 0 ? (uint64_t)inflight : 0;
-    return svc_metrics_text_of(s->metrics, &g);
+    return svc__packs_metrics(s, svc_metrics_text_of(s->metrics, &g));
 }
 
 void svc_count_request(svc *s, const char *route_label, unsigned status, double seconds)

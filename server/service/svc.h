@@ -45,6 +45,12 @@ typedef enum svc_status {
     SVC_ASSETS_UNAVAILABLE = -15,
     SVC_INTERNAL = -16,        /* a stored object that no longer decodes, ... */
     SVC_DISK_FULL = -17,       /* the store's disk has no space left */
+    SVC_BAD_TYPE = -18,        /* an asset file whose content type is not one of the accepted
+                                  ones, or whose bytes are not of that type */
+    SVC_BAD_ASSET = -19,       /* an asset file that does not decode, is over a limit, or breaks
+                                  the rules of the pack slot that names it */
+    SVC_BAD_PACK = -20,        /* a pack document that does not parse or validate */
+    SVC_MISSING_FILE = -21,    /* a pack names an asset file that is not stored */
 } svc_status;
 
 /* The store's status as a service status (written once, here). */
@@ -64,6 +70,9 @@ typedef struct svc_desc {
     int render_queue;            /* jobs queued or running before SVC_RENDER_BUSY */
     const char *const *route_labels;   /* metrics labels of the HTTP routes */
     size_t nroute_labels;
+    uint64_t asset_cache_bytes;  /* budget of the decoded asset files (ur_asset_cache); 0 = its default */
+    double asset_idle_s;         /* decoded files and GPU uploads of packs unused this long are
+                                    dropped; 0 = only the budgets */
 } svc_desc;
 
 svc *svc_create(const svc_desc *desc, char *err);
@@ -192,11 +201,13 @@ typedef struct svc_render_req {
     svc_scene_ref ref;
     ur_camera camera;
     int width, height;
+    const char *assets;          /* an asset pack id (64 hex) or NULL: the built-in assets */
 } svc_render_req;
 
-#define SVC_RENDER_KEY_MAX 400
+#define SVC_RENDER_KEY_MAX 512
 /* The cache key of a render: equal keys, equal pictures (it names the
- * backend, since pictures differ between them). */
+ * backend, since pictures differ between them, and the asset pack when
+ * there is one: ":a=<pack id>" at the end). */
 void svc_render_key(svc *s, const svc_render_req *q, char key[SVC_RENDER_KEY_MAX]);
 
 typedef struct svc_render_wait svc_render_wait;   /* one request's share of a render */
@@ -216,5 +227,59 @@ svc_status svc_render_start(svc *s, const svc_render_req *q, const char *key, sv
 svc_status svc_render_outcome(svc *s, svc_render_wait *wait, svc_render_result *res, char *err);
 /* Leave the render (after the outcome, or when the request goes away). */
 void svc_render_leave(svc *s, svc_render_wait *wait);
+
+/* ---- asset packs (packs.c; docs/assets.md "Asset packs", docs/api.md) */
+
+/* An uploaded asset file: its id (SHA-256 of the bytes), size and what
+ * ur_asset_file_check found (image size and transparency, or the model's
+ * counts and bounds). */
+typedef struct svc_asset_file {
+    char id[65];
+    size_t bytes;
+    const char *content_type;    /* "image/png", "image/jpeg", "model/obj" */
+    ur_file_info info;
+} svc_asset_file;
+
+/* Store a texture or model: content_type "image/png", "image/jpeg" or
+ * "model/obj" (parameters ignored) must be what the bytes are
+ * (SVC_BAD_TYPE otherwise), and the file must decode within its limits
+ * (SVC_BAD_ASSET with the reason). SVC_OK (new), SVC_EXISTS, or an error. */
+svc_status svc_asset_file_put(svc *s, const void *data, size_t len, const char *content_type,
+                              svc_asset_file *out, char *err);
+/* A stored asset file's bytes (malloc'd) and content type, told by its
+ * bytes (an image's signature, else model/obj). */
+svc_status svc_asset_file_get(svc *s, const char *id, uint8_t **data, size_t *len,
+                              const char **content_type, char *err);
+
+/* An uploaded pack: its id (SHA-256 of the canonical JSON), the pack, and
+ * what building its set found: per slot the file's size or counts, and the
+ * model warnings (ur_assetset_report). */
+typedef struct svc_pack_info {
+    char id[65];
+    size_t bytes;                /* of the canonical JSON */
+    ur_pack pack;
+    ur_assetset_report report;
+} svc_pack_info;
+
+/* Store a pack document (JSON, ur_pack_parse: SVC_BAD_PACK naming the
+ * field) after building its set from the stored files through the shared
+ * cache: a file not stored is SVC_MISSING_FILE, a file of the wrong kind or
+ * breaking its slot's rules SVC_BAD_ASSET (err and out->report.failed_slot
+ * name the slot). Stored as canonical JSON. SVC_OK (new), SVC_EXISTS, or an
+ * error. */
+svc_status svc_pack_put(svc *s, const void *json, size_t len, svc_pack_info *out, char *err);
+/* A stored pack's canonical JSON (malloc'd). SVC_NOT_FOUND for an id that
+ * is not 64 hex or not stored. */
+svc_status svc_pack_get(svc *s, const char *id, uint8_t **json, size_t *len, char *err);
+/* The asset set of a stored pack, built from the shared cache (decoded
+ * files are kept there between requests, within its budget and idle time):
+ * release it with ur_assetset_release. */
+svc_status svc_pack_acquire(svc *s, const char *id, ur_assetset **out, char *err);
+/* One model of a stored pack as the renderer draws it (triangulated, Z up,
+ * scaled), as triangle-only OBJ text (malloc'd): v, vt, vn per vertex,
+ * f a/a/a b/b/b c/c/c per triangle, numbers that read back as the same
+ * float32. SVC_NOT_FOUND when the pack does not name that model slot. */
+svc_status svc_pack_model_obj(svc *s, const char *id, const char *slot, char **text, size_t *len,
+                              char *err);
 
 #endif

@@ -36,6 +36,7 @@ struct svc {
     ug_recipe default_recipe;
     char *default_recipe_json;
     double started;               /* monotonic seconds */
+    struct svc_packs *packs;      /* packs.c: the shared asset cache and its janitor */
 };
 
 double svc_now(void);
@@ -49,6 +50,15 @@ svc_status svc__map_acquire(svc *s, const char *map_id, const ug_image **img, sv
                             char *err);
 /* uploads.c: a recipe by resolved id. */
 svc_status svc__recipe_load(svc *s, const char *recipe_id, ug_recipe *out, char *err);
+
+/* packs.c: the shared asset cache (created with the service, its janitor
+ * thread trimming idle entries started with svc_start, stopped with
+ * svc_stop), and its gauges appended to the metrics text. */
+int svc__packs_create(svc *s, char *err);
+void svc__packs_start(svc *s);
+void svc__packs_stop(svc *s);
+void svc__packs_destroy(svc *s);
+char *svc__packs_metrics(svc *s, char *text);   /* text realloc'd with the asset lines; NULL = OOM */
 
 /* blob.c */
 svc_blob *svc__blob_new(uint8_t *data, size_t len);   /* takes data (malloc'd); NULL = OOM (data freed) */

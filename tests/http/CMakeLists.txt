@@ -19,6 +19,12 @@ set_target_properties(test_http_table PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAK
 add_test(NAME http.table COMMAND test_http_table)
 set_tests_properties(http.table PROPERTIES LABELS http TIMEOUT 60)
 
+# The asset-pack tests' helper (textures to upload, the red-bark check of
+# renders): tests/http/assets.sh, tests/web, tests/viewer, tests/hostile.
+add_executable(asset_tool asset_tool.c)
+target_link_libraries(asset_tool PRIVATE understory_gen PkgConfig::JPEG m)
+set_target_properties(asset_tool PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
 # The route table against server/openapi.json and docs/api.md, and the
 # OpenAPI document through Redocly's recommended rules (npm @redocly/cli).
 add_executable(dump_routes dump_routes.c)
@@ -43,11 +49,13 @@ if(NOT CURL_PROGRAM OR NOT PYTHON3_PROGRAM)
   message(WARNING "curl or python3 missing: the http tier is not run")
   return()
 endif()
-foreach(t api badinput durability concurrency render)
+foreach(t api badinput durability concurrency render assets assets_render)
   add_test(NAME http.${t} COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh)
   set_tests_properties(http.${t} PROPERTIES LABELS http TIMEOUT 240 SKIP_RETURN_CODE 77
-    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;ASSET_TOOL=$<TARGET_FILE:asset_tool>")
 endforeach()
+# seven server starts and about 190 checks: 200 s on the loaded 2-core machine
+set_tests_properties(http.assets PROPERTIES TIMEOUT 600)
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   add_test(NAME bench.http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   set_tests_properties(bench.http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77

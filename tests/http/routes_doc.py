@@ -10,7 +10,8 @@ The route table, server/openapi.json and docs/api.md cannot disagree:
   - the options table of docs/api.md is `understory serve --help`: the same
     options with the same defaults;
   - every "FIELD: expected ... in [a, b]" that docs/api.md quotes for a
-    recipe field is the range of the recipe table (`understory recipe --doc`).
+    recipe field is the range of the recipe table (`understory recipe --doc`),
+    and for an asset pack's models.SLOT.scale the range of render/ur_pack.h.
 Prints one line per problem; exits 1 when there is any.
 """
 import json
@@ -149,14 +150,25 @@ recipe_doc = subprocess.run([binary, "recipe", "--doc"], check=True, capture_out
 ranges = {}
 for mo in re.finditer(r"^\| `([^`]+)` \| [^|]* \| [^|]* \| (\[[^\]]*\]) \|", recipe_doc, re.M):
     ranges[mo.group(1)] = mo.group(2)
-for path in ("docs/api.md", "docs/recipe.md"):
+# asset packs: models.<slot>.scale in [UR_PACK_SCALE_MIN, UR_PACK_SCALE_MAX]
+pack_h = open(f"{src}/render/ur_pack.h").read()
+lim = [re.search(r"#define UR_PACK_SCALE_%s ([0-9.]+)f" % k, pack_h) for k in ("MIN", "MAX")]
+if not all(lim):
+    bad("render/ur_pack.h: UR_PACK_SCALE_MIN / UR_PACK_SCALE_MAX not found")
+else:
+    def num(t):
+        v = float(t)
+        return str(int(v)) if v == int(v) else t.rstrip("0")
+    for slot in ("sapling", "bush", "shrub", "tree"):
+        ranges[f"models.{slot}.scale"] = f"[{num(lim[0].group(1))}, {num(lim[1].group(1))}]"
+for path in ("docs/api.md", "docs/recipe.md", "docs/assets.md"):
     text = open(f"{src}/{path}").read()
     for mo in re.finditer(r"([a-z_]+(?:\.[a-z_]+)+): expected an? (?:integer|number) in (\[[^\]]*\])", text):
-        field, rng = mo.group(1), mo.group(2)
+        field, rng = mo.group(1), re.sub(r"\s+", " ", mo.group(2))
         if field not in ranges:
-            bad(f"{path} quotes a range for {field}, which is not a recipe field")
+            bad(f"{path} quotes a range for {field}, which is not a recipe or pack field")
         elif ranges[field] != rng:
-            bad(f"{path} gives {rng} for {field}; the recipe table says {ranges[field]}")
+            bad(f"{path} gives {rng} for {field}; the recipe table (or ur_pack.h) says {ranges[field]}")
 
 if problems:
     print(f"{len(problems)} problem(s)")
