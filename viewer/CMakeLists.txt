@@ -4,7 +4,7 @@
 #                           camera, options): also linked by tests/viewer
 #   understory-viewer       main.c: window, input, loop
 add_library(understory_viewer_core STATIC
-  vw_http.c vw_manifest.c vw_scene.c vw_camera.c vw_options.c vw_loader.c)
+  vw_http.c vw_manifest.c vw_scene.c vw_camera.c vw_options.c vw_loader.c vw_assets.c)
 target_include_directories(understory_viewer_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(understory_viewer_core PUBLIC understory_render understory_gen
                       PkgConfig::CURL PkgConfig::CJSON Threads::Threads m)

@@ -173,16 +173,30 @@ static int apply_result(vw_app *app, vw_load_result *r, char *err)
         vw_errf(err, "%s", r->err[0] ? r->err : "no scene");
         vw_scene_destroy(r->scene);
         ur_assets_destroy(r->assets);
+        ur_assetset_release(r->pack);
         return -1;
     }
     if (r->assets && make_renderer(app, r->assets, err)) {
         vw_scene_destroy(r->scene);
+        ur_assetset_release(r->pack);
         return -1;
     }
     if (!app->renderer) {
         vw_errf(err, "no renderer (the assets were not loaded)");
         vw_scene_destroy(r->scene);
+        ur_assetset_release(r->pack);
         return -1;
+    }
+    if (r->pack) {   /* --assets: uploaded once, drawn until the renderer is made again */
+        char pe[UG_ERR_SIZE] = "";
+        int bad = ur_renderer_use_assets(app->renderer, r->pack, pe);
+        ur_assetset_release(r->pack);
+        r->pack = NULL;
+        if (bad) {
+            vw_errf(err, "renderer: asset pack: %s", pe);
+            vw_scene_destroy(r->scene);
+            return -1;
+        }
     }
     ur_scene_data d;
     vw_scene_data(r->scene, &d);
@@ -737,6 +751,7 @@ int main(int argc, char **argv)
         .server = app->opt.server,
         .map = app->opt.map,
         .recipe = app->opt.recipe,
+        .assets = app->opt.assets,
         .http = app->http,
         .map_img = app->have_map_img ? &app->map_img : NULL,
         .recipe_local = app->have_recipe ? &app->recipe : NULL,

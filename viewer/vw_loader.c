@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vw_assets.h"
 #include "vw_err.h"
 
 struct vw_loader {
@@ -27,6 +28,7 @@ static void result_free(vw_load_result *r)
 {
     vw_scene_destroy(r->scene);
     ur_assets_destroy(r->assets);
+    ur_assetset_release(r->pack);
     memset(r, 0, sizeof *r);
 }
 
@@ -80,14 +82,19 @@ static void load(vw_loader *l, uint32_t seed, int with_assets, vw_load_result *r
             vw_errf(r->err, "%s", e[0] ? e : "assets: could not be loaded");
             rc = -1;
         }
+        /* --assets: the pack, with the assets it draws over */
+        if (rc == 0 && d->assets && vw_assets_load(&d->http, d->server, d->assets, &r->pack, r->err))
+            rc = -1;
     }
     if (rc) {
         if (!r->err[0])
             vw_errf(r->err, "loading seed %u failed", (unsigned)seed);
         vw_scene_destroy(r->scene);
         ur_assets_destroy(r->assets);
+        ur_assetset_release(r->pack);
         r->scene = NULL;
         r->assets = NULL;
+        r->pack = NULL;
     }
 }
 

@@ -14,6 +14,7 @@
 
 #include "ug.h"
 #include "ur_assets.h"
+#include "ur_assetset.h"
 #include "vw_http.h"
 #include "vw_scene.h"
 
@@ -22,6 +23,7 @@ typedef struct vw_loader_desc {
     /* server mode */
     const char *server;           /* base URL */
     const char *map, *recipe;     /* ids, NULL = "default" */
+    const char *assets;           /* an asset pack id, NULL = the built-in assets (vw_assets.h) */
     vw_http_desc http;            /* timeouts (the loader sets .cancel) */
     /* local mode (borrowed; must outlive the loader) */
     const ug_image *map_img;      /* NULL = the embedded default map */
@@ -34,6 +36,7 @@ typedef struct vw_load_result {
     uint32_t seed;
     vw_scene *scene;              /* owned by the caller now; NULL on failure */
     ur_assets *assets;            /* when asked for and loaded; caller owns */
+    ur_assetset *pack;            /* with the assets when desc.assets names a pack; caller releases */
     char err[UG_ERR_SIZE];        /* "" on success */
 } vw_load_result;
 

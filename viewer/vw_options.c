@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "ug.h"
+#include "vw_assets.h"
 
 void vw_options_usage(FILE *f)
 {
@@ -26,6 +27,8 @@ void vw_options_usage(FILE *f)
 "  --local            generate with the library in this process and use the\n"
 "                     built-in assets; needs no server\n"
 "  --textures DIR     with --local: texture PNGs overriding the generated ones\n"
+"  --assets ID        draw with the server's asset pack ID (64 hex digits, POST\n"
+"                     /v1/assets/packs): its textures and models (docs/assets.md)\n"
 "  --timeout S        limit per HTTP request in seconds (default 60)\n"
 "\n"
 "Camera and picture:\n"
@@ -198,6 +201,9 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
         } else if (!strcmp(a, "--textures")) {
             bad = !v || !*v;
             o->textures = v;
+        } else if (!strcmp(a, "--assets")) {
+            bad = !vw_assets_valid_id(v);
+            o->assets = v;
         } else if (!strcmp(a, "--screenshot")) {
             bad = !v || !*v;
             o->screenshot = v;
@@ -250,6 +256,10 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
             return 2;
         }
         i += takes;
+    }
+    if (o->assets && o->local) {
+        fprintf(stderr, "understory-viewer: --assets names a pack stored on the server: not with --local\n");
+        return 2;
     }
     if (o->textures && !o->local) {
         fprintf(stderr, "understory-viewer: --textures needs --local (a server serves its own)\n");

@@ -14,6 +14,7 @@ typedef struct vw_options {
     const char *recipe;      /* --recipe ID, or FILE.json with --local (default) */
     int local;               /* --local: generate in-process, local assets */
     const char *textures;    /* --textures DIR (local assets only) */
+    const char *assets;      /* --assets ID: an asset pack on the server (server mode only) */
     const char *screenshot;  /* --screenshot FILE: render, write PNG, exit */
     int window_readback;     /* --window-readback: screenshot of the window's framebuffer */
     int frames;              /* --frames N (1): frames drawn before the screenshot */

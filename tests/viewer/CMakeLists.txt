@@ -21,6 +21,9 @@ set_tests_properties(viewer.core PROPERTIES LABELS viewer TIMEOUT 60)
 
 set(VIEWER_ENV UNDERSTORY_BIN=$<TARGET_FILE:understory> VIEWER_BIN=$<TARGET_FILE:understory-viewer>
     IMGCMP=$<TARGET_FILE:imgcmp>)
+if(TARGET asset_tool)
+  list(APPEND VIEWER_ENV ASSET_TOOL=$<TARGET_FILE:asset_tool>)
+endif()
 # Cases that need no display.
 foreach(case help)
   add_test(NAME viewer.${case}
@@ -31,7 +34,7 @@ endforeach()
 if(XVFB_RUN)
   foreach(case no_display unreachable server_error screenshot_matches_server bad_blobs custom
                hanging recovers
-               keys)
+               keys assets)
     add_test(NAME viewer.${case}
              COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x720x24"
                      ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${case})

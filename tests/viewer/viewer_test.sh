@@ -4,7 +4,7 @@
 #   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
 #   IMGCMP          tests/viewer/imgcmp binary
 # Cases: help, no_display, unreachable, server_error, screenshot_matches_server,
-#        bad_blobs, custom, hanging, recovers, keys
+#        bad_blobs, custom, hanging, recovers, keys, assets (needs ASSET_TOOL)
 # Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
 # within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
 set -uo pipefail
@@ -61,7 +61,7 @@ viewer() { timeout "$VIEWER_TIMEOUT" "$VIEWER_BIN" "$@"; }
 case "$CASE" in
 help)
     out=$(viewer --help) || fail "--help exit $?"
-    for opt in --server --seed --map --recipe --local --textures --screenshot --frames --width \
+    for opt in --server --seed --map --recipe --local --textures --assets --screenshot --frames --width \
                --height --t --no-bob --eye --target --fov --retries --retry-delay --timeout \
                --quit-after --keys --window-readback --context --msaa; do
         grep -q -- "$opt" <<<"$out" || fail "--help does not mention $opt"
@@ -345,6 +345,47 @@ keys)
         grep -q "$w" <<<"$title" || fail "title lacks '$w': $title"
     done
     ok "keys: seed steps, screenshots, bob off, fly + look, C reset, reload, resize, quit; title"
+    ;;
+assets)
+    # The test asset pack (tests/lib/make_pack.sh: JPEG moss, red bark, a
+    # leaf texture with alpha, a quad trunk, a Y-up shrub): --assets draws
+    # the picture of render.png?assets=ID, in a screenshot and in the window,
+    # and not the built-in picture.
+    : "${ASSET_TOOL:?set ASSET_TOOL}"
+    start_server || fail "start_server"
+    pack=$(bash "$HERE/../lib/make_pack.sh" "$URL" "$T/pack") || fail "make_pack.sh"
+    echo "pack $pack"
+    viewer --server "$URL" --seed $SEED --assets "$pack" --screenshot "$T/v.png" --width $W --height $H \
+        --t $TBOB 2> "$T/v.log" || { cat "$T/v.log"; fail "viewer --assets exit"; }
+    curl -sf -o "$T/s.png" "$URL/v1/scenes/$SEED/render.png?width=$W&height=$H&t=$TBOB&assets=$pack" \
+        || fail "server render.png with the pack"
+    curl -sf -o "$T/b.png" "$URL/v1/scenes/$SEED/render.png?width=$W&height=$H&t=$TBOB" \
+        || fail "server render.png built-in"
+    "$IMGCMP" "$T/v.png" "$T/s.png" --min-nonsky 0.3 --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "the viewer's picture with the pack differs from render.png?assets="
+    ok "--assets: the viewer's screenshot agrees with render.png?assets=ID"
+    viewer --server "$URL" --seed $SEED --assets "$pack" --screenshot "$T/w.png" --width $W --height $H \
+        --t $TBOB --window-readback 2> "$T/w.log" || { cat "$T/w.log"; fail "viewer --window-readback exit"; }
+    "$IMGCMP" "$T/w.png" "$T/s.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "the window's picture with the pack differs"
+    ok "--assets: the window shows the same picture"
+    if "$IMGCMP" "$T/v.png" "$T/b.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" >/dev/null; then
+        fail "the pack's picture passes as the built-in one"
+    fi
+    ok "--assets: the built-in picture does not pass"
+    viewer --server "$URL" --assets nothex --screenshot "$T/x.png" 2>/dev/null
+    [ $? -eq 2 ] || fail "a malformed --assets: exit not 2"
+    viewer --local --assets "$pack" --screenshot "$T/x.png" 2>/dev/null
+    [ $? -eq 2 ] || fail "--assets with --local: exit not 2"
+    missing=$(printf 'e%.0s' $(seq 64))
+    err=$(viewer --server "$URL" --assets "$missing" --screenshot "$T/x.png" --width 64 --height 36 --retries 0 2>&1)
+    rc=$?
+    echo "$err"
+    [ $rc -ne 0 ] || fail "an unknown pack: exit 0"
+    grep -q "HTTP 404" <<<"$err" || fail "an unknown pack: no HTTP 404 in the message"
+    grep -q "/v1/assets/packs/$missing" <<<"$err" || fail "an unknown pack: the URL is not named"
+    [ ! -e "$T/x.png" ] || fail "wrote a screenshot without the pack"
+    ok "--assets: a malformed id exits 2, an unknown pack fails naming the URL"
     ;;
 *)
     fail "unknown case $CASE"

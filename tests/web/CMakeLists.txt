@@ -34,6 +34,17 @@ set_tests_properties(web_compare PROPERTIES
   SKIP_RETURN_CODE 77
   TIMEOUT 180)
 
+# Asset packs on the page (tests/lib/make_pack.sh's pack): the page against
+# render.png with the same pack, and the panel's control with the permalink.
+foreach(c compare control)
+  add_test(NAME web_packs_${c} COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_packs.mjs ${c})
+  set_tests_properties(web_packs_${c} PROPERTIES
+    LABELS browser
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;ASSET_TOOL=$<TARGET_FILE:asset_tool>;UNDERSTORY_WEB_OUT=${CMAKE_CURRENT_BINARY_DIR}/packs"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 240)
+endforeach()
+
 add_test(NAME web_bench COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench.mjs)
 set_tests_properties(web_bench PROPERTIES
   LABELS "bench;browser"

@@ -67,9 +67,10 @@ export async function decodePng(bytes, name) {
  * own mip chain (mips.js): level 0 is read back through a framebuffer to get
  * the decoded bytes, levels 1.. are computed and uploaded.
  * Mirrored repeat, bilinear within the nearest level (as ur_renderer.c).
+ * opaque: alpha set to 255 before the mips (an asset pack's opaque slots).
  * Returns {texture, rgba, width, height}.
  */
-export function textureFromBitmap(gl, bmp, { alphaMask = false } = {}) {
+export function textureFromBitmap(gl, bmp, { alphaMask = false, opaque = false } = {}) {
   const w = bmp.width, h = bmp.height;
   const tex = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, tex);
@@ -79,8 +80,13 @@ export function textureFromBitmap(gl, bmp, { alphaMask = false } = {}) {
   gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
   gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, w, h, 0, gl.RGBA, gl.UNSIGNED_BYTE, bmp);
   const rgba = readTexture(gl, tex, w, h);
-  const levels = mipChain(rgba, w, h, alphaMask);
   gl.bindTexture(gl.TEXTURE_2D, tex);
+  if (opaque) {
+    // an opaque slot of an asset pack ignores the file's alpha (ur_assetset.c): 255 before the mips
+    for (let i = 3; i < rgba.length; i += 4) rgba[i] = 255;
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA8, w, h, 0, gl.RGBA, gl.UNSIGNED_BYTE, rgba);
+  }
+  const levels = mipChain(rgba, w, h, alphaMask);
   levels.forEach((l, i) => gl.texImage2D(gl.TEXTURE_2D, i + 1, gl.RGBA8, l.width, l.height, 0, gl.RGBA, gl.UNSIGNED_BYTE, l.data));
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, levels.length);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_NEAREST);   // as ur_renderer.c

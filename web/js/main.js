@@ -5,6 +5,7 @@ import { ApiError, getRecipe, glbUrl, postRecipe, uploadMap } from './api.js';
 import { OrbitCamera, cameraFromManifest, referenceAt } from './camera.js';
 import { Renderer, fetchAssets } from './renderer.js';
 import { KINDS, loadScene } from './scene.js';
+import { deletePack, fetchPack, parsePackId, uploadPack } from './packs.js';
 
 const BASE = '';                         // same origin as the page
 const DEFAULT_SEED = 13;                 // the reference demo starts at seed 13
@@ -26,6 +27,8 @@ const state = {
   seed: parseSeed(params.get('seed')) ?? DEFAULT_SEED,
   map: parseId(params.get('map')),
   recipe: parseId(params.get('recipe')),
+  assets: parsePackId(params.get('assets')) ?? 'default',   // asset pack wanted: 'default' = built-in
+  packLoaded: 'default',         // the asset pack on screen (packs.js)
   token: params.get('token') || sessionStorage.getItem('understory-token') || '',   // never written to the URL
   bob: params.get('bob') !== '0',
   freeCamera: false,
@@ -41,6 +44,7 @@ const state = {
 };
 
 let renderer = null;
+let packGpu = null;              // the pack on screen, uploaded (packs.js), or null
 let referenceBase = cameraFromManifest(null);
 let orbit = null;
 // seconds, or null for the live clock; ?t=SECONDS freezes the bob (as render.png's t)
@@ -93,6 +97,7 @@ function updateUrl() {
   q.set('seed', String(state.seed));
   if (state.map !== 'default') q.set('map', state.map);
   if (state.recipe !== 'default') q.set('recipe', state.recipe);
+  if (state.assets !== 'default') q.set('assets', state.assets);
   if (!state.bob) q.set('bob', '0');
   if (frozenTime !== null) q.set('t', String(frozenTime));
   history.replaceState(null, '', `${location.pathname}?${q}`);
@@ -105,6 +110,7 @@ function updateOverlay() {
   $('ov-seed').textContent = String(state.seed);
   $('ov-map').textContent = shortId(state.map);
   $('ov-recipe').textContent = shortId(state.recipe);
+  $('ov-assets').textContent = state.packLoaded === 'default' ? 'built-in' : shortId(state.packLoaded);
   const c = state.counts;
   $('ov-counts').textContent = c
     ? KINDS.map((k) => `${k} ${c[k]}`).join(' · ') + ` · total ${c.total}`
@@ -137,9 +143,24 @@ async function loadCurrent() {
           total ? loaded / total : undefined);
       },
     });
+    // an asset pack (docs/assets.md) downloads beside them when it changed
+    const wantPack = state.assets;
+    const packPromise = wantPack === state.packLoaded ? undefined
+      : wantPack === 'default' ? Promise.resolve(null)
+        : fetchPack(BASE, wantPack, {
+          signal: abort.signal,
+          onProgress: (done, total) => { if (seq === loadSeq) showStatus(`Loading asset pack: ${done} / ${total} files`, done / total); },
+        });
     // ... and goes to the GPU once they are there
-    const [, scene] = await Promise.all([assetsReady, scenePromise]);
+    const [, scene, packFiles] = await Promise.all([assetsReady, scenePromise, packPromise]);
     if (seq !== loadSeq) return;
+    if (packPromise !== undefined) {
+      const old = packGpu;
+      packGpu = packFiles ? uploadPack(renderer.gl, packFiles) : null;
+      renderer.usePack(packGpu);
+      deletePack(renderer.gl, old);
+      state.packLoaded = wantPack;
+    }
     renderer.setScene(scene);
     referenceBase = cameraFromManifest(scene.manifest);
     if (!state.freeCamera) orbit = new OrbitCamera(referenceAt(referenceBase, 0, false));
@@ -180,6 +201,15 @@ async function loadRecipePanel() {
 // ------------------------------------------------------------------ actions
 function setSeed(n) {
   state.seed = ((n % 0x100000000) + 0x100000000) % 0x100000000;
+  switchStart = performance.now();
+  return loadCurrent();
+}
+
+function loadAssets(value) {
+  const id = parsePackId(value.trim());
+  if (id === null) { showError(`"${value}" is not an asset pack id: paste the 64 hex digits POST /v1/assets/packs answered`); return Promise.resolve(); }
+  state.assets = id;
+  $('assets').value = id === 'default' ? '' : id;
   switchStart = performance.now();
   return loadCurrent();
 }
@@ -326,6 +356,10 @@ function bindInput() {
   $('map-file').addEventListener('change', (e) => { uploadFile(e.target.files[0]); e.target.value = ''; });
   $('map-default').addEventListener('click', () => { state.map = 'default'; switchStart = performance.now(); loadCurrent(); });
   $('recipe-apply').addEventListener('click', applyRecipe);
+  $('assets').value = state.assets === 'default' ? '' : state.assets;
+  $('assets-load').addEventListener('click', () => loadAssets($('assets').value));
+  $('assets').addEventListener('change', () => loadAssets($('assets').value));
+  $('assets-default').addEventListener('click', () => loadAssets('default'));
   $('recipe-default').addEventListener('click', async () => {
     state.recipe = 'default';
     switchStart = performance.now();
@@ -417,6 +451,8 @@ window.understory = {
   /** Freeze the bob clock at t seconds (null: live clock again). */
   setTime(t) { frozenTime = t === null || t === undefined ? null : Number(t); updateUrl(); dirty = true; },
   setSeed,
+  /** Show the scene with an asset pack ('default': the built-in assets); resolves once loaded (or failed). */
+  setAssets: (id) => loadAssets(String(id)),
   setBob(on) { state.bob = !!on; $('bob').checked = state.bob; updateUrl(); dirty = true; },
   resetCamera() { $('cam-reset').click(); },
   /** Resolves after the next complete frame (scene and assets on screen). */

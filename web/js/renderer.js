@@ -188,21 +188,51 @@ export class Renderer {
       const vbo = gl.createBuffer();
       gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
       gl.bufferData(gl.ARRAY_BUFFER, m.vertices, gl.STATIC_DRAW);
-      models[k] = { vbo, vertexCount: m.vertexCount, bounds: m.bounds, sphere: boundingSphere(m.vertices, m.vertexCount) };
+      models[k] = { vbo, vertexCount: m.vertexCount, bounds: m.bounds, sphere: boundingSphere(m.vertices, m.vertexCount),
+        lod: KIND_LOOK[k].lod || null };
     }
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
     this.white = solidTexture(gl, [255, 255, 255, 255]);
     this.assets = { progs, textures, models };
     this.foliageVaos = {};
-    for (const k of KINDS) this.foliageVaos[k] = this._foliageVao(k);
+    for (const k of KINDS) {
+      const inst = gl.createBuffer();
+      this.foliageVaos[k] = { vao: this._foliageVao(models[k].vbo, inst), inst, count: 0 };
+      models[k].vao = this.foliageVaos[k].vao;
+    }
+    this.active = { textures, models };   // what draw uses: the built-in assets or a pack's (usePack)
   }
 
-  _foliageVao(kind) {
+  /**
+   * Draw with an asset pack from the next frame on (packs.js uploadPack;
+   * null: the built-in assets), as ur_renderer_use_assets: the slots the
+   * pack names replace the built-in textures and models, the others stay.
+   * A pack's sapling has no stem-first layout, so no far level of detail.
+   */
+  usePack(gpu) {
+    const b = this.assets;
+    const textures = { ...b.textures }, models = { ...b.models };
+    if (gpu) {
+      Object.assign(textures, gpu.textures);
+      for (const [k, m] of Object.entries(gpu.models)) {
+        if (!m.vao) {
+          m.vao = this._foliageVao(m.vbo, this.foliageVaos[k].inst);
+          m.sphere = boundingSphere(m.vertices, m.vertexCount);
+          m.lod = null;
+        }
+        models[k] = m;
+      }
+    }
+    this.active = { textures, models };
+    this.pack = gpu;
+  }
+
+  /** A model's vertex array: its vertices (attributes 0-2) and the kind's instance buffer (3-6). */
+  _foliageVao(vbo, inst) {
     const gl = this.gl;
     const vao = gl.createVertexArray();
-    const inst = gl.createBuffer();
     gl.bindVertexArray(vao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.assets.models[kind].vbo);
+    gl.bindBuffer(gl.ARRAY_BUFFER, vbo);
     const stride = OBJ_FLOATS_PER_VERTEX * 4;
     gl.enableVertexAttribArray(LOC.position);
     gl.vertexAttribPointer(LOC.position, 3, gl.FLOAT, false, stride, 0);
@@ -218,7 +248,7 @@ export class Renderer {
     }
     gl.bindVertexArray(null);
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
-    return { vao, inst, count: 0 };
+    return vao;
   }
 
   /**
@@ -329,7 +359,7 @@ export class Renderer {
       f.count = s.foliage[k].count;
       f.matrices = s.foliage[k].matrices;
       f.visible = new Float32Array(f.count * 16);
-      f.visibleFar = KIND_LOOK[k].lod ? new Float32Array(f.count * 16) : null;
+      f.visibleFar = new Float32Array(KIND_LOOK[k].lod ? f.count * 16 : 0);   // far LOD only for the built-in sapling
     }
     this.scene = { mesh, tex, width: s.width, height: s.height, extent: s.extent.slice() };
   }
@@ -343,7 +373,8 @@ export class Renderer {
   _drawTerrain(viewProj, layer) {
     const gl = this.gl;
     const sc = this.scene;
-    const { progs, textures } = this.assets;
+    const { progs } = this.assets;
+    const { textures } = this.active;
     if (layer === 1 && sc.mesh.leafIndexCount === 0) return;
     const prog = layer ? progs.leaf : progs.ground;
     const u = prog.uniforms;
@@ -377,10 +408,12 @@ export class Renderer {
     this.stats[kind] = 0;
     if (f.count <= 0) return;
     const gl = this.gl;
-    const { progs, textures, models } = this.assets;
+    const { progs } = this.assets;
+    const { textures, models } = this.active;
     const look = KIND_LOOK[kind];
-    const lod = look.lod ? { eye: cam.eye, k: look.lod.detail * focal / FOLIAGE_LOD_PX, out: f.visibleFar, count: 0 } : null;
-    const visible = cullInstances(f.matrices, f.count, models[kind].sphere, viewProj, f.visible, lod);
+    const model = models[kind];
+    const lod = model.lod ? { eye: cam.eye, k: model.lod.detail * focal / FOLIAGE_LOD_PX, out: f.visibleFar, count: 0 } : null;
+    const visible = cullInstances(f.matrices, f.count, model.sphere, viewProj, f.visible, lod);
     const far = lod ? lod.count : 0;
     this.stats[kind] = visible + far;
     if (visible + far === 0) return;
@@ -397,12 +430,12 @@ export class Renderer {
     gl.uniform1i(u.u_albedo, 0);
     gl.uniform4fv(u.u_color, look.color);
     this._bindTex(0, look.texture ? textures[look.texture] : this.white);
-    gl.bindVertexArray(f.vao);
-    if (visible) gl.drawArraysInstanced(gl.TRIANGLES, 0, models[kind].vertexCount, visible);
+    gl.bindVertexArray(model.vao);
+    if (visible) gl.drawArraysInstanced(gl.TRIANGLES, 0, model.vertexCount, visible);
     if (far) {
       // no base instance in WebGL2: point the instance attributes past the near ones
       this._instanceOffset(visible);
-      gl.drawArraysInstanced(gl.TRIANGLES, 0, look.lod.triangles * 3, far);
+      gl.drawArraysInstanced(gl.TRIANGLES, 0, model.lod.triangles * 3, far);
       this._instanceOffset(0);
     }
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
