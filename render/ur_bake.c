@@ -198,6 +198,9 @@ int ur_renderer_glb(ur_renderer *r, const ur_scene_data *scene, uint32_t seed, c
         snprintf(err, ERRSZ, "glb: texture %d outside %d..%d", o.texture, UR_GLTF_TEXTURE_MIN, UR_GLTF_TEXTURE_MAX);
         return -1;
     }
+    /* the asset pack asked for (NULL: the built-in assets), for the bake
+     * and for the writer alike */
+    if (ur_renderer_use_assets(r, o.pack, err)) return -1;
     ur_renderer_ground_view g;
     if (ur_renderer_ground(r, &g) || g.grid_w != scene->width || g.grid_h != scene->height ||
         g.extent[0] != scene->extent[0] || g.extent[1] != scene->extent[1]) {

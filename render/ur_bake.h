@@ -11,10 +11,12 @@
  * ground at x = (i + 0.5) ex / size, y = ey - (j + 0.5) ey / size, i.e. the
  * glTF ground mesh's TEXCOORD_0 (u = x / ex, v = 1 - y / ey).
  * Deterministic on one GL driver (bytes may differ between drivers).
- * Both use the renderer's built-in assets (ur_desc.assets): the bake its
- * moss, soil and rock textures and the writer its models and leaf and bark
- * textures, whatever asset pack ur_renderer_use_assets put in use (a GLB of
- * a pack is not made yet).
+ * Both use the same assets: ur_renderer_glb puts opt->pack in use
+ * (ur_renderer_use_assets; NULL = the built-in assets of ur_desc.assets)
+ * before it bakes with the moss, soil and rock textures in use, and the
+ * writer takes the pack's models and leaf and bark textures where it names
+ * them, the built-in ones elsewhere. The renderer keeps that pack in use
+ * afterwards (the next ur_renderer_use_assets chooses again).
  */
 #ifndef UR_BAKE_H
 #define UR_BAKE_H

@@ -19,6 +19,7 @@
 #include "ur_camera.h"
 #include "ur_gltf.h"
 #include "ur_lod.h"
+#include "ur_assetset_priv.h"
 #include "ur_models.h"
 
 #define ERRSZ UG_ERR_SIZE
@@ -533,6 +534,7 @@ static void normalize3d(double v[3])
 
 static const char *const tex_asset[3] = {"textures/leaf_bush.png", "textures/leaf_shrub.png", "textures/bark.png"};
 enum { TA_LEAF_BUSH, TA_LEAF_SHRUB, TA_BARK };
+static const char *const tex_slot[3] = {"leaf_bush", "leaf_shrub", "bark"};   /* their asset-pack slots */
 
 ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char *err)
 {
@@ -543,6 +545,8 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     grid_mesh ground = {0}, leaf = {0};
     ur_mesh model[UG_KIND_COUNT];
     memset(model, 0, sizeof model);
+    uint8_t *pack_png[3] = {0};   /* textures of an asset pack, PNG-encoded here */
+    size_t pack_png_len[3] = {0};
     float *trs[UG_KIND_COUNT] = {0};
     uint8_t *ground_png = NULL;
     size_t ground_png_len = 0;
@@ -565,6 +569,7 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     if (o->camera) cam = *o->camera;
     else ur_camera_reference(&cam, 0.0f);
     if (!ur_camera_valid(&cam)) FAIL(UG_ERR_INVALID, "gltf: invalid camera");
+    const ur_assetset *pack = o->pack && !ur_pack_is_empty(ur_assetset_pack(o->pack)) ? o->pack : NULL;
     int w = s->width, h = s->height;
     if (w < 1 || h < 1 || w > UG_MAX_GRID || h > UG_MAX_GRID)
         FAIL(UG_ERR_INVALID, "gltf: grid %dx%d outside 1..%d", w, h, UG_MAX_GRID);
@@ -607,7 +612,20 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         for (int t = 0; t < 3; t++) {
             const uint8_t *png;
             size_t plen;
-            if (!ur_assets_file(d->assets, tex_asset[t], &png, &plen, NULL)) want += plen + 4;
+            ug_image im;
+            /* an asset pack's texture: its decoded texels as a PNG (what the renderer samples) */
+            if (pack && ur_assetset_image(pack, ur_pack_texture_index(tex_slot[t]), &im)) {
+                if (ug_png_encode_rgba8(im.rgba, im.width, im.height, im.width * 4, 6, -1, &pack_png[t],
+                                        &pack_png_len[t], perr) != UG_OK)
+                    FAIL(UG_ERR_NOMEM, "gltf: textures.%s: %.200s", tex_slot[t], perr);
+                want += pack_png_len[t] + 4;
+            } else if (!ur_assets_file(d->assets, tex_asset[t], &png, &plen, NULL)) {
+                want += plen + 4;
+            }
+        }
+        for (int k = 0; k < UG_KIND_COUNT && pack; k++) {
+            const ur_mesh *pm = ur_assetset_mesh(pack, ur_pack_model_index(ur_model_name(k)));
+            if (pm) want += (size_t)pm->vertex_count * 32 + (size_t)pm->index_count * 4;
         }
         if (bytes_reserve(&g.bin, want)) FAIL(UG_ERR_NOMEM, "gltf: out of memory for %zu bytes", want);
     }
@@ -642,12 +660,18 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         if (s->foliage[k].count == 0) continue;
         char path[64], perr[ERRSZ];
         snprintf(path, sizeof path, "models/%s.obj", ur_model_name(k));
-        const uint8_t *obj;
-        size_t obj_len;
-        if (ur_assets_file(d->assets, path, &obj, &obj_len, NULL)) FAIL(UG_ERR_INVALID, "gltf: %s missing from the assets", path);
-        if (ur_obj_parse((const char *)obj, obj_len, &model[k], perr, sizeof perr))
-            FAIL(UG_ERR_INVALID, "gltf: %s: %.180s", path, perr);
-        ur_mesh *m = &model[k];
+        /* an asset pack's model as the renderer draws it, else the built-in one */
+        const ur_mesh *m = pack ? ur_assetset_mesh(pack, ur_pack_model_index(ur_model_name(k))) : NULL;
+        if (m) {
+            snprintf(path, sizeof path, "models.%s of the asset pack", ur_model_name(k));
+        } else {
+            const uint8_t *obj;
+            size_t obj_len;
+            if (ur_assets_file(d->assets, path, &obj, &obj_len, NULL)) FAIL(UG_ERR_INVALID, "gltf: %s missing from the assets", path);
+            if (ur_obj_parse((const char *)obj, obj_len, &model[k], perr, sizeof perr))
+                FAIL(UG_ERR_INVALID, "gltf: %s: %.180s", path, perr);
+            m = &model[k];
+        }
         size_t nv = (size_t)m->vertex_count;
         float *p = malloc(nv * 8 * sizeof(float));
         if (!p) FAIL(UG_ERR_NOMEM, "gltf: out of memory for %s", path);
@@ -723,9 +747,9 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     ground_png = NULL;
     for (int t = 0; t < 3; t++) {
         if (!use_tex[t]) continue;
-        const uint8_t *png;
-        size_t plen;
-        if (ur_assets_file(d->assets, tex_asset[t], &png, &plen, NULL))
+        const uint8_t *png = pack_png[t];
+        size_t plen = pack_png_len[t];
+        if (!png && ur_assets_file(d->assets, tex_asset[t], &png, &plen, NULL))
             FAIL(UG_ERR_INVALID, "gltf: %s missing from the assets", tex_asset[t]);
         image_view[nimages] = add_view(&g, png, plen, 0);
         if (image_view[nimages] < 0) FAIL(UG_ERR_NOMEM, "gltf: out of memory for %s", tex_asset[t]);
@@ -736,8 +760,10 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     /* ---- JSON */
     /* extras: what the file is */
     bytes ex = {0};
-    text(&ex, "{\"format\":\"%s\",\"seed\":%u,\"map\":\"%s\",\"recipe\":\"%s\",\"extent\":", UR_GLTF_FORMAT,
+    text(&ex, "{\"format\":\"%s\",\"seed\":%u,\"map\":\"%s\",\"recipe\":\"%s\",", UR_GLTF_FORMAT,
          (unsigned)d->seed, map_id, recipe_id);
+    if (pack) text(&ex, "\"assets\":\"%s\",", ur_assetset_id(pack));
+    text(&ex, "\"extent\":");
     text_floats(&ex, s->extent, 2);
     text(&ex, ",\"grid\":[%d,%d],\"texture\":%d,\"instancing\":%d}", w, h, tex, o->plain_nodes ? 0 : 1);
     bytes_put(&ex, "", 1);
@@ -965,6 +991,7 @@ done:
     free(js.p);
     free(g.bin.p);
     free(ground_png);
+    for (int t = 0; t < 3; t++) free(pack_png[t]);
     grid_mesh_free(&ground);
     grid_mesh_free(&leaf);
     for (int k = 0; k < UG_KIND_COUNT; k++) {

@@ -58,7 +58,8 @@
  *    perspective, yfov in radians, znear, zfar, no aspect ratio.
  *  - asset.generator is UG_GENERATOR_VERSION; asset.extras and the scene's
  *    extras hold {"format": UR_GLTF_FORMAT, "seed", "map", "recipe",
- *    "extent", "grid", "texture", "instancing"}.
+ *    "extent", "grid", "texture", "instancing"}, and "assets" (the pack
+ *    id, after "recipe") when an asset pack replaces built-in assets.
  *  - images: the ground PNG, then leaf_bush, leaf_shrub, bark as the assets
  *    serve them (their bytes unchanged), all embedded in the BIN chunk.
  *  - Colours: the renderer shades in gamma space; glTF factors and vertex
@@ -102,6 +103,13 @@ typedef struct ur_gltf_options {
     const char *recipe_id;  /* the same */
     const ur_camera *camera;/* the camera node; NULL = the reference camera at t = 0
                                (ur_camera_reference), what the CLI and the service use */
+    const struct ur_assetset *pack;   /* an asset pack (ur_assetset.h), NULL (or the empty pack) =
+                               the built-in assets: the models it names replace the built-in
+                               ones (as the renderer draws them: triangulated, Z up, scaled),
+                               its leaf_bush, leaf_shrub and bark textures the built-in PNGs
+                               (embedded as PNG files of the decoded texels, opaque slots with
+                               alpha 255), and ur_renderer_glb bakes the ground with its moss,
+                               soil and rock; the extras then name it ("assets") */
 } ur_gltf_options;
 
 typedef struct ur_gltf_desc {

@@ -1177,11 +1177,12 @@ int ur_renderer_ground(const ur_renderer *r, ur_renderer_ground_view *g)
     g->extent[1] = r->extent[1];
     g->height_tex = r->height_tex;
     g->variant_tex = r->variant_tex;
-    /* the built-in textures whatever pack is in use: the GLB's other
-     * textures and models are the built-in assets' (ur_bake.h) */
-    g->moss = r->builtin_tex[TEX_MOSS];
-    g->soil = r->builtin_tex[TEX_SOIL];
-    g->rock = r->builtin_tex[TEX_ROCK];
+    /* the textures in use: ur_renderer_glb puts the GLB's asset pack (or
+     * the built-in assets) in use first, so the bake and the writer's
+     * models and textures come from the same assets (ur_bake.h) */
+    g->moss = r->tex[TEX_MOSS];
+    g->soil = r->tex[TEX_SOIL];
+    g->rock = r->tex[TEX_ROCK];
     g->grid_vbo = r->grid_vbo;
     g->max_rb = r->max_rb;
     return 0;

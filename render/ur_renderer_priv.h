@@ -14,8 +14,8 @@ typedef struct ur_renderer_ground_view {
     int grid_w, grid_h;          /* W, H */
     float extent[2];             /* metres */
     GLuint height_tex, variant_tex;   /* R32F W x H (texelFetch) */
-    GLuint moss, soil, rock;     /* the built-in (ur_desc.assets) textures, whatever pack is in use:
-                                    RGBA8, mipmapped, mirrored repeat */
+    GLuint moss, soil, rock;     /* the textures in use (an asset pack's or the built-in ones:
+                                    ur_renderer_glb chooses first): RGBA8, mipmapped, mirrored repeat */
     GLuint grid_vbo;             /* (W+2)(H+2) vertices: vec2 (a, b), attribute 0 of terrain.vert */
     GLint max_rb;                /* GL_MAX_RENDERBUFFER_SIZE */
 } ur_renderer_ground_view;

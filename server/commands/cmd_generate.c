@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "cli_assets.h"
 #include "cli_scene.h"
 #include "commands.h"
 #include "fs.h"
@@ -92,7 +93,7 @@ static int cmp_double(const void *a, const void *b)
 /* --glb: bake and write through the headless context (plat_headless_glb);
  * with bench_n > 0, time that many exports of the uploaded scene first. */
 static int write_glb(const ug_scene *scene, const cli_scene *in, const char *path, int texture, int plain,
-                     const char *tex_dir, const char *backend_want, int bench_n)
+                     const char *tex_dir, const char *backend_want, int bench_n, const ur_assetset *pack)
 {
     char err[UG_ERR_SIZE] = "", backend[256] = "";
     int rc = 1;
@@ -113,7 +114,7 @@ static int write_glb(const ug_scene *scene, const cli_scene *in, const char *pat
         goto done;
     }
     ur_gltf_options opt = {.texture = texture, .plain_nodes = plain, .map_id = in->map_id,
-                           .recipe_id = in->recipe_id};
+                           .recipe_id = in->recipe_id, .pack = pack};
     if (plat_headless_glb(hl, scene, &opt, &glb, &len, err)) {
         fprintf(stderr, "understory generate: --glb: %s\n", err);
         goto done;
@@ -166,7 +167,7 @@ int cmd_generate(int argc, char **argv)
 {
     uint32_t seed = 0;
     const char *out = NULL, *map_path = NULL, *recipe_path = NULL;
-    const char *glb_path = NULL, *tex_dir = NULL, *backend = "auto";
+    const char *glb_path = NULL, *tex_dir = NULL, *backend = "auto", *pack_path = NULL, *asset_dir = NULL;
     int threads = 1, texture = UR_GLTF_TEXTURE_DEFAULT, instancing = 1, bench_n = 0;
     int glb_opts = 0;   /* options that need --glb, given */
     const cli_option opts[] = {
@@ -192,6 +193,11 @@ int cmd_generate(int argc, char **argv)
          .given = &glb_opts},
         {.name = "textures", .type = CLI_PATH, .out = &tex_dir, .arg = "DIR",
          .help = "--glb: PNG files that replace generated textures by name, as for render", .given = &glb_opts},
+        {.name = "assets", .type = CLI_PATH, .out = &pack_path, .arg = "PACK.json",
+         .help = "--glb: an asset pack (docs/assets.md) whose models and textures the file carries (its files "
+         "in --asset-dir, found by their SHA-256)", .given = &glb_opts},
+        {.name = "asset-dir", .type = CLI_PATH, .out = &asset_dir, .arg = "DIR",
+         .help = "--glb: where the pack's files are [the pack file's directory]", .given = &glb_opts},
         {.name = "backend", .type = CLI_CHOICE, .out = &backend, .arg = "B", .choices = plat_backend_names,
          .help = "--glb: the headless GL backend [auto]", .given = &glb_opts},
         {.name = "bench", .type = CLI_INT, .out = &bench_n, .arg = "N",
@@ -211,8 +217,8 @@ int cmd_generate(int argc, char **argv)
         return 2;
     }
     if (!glb_path && glb_opts) {
-        fprintf(stderr, "understory generate: --texture, --instancing, --textures, --backend and --bench "
-                        "go with --glb\n");
+        fprintf(stderr, "understory generate: --texture, --instancing, --textures, --assets, --asset-dir, "
+                        "--backend and --bench go with --glb\n");
         cli_usage(&cmd, stderr);
         return 2;
     }
@@ -220,6 +226,7 @@ int cmd_generate(int argc, char **argv)
     char err[UG_ERR_SIZE] = "";
     int rc = 1;
     ug_scene *scene = NULL;
+    ur_assetset *pack = NULL;
     char *manifest = NULL;
     cli_scene in;
     if (cli_scene_load(&in, "understory generate", map_path, recipe_path) != 0)
@@ -232,7 +239,14 @@ int cmd_generate(int argc, char **argv)
         goto done;
     }
 
-    if (glb_path && write_glb(scene, &in, glb_path, texture, !instancing, tex_dir, backend, bench_n) != 0)
+    if (asset_dir && !pack_path) {
+        fprintf(stderr, "understory generate: --asset-dir goes with --assets\n");
+        rc = 2;
+        goto done;
+    }
+    if (pack_path && cli_assets_load("understory generate", pack_path, asset_dir, &pack))
+        goto done;
+    if (glb_path && write_glb(scene, &in, glb_path, texture, !instancing, tex_dir, backend, bench_n, pack) != 0)
         goto done;
     if (!out) {
         rc = 0;

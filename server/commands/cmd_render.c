@@ -15,6 +15,7 @@
 #include <zlib.h>
 
 #include "cli.h"
+#include "cli_assets.h"
 #include "cli_scene.h"
 #include "commands.h"
 #include "fs.h"
@@ -182,6 +183,7 @@ fail:
 int cmd_render(int argc, char **argv)
 {
     const char *out = NULL, *map_path = NULL, *recipe_path = NULL, *tex_dir = NULL, *backend_want = "auto";
+    const char *pack_path = NULL, *asset_dir = NULL;
     uint32_t seed = 0;
     int width = 1280, height = 720, threads = 2, bench_n = 0, msaa = 4;
     float t = 0.0f, fov = 0.0f, eye[3], target[3];
@@ -209,6 +211,11 @@ int cmd_render(int argc, char **argv)
         {.name = "textures", .type = CLI_PATH, .out = &tex_dir, .arg = "DIR",
          .help = "PNG files that replace generated textures by name (moss.png, soil.png, rock.png, "
          "bark.png, leaf_bush.png, leaf_shrub.png)"},
+        {.name = "assets", .type = CLI_PATH, .out = &pack_path, .arg = "PACK.json",
+         .help = "an asset pack (docs/assets.md) whose files are in --asset-dir, found by their SHA-256, as "
+         "render.png?assets= draws it [the built-in assets]"},
+        {.name = "asset-dir", .type = CLI_PATH, .out = &asset_dir, .arg = "DIR",
+         .help = "where the pack's files are [the pack file's directory]"},
         {.name = "backend", .type = CLI_STRING, .out = &backend_want, .arg = "B",
          .help = "auto|egl-device|egl-surfaceless|osmesa|none [auto]"},
         {.name = "threads", .type = CLI_INT, .out = &threads, .arg = "N",
@@ -247,8 +254,13 @@ int cmd_render(int argc, char **argv)
         return 2;
     }
 
+    if (asset_dir && !pack_path) {
+        fprintf(stderr, "understory render: --asset-dir goes with --assets\n");
+        return 2;
+    }
     int rc = 1;
     ur_assets *assets = NULL;
+    ur_assetset *pack = NULL;
     plat_headless *hl = NULL;
     ug_scene *scene = NULL;
     uint8_t *png = NULL;
@@ -268,6 +280,11 @@ int cmd_render(int argc, char **argv)
         goto done;
     }
     fprintf(stderr, "RENDER: backend %s\n", backend);
+    if (pack_path && (cli_assets_load("understory render", pack_path, asset_dir, &pack) ||
+                      plat_headless_use_assets(hl, pack, err))) {
+        if (pack) fprintf(stderr, "understory render: --assets: %s\n", err);
+        goto done;
+    }
     ug_generate_desc gd = {.seed = seed, .map = &in.map, .recipe = &in.recipe, .threads = threads};
     if (bench_n) {
         rc = bench(hl, &gd, &cam, width, height, bench_n, msaa, backend);
@@ -287,6 +304,7 @@ done:
     free(png);
     ug_scene_destroy(scene);
     plat_headless_destroy(hl);
+    ur_assetset_release(pack);
     ur_assets_destroy(assets);
     cli_scene_free(&in);
     return rc;

@@ -5,6 +5,7 @@
 #   hostile.slowloris  slow clients: /healthz must keep answering (functional)
 #   hostile.crash_dir  crash-point injection: SIGKILL at every N-th file call
 #                      of an upload (libcrashpoint.so), then restart and check
+#   hostile.crash_assets  the same sweep and the full disk for asset files and packs
 #   hostile.crash_enospc  the full disk: 507, no server path in the message
 #   hostile.crash_redis   Redis SIGSTOPped / SIGKILLed under uploads
 # The load harnesses print figures and are labelled bench (the normal and the
@@ -33,19 +34,22 @@ set(H ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME hostile.client COMMAND ${HOSTILE_PYTHON3} ${H}/run_cases.py)
 add_test(NAME hostile.slowloris COMMAND ${HOSTILE_PYTHON3} ${H}/slowloris.py --functional)
 add_test(NAME hostile.crash_dir COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py dir --shim $<TARGET_FILE:crashpoint>)
+add_test(NAME hostile.crash_assets
+         COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py assets --shim $<TARGET_FILE:crashpoint>)
 add_test(NAME hostile.crash_enospc
          COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py enospc --shim $<TARGET_FILE:crashpoint>)
 add_test(NAME hostile.crash_redis COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py redis)
 set_tests_properties(hostile.client PROPERTIES TIMEOUT 1200)
 set_tests_properties(hostile.slowloris hostile.crash_enospc hostile.crash_redis PROPERTIES TIMEOUT 300)
-set_tests_properties(hostile.crash_dir PROPERTIES TIMEOUT 1200)
-set_tests_properties(hostile.client hostile.slowloris hostile.crash_dir hostile.crash_enospc hostile.crash_redis
+set_tests_properties(hostile.crash_dir hostile.crash_assets PROPERTIES TIMEOUT 1200)
+set_tests_properties(hostile.client hostile.slowloris hostile.crash_dir hostile.crash_assets hostile.crash_enospc
+                     hostile.crash_redis
                      PROPERTIES LABELS hostile SKIP_RETURN_CODE 77 ENVIRONMENT "${HOSTILE_ENV}")
 # The sweep restarts the server twice per crash point (about 70 starts): the
 # sanitizer pass skips it (label "once"; 520 s under ASan on 2 loaded cores,
 # and a SIGKILLed process has no error path left to check). The full-disk and
 # Redis tests, which do exercise error paths, run in both passes.
-set_tests_properties(hostile.crash_dir PROPERTIES LABELS "hostile;once")
+set_tests_properties(hostile.crash_dir hostile.crash_assets PROPERTIES LABELS "hostile;once")
 
 add_test(NAME bench.hostile_slowloris COMMAND ${HOSTILE_PYTHON3} ${H}/slowloris.py)
 add_test(NAME bench.hostile_saturate COMMAND ${HOSTILE_PYTHON3} ${H}/saturate.py)

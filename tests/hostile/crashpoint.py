@@ -3,6 +3,7 @@
 as SQLite tests its journal (libcrashpoint.so, tests/hostile/crashpoint.c).
 
   crashpoint.py dir      [--shim libcrashpoint.so]   kill at every N (then torn writes)
+  crashpoint.py assets   [--shim libcrashpoint.so]   the same (and the full disk) for asset files and packs
   crashpoint.py enospc   [--shim libcrashpoint.so]   the full disk only
   crashpoint.py redis                                Redis SIGSTOPped / SIGKILLed mid-upload
 
@@ -22,6 +23,13 @@ the same data directory and
   - uploading everything again works.
 Then the same with torn writes (half the bytes written, then SIGKILL) at
 every write.
+
+assets: the dir sweep (kill, then torn writes) and the ENOSPC test with
+the asset-pack workload: a texture (PNG), a model (OBJ) and the pack that
+names both, uploaded in that order; acknowledged files and packs survive
+(GET by id gives the same bytes, the pack's canonical JSON), no partial
+file under assets/files or assets/packs, /v1/assets/files and
+/v1/assets/packs list only intact objects.
 
 enospc: writes (then fsyncs) fail with ENOSPC: the upload answers 507 with
 a JSON error that names no server path, nothing is left in the store, the
@@ -74,14 +82,57 @@ def workload():
     return items
 
 
+OBJ_TRUNK = b"""# a trunk of quads, as Blender writes it
+mtllib t.mtl
+o Trunk
+v -0.3 -0.3 -0.4
+v 0.3 -0.3 -0.4
+v 0.3 0.3 -0.4
+v -0.3 0.3 -0.4
+v -0.1 -0.1 6.5
+v 0.1 -0.1 6.5
+v 0.1 0.1 6.5
+v -0.1 0.1 6.5
+vt 0 0
+vt 1 0
+vt 1 8
+vt 0 8
+usemtl Bark
+f 1/1 2/2 6/3 5/4
+f 2/1 3/2 7/3 6/4
+f 3/1 4/2 8/3 7/4
+f 4/1 1/2 5/3 8/4
+f 5/1 6/2 7/3 8/4
+"""
+
+
+def workload_assets():
+    """An asset pack's uploads in order: its texture, its model, the pack."""
+    tex = H.png(48, 40, seed=300)
+    pack = ('{"textures":{"bark":"%s"},"models":{"tree":{"file":"%s","up":"z","scale":1.0}}}' % (
+        H.sha256_hex(tex), H.sha256_hex(OBJ_TRUNK))).encode()
+    return [("file-png", tex), ("file-obj", OBJ_TRUNK), ("pack", pack)]
+
+
+# kind -> (upload path, Content-Type or None, GET prefix, list path, list key)
+KINDS = {
+    "map": ("/v1/maps", None, "/v1/maps/", "/v1/maps", "maps"),
+    "recipe": ("/v1/recipes", None, "/v1/recipes/", "/v1/recipes", "recipes"),
+    "file-png": ("/v1/assets/files", "image/png", "/v1/assets/files/", "/v1/assets/files", "files"),
+    "file-obj": ("/v1/assets/files", "model/obj", "/v1/assets/files/", "/v1/assets/files", "files"),
+    "pack": ("/v1/assets/packs", None, "/v1/assets/packs/", "/v1/assets/packs", "packs"),
+}
+
+
 def upload(port, kind, body, timeout=15.0, src=None):
-    path = "/v1/maps" if kind == "map" else "/v1/recipes"
-    ex = H.exchange(port, [H.request("POST", path, [], body)], read_timeout=timeout, src=src)
+    path, ctype = KINDS[kind][0], KINDS[kind][1]
+    headers = [("Content-Type", ctype)] if ctype else []
+    ex = H.exchange(port, [H.request("POST", path, headers, body)], read_timeout=timeout, src=src)
     return ex.first, ex
 
 
 def object_path(kind, oid):
-    return ("/v1/maps/" if kind == "map" else "/v1/recipes/") + oid
+    return KINDS[kind][2] + oid
 
 
 def reference(bin, tmp, items):
@@ -128,8 +179,9 @@ def check_files(files, label, allow_tmp):
             if not allow_tmp:
                 bad.append("%s: temporary file left after the restart" % rel)
             continue
-        m = re.match(r"^([0-9a-f]{64})\.(png|json)$", name)
-        if not m or (d, m.group(2)) not in (("maps", "png"), ("recipes", "json")):
+        m = re.match(r"^([0-9a-f]{64})(?:\.(png|json))?$", name)
+        if not m or (d, m.group(2)) not in (("maps", "png"), ("recipes", "json"), ("assets/files", None),
+                                            ("assets/packs", "json")):
             bad.append("%s: unexpected file in the store" % rel)
             continue
         if H.sha256_hex(content) != m.group(1):
@@ -162,18 +214,19 @@ def verify(bin, tmp, data, ref, acked, label, runs):
                 fail("%s: GET unacknowledged %s: %s" % (label, kind, gex.summary()))
                 good = False
         import json
-        for what, kind in (("maps", "map"), ("recipes", "recipe")):
-            g, gex = H.get(srv.port, "/v1/%s" % what)
+        lists = sorted({(KINDS[k][3], KINDS[k][4]) for k, _, _, _ in ref})
+        for lpath, what in lists:
+            g, gex = H.get(srv.port, lpath)
             try:
                 ids = [o["id"] for o in json.loads(g.body)[what] if o["id"] != "default"]
             except Exception:
-                fail("%s: GET /v1/%s: %s" % (label, what, gex.summary()))
+                fail("%s: GET %s: %s" % (label, lpath, gex.summary()))
                 good = False
                 continue
-            known = {oid: stored for k, _, oid, stored in ref if k == kind}
+            known = {oid: stored for k, _, oid, stored in ref if KINDS[k][3] == lpath}
             for oid in ids:
                 if oid not in known:
-                    fail("%s: /v1/%s lists an unknown id %s" % (label, what, oid[:12]))
+                    fail("%s: %s lists an unknown id %s" % (label, lpath, oid[:12]))
                     good = False
         good &= check_files(store_files(data), label + " (after the restart)", allow_tmp=False)
         for kind, body, oid, stored in ref:
@@ -461,7 +514,7 @@ def redis_test(bin, tmp, timeout_s):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("what", choices=["dir", "enospc", "redis"])
+    ap.add_argument("what", choices=["dir", "enospc", "redis", "assets"])
     ap.add_argument("--shim", default=os.environ.get("CRASHPOINT_SHIM"))
     ap.add_argument("--max-n", type=int, default=400)
     a = ap.parse_args()
@@ -477,11 +530,11 @@ def main():
             return 77
         rc = 0
         shim = os.path.realpath(a.shim)
-        ref = reference(bin, tmp, workload())
-        if a.what == "dir":
+        ref = reference(bin, tmp, workload_assets() if a.what == "assets" else workload())
+        if a.what in ("dir", "assets"):
             sweep(bin, shim, tmp, ref, torn=False, max_n=a.max_n)
             sweep(bin, shim, tmp, ref, torn=True, max_n=a.max_n)
-        else:
+        if a.what in ("enospc", "assets"):
             enospc(bin, shim, tmp, ref)
     print("%s: %d failure(s)" % (a.what, len(FAILS)))
     return 1 if FAILS or rc else 0

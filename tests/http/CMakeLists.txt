@@ -56,6 +56,11 @@ foreach(t api badinput durability concurrency render assets assets_render assets
 endforeach()
 # seven server starts and about 190 checks: 200 s on the loaded 2-core machine
 set_tests_properties(http.assets PROPERTIES TIMEOUT 600)
+# Asset packs through render.png: the first render with a new pack (warm and
+# cold cache) and a repeated one, 1280x720 (figures, never asserted).
+add_test(NAME bench.assets COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/assets_bench.sh)
+set_tests_properties(bench.assets PROPERTIES LABELS bench TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;ASSET_TOOL=$<TARGET_FILE:asset_tool>")
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   add_test(NAME bench.http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   set_tests_properties(bench.http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77

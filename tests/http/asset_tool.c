@@ -4,7 +4,7 @@
  * upload, and checks what a pack did to a render.
  *
  *   asset_tool png W H R G B A FILE        a solid RGBA PNG
- *   asset_tool leaf W H FILE               leaves on transparency (an alpha mask,
+ *   asset_tool leaf W H FILE [SEED]        leaves on transparency (an alpha mask,
  *                                          about half transparent), deterministic
  *   asset_tool jpeg W H SEED FILE          a mottled baseline JPEG (libjpeg, quality 90)
  *   asset_tool bark BUILTIN RED BLUE [RED2 BLUE2]
@@ -86,7 +86,7 @@ static int cmd_png(char **av)
 /* Elliptic leaves on a grid, each rotated by a hash, green with some
  * yellow; transparent texels carry the mean leaf colour (as the built-in
  * leaf textures do, so mips do not darken the edges). */
-static int cmd_leaf(char **av)
+static int cmd_leaf(char **av, uint32_t seed)
 {
     int w, h;
     if (dims(av[0], av[1], &w, &h)) return 2;
@@ -97,7 +97,7 @@ static int cmd_leaf(char **av)
         for (int x = 0; x < w; x++) {
             float u = (float)x / (float)w * (float)cells, v = (float)y / (float)h * (float)cells;
             int cx = (int)u, cy = (int)v;
-            uint32_t hh = hash((uint32_t)(cx * 31 + cy * 977 + 5));
+            uint32_t hh = hash((uint32_t)(cx * 31 + cy * 977 + 5) ^ seed);
             float fx = u - (float)cx - 0.5f, fy = v - (float)cy - 0.5f;
             float a = (float)(hh & 1023) / 1023.0f * 3.14159f, ca = cosf(a), sa = sinf(a);
             float rx = fx * ca + fy * sa, ry = -fx * sa + fy * ca;
@@ -217,10 +217,11 @@ static int cmd_bark(int n, char **av)
 int main(int argc, char **argv)
 {
     if (argc >= 9 && !strcmp(argv[1], "png")) return cmd_png(argv + 2);
-    if (argc >= 5 && !strcmp(argv[1], "leaf")) return cmd_leaf(argv + 2);
+    if (argc >= 5 && !strcmp(argv[1], "leaf"))
+        return cmd_leaf(argv + 2, argc >= 6 ? (uint32_t)strtoul(argv[5], NULL, 10) : 0u);
     if (argc >= 6 && !strcmp(argv[1], "jpeg")) return cmd_jpeg(argv + 2);
     if ((argc == 5 || argc == 7) && !strcmp(argv[1], "bark")) return cmd_bark(argc - 2, argv + 2);
-    fprintf(stderr, "usage: asset_tool png W H R G B A FILE | leaf W H FILE | jpeg W H SEED FILE |\n"
+    fprintf(stderr, "usage: asset_tool png W H R G B A FILE | leaf W H FILE [SEED] | jpeg W H SEED FILE |\n"
                     "       bark BUILTIN RED BLUE [RED2 BLUE2]\n");
     return 2;
 }
