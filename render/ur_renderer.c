@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 #include "ur.h"
 #include "ur_assets_priv.h"
@@ -950,6 +951,7 @@ typedef struct kind_mesh {
  * those draw with the built-in objects, which are never duplicated). */
 typedef struct gpu_set {
     char id[65];
+    double used_at;              /* monotonic seconds of its last ur_renderer_use_assets */
     GLuint tex[TEX_WHITE];
     kind_mesh mesh[UG_KIND_COUNT];
     size_t bytes;                /* texture levels + vertex and index buffers */
@@ -994,6 +996,13 @@ static int assets_init(ur_renderer *r, const ur_desc *desc, char *err)
     r->max_sets = desc->max_asset_sets > 0 ? desc->max_asset_sets : UR_DEFAULT_ASSET_SETS;
     r->max_set_bytes = desc->max_asset_bytes > 0 ? desc->max_asset_bytes : UR_DEFAULT_ASSET_BYTES;
     return 0;
+}
+
+static double mono_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
 /* Draw with set g from now on (NULL: the built-in assets). */
@@ -1086,6 +1095,7 @@ int ur_renderer_use_assets(ur_renderer *r, const ur_assetset *set, char *err)
     }
     g->next = r->sets;
     r->sets = g;
+    g->used_at = mono_seconds();
     /* bounds: the least recently used sets go first; the one in use stays
      * even when it alone is over the byte budget */
     for (;;) {
@@ -1103,6 +1113,26 @@ int ur_renderer_use_assets(ur_renderer *r, const ur_assetset *set, char *err)
     }
     apply_set(r, g);
     return 0;
+}
+
+int ur_renderer_trim_assets(ur_renderer *r, double max_idle_s)
+{
+    if (!r || !r->builtin_mesh) return 0;
+    double now = mono_seconds();
+    int n = 0;
+    for (gpu_set **p = &r->sets; *p;) {
+        gpu_set *g = *p;
+        if (now - g->used_at <= max_idle_s) {
+            p = &g->next;
+            continue;
+        }
+        if (g == r->sets && r->set_stats.active) apply_set(r, NULL);   /* the head is the one in use */
+        *p = g->next;
+        delete_set(r, g);
+        r->set_stats.evictions++;
+        n++;
+    }
+    return n;
 }
 
 void ur_renderer_get_asset_stats(const ur_renderer *r, ur_renderer_asset_stats *out)
@@ -1147,11 +1177,12 @@ int ur_renderer_ground(const ur_renderer *r, ur_renderer_ground_view *g)
     g->extent[1] = r->extent[1];
     g->height_tex = r->height_tex;
     g->variant_tex = r->variant_tex;
-    /* the built-in textures whatever pack is in use: the GLB's other
-     * textures and models are the built-in assets' (ur_bake.h) */
-    g->moss = r->builtin_tex[TEX_MOSS];
-    g->soil = r->builtin_tex[TEX_SOIL];
-    g->rock = r->builtin_tex[TEX_ROCK];
+    /* the textures in use: ur_renderer_glb puts the GLB's asset pack (or
+     * the built-in assets) in use first, so the bake and the writer's
+     * models and textures come from the same assets (ur_bake.h) */
+    g->moss = r->tex[TEX_MOSS];
+    g->soil = r->tex[TEX_SOIL];
+    g->rock = r->tex[TEX_ROCK];
     g->grid_vbo = r->grid_vbo;
     g->max_rb = r->max_rb;
     return 0;

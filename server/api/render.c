@@ -75,7 +75,7 @@ typedef svc_status (*job_start)(svc *s, const void *q, const char *key, svc_wait
 static http_outcome answer(http_req *r, const char *type, const char *key, const void *q, job_start start_fn)
 {
     svc *s = api_svc(r);
-    char tagin[512], etag[40];
+    char tagin[SVC_RENDER_KEY_MAX + 64], etag[40];
     int n = snprintf(tagin, sizeof tagin, "%s|%s", UG_GENERATOR_VERSION, key);
     http_etag_of(tagin, (size_t)n, etag);
     svc_render_result res;
@@ -139,6 +139,11 @@ static int render_request(http_req *r, svc_render_req *q_out, http_outcome *answ
         *answered = out;
         return -1;
     }
+    /* assets=<pack id>: the pack's textures and models (docs/assets.md). */
+    if (api_assets_param(r, &q.assets, &out)) {
+        *answered = out;
+        return -1;
+    }
     q.width = 1280;
     q.height = 720;
     float t = 0.0f, fov = 0.0f, eye[3], target[3];
@@ -193,9 +198,11 @@ static http_outcome start(http_req *r)
 static http_outcome start_scene_glb(http_req *r)
 {
     svc *s = api_svc(r);
-    svc_glb_req q;
+    svc_glb_req q = {0};
     http_outcome out;
     if (api_scene_ref(r, &q.ref, &out))
+        return out;
+    if (api_assets_param(r, &q.assets, &out))
         return out;
     q.texture = UR_GLTF_TEXTURE_DEFAULT;
     q.instancing = 1;

@@ -29,6 +29,10 @@ static const struct {
     {SVC_TOO_COSTLY, 422, "scene_too_costly"},
     {SVC_RENDER_TOO_LARGE, 422, "render_too_large"},
     {SVC_BUSY, 503, "unavailable"},
+    {SVC_BAD_TYPE, 415, "unsupported_media_type"},
+    {SVC_BAD_ASSET, 422, "bad_asset"},
+    {SVC_BAD_PACK, 422, "invalid_pack"},
+    {SVC_MISSING_FILE, 422, "missing_file"},
 };
 #define NSTATUSES (sizeof statuses / sizeof statuses[0])
 
@@ -38,7 +42,8 @@ const char *const api_error_codes[] = {
     "quota_exceeded", "store_unavailable", "store_error", "unavailable", "render_unavailable",
     "render_queue_full", "render_failed", "assets_unavailable", "internal_error",
     "insufficient_storage", "generation_queue_full", "scene_too_costly", "render_too_large",
-    "bad_seed", "bad_parameter", "unknown_kind", NULL,
+    "bad_seed", "bad_parameter", "unknown_kind", "unsupported_media_type",
+    "bad_asset", "invalid_pack", "missing_file", NULL,
 };
 
 unsigned api_http_status(svc_status st)

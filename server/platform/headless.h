@@ -47,6 +47,15 @@ int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_c
 int plat_headless_glb(plat_headless *h, const ug_scene *scene, const ur_gltf_options *opt, uint8_t **glb,
                       size_t *glb_len, char *err);
 
+/* Asset packs (docs/assets.md): the next renders draw with `set`'s
+ * textures and models (NULL: the built-in ones; ur_renderer_use_assets:
+ * uploaded once per context, a bounded number kept); drop the packs not
+ * used for max_idle_s (ur_renderer_trim_assets, returns how many); this
+ * context's uploads. */
+int plat_headless_use_assets(plat_headless *h, const ur_assetset *set, char *err);
+int plat_headless_trim_assets(plat_headless *h, double max_idle_s);
+void plat_headless_asset_stats(const plat_headless *h, ur_renderer_asset_stats *out);
+
 /* The PNG encoder of plat_headless_render_png, for benchmarks and tests: an
  * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
  * filtered "Up", deflated with zlib's Huffman-only strategy, level 1 (measured

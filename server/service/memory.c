@@ -1,7 +1,7 @@
 /* memory.c - the memory budget: one bound per part of what the server
  * holds, and what each part holds now (svc.h, docs/api.md "Memory").
  *
- *   budget = base + cache + generation + render + connections + uploads
+ *   budget = base + cache + generation + render + connections + uploads + assets
  *
  *   base         the resident peak (VmHWM) once started: program, libraries,
  *                the GL driver, generated assets, the default map
@@ -16,6 +16,9 @@
  *                made anew (the only way Mesa gives that memory back)
  *   connections  --max-connections x (--connection-memory + 4 KiB)
  *   uploads      --upload-memory-mb (request bodies being received)
+ *   assets       --asset-cache-mb (decoded asset-pack files) + render threads
+ *                x UR_DEFAULT_ASSET_BYTES (the packs each keeps uploaded; main
+ *                memory with llvmpipe)
  *
  * Each part is enforced where it is spent: the cache evicts, generations
  * wait for memory or are refused, renders over the pixel budget are
@@ -27,7 +30,8 @@
 #include "svc_internal.h"
 
 const char *const svc_memory_part_names[SVC_MEM_PARTS] = {"base",        "cache",       "generation",
-                                                          "render",      "connections", "uploads"};
+                                                          "render",      "connections", "uploads",
+                                                          "assets"};
 
 uint64_t svc_render_bytes(uint64_t pixels, uint64_t cells, uint64_t instances)
 {
@@ -78,6 +82,7 @@ void svc_memory_get(svc *s, const svc_http_figures *http, svc_memory *m)
         m->used[SVC_MEM_UPLOADS] = http->upload_bytes;
         m->limit[SVC_MEM_UPLOADS] = http->upload_limit;
     }
+    svc__packs_memory(s, &m->used[SVC_MEM_ASSETS], &m->limit[SVC_MEM_ASSETS]);
     for (int i = 0; i < SVC_MEM_PARTS; i++)
         m->budget += m->limit[i];
 }

@@ -15,7 +15,7 @@
 typedef struct svc_metrics svc_metrics;
 
 /* Values read at export time from other modules (cache, store, renderer). */
-#define SVC_METRICS_MEM_PARTS 6   /* SVC_MEM_PARTS (svc.h) */
+#define SVC_METRICS_MEM_PARTS 7   /* SVC_MEM_PARTS (svc.h; svc.c checks they agree) */
 typedef struct svc_metrics_gauges {
     uint64_t cache_bytes, cache_held, cache_entries, cache_capacity, cache_evictions;
     uint64_t maps_count, maps_bytes, recipes_count, recipes_bytes;

@@ -25,6 +25,7 @@ struct svc_render_wait {
     svc_scene *scene;           /* held while the job runs */
     svc_scene_wait *scene_wait; /* while the scene is being generated */
     svc_waiter scene_waiter;
+    ur_assetset *assets;        /* the pack's set, held while the job runs (NULL: built-in) */
     svc_cache_entry *result;    /* the PNG in the cache (ok only) */
     atomic_int refs;            /* requests attached */
     svc_waiter *waiters;
@@ -38,12 +39,14 @@ struct svc_render_wait {
 void svc_render_key(svc *s, const svc_render_req *q, char key[SVC_RENDER_KEY_MAX])
 {
     const ur_camera *c = &q->camera;
-    snprintf(key, SVC_RENDER_KEY_MAX,
+    int n = snprintf(key, SVC_RENDER_KEY_MAX,
              "r:%u:%s:%s:%dx%d:eye=%.9g,%.9g,%.9g:target=%.9g,%.9g,%.9g:fov=%.9g:%s",
              (unsigned)q->ref.seed, q->ref.map_id, q->ref.recipe_id, q->width, q->height,
              (double)c->eye[0], (double)c->eye[1], (double)c->eye[2], (double)c->target[0],
              (double)c->target[1], (double)c->target[2], (double)c->fov_y_deg,
              svc_render_pool_backend(svc__render_pool(s)));
+    if (q->assets && n > 0 && (size_t)n < SVC_RENDER_KEY_MAX)
+        snprintf(key + n, SVC_RENDER_KEY_MAX - (size_t)n, ":a=%.64s", q->assets);
 }
 
 static void render_png_free(void *v)
@@ -97,6 +100,7 @@ static void wait_unref(svc *s, svc_render_wait *rw)
     if (atomic_fetch_sub(&rw->refs, 1) == 1) {
         svc_cache_release(s->cache, rw->result);
         svc_scene_release(s, rw->scene);
+        ur_assetset_release(rw->assets);
         free(rw->job.png);
         free(rw);
     }
@@ -113,6 +117,8 @@ static void finish(svc_render_wait *rw)
         fprintf(stderr, "%s: %s\n", rw->job.kind == SVC_JOB_GLB ? "GLB" : "RENDER", rw->job.err);
     svc_scene_release(s, rw->scene);
     rw->scene = NULL;
+    ur_assetset_release(rw->assets);
+    rw->assets = NULL;
     pthread_mutex_lock(&s->render_lock);
     svc_render_wait **pp = (svc_render_wait **)&s->renders_inflight;
     while (*pp && *pp != rw)
@@ -183,9 +189,11 @@ void svc_glb_key(svc *s, const svc_glb_req *q, char key[SVC_RENDER_KEY_MAX])
 {
     const svc_scene_ref *r = &q->ref;
     /* variant: which of the two were named "default" (the file's extras) */
-    snprintf(key, SVC_RENDER_KEY_MAX, "g:%u:%s:%s:variant=%d:texture=%d:instancing=%d:%s:%s", (unsigned)r->seed,
-             r->map_id, r->recipe_id, r->variant & 3, q->texture, q->instancing, UR_GLTF_FORMAT,
-             svc_render_pool_backend(svc__render_pool(s)));
+    int n = snprintf(key, SVC_RENDER_KEY_MAX, "g:%u:%s:%s:variant=%d:texture=%d:instancing=%d:%s:%s",
+                     (unsigned)r->seed, r->map_id, r->recipe_id, r->variant & 3, q->texture, q->instancing,
+                     UR_GLTF_FORMAT, svc_render_pool_backend(svc__render_pool(s)));
+    if (q->assets && n > 0 && (size_t)n < SVC_RENDER_KEY_MAX)
+        snprintf(key + n, SVC_RENDER_KEY_MAX - (size_t)n, ":a=%.64s", q->assets);
 }
 
 /* Start the job of `png` or `glb` (one of them), or join the one in
@@ -227,6 +235,19 @@ static svc_status start_job(svc *s, const svc_scene_ref *ref, const svc_render_r
         rw->job.width = png->width;
         rw->job.height = png->height;
     }
+    /* The pack's set (from the shared cache; decoded from the store when it
+     * left it), held by the job: a missing pack is this request's error. */
+    const char *pack = png ? png->assets : glb->assets;
+    if (pack) {
+        svc_status ps = svc_pack_acquire(s, pack, &rw->assets, err);
+        if (ps != SVC_OK) {
+            free(rw);
+            return ps;
+        }
+    }
+    rw->job.assets = rw->assets;
+    if (glb)
+        rw->job.glb.pack = rw->assets;
     rw->job.done = job_done;
     rw->job.user = rw;
     rw->scene_waiter.fn = scene_ready;
@@ -244,6 +265,7 @@ static svc_status start_job(svc *s, const svc_scene_ref *ref, const svc_render_r
     }
     pthread_mutex_unlock(&s->render_lock);
     if (other) {
+        ur_assetset_release(rw->assets);
         free(rw);
         svc_metrics_render_cache_hit(s->metrics);
         *wait = other;

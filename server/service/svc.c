@@ -67,6 +67,8 @@ svc *svc_create(const svc_desc *desc, char *err)
         ug_errf(err, "out of memory");
         goto fail;
     }
+    if (svc__packs_create(s, err))
+        goto fail;
     return s;
 fail:
     svc_destroy(s);
@@ -95,6 +97,7 @@ static void *init_main(void *arg)
         .queue = s->desc.render_queue,
         .assets = s->assets,
         .metrics = s->metrics,
+        .asset_idle_s = s->desc.asset_idle_s,
     };
     t0 = svc_now();
     s->render = svc_render_pool_create(&rd);
@@ -128,6 +131,7 @@ int svc_start(svc *s, char *err)
         return -1;
     }
     s->init_started = 1;
+    svc__packs_start(s);
     return 0;
 }
 
@@ -143,6 +147,7 @@ void svc_stop(svc *s)
      * them queue their jobs), then the render threads finish theirs. */
     svc_gen_pool_stop(s->gen);
     svc_render_pool_stop(s->render);
+    svc__packs_stop(s);
 }
 
 void svc_destroy(svc *s)
@@ -151,7 +156,8 @@ void svc_destroy(svc *s)
         return;
     svc_stop(s);
     svc_gen_pool_destroy(s->gen);
-    svc_render_pool_destroy(s->render);
+    svc_render_pool_destroy(s->render);   /* its jobs release their asset sets */
+    svc__packs_destroy(s);
     ur_assets_destroy(s->assets);
     svc_cache_destroy(s->cache);
     svc_metrics_destroy(s->metrics);
@@ -257,6 +263,7 @@ char *svc_metrics_text(svc *s, const svc_http_figures *http)
     g.gen_rejected = gs.rejected;
     g.inflight_requests = http && http->inflight > 0 ? (uint64_t)http->inflight : 0;
     g.connections = http ? http->connections : 0;
+    _Static_assert(SVC_MEM_PARTS == SVC_METRICS_MEM_PARTS, "metrics.h names every memory part");
     svc_memory mem;
     svc_memory_get(s, http, &mem);
     for (int i = 0; i < SVC_MEM_PARTS; i++) {
@@ -265,7 +272,7 @@ char *svc_metrics_text(svc *s, const svc_http_figures *http)
     }
     g.memory_budget = mem.budget;
     g.memory_names = svc_memory_part_names;
-    return svc_metrics_text_of(s->metrics, &g);
+    return svc__packs_metrics(s, svc_metrics_text_of(s->metrics, &g));
 }
 
 unsigned svc_retry_after(svc *s, svc_status st)

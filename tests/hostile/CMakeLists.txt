@@ -6,6 +6,7 @@
 #   hostile.crash_dir  crash-point injection: SIGKILL at the N-th file call of
 #                      an upload (libcrashpoint.so), then restart and check:
 #                      the first half of the N (hostile.crash_dir_full: every N)
+#   hostile.crash_assets  the same sweep (sampled) and the full disk for asset files and packs
 #   hostile.crash_enospc  the full disk: 507, no server path in the message
 #   hostile.crash_redis   Redis SIGSTOPped / SIGKILLed under uploads
 # The load harnesses print figures and are labelled bench (the normal and the
@@ -36,13 +37,16 @@ add_test(NAME hostile.slowloris COMMAND ${HOSTILE_PYTHON3} ${H}/slowloris.py --f
 add_test(NAME hostile.crash_dir
          COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py dir --sample --shim $<TARGET_FILE:crashpoint>)
 add_test(NAME hostile.crash_dir_full COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py dir --shim $<TARGET_FILE:crashpoint>)
+add_test(NAME hostile.crash_assets
+         COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py assets --sample --shim $<TARGET_FILE:crashpoint>)
 add_test(NAME hostile.crash_enospc
          COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py enospc --shim $<TARGET_FILE:crashpoint>)
 add_test(NAME hostile.crash_redis COMMAND ${HOSTILE_PYTHON3} ${H}/crashpoint.py redis)
 set_tests_properties(hostile.client PROPERTIES TIMEOUT 1200)
 set_tests_properties(hostile.slowloris hostile.crash_enospc hostile.crash_redis PROPERTIES TIMEOUT 300)
-set_tests_properties(hostile.crash_dir PROPERTIES TIMEOUT 1200)
-set_tests_properties(hostile.client hostile.slowloris hostile.crash_dir hostile.crash_enospc hostile.crash_redis
+set_tests_properties(hostile.crash_dir hostile.crash_assets PROPERTIES TIMEOUT 1200)
+set_tests_properties(hostile.client hostile.slowloris hostile.crash_dir hostile.crash_assets hostile.crash_enospc
+                     hostile.crash_redis
                      PROPERTIES LABELS hostile SKIP_RETURN_CODE 77 ENVIRONMENT "${HOSTILE_ENV}")
 # The sweep restarts the server twice per crash point (about 70 starts for
 # every N): CI runs the first half of the N (the first map's and recipe's
@@ -51,7 +55,7 @@ set_tests_properties(hostile.client hostile.slowloris hostile.crash_dir hostile.
 # whole sweep is hostile.crash_dir_full, with the load harnesses (ctest -L
 # stress). The full-disk and Redis tests, which do exercise error paths, run
 # in both passes.
-set_tests_properties(hostile.crash_dir PROPERTIES LABELS "hostile;once")
+set_tests_properties(hostile.crash_dir hostile.crash_assets PROPERTIES LABELS "hostile;once")
 set_tests_properties(hostile.crash_dir_full PROPERTIES LABELS "bench;stress;once" TIMEOUT 1800 SKIP_RETURN_CODE 77
                      ENVIRONMENT "${HOSTILE_ENV}")
 
