@@ -20,6 +20,7 @@
 #include "ur_gl.h"
 #include "ur_lod.h"
 #include "ur_models.h"
+#include "ur_rhooks.h"
 
 #define ERRSZ 256
 #define UR_MAX_SIDE 4096
@@ -81,6 +82,7 @@ struct ur_renderer {
     GLuint rs_fbo, rs_color, rs_depth;
     int fb_w, fb_h;
     GLint max_rb;
+    const ur_assets *assets;     /* borrowed (ur_desc): shader sources of later programs */
 };
 
 static int gl_check(ur_renderer *r, const char *what, char *err)
@@ -351,6 +353,7 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
         free(r);
         return NULL;
     }
+    r->assets = desc->assets;
     ur_gl *gl = &r->gl;
     while (gl->GetError() != GL_NO_ERROR) {
     }
@@ -937,4 +940,122 @@ void ur_flip_rows_rgba(uint8_t *rgba, int width, int height)
             b[i] = t;
         }
     }
+}
+
+/* ------------------------------------------------------------ for ur_world.c (ur_rhooks.h) */
+
+ur_gl *ur_rhook_gl(ur_renderer *r) { return &r->gl; }
+
+int ur_rhook_samples(const ur_renderer *r) { return r->samples; }
+
+GLuint ur_rhook_program(ur_renderer *r, const char *vs_path, const char *vs_defines, const char *fs_path,
+                        const char *fs_defines, char *err)
+{
+    GLuint vs = compile(r, GL_VERTEX_SHADER, r->assets, vs_path, vs_defines, err);
+    if (!vs) return 0;
+    GLuint fs = compile(r, GL_FRAGMENT_SHADER, r->assets, fs_path, fs_defines, err);
+    if (!fs) {
+        r->gl.DeleteShader(vs);
+        return 0;
+    }
+    GLuint p = r->gl.CreateProgram();
+    r->gl.AttachShader(p, vs);
+    r->gl.AttachShader(p, fs);
+    r->gl.LinkProgram(p);
+    r->gl.DeleteShader(vs);
+    r->gl.DeleteShader(fs);
+    GLint ok = 0;
+    r->gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[200];
+        log[0] = 0;
+        r->gl.GetProgramInfoLog(p, sizeof log, NULL, log);
+        snprintf(err, ERRSZ, "renderer: link %.30s + %.30s: %.160s", vs_path, fs_path, log);
+        r->gl.DeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
+
+GLuint ur_rhook_texture(const ur_renderer *r, const char *name)
+{
+    for (int i = 0; i < TEX_WHITE; i++)
+        if (!strcmp(name, tex_names[i])) return r->tex[i];
+    return !strcmp(name, "white") ? r->tex[TEX_WHITE] : 0;
+}
+
+int ur_rhook_frame_begin(ur_renderer *r, int width, int height, char *err)
+{
+    int maxs = r->max_rb > 0 && r->max_rb < UR_MAX_SIDE ? r->max_rb : UR_MAX_SIDE;
+    if (width < 1 || height < 1 || width > maxs || height > maxs) {
+        snprintf(err, ERRSZ, "renderer: size %dx%d outside 1..%d", width, height, maxs);
+        return -1;
+    }
+    if (ensure_targets(r, width, height, err)) return -1;
+    ur_gl *gl = &r->gl;
+    gl->BindFramebuffer(GL_FRAMEBUFFER, r->samples > 1 ? r->ms_fbo : r->rs_fbo);
+    gl->Viewport(0, 0, width, height);
+    gl->Disable(GL_BLEND);
+    gl->Disable(GL_SCISSOR_TEST);
+    gl->Disable(GL_STENCIL_TEST);
+    gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    gl->DepthMask(GL_TRUE);
+    gl->ClearColor(186.0f / 255.0f, 219.0f / 255.0f, 222.0f / 255.0f, 1.0f);
+    gl->ClearDepthf(1.0f);
+    gl->Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    gl->Enable(GL_DEPTH_TEST);
+    gl->DepthFunc(GL_LESS);
+    gl->FrontFace(GL_CCW);
+    gl->CullFace(GL_BACK);
+    gl->Disable(GL_SAMPLE_ALPHA_TO_COVERAGE);
+    return 0;
+}
+
+int ur_rhook_frame_end(ur_renderer *r, int width, int height, unsigned fbo, uint8_t *rgba, char *err)
+{
+    ur_gl *gl = &r->gl;
+    gl->BindVertexArray(0);
+    gl->UseProgram(0);
+    if (r->samples > 1) {
+        gl->BindFramebuffer(GL_READ_FRAMEBUFFER, r->ms_fbo);
+        gl->BindFramebuffer(GL_DRAW_FRAMEBUFFER, r->rs_fbo);
+        gl->BlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    }
+    if (gl_check(r, "draw", err)) return -1;
+    if (rgba) {
+        gl->BindFramebuffer(GL_FRAMEBUFFER, r->rs_fbo);
+        gl->PixelStorei(GL_PACK_ALIGNMENT, 4);
+        gl->ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
+        gl->BindFramebuffer(GL_FRAMEBUFFER, 0);
+        if (gl_check(r, "read back", err)) return -1;
+        ur_flip_rows_rgba(rgba, width, height);
+        return 0;
+    }
+    gl->BindFramebuffer(GL_READ_FRAMEBUFFER, r->rs_fbo);
+    gl->BindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)fbo);
+    gl->BlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    gl->BindFramebuffer(GL_FRAMEBUFFER, (GLuint)fbo);
+    return gl_check(r, "present", err);
+}
+
+void ur_rhook_draw_instances(ur_renderer *r, const float vp[16], int kind, const float eye[3], float focal,
+                             const float *matrices, int count, float *vis, float *far)
+{
+    if (kind < 0 || kind >= UG_KIND_COUNT || count <= 0) return;
+    /* draw_kind over the caller's matrices: the scene's own are put back after */
+    kind_gpu *kg = &r->kinds[kind];
+    float *m0 = kg->matrices, *v0 = kg->visible, *f0 = kg->visible_far;
+    int n0 = kg->instance_count;
+    kg->matrices = (float *)matrices;
+    kg->visible = vis;
+    kg->visible_far = far;
+    kg->instance_count = count;
+    ur_camera cam;
+    memset(&cam, 0, sizeof cam);
+    memcpy(cam.eye, eye, sizeof cam.eye);
+    draw_kind(r, vp, kind, &cam, focal);
+    kg->matrices = m0;
+    kg->visible = v0;
+    kg->visible_far = f0;
+    kg->instance_count = n0;
 }

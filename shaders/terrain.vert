@@ -19,6 +19,22 @@ uniform highp sampler2D u_variant;     // R32F, W x H, [0, 1]
 uniform ivec2 u_grid;                  // W, H
 uniform vec2 u_extent;                 // metres
 
+#ifdef UR_VERTEX_LAYOUT
+// World tiles (docs/rendering.md, "Worlds"), "#define UR_VERTEX_LAYOUT 1"
+// after the #version line: the grids are vertex-centred, (n+1) x (n+1)
+// samples with u_grid = n+1, and the mesh is the (n+3) x (n+3) vertex grid
+// where vertex (a, b) is sample (a-1, b-1) at (a-1, b-1) * u_spacing from
+// the tile's corner; the ring a, b = 0 / n+2 repeats the edge samples
+// u_skirt metres lower (skirts: they close the cracks between levels).
+// Shading positions are relative to the frame's anchor (u_origin); for
+// drawing, u_view_proj takes the tile's own frame (corner at 0, z
+// absolute) to clip space, built from the tile's offset to the eye in
+// double on the CPU: no world coordinate is ever a float.
+uniform float u_spacing;               // metres between samples
+uniform float u_skirt;                 // metres
+uniform vec2 u_origin;                 // tile corner - anchor, metres
+#endif
+
 out vec3 v_world;
 out vec3 v_normal;
 out float v_variant;
@@ -32,6 +48,13 @@ void main()
 {
     ivec2 g = ivec2(a_grid + 0.5);
     ivec2 i = clamp(g - 1, ivec2(0), u_grid - 1);
+#ifdef UR_VERTEX_LAYOUT
+    vec2 cell = vec2(u_spacing);
+    vec2 local = vec2(i) * u_spacing;
+    vec2 xy = local + u_origin;
+    bool ring = g.x == 0 || g.y == 0 || g.x == u_grid.x + 1 || g.y == u_grid.y + 1;
+    float z = fetch_h(i) - (ring ? u_skirt : 0.0);
+#else
     vec2 cell = u_extent / vec2(u_grid);
     vec2 xy = (vec2(g - 1) + 0.5) * cell;
     if (g.x == 0) xy.x = 0.0;
@@ -39,6 +62,7 @@ void main()
     if (g.y == 0) xy.y = 0.0;
     if (g.y == u_grid.y + 1) xy.y = u_extent.y;
     float z = fetch_h(i);
+#endif
 
     // Normal: central differences of the neighbouring texels (one cell,
     // ~5.9 cm, each side; one-sided at the edges), n = (-dz/dx, -dz/dy, 1),
@@ -51,5 +75,9 @@ void main()
 
     v_variant = texelFetch(u_variant, i, 0).r;
     v_world = vec3(xy, z);
+#ifdef UR_VERTEX_LAYOUT
+    gl_Position = u_view_proj * vec4(local, z, 1.0);
+#else
     gl_Position = u_view_proj * vec4(v_world, 1.0);
+#endif
 }
