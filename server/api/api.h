@@ -72,6 +72,9 @@ http_outcome api_upload_get(http_req *r);       /* arg: svc_bucket */
 http_outcome api_scene_part(http_req *r);       /* scenes.c; arg: the part (int) */
 http_outcome api_scene_instances(http_req *r);
 http_outcome api_render(http_req *r);           /* render.c */
+http_outcome api_tile_part(http_req *r);        /* worlds.c; arg: the part (int) */
+http_outcome api_tile_instances(http_req *r);
+http_outcome api_world_render(http_req *r);
 enum { API_STATIC_ROOT, API_STATIC_WEB, API_STATIC_VENDOR };   /* api_static_file's arg */
 http_outcome api_static_file(http_req *r);      /* static.c: /, /web/, /vendor/ */
 http_outcome api_asset(http_req *r);            /* /assets/... */

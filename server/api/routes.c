@@ -13,6 +13,8 @@ static const int root = API_STATIC_ROOT, web = API_STATIC_WEB, vendor = API_STAT
 static const char *const scene_query[] = {"map", "recipe", NULL};
 static const char *const render_query[] = {"map", "recipe", "width", "height", "t",
                                            "eye", "target", "fov", NULL};
+static const char *const world_render_query[] = {"map", "recipe", "width", "height", "eye",
+                                                 "target", "fov", "view", "lod", NULL};
 
 const http_route api_routes[] = {
     {HTTP_GET, "/healthz", api_healthz, "healthz", NULL, 0, 0, NULL, "liveness"},
@@ -40,6 +42,20 @@ const http_route api_routes[] = {
      NULL, "instance matrices of one foliage kind"},
     {HTTP_GET, "/v1/scenes/{seed}/render.png", api_render, "render", render_query, 0, 0, NULL,
      "a picture rendered by the server"},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}", api_tile_part, "tile", scene_query, 0, 0,
+     &manifest, "a world tile's manifest"},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}/height.f32", api_tile_part, "tile_blob",
+     scene_query, 0, 0, &height_f32, "tile height grid"},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}/variant.f32", api_tile_part, "tile_blob",
+     scene_query, 0, 0, &variant_f32, "tile variant grid"},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}/leaf_layer.f32", api_tile_part, "tile_blob",
+     scene_query, 0, 0, &leaf_f32, "tile leaf-layer grid"},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}/height.png", api_tile_part, "tile_blob",
+     scene_query, 0, 0, &height_png, "tile 16-bit height PNG"},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}/instances/{kind}.bin", api_tile_instances,
+     "tile_blob", scene_query, 0, 0, NULL, "tile instance matrices of one foliage kind"},
+    {HTTP_GET, "/v1/worlds/{seed}/render.png", api_world_render, "world_render", world_render_query, 0, 0,
+     NULL, "a picture of the world rendered by the server"},
     {HTTP_GET, "/", api_static_file, "root", http_any_query, 0, 0, &root,
      "the web page (its query is the page's own permalink)"},
     {HTTP_GET, "/web/{path+}", api_static_file, "web", NULL, 0, 0, &web, "the web page's files"},

@@ -33,7 +33,7 @@ const char *const api_error_codes[] = {
     "not_found", "empty_body", "not_png", "bad_png", "invalid_recipe", "generation_failed",
     "quota_exceeded", "store_unavailable", "store_error", "unavailable", "render_unavailable",
     "render_queue_full", "render_failed", "assets_unavailable", "internal_error",
-    "insufficient_storage", "bad_seed", "bad_parameter", "unknown_kind", NULL,
+    "insufficient_storage", "bad_seed", "bad_parameter", "unknown_kind", "bad_tile", NULL,
 };
 
 unsigned api_http_status(svc_status st)

@@ -37,6 +37,11 @@ struct plat_headless {
     int have_scene;
     uint8_t *rgba;
     size_t rgba_cap;
+    /* world renders: tiles on the GPU, by content key */
+    ur_world *world;
+    struct resident *resident;
+    int nresident, cap_resident;
+    uint64_t frame;
 };
 
 plat_headless *plat_headless_create(const char *want, const ur_assets *assets, int msaa_samples,
@@ -100,6 +105,8 @@ void plat_headless_destroy(plat_headless *h)
 {
     if (!h)
         return;
+    ur_world_destroy(h->world);
+    free(h->resident);
     ur_renderer_destroy(h->renderer);
     h->gl.end(h->gl.impl);
     free(h->rgba);
@@ -176,6 +183,110 @@ int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_c
         h->rgba_cap = need;
     }
     if (ur_renderer_draw_rgba(h->renderer, cam, width, height, h->rgba, err)) return -1;
+    return plat_encode_png(h->rgba, width, height, png, png_len, err);
+}
+
+/* ------------------------------------------------------------ worlds */
+
+typedef struct resident {
+    uint64_t key;
+    int handle;
+    uint64_t last;               /* frame that last drew it */
+} resident;
+
+static int frame_buffer(plat_headless *h, int width, int height, char *err)
+{
+    size_t need = (size_t)width * (size_t)height * 4;
+    if (need > h->rgba_cap) {
+        uint8_t *p = realloc(h->rgba, need);
+        if (!p) {
+            ug_errf(err, "headless: out of memory for %dx%d", width, height);
+            return -1;
+        }
+        h->rgba = p;
+        h->rgba_cap = need;
+    }
+    return 0;
+}
+
+/* The handle of a tile on the GPU, uploading it when its key is new. */
+static int resident_handle(plat_headless *h, const ur_world_tile *t, uint64_t key, char *err)
+{
+    for (int i = 0; i < h->nresident; i++)
+        if (h->resident[i].key == key) {
+            h->resident[i].last = h->frame;
+            return h->resident[i].handle;
+        }
+    if (h->nresident == h->cap_resident) {
+        int ncap = h->cap_resident ? h->cap_resident * 2 : 64;
+        resident *p = realloc(h->resident, (size_t)ncap * sizeof *p);
+        if (!p) {
+            ug_errf(err, "headless: out of memory");
+            return -1;
+        }
+        h->resident = p;
+        h->cap_resident = ncap;
+    }
+    int handle = ur_world_upload(h->world, t, err);
+    if (handle < 0)
+        return -1;
+    h->resident[h->nresident++] = (resident){key, handle, h->frame};
+    return handle;
+}
+
+/* Keep this frame's tiles and up to PLAT_WORLD_KEEP others, the most
+ * recently drawn. */
+static void evict(plat_headless *h)
+{
+    for (;;) {
+        int others = 0, oldest = -1;
+        for (int i = 0; i < h->nresident; i++)
+            if (h->resident[i].last != h->frame) {
+                others++;
+                if (oldest < 0 || h->resident[i].last < h->resident[oldest].last)
+                    oldest = i;
+            }
+        if (others <= PLAT_WORLD_KEEP)
+            return;
+        ur_world_release(h->world, h->resident[oldest].handle);
+        h->resident[oldest] = h->resident[--h->nresident];
+    }
+}
+
+int plat_headless_render_world_png(plat_headless *h, const plat_world_frame *f, int width, int height,
+                                   uint8_t **png, size_t *png_len, char *err)
+{
+    *png = NULL;
+    *png_len = 0;
+    if (!h || !f || (f->count > 0 && (!f->tiles || !f->keys)) || f->count < 0 ||
+        f->count > UR_WORLD_MAX_TILES) {
+        ug_errf(err, "headless: no context or world frame");
+        return -1;
+    }
+    if (width < 1 || height < 1 || width > 4096 || height > 4096) {
+        ug_errf(err, "headless: size %dx%d outside 1..4096", width, height);
+        return -1;
+    }
+    if (!h->world && !(h->world = ur_world_create(h->renderer, err)))
+        return -1;
+    h->frame++;
+    int *handles = f->count ? malloc((size_t)f->count * sizeof *handles) : NULL;
+    if (f->count && !handles) {
+        ug_errf(err, "headless: out of memory");
+        return -1;
+    }
+    for (int i = 0; i < f->count; i++)
+        if ((handles[i] = resident_handle(h, &f->tiles[i], f->keys[i], err)) < 0) {
+            free(handles);
+            return -1;
+        }
+    int rc = frame_buffer(h, width, height, err);
+    if (rc == 0)
+        rc = ur_world_draw_rgba(h->world, &f->camera, handles, f->count, width, height, h->rgba, NULL, err);
+    free(handles);
+    evict(h);
+    if (rc)
+        return -1;
     return plat_encode_png(h->rgba, width, height, png, png_len, err);
 }
 

@@ -37,6 +37,22 @@ void plat_headless_destroy(plat_headless *h);   /* NULL ok */
 int plat_headless_render_png(plat_headless *h, const ug_scene *scene, const ur_camera *cam,
                              int width, int height, uint8_t **png, size_t *png_len, char *err);
 
+/* A world render (docs/rendering.md, "Worlds"): the tiles to draw and the
+ * camera. keys[i] names tile i's content (equal keys, equal tiles), so a
+ * tile uploaded for an earlier render is drawn again without uploading it;
+ * the context keeps the tiles of its last render and up to
+ * PLAT_WORLD_KEEP more, least recently drawn first out. */
+#include "ur_world.h"
+#define PLAT_WORLD_KEEP 64
+typedef struct plat_world_frame {
+    const ur_world_tile *tiles;
+    const uint64_t *keys;
+    int count;
+    ur_world_camera camera;
+} plat_world_frame;
+int plat_headless_render_world_png(plat_headless *h, const plat_world_frame *f, int width, int height,
+                                   uint8_t **png, size_t *png_len, char *err);
+
 /* The PNG encoder of plat_headless_render_png, for benchmarks and tests: an
  * opaque RGBA8 frame (top row first, alpha ignored) as an 8-bit RGB PNG, rows
  * filtered "Up", deflated with zlib's Huffman-only strategy, level 1 (measured

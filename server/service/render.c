@@ -22,6 +22,7 @@ struct svc_render_wait {
     svc_render_job job;
     svc *srv;
     svc_scene *scene;           /* held while the job runs */
+    svc_world_hold *world;      /* a world render's tiles, held while the job runs */
     svc_cache_entry *result;    /* the PNG in the cache (ok only) */
     atomic_int refs;            /* requests attached */
     svc_waiter *waiters;
@@ -97,6 +98,8 @@ static void finish(svc_render_wait *rw)
         fprintf(stderr, "RENDER: %s\n", rw->job.err);
     svc_scene_release(s, rw->scene);
     rw->scene = NULL;
+    svc__world_release(s, rw->world);
+    rw->world = NULL;
     pthread_mutex_lock(&s->render_lock);
     svc_render_wait **pp = (svc_render_wait **)&s->renders_inflight;
     while (*pp && *pp != rw)
@@ -230,7 +233,67 @@ void svc_render_leave(svc *s, svc_render_wait *rw)
     if (rw && atomic_fetch_sub(&rw->refs, 1) == 1) {
         svc_cache_release(s->cache, rw->result);
         svc_scene_release(s, rw->scene);
+        svc__world_release(s, rw->world);
         free(rw->job.png);
         free(rw);
     }
+}
+
+/* A world render (svc.h): the same join-in and queue as a scene render,
+ * with the tiles the camera sees held instead of a scene. */
+svc_status svc_world_render_start(svc *s, const svc_world_render_req *q, const char *key, svc_waiter *w,
+                                  svc_render_wait **wait, char *err)
+{
+    *wait = NULL;
+    svc_render_pool *rp = svc__render_pool(s);
+    if (!svc_render_pool_available(rp)) {
+        ug_errf(err, "rendering is unavailable on this server: %s", svc_render_pool_error(rp));
+        return SVC_RENDER_UNAVAILABLE;
+    }
+    if ((*wait = join(s, key, w)) != NULL)
+        return SVC_PENDING;
+    svc_render_wait *rw = calloc(1, sizeof *rw);
+    if (!rw) {
+        ug_errf(err, "out of memory");
+        return SVC_NOMEM;
+    }
+    rw->srv = s;
+    snprintf(rw->key, sizeof rw->key, "%s", key);
+    svc_status st = svc__world_hold(s, q, &rw->world, &rw->job.world, err);
+    if (st != SVC_OK) {
+        free(rw);
+        return st;
+    }
+    rw->job.width = q->width;
+    rw->job.height = q->height;
+    rw->job.done = job_done;
+    rw->job.user = rw;
+    atomic_init(&rw->refs, 1);
+    w->next = NULL;
+    rw->waiters = w;
+    pthread_mutex_lock(&s->render_lock);
+    /* the tiles may have taken a while: another request may have started
+     * the same render meanwhile */
+    svc_render_wait *other = join_locked(s, key, w);
+    if (!other) {
+        rw->next_inflight = s->renders_inflight;
+        s->renders_inflight = rw;
+    }
+    pthread_mutex_unlock(&s->render_lock);
+    if (other) {
+        svc__world_release(s, rw->world);
+        free(rw);
+        svc_metrics_render_cache_hit(s->metrics);
+        *wait = other;
+        return SVC_PENDING;
+    }
+    *wait = rw;
+    int sub = svc_render_pool_submit(rp, &rw->job);
+    if (sub != SVC_RENDER_POOL_QUEUED) {
+        rw->refused = sub == SVC_RENDER_POOL_FULL ? SVC_RENDER_BUSY : SVC_RENDER_UNAVAILABLE;
+        if (sub == SVC_RENDER_POOL_FULL)
+            svc_metrics_render_rejected(s->metrics);
+        finish(rw);
+    }
+    return SVC_PENDING;
 }

@@ -69,8 +69,12 @@ static void *render_main(void *arg)
         job->err[0] = 0;
         job->png = NULL;
         job->png_len = 0;
-        job->ok = plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
-                                          &job->png, &job->png_len, job->err) == 0;
+        if (job->world)
+            job->ok = plat_headless_render_world_png(h, job->world, job->width, job->height, &job->png,
+                                                     &job->png_len, job->err) == 0;
+        else
+            job->ok = plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,
+                                              &job->png, &job->png_len, job->err) == 0;
         job->seconds = now_s() - t0;
         if (!job->ok && !job->err[0])
             snprintf(job->err, sizeof job->err, "render failed");

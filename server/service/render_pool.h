@@ -19,9 +19,12 @@
 
 typedef struct svc_render_pool svc_render_pool;
 
+struct plat_world_frame;   /* headless.h */
+
 typedef struct svc_render_job {
     /* inputs (owned by the submitter, valid until done is called) */
     const ug_scene *scene;
+    const struct plat_world_frame *world;   /* set: a world render (camera and scene unused) */
     ur_camera camera;
     int width, height;
     void (*done)(struct svc_render_job *job);   /* on the render thread; last access to job */

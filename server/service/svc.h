@@ -217,4 +217,49 @@ svc_status svc_render_outcome(svc *s, svc_render_wait *wait, svc_render_result *
 /* Leave the render (after the outcome, or when the request goes away). */
 void svc_render_leave(svc *s, svc_render_wait *wait);
 
+/* ---- world tiles (tiles.c; docs/api.md "Worlds", gen/ug_world.h) */
+
+#include "ug_world.h"
+
+/* A tile a request names: the scene reference (seed, map, recipe, resolved
+ * by svc_resolve) plus level, tx, ty, already checked by ug_tile_check. */
+typedef struct svc_tile_ref {
+    svc_scene_ref scene;
+    int level;
+    int32_t tx, ty;
+} svc_tile_ref;
+
+typedef struct svc_tile svc_tile;    /* a held cache entry */
+/* The tile, generated now if needed (once for concurrent requests, as
+ * svc_scene_acquire: a blocking call on the caller's thread). A recipe
+ * that cannot make a world (ug_world_validate) is SVC_BAD_RECIPE. */
+svc_status svc_tile_acquire(svc *s, const svc_tile_ref *ref, svc_tile **out, char *err);
+const ug_tile *svc_tile_get(const svc_tile *t);
+void svc_tile_release(svc *s, svc_tile *t);   /* NULL ok */
+/* One part of a tile (a ug_blob or SVC_PART_MANIFEST), as svc_scene_part:
+ * serialised once, plain and gzip, kept with the tile. */
+svc_status svc_tile_part(svc *s, svc_tile *t, const svc_tile_ref *ref, int part, int gzip,
+                         const char *url_prefix, const char *url_suffix, svc_blob **out,
+                         int *is_gzip, char *err);
+
+/* ---- world renders (world_render.c; docs/rendering.md "Worlds") */
+
+typedef struct svc_world_render_req {
+    svc_scene_ref ref;
+    double eye[3], target[3];    /* world metres */
+    float fov_y_deg;
+    int width, height;
+    float view_distance;         /* metres: tiles farther away are not drawn */
+    float lod_distance;          /* metres: level 0 within it, level L within 2^L times it */
+} svc_world_render_req;
+
+/* As svc_render_key, for a world render ("w:..."). */
+void svc_world_render_key(svc *s, const svc_world_render_req *q, char key[SVC_RENDER_KEY_MAX]);
+/* As svc_render_start: selects the tiles the camera sees (ur_world_select),
+ * acquires each (svc_tile_acquire, on the caller's thread), then queues one
+ * render job; the outcome and leaving as for a scene render
+ * (svc_render_outcome, svc_render_leave). */
+svc_status svc_world_render_start(svc *s, const svc_world_render_req *q, const char *key,
+                                  svc_waiter *w, svc_render_wait **wait, char *err);
+
 #endif

@@ -50,6 +50,14 @@ svc_status svc__map_acquire(svc *s, const char *map_id, const ug_image **img, sv
 /* uploads.c: a recipe by resolved id. */
 svc_status svc__recipe_load(svc *s, const char *recipe_id, ug_recipe *out, char *err);
 
+/* world_render.c: the tiles of a world render (selected for its camera,
+ * acquired), held while its job runs; *frame points into the hold. */
+typedef struct svc_world_hold svc_world_hold;
+struct plat_world_frame;
+svc_status svc__world_hold(svc *s, const svc_world_render_req *q, svc_world_hold **out,
+                           const struct plat_world_frame **frame, char *err);
+void svc__world_release(svc *s, svc_world_hold *h);   /* NULL ok */
+
 /* blob.c */
 svc_blob *svc__blob_new(uint8_t *data, size_t len);   /* takes data (malloc'd); NULL = OOM (data freed) */
 

@@ -43,7 +43,7 @@ if(NOT CURL_PROGRAM OR NOT PYTHON3_PROGRAM)
   message(WARNING "curl or python3 missing: the http tier is not run")
   return()
 endif()
-foreach(t api badinput durability concurrency render)
+foreach(t api badinput durability concurrency render worlds)
   add_test(NAME http.${t} COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh)
   set_tests_properties(http.${t} PROPERTIES LABELS http TIMEOUT 240 SKIP_RETURN_CODE 77
     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")

@@ -1,0 +1,339 @@
+/* worlds.c - /v1/worlds/{seed}/tiles/{level}/{tx}/{ty} (the tile manifest)
+ * and its blobs, and /v1/worlds/{seed}/render.png (api.h; docs/api.md
+ * "Worlds", docs/formats.md "World tiles").
+ *
+ * Tiles follow the scene routes' rules: validators from the inputs only
+ * (generator and world versions, seed, map and recipe ids, level, tx, ty,
+ * part), so a revalidation generates nothing; immutable caching when map
+ * and recipe are named by content id. Coordinates are parsed as int64 and
+ * checked by ug_tile_check (400 bad_tile) before anything else. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api.h"
+
+int api_scene_ref(http_req *r, svc_scene_ref *ref, http_outcome *out);   /* scenes.c */
+
+/* A canonical decimal int64: "0" or an optional '-' and digits without a
+ * leading zero, at most 19 digits. 0, or -1. */
+static int parse_i64(const char *s, int64_t *out)
+{
+    if (!s || !*s)
+        return -1;
+    const char *p = s;
+    int neg = *p == '-';
+    if (neg)
+        p++;
+    size_t n = strlen(p);
+    if (n == 0 || n > 19 || (p[0] == '0' && (n > 1 || neg)))
+        return -1;
+    uint64_t v = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (p[i] < '0' || p[i] > '9')
+            return -1;
+        v = v * 10 + (uint64_t)(p[i] - '0');
+    }
+    if (v > (uint64_t)INT64_MAX + (neg ? 1u : 0u))
+        return -1;
+    *out = neg ? (int64_t)(0 - v) : (int64_t)v;
+    return 0;
+}
+
+/* Seed, map, recipe, level, tx, ty of a tile route. 0, or answered (*out). */
+static int tile_ref(http_req *r, svc_tile_ref *ref, http_outcome *out)
+{
+    memset(ref, 0, sizeof *ref);
+    static const char *const names[3] = {"level", "tx", "ty"};
+    int64_t v[3];
+    for (int i = 0; i < 3; i++) {
+        const char *t = http_param(r, names[i]);
+        if (parse_i64(t, &v[i])) {
+            *out = http_reply_error(r, 400, "bad_tile",
+                                    "%s '%.40s': expected a decimal integer (optional '-', no '+', "
+                                    "spaces or leading zeros)", names[i], t ? t : "");
+            return -1;
+        }
+    }
+    char err[UG_ERR_SIZE] = "";
+    if (ug_tile_check(v[0], v[1], v[2], err) != UG_OK) {
+        *out = http_reply_error(r, 400, "bad_tile", "%s", err);
+        return -1;
+    }
+    if (api_scene_ref(r, &ref->scene, out))
+        return -1;
+    ref->level = (int)v[0];
+    ref->tx = (int32_t)v[1];
+    ref->ty = (int32_t)v[2];
+    return 0;
+}
+
+static void tile_etag(const svc_tile_ref *ref, int part, int gz, char out[48])
+{
+    const svc_scene_ref *s = &ref->scene;
+    char in[400], what[64];
+    if (part == SVC_PART_MANIFEST)
+        snprintf(what, sizeof what, "manifest|variant=%d", s->variant);
+    else
+        snprintf(what, sizeof what, "blob=%s", ug_blob_name((ug_blob)part));
+    int n = snprintf(in, sizeof in, "%s|%s|seed=%u|map=%s|recipe=%s|level=%d|tx=%d|ty=%d|%s",
+                     UG_GENERATOR_VERSION, UG_WORLD_VERSION, (unsigned)s->seed, s->map_id, s->recipe_id,
+                     ref->level, (int)ref->tx, (int)ref->ty, what);
+    char t[40];
+    http_etag_of(in, (size_t)n, t);
+    if (gz)
+        http_etag_gz(t, out);
+    else
+        memcpy(out, t, 40);
+}
+
+static const char *part_type(int part)
+{
+    if (part == SVC_PART_MANIFEST)
+        return "application/json";
+    if (part == UG_BLOB_HEIGHT_PNG)
+        return "image/png";
+    return "application/octet-stream";
+}
+
+static http_outcome serve_part(http_req *r, int part)
+{
+    svc *s = api_svc(r);
+    svc_tile_ref ref;
+    http_outcome out;
+    if (tile_ref(r, &ref, &out))
+        return out;
+    char plain[48], gzt[48];
+    tile_etag(&ref, part, 0, plain);
+    tile_etag(&ref, part, 1, gzt);
+    int gz = http_accepts_gzip(r);
+    int compressible = svc_part_compressible(part);
+    const char *cc = ref.scene.variant == 0 ? API_CC_IMMUTABLE : API_CC_SHORT;
+    /* a validator we gave out: no need to touch the tile ("*" proves
+     * nothing about it: look it up) */
+    const char *inm = http_header(r, "If-None-Match");
+    if (inm && !strchr(inm, '*') && (http_etag_matches(r, plain) || http_etag_matches(r, gzt)))
+        return http_reply_not_modified(r, gz && compressible ? gzt : plain, cc, compressible);
+    svc_tile *t = NULL;
+    char err[UG_ERR_SIZE] = "";
+    svc_status st = svc_tile_acquire(s, &ref, &t, err);
+    if (st != SVC_OK)
+        return api_fail(r, st, err);
+    char prefix[128], suffix[200];
+    snprintf(prefix, sizeof prefix, "/v1/worlds/%u/tiles/%d/%d/%d/", (unsigned)ref.scene.seed, ref.level,
+             (int)ref.tx, (int)ref.ty);
+    snprintf(suffix, sizeof suffix, "?map=%s&recipe=%s", ref.scene.map, ref.scene.recipe);
+    svc_blob *blob = NULL;
+    int is_gz = 0;
+    st = svc_tile_part(s, t, &ref, part, gz, prefix, suffix, &blob, &is_gz, err);
+    svc_tile_release(s, t);
+    if (st != SVC_OK)
+        return api_fail(r, st, err);
+    return http_reply(r, 200, &(http_body){
+        .type = part_type(part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
+        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
+        .etag = is_gz ? gzt : plain, .cache_control = cc,
+        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
+        .encoding = is_gz ? "gzip" : NULL});
+}
+
+http_outcome api_tile_part(http_req *r)
+{
+    return serve_part(r, *(const int *)http_route_arg(r));
+}
+
+http_outcome api_tile_instances(http_req *r)
+{
+    const char *kind = http_param(r, "kind");
+    for (int k = 0; k < UG_KIND_COUNT; k++)
+        if (!strcmp(kind, ug_kind_name((ug_kind)k)))
+            return serve_part(r, UG_BLOB_INSTANCES + k);
+    return http_reply_error(r, 404, "unknown_kind", "no foliage kind '%.60s' (sapling, bush, shrub, tree)",
+                            kind);
+}
+
+/* ------------------------------------------------------------ render.png */
+
+/* A finite double in plain decimal (ug_parse_float's syntax). 0, or -1. */
+static int parse_f64(const char *s, double *out)
+{
+    if (!s || !*s || strlen(s) > 40)
+        return -1;
+    for (const char *p = s; *p; p++)
+        if (!strchr("0123456789+-.eE", *p))
+            return -1;
+    char *end;
+    double v = strtod(s, &end);
+    if (*end || !isfinite(v))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_vec3d(const char *s, double v[3])
+{
+    char buf[128];
+    if (!s || strlen(s) >= sizeof buf)
+        return -1;
+    strcpy(buf, s);
+    double t[3];
+    char *p = buf;
+    for (int i = 0; i < 3; i++) {
+        char *c = strchr(p, ',');
+        if ((i < 2) != (c != NULL))
+            return -1;
+        if (c)
+            *c = 0;
+        if (parse_f64(p, &t[i]) != 0)
+            return -1;
+        p = c ? c + 1 : p;
+    }
+    memcpy(v, t, sizeof t);
+    return 0;
+}
+
+/* Horizontal coordinates as far as any world reaches (the int32 tile range
+ * of the largest level-0 tiles), heights as the scene renders'. */
+#define API_WORLD_MAX_XY 1e13
+#define API_WORLD_MAX_Z 1e5
+
+typedef struct world_wait {
+    svc_waiter w;
+    http_req *r;
+    svc *svc;
+    svc_render_wait *wait;        /* NULL when the render could not start */
+    svc_status refused;
+    char msg[UG_ERR_SIZE];
+    char etag[40];
+} world_wait;
+
+static void wait_free(void *p)
+{
+    world_wait *ww = p;
+    svc_render_leave(ww->svc, ww->wait);
+    free(ww);
+}
+
+static void rendered(void *user)
+{
+    world_wait *ww = user;
+    http_resume(ww->r);
+}
+
+static http_outcome reply_png(http_req *r, const char *etag, const svc_render_result *res)
+{
+    char ms[32];
+    snprintf(ms, sizeof ms, "%.1f", res->ms);
+    return http_reply(r, 200, &(http_body){
+        .type = "image/png", .data = svc_blob_data(res->png), .len = svc_blob_len(res->png),
+        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = res->png,
+        .etag = etag, .cache_control = API_CC_SHORT, .extra_name = "X-Render-Ms",
+        .extra_value = ms});
+}
+
+static http_outcome resumed(http_req *r)
+{
+    world_wait *ww = http_state(r);
+    if (!ww->wait)
+        return api_fail(r, ww->refused, ww->msg);
+    svc_render_result res;
+    char err[UG_ERR_SIZE] = "";
+    svc_status st = svc_render_outcome(ww->svc, ww->wait, &res, err);
+    if (st != SVC_OK)
+        return api_fail(r, st, err);
+    return reply_png(r, ww->etag, &res);
+}
+
+static http_outcome bad(http_req *r, const char *key, const char *v, const char *want)
+{
+    return http_reply_error(r, 400, "bad_parameter", "%s '%.60s': expected %s", key, v, want);
+}
+
+static http_outcome start(http_req *r)
+{
+    svc *s = api_svc(r);
+    svc_world_render_req q;
+    memset(&q, 0, sizeof q);
+    http_outcome out;
+    if (api_scene_ref(r, &q.ref, &out))
+        return out;
+    q.width = 1280;
+    q.height = 720;
+    q.fov_y_deg = 65.0f;
+    q.view_distance = 400.0f;
+    q.lod_distance = 30.0f;
+    double eye[3] = {1.0, 1.0, 2.0}, target[3] = {3.5, 3.5, 0.3};
+    const char *v;
+    if ((v = http_query(r, "width")) && ug_parse_int(v, 1, 4096, &q.width))
+        return bad(r, "width", v, "an integer 1..4096");
+    if ((v = http_query(r, "height")) && ug_parse_int(v, 1, 4096, &q.height))
+        return bad(r, "height", v, "an integer 1..4096");
+    if ((v = http_query(r, "eye")) && parse_vec3d(v, eye))
+        return bad(r, "eye", v, "x,y,z (finite numbers, metres)");
+    if ((v = http_query(r, "target")) && parse_vec3d(v, target))
+        return bad(r, "target", v, "x,y,z (finite numbers, metres)");
+    if ((v = http_query(r, "fov")) && (ug_parse_float(v, &q.fov_y_deg) || !(q.fov_y_deg > 0.0f && q.fov_y_deg < 180.0f)))
+        return bad(r, "fov", v, "degrees in (0, 180)");
+    if ((v = http_query(r, "view")) &&
+        (ug_parse_float(v, &q.view_distance) || !(q.view_distance >= 1.0f && q.view_distance <= 10000.0f)))
+        return bad(r, "view", v, "a view distance in metres, 1..10000");
+    if ((v = http_query(r, "lod")) &&
+        (ug_parse_float(v, &q.lod_distance) || !(q.lod_distance >= 1.0f && q.lod_distance <= 1000.0f)))
+        return bad(r, "lod", v, "a level-0 distance in metres, 1..1000");
+    for (int i = 0; i < 3; i++) {
+        double lim = i < 2 ? API_WORLD_MAX_XY : API_WORLD_MAX_Z;
+        if (fabs(eye[i]) > lim || fabs(target[i]) > lim)
+            return http_reply_error(r, 400, "bad_parameter",
+                                    "eye and target: x and y within %g m, z within %g m", API_WORLD_MAX_XY,
+                                    API_WORLD_MAX_Z);
+    }
+    double f[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
+    double len2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+    if (!(len2 > 1e-12))
+        return http_reply_error(r, 400, "bad_parameter", "eye (%.17g,%.17g,%.17g) and target must differ", eye[0],
+                                eye[1], eye[2]);
+    if (!(f[0] * f[0] + f[1] * f[1] > 1e-12 * len2))
+        return http_reply_error(r, 400, "bad_parameter",
+                                "the view from eye (%.17g,%.17g,%.17g) to target (%.17g,%.17g,%.17g) is vertical "
+                                "(parallel to up +z): move eye or target sideways",
+                                eye[0], eye[1], eye[2], target[0], target[1], target[2]);
+    memcpy(q.eye, eye, sizeof eye);
+    memcpy(q.target, target, sizeof target);
+    char key[SVC_RENDER_KEY_MAX];
+    svc_world_render_key(s, &q, key);
+    char etag[40];
+    http_etag_of(key, strlen(key), etag);
+    svc_render_result res;
+    if (svc_render_lookup(s, key, &res) == SVC_OK)
+        return reply_png(r, etag, &res);
+    /* a validator can be answered only once its picture exists (it names
+     * the backend too) */
+    if (http_etag_matches(r, etag)) {
+        const char *inm = http_header(r, "If-None-Match");
+        if (inm && !strchr(inm, '*'))
+            return http_reply_not_modified(r, etag, API_CC_SHORT, 0);
+    }
+    world_wait *ww = calloc(1, sizeof *ww);
+    if (!ww)
+        return http_reply_error(r, 503, NULL, "out of memory");
+    ww->w.fn = rendered;
+    ww->w.user = ww;
+    ww->r = r;
+    ww->svc = s;
+    memcpy(ww->etag, etag, sizeof etag);
+    http_set_state(r, ww, wait_free);
+    http_outcome o = http_suspend(r, resumed);
+    svc_status st = svc_world_render_start(s, &q, key, &ww->w, &ww->wait, ww->msg);
+    if (st != SVC_PENDING) {
+        ww->wait = NULL;
+        ww->refused = st;
+        http_resume(r);
+    }
+    return o;
+}
+
+http_outcome api_world_render(http_req *r)
+{
+    return api_after_start(r, start);
+}
