@@ -68,6 +68,7 @@ struct ur_world {
     float *vis, *far;            /* instance scratch */
     size_t inst_cap;
     size_t bytes;
+    int no_skirts;               /* ur_world_set_skirts(w, 0) */
 };
 
 /* ------------------------------------------------------------ camera */
@@ -196,6 +197,10 @@ void ur_world_destroy(ur_world *w)
 }
 
 int ur_world_count(const ur_world *w) { return w ? w->count : 0; }
+void ur_world_set_skirts(ur_world *w, int on)
+{
+    if (w) w->no_skirts = !on;
+}
 size_t ur_world_bytes(const ur_world *w) { return w ? w->bytes : 0; }
 
 void ur_world_tile_from_ug(ur_world_tile *t, const ug_tile *g)
@@ -288,6 +293,19 @@ static int grow_scratch(ur_world *w, int n, int instances)
     return 0;
 }
 
+float ur_world_skirt_depth(const ur_scene_data *d)
+{
+    size_t cells = (size_t)d->width * (size_t)d->height;
+    if (!d->height_map || cells == 0 || d->width < 2) return 0.0f;
+    float lo = d->height_map[0], hi = d->height_map[0];
+    for (size_t i = 1; i < cells; i++) {
+        float v = d->height_map[i];
+        lo = v < lo ? v : lo;
+        hi = v > hi ? v : hi;
+    }
+    return (hi - lo) + d->extent[0] / (float)(d->width - 1);
+}
+
 int ur_world_upload(ur_world *w, const ur_world_tile *t, char *err)
 {
     if (!w || !t) {
@@ -364,12 +382,6 @@ int ur_world_upload(ur_world *w, const ur_world_tile *t, char *err)
     }
     /* leaf cells: cell (a, b) lies between mesh lines a .. a + 1; the ring
      * cells (skirts) never show leaves */
-    float lo = s->height_map[0], hi = s->height_map[0];
-    for (size_t i = 1; i < n1 * n1; i++) {
-        float v = s->height_map[i];
-        lo = v < lo ? v : lo;
-        hi = v > hi ? v : hi;
-    }
     for (size_t b = 0; b <= n1; b++)
         for (size_t a = 0; a <= n1; a++) {
             uint8_t on = 0;
@@ -415,7 +427,7 @@ int ur_world_upload(ur_world *w, const ur_world_tile *t, char *err)
     tl->n = n;
     tl->size = s->extent[0];
     tl->spacing = s->extent[0] / (float)n;
-    tl->skirt = (hi - lo) + tl->spacing;
+    tl->skirt = ur_world_skirt_depth(s);
     tl->bytes = 3 * n1 * n1 * 4 + (n1 + 2) * (n1 + 2) * 4;
     for (int k = 0; k < UG_KIND_COUNT; k++) tl->bytes += (size_t)tl->ninst[k] * 64;
     w->bytes += tl->bytes;
@@ -482,7 +494,7 @@ static void draw_ground(ur_world *w, const placed *p, int layer)
     gl->UniformMatrix4fv(g->view_proj, 1, GL_FALSE, p->vp);
     gl->Uniform2i(g->grid, t->n + 1, t->n + 1);
     gl->Uniform1f(g->spacing, t->spacing);
-    gl->Uniform1f(g->skirt, t->skirt);
+    gl->Uniform1f(g->skirt, w->no_skirts ? 0.0f : t->skirt);
     gl->Uniform2f(g->origin, (float)p->o[0], (float)p->o[1]);
     gl->Uniform1i(g->height, 0);
     gl->Uniform1i(g->variant, 1);

@@ -109,11 +109,19 @@ typedef struct ur_world ur_world;
 ur_world *ur_world_create(ur_renderer *r, char *err);
 void ur_world_destroy(ur_world *w);   /* NULL ok; context current */
 
-/* Upload a tile: returns its handle (>= 0), or -1 with err. The skirt depth
- * is the tile's height range plus one sample spacing. */
+/* The skirt depth of a tile (metres): its height range plus one sample
+ * spacing. Any gap between its edge and a neighbour's, of any level and
+ * any LOD lines, is at most the height range of the samples along that
+ * edge plus the slope across a span, so it is covered. */
+float ur_world_skirt_depth(const ur_scene_data *d);
+
+/* Upload a tile: returns its handle (>= 0), or -1 with err. */
 int ur_world_upload(ur_world *w, const ur_world_tile *t, char *err);
 /* Free a tile's GPU objects; its handle may be given out again. */
 void ur_world_release(ur_world *w, int handle);
+/* Skirts on (1, the default) or off (0): for tests and comparisons that
+ * show the cracks they close. */
+void ur_world_set_skirts(ur_world *w, int on);
 /* Tiles uploaded and not released, and the bytes of their GPU objects
  * (textures, and the instance matrices kept for culling). */
 int ur_world_count(const ur_world *w);
