@@ -69,6 +69,7 @@ struct ur_world {
     size_t inst_cap;
     size_t bytes;
     int no_skirts;               /* ur_world_set_skirts(w, 0) */
+    float detail;                /* ur_world_set_detail: small foliage within, metres (0 = everywhere) */
 };
 
 /* ------------------------------------------------------------ camera */
@@ -197,6 +198,11 @@ void ur_world_destroy(ur_world *w)
 }
 
 int ur_world_count(const ur_world *w) { return w ? w->count : 0; }
+void ur_world_set_detail(ur_world *w, float metres)
+{
+    if (w) w->detail = metres > 0.0f ? metres : 0.0f;
+}
+
 void ur_world_set_skirts(ur_world *w, int on)
 {
     if (w) w->no_skirts = !on;
@@ -448,6 +454,7 @@ typedef struct placed {
     wtile *t;
     double o[2];                 /* corner - anchor, metres */
     double dist2;
+    int small;                   /* small foliage drawn (ur_world_set_detail) */
     float vp[16];                /* view-projection of the tile's local frame (corner at 0) */
     float eye[3];                /* the eye in the tile's local frame */
 } placed;
@@ -555,6 +562,10 @@ static int draw(ur_world *w, const ur_world_camera *cam, const int *handles, int
         double half = 0.5 * (double)t->size;
         double cx = rel[0] + half, cy = rel[1] + half;
         p->dist2 = cx * cx + cy * cy;
+        /* distance from the eye to the tile's square at z = 0 */
+        double gx = fmax(0.0, fmax(rel[0], -rel[0] - (double)t->size));
+        double gy = fmax(0.0, fmax(rel[1], -rel[1] - (double)t->size));
+        p->small = !(w->detail > 0.0f) || sqrt(gx * gx + gy * gy + rel[2] * rel[2]) < (double)w->detail;
     }
     qsort(pl, (size_t)m, sizeof *pl, by_distance);
     if (ur_rhook_frame_begin(w->r, width, height, err)) {
@@ -572,10 +583,11 @@ static int draw(ur_world *w, const ur_world_camera *cam, const int *handles, int
         st.triangles += tile_lists(w, p, focal);
         ur_rhook_draw_instances(w->r, p->vp, UG_TREE, p->eye, focal, t->inst[UG_TREE], t->ninst[UG_TREE], w->vis,
                                 w->far);
-        ur_rhook_draw_instances(w->r, p->vp, UG_SAPLING, p->eye, focal, t->inst[UG_SAPLING], t->ninst[UG_SAPLING],
-                                w->vis, w->far);
+        if (p->small)
+            ur_rhook_draw_instances(w->r, p->vp, UG_SAPLING, p->eye, focal, t->inst[UG_SAPLING],
+                                    t->ninst[UG_SAPLING], w->vis, w->far);
         draw_ground(w, p, 0);
-        for (int k = 0; k < UG_KIND_COUNT; k++) st.instances[k] += t->ninst[k];
+        for (int k = 0; k < UG_KIND_COUNT; k++) st.instances[k] += k == UG_TREE || p->small ? t->ninst[k] : 0;
     }
     gl->Disable(GL_CULL_FACE);
     /* alpha-masked: leaf layer, bushes, shrubs; the frame's alpha stays 1 */
@@ -585,6 +597,7 @@ static int draw(ur_world *w, const ur_world_camera *cam, const int *handles, int
         placed *p = &pl[i];
         wtile *t = p->t;
         draw_ground(w, p, 1);
+        if (!p->small) continue;
         ur_rhook_draw_instances(w->r, p->vp, UG_BUSH, p->eye, focal, t->inst[UG_BUSH], t->ninst[UG_BUSH], w->vis,
                                 w->far);
         ur_rhook_draw_instances(w->r, p->vp, UG_SHRUB, p->eye, focal, t->inst[UG_SHRUB], t->ninst[UG_SHRUB], w->vis,

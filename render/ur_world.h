@@ -119,6 +119,12 @@ float ur_world_skirt_depth(const ur_scene_data *d);
 int ur_world_upload(ur_world *w, const ur_world_tile *t, char *err);
 /* Free a tile's GPU objects; its handle may be given out again. */
 void ur_world_release(ur_world *w, int handle);
+/* Small foliage (saplings, bushes, shrubs) is drawn on the tiles nearer
+ * than this many metres (3D distance to the tile's square at z = 0); trees
+ * on every tile. 0 (the default) = every tile. The page and the world
+ * render.png set it to the level-0 distance: small foliage near, where it
+ * is more than a few pixels tall (docs/rendering.md, "Worlds"). */
+void ur_world_set_detail(ur_world *w, float metres);
 /* Skirts on (1, the default) or off (0): for tests and comparisons that
  * show the cracks they close. */
 void ur_world_set_skirts(ur_world *w, int on);
@@ -129,7 +135,7 @@ size_t ur_world_bytes(const ur_world *w);
 
 typedef struct ur_world_stats {
     int tiles, triangles;        /* ground triangles drawn (skirts included) */
-    int instances[UG_KIND_COUNT];/* after frustum culling */
+    int instances[UG_KIND_COUNT];/* in the tiles drawn with that kind (before frustum culling) */
 } ur_world_stats;
 
 /* Draw the tiles `handles` (in any order) seen from cam into framebuffer
@@ -143,11 +149,16 @@ int ur_world_draw_rgba(ur_world *w, const ur_world_camera *cam, const int *handl
 /* ---- the terrain LOD of a vertex-layout tile (pure C; web/js/world.js
  * has the same function) */
 
+/* Largest span, in sample cells, one coarse cell of a tile may cover: larger
+ * than the scene's UR_LOD_MAX_STEP, since a distant tile is a few hundred
+ * pixels wide and its level already chose its sample spacing. */
+#define UR_WORLD_LOD_MAX_STEP 64
+
 /* Vertex lines kept along one axis of a tile's (n + 3)-line mesh: line 0
  * (the skirt under the edge x = 0), lines 1 .. n + 1 (sample a - 1 at
  * (a - 1) * size / n) and line n + 2 (the skirt under x = size). As
  * ur_lod_lines: from line 1, each next line is the farthest 1 + m + s,
- * s a power of two <= UR_LOD_MAX_STEP dividing the sample index m, whose
+ * s a power of two <= UR_WORLD_LOD_MAX_STEP dividing the sample index m, whose
  * span projects to at most max_px pixels at its nearest point along the
  * axis; lines 0, 1, n + 1 and n + 2 are always kept (so neighbours of one
  * level share their edge vertices). Writes at most n + 3 lines; returns

@@ -158,7 +158,7 @@ int ur_world_lod_lines(int n, float size, float eye, float focal_px, float max_p
     lines[k++] = 0;
     lines[k++] = 1;
     while (a < last) {
-        int m = a - 1, s = UR_LOD_MAX_STEP;
+        int m = a - 1, s = UR_WORLD_LOD_MAX_STEP;
         while (s > 1 && m % s != 0) s >>= 1;
         for (; s > 1; s >>= 1) {
             int b = a + s < last ? a + s : last;

@@ -281,6 +281,7 @@ int plat_headless_render_world_png(plat_headless *h, const plat_world_frame *f, 
             return -1;
         }
     int rc = frame_buffer(h, width, height, err);
+    ur_world_set_detail(h->world, f->detail);
     if (rc == 0)
         rc = ur_world_draw_rgba(h->world, &f->camera, handles, f->count, width, height, h->rgba, NULL, err);
     free(handles);

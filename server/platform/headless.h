@@ -49,6 +49,7 @@ typedef struct plat_world_frame {
     const uint64_t *keys;
     int count;
     ur_world_camera camera;
+    float detail;                /* ur_world_set_detail: small foliage within, metres */
 } plat_world_frame;
 int plat_headless_render_world_png(plat_headless *h, const plat_world_frame *f, int width, int height,
                                    uint8_t **png, size_t *png_len, char *err);

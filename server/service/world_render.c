@@ -154,6 +154,7 @@ svc_status svc__world_hold(svc *s, const svc_world_render_req *q, svc_world_hold
     h->frame.tiles = h->views;
     h->frame.keys = h->keys;
     h->frame.count = h->n;
+    h->frame.detail = q->lod_distance;   /* small foliage on the tiles within the level-0 distance */
     *out = h;
     *frame = &h->frame;
     return SVC_OK;

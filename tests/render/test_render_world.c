@@ -221,14 +221,14 @@ static void test_lod_lines(void)
             CHECK(b > a);
             uint32_t p = 1;
             while (p < s) p <<= 1;
-            CHECK_MSG(p == s && s <= UR_LOD_MAX_STEP && m % s == 0, "eye %g: span %u..%u", (double)eyes[e], a, b);
+            CHECK_MSG(p == s && s <= UR_WORLD_LOD_MAX_STEP && m % s == 0, "eye %g: span %u..%u", (double)eyes[e], a, b);
             if (s > 1) {
                 float lo = (float)m * (size / N), hi = (float)(b - 1) * (size / N);
                 float d = eyes[e] < lo ? lo - eyes[e] : (eyes[e] > hi ? eyes[e] - hi : 0.0f);
                 CHECK((hi - lo) * 565.0f <= 16.0f * d);
             }
         }
-        if (eyes[e] > 1000.0f) CHECK(n == N / UR_LOD_MAX_STEP + 3);   /* far: every span the largest */
+        if (eyes[e] > 1000.0f) CHECK(n == N / UR_WORLD_LOD_MAX_STEP + 3);   /* far: every span the largest */
     }
 }
 
@@ -589,8 +589,58 @@ static void test_gl_upload_errors(void)
     CHECK(sky_in_rows(img, IW, 0, IH) == IW * IH);
 }
 
-int main(void)
+/* Dump modes for web/js/world.js's twin test (tests/web/test_world_modules.mjs):
+ *   --select T AX AY EX EY EZ VIEW LOD MAXLEVEL   the selected tiles, "L/tx/ty" per line
+ *   --lines N SIZE EYE FOCAL MAXPX                 ur_world_lod_lines, space-separated
+ *   --ground SEED LEVEL TX TY X Y                  ug_tile_ground_height (%.9g), default map */
+static int dump(int argc, char **argv)
 {
+    char err[UG_ERR_SIZE];
+    if (!strcmp(argv[1], "--select") && argc == 11) {
+        ur_world_select_desc d = desc_at(strtoll(argv[3], NULL, 10), strtoll(argv[4], NULL, 10), strtod(argv[5], NULL),
+                                         strtod(argv[6], NULL), strtod(argv[7], NULL), strtof(argv[8], NULL),
+                                         strtof(argv[9], NULL));
+        d.tile_size = strtof(argv[2], NULL);
+        d.max_level = atoi(argv[10]);
+        int n = ur_world_select(&d, ids, UR_WORLD_MAX_TILES, err);
+        if (n < 0 || n > UR_WORLD_MAX_TILES) {
+            printf("error %d %s\n", n, n < 0 ? err : "too many");
+            return 1;
+        }
+        for (int i = 0; i < n; i++) printf("%d/%d/%d\n", ids[i].level, (int)ids[i].tx, (int)ids[i].ty);
+        return 0;
+    }
+    if (!strcmp(argv[1], "--lines") && argc == 7) {
+        int n = atoi(argv[2]);
+        uint32_t *l = malloc(((size_t)n + 3) * sizeof *l);
+        int k = ur_world_lod_lines(n, strtof(argv[3], NULL), strtof(argv[4], NULL), strtof(argv[5], NULL),
+                                   strtof(argv[6], NULL), l);
+        for (int i = 0; i < k; i++) printf(i ? " %u" : "%u", l[i]);
+        printf("\n");
+        free(l);
+        return 0;
+    }
+    if (!strcmp(argv[1], "--ground") && argc == 8) {
+        ug_image map;
+        size_t len;
+        const uint8_t *png = ug_default_map_png(&len);
+        if (ug_png_decode(png, len, &map, err)) return 1;
+        ug_tile *t = NULL;
+        ug_tile_desc td = {.seed = (uint32_t)strtoul(argv[2], NULL, 10), .map = &map, .level = atoi(argv[3]),
+                           .tx = (int32_t)atol(argv[4]), .ty = (int32_t)atol(argv[5])};
+        int rc = ug_tile_generate(&td, &t, err) != UG_OK;
+        if (!rc) printf("%.9g\n", (double)ug_tile_ground_height(t, strtof(argv[6], NULL), strtof(argv[7], NULL)));
+        ug_tile_destroy(t);
+        ug_image_free(&map);
+        return rc;
+    }
+    fprintf(stderr, "usage: test_render_world [--select ...|--lines ...|--ground ...]\n");
+    return 2;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc > 1) return dump(argc, argv);
     RUN(test_select_levels_by_distance);
     RUN(test_select_no_overlap_covers_the_disc);
     RUN(test_select_far_away_same_pattern);
