@@ -41,3 +41,22 @@ set_tests_properties(web_bench PROPERTIES
   SKIP_RETURN_CODE 77
   RUN_SERIAL TRUE
   TIMEOUT 300)
+
+# World mode (docs/web.md, "World mode"): walking 100 m with every frame
+# drawn, within the tile budget and bounded memory; keys and mouse; tile
+# 10^6, aborted requests and released tiles. The pure modules (selection,
+# LOD lines, ground, walk camera, streamer) against the C code in node.
+foreach(c walk input far)
+  add_test(NAME web_world_${c}
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_world.mjs ${c})
+  set_tests_properties(web_world_${c} PROPERTIES
+    LABELS browser
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 300)
+endforeach()
+add_test(NAME web_world_modules COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_world_modules.mjs)
+set_tests_properties(web_world_modules PROPERTIES
+  LABELS web
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_WORLD_BIN=$<TARGET_FILE:test_render_world>"
+  TIMEOUT 120)

@@ -90,9 +90,9 @@ export const CHROMIUM_ARGS = ['--no-sandbox', '--disable-gpu', '--disable-backgr
   '--enable-unsafe-swiftshader', '--disable-renderer-backgrounding', '--disable-background-timer-throttling',
   '--disable-backgrounding-occluded-windows'];
 
-export async function launchBrowser() {
+export async function launchBrowser(extraArgs = []) {
   const { chromium, chromiumPath } = await loadDeps();
-  return chromium.launch({ executablePath: chromiumPath, headless: true, args: CHROMIUM_ARGS });
+  return chromium.launch({ executablePath: chromiumPath, headless: true, args: [...CHROMIUM_ARGS, ...extraArgs] });
 }
 
 /** A page that records console errors and uncaught exceptions. */
@@ -163,13 +163,13 @@ export function meanAbsDiff(a, b) {
  * stopped afterwards whatever happens. Prints "1 passed, 0 failed" or
  * "0 passed, 1 failed" and sets the exit code.
  */
-export async function runCase(name, fn, { serverArgs = [] } = {}) {
+export async function runCase(name, fn, { serverArgs = [], browserArgs = [] } = {}) {
   const t0 = Date.now();
   let server = null, browser = null, failed = null;
   try {
     await loadDeps();
     server = await startServer(serverArgs);
-    browser = await launchBrowser();
+    browser = await launchBrowser(browserArgs);
     await fn({ server, browser });
   } catch (e) {
     failed = e;

@@ -5,6 +5,7 @@ import { ApiError, getRecipe, postRecipe, uploadMap } from './api.js';
 import { OrbitCamera, cameraFromManifest, referenceAt } from './camera.js';
 import { Renderer, fetchAssets } from './renderer.js';
 import { KINDS, loadScene } from './scene.js';
+import { WorldMode, bindWorldPanel } from './world.js';
 
 const BASE = '';                         // same origin as the page
 const DEFAULT_SEED = 13;                 // the reference demo starts at seed 13
@@ -41,6 +42,10 @@ const state = {
 };
 
 let renderer = null;
+// world mode (?world=1, docs/web.md): the tiles of an unbounded world around a walk camera
+const worldMode = params.get('world') === '1';
+let world = null;
+let worldUrlAt = 0;
 let referenceBase = cameraFromManifest(null);
 let orbit = null;
 // seconds, or null for the live clock; ?t=SECONDS freezes the bob (as render.png's t)
@@ -90,11 +95,13 @@ function shortId(id) { return id === 'default' ? 'default' : id.slice(0, 10) + '
 
 function updateUrl() {
   const q = new URLSearchParams();
+  if (worldMode) q.set('world', '1');
   q.set('seed', String(state.seed));
   if (state.map !== 'default') q.set('map', state.map);
   if (state.recipe !== 'default') q.set('recipe', state.recipe);
   if (!state.bob) q.set('bob', '0');
   if (frozenTime !== null) q.set('t', String(frozenTime));
+  if (world) world.urlParams(q);
   history.replaceState(null, '', `${location.pathname}?${q}`);
 }
 
@@ -112,6 +119,7 @@ function updateOverlay() {
 
 // ------------------------------------------------------------------ loading
 async function loadCurrent() {
+  if (worldMode) return loadWorld();
   const seq = ++loadSeq;
   if (loadAbort) loadAbort.abort();
   const abort = new AbortController();
@@ -152,6 +160,38 @@ async function loadCurrent() {
     dirty = true;
   } catch (e) {
     if (seq !== loadSeq || (e && e.name === 'AbortError')) return;
+    showError(e);
+    if (state.frameCount === 0) rejectReady(e);
+  }
+}
+
+// World mode: the walk camera and tile streamer (world.js) for this seed, map, recipe.
+async function loadWorld() {
+  const seq = ++loadSeq;
+  state.status = 'loading';
+  clearError();
+  updateUrl();
+  updateOverlay();
+  $('seed').value = String(state.seed);
+  showStatus(`Loading world ${state.seed}…`);
+  try {
+    const [, recipeJson] = await Promise.all([assetsReady, getRecipe(BASE, state.recipe)]);
+    if (seq !== loadSeq) return;
+    if (!world) {
+      world = new WorldMode({ base: BASE, renderer, params, seed: state.seed, map: state.map, recipe: state.recipe, onError: showError });
+      world.camera.bind($('view'), () => { dirty = true; });
+      await world.start(recipeJson);
+      bindWorldPanel(() => world, () => { dirty = true; updateUrl(); });
+    } else {
+      world.setSource(state.seed, state.map, state.recipe, recipeJson);
+    }
+    state.sceneKey = `${state.seed}|${state.map}|${state.recipe}`;
+    state.status = 'ready';
+    hideStatus();
+    updateOverlay();
+    dirty = true;
+  } catch (e) {
+    if (seq !== loadSeq) return;
     showError(e);
     if (state.frameCount === 0) rejectReady(e);
   }
@@ -261,7 +301,7 @@ function drawFrame(now) {
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
   const t0 = performance.now();
   if (state.timings.firstFrameMs === null) state.timings.firstDrawAt = t0;
-  const complete = renderer.draw(currentCamera(now), w, h);
+  const complete = world ? world.draw(now, w, h) : renderer.draw(currentCamera(now), w, h);
   const dt = performance.now() - t0;
   frameMsAvg = frameMsAvg ? frameMsAvg * 0.9 + dt * 0.1 : dt;
   if (complete && state.status === 'ready') {
@@ -284,7 +324,8 @@ function drawFrame(now) {
 
 function tick(now) {
   requestAnimationFrame(tick);
-  const animating = state.status === 'ready' && !state.freeCamera && state.bob && frozenTime === null;
+  const animating = world ? world.camera.moving || world.streamer.changed
+    : state.status === 'ready' && !state.freeCamera && state.bob && frozenTime === null;
   if (dirty || animating || frameWaiters.length) {
     dirty = false;
     drawFrame(now);
@@ -295,8 +336,13 @@ function tick(now) {
     $('ov-fps').textContent = state.fps.toFixed(1);
     $('ov-rate').title = `JavaScript ${frameMsAvg.toFixed(1)} ms per frame`;
     $('ov-rate').lastChild.textContent = animating || fpsFrames ? ' fps' : ' fps (idle: draws on change)';
+    if (world) {
+      const ws = world.status();
+      $('ov-view').textContent = `tiles: ${ws.loaded} loaded, ${ws.inflight} loading, ${ws.drawn.tiles} drawn · ${(ws.bytes / 1048576).toFixed(0)} MiB`;
+      if (now - worldUrlAt > 1000) { worldUrlAt = now; updateUrl(); }
+    }
     const st = renderer.stats;
-    if (state.counts && st && KINDS.every((k) => st[k] !== undefined)) {
+    if (!world && state.counts && st && KINDS.every((k) => st[k] !== undefined)) {
       $('ov-view').textContent = `in view: ${KINDS.map((k) => st[k]).join(' / ')} (after frustum culling)`;
     }
     fpsFrames = 0;
@@ -310,6 +356,7 @@ function bindInput() {
   window.addEventListener('keydown', (e) => {
     const tag = e.target && e.target.tagName;
     if ((tag === 'INPUT' && e.target.type !== 'checkbox') || tag === 'TEXTAREA' || tag === 'SELECT') return;
+    if (worldMode) return;   // arrows move the walk camera (walk.js)
     if (e.key === 'ArrowLeft') { e.preventDefault(); setSeed(state.seed - 1); }
     else if (e.key === 'ArrowRight') { e.preventDefault(); setSeed(state.seed + 1); }
   });
@@ -343,6 +390,7 @@ function bindInput() {
     dirty = true;
   });
   $('screenshot').addEventListener('click', screenshot);
+  if (!worldMode) bindWorldPanel(() => null);
   $('error-close').addEventListener('click', clearError);
   $('token').value = state.token;
   if (state.token) $('token-row').hidden = false;
@@ -357,6 +405,7 @@ function bindInput() {
   let drag = null;
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
   canvas.addEventListener('pointerdown', (e) => {
+    if (worldMode) return;   // drag looks around (walk.js)
     canvas.focus();
     drag = { x: e.clientX, y: e.clientY, pan: e.shiftKey || e.button === 2 };
     canvas.setPointerCapture(e.pointerId);
@@ -377,6 +426,7 @@ function bindInput() {
   canvas.addEventListener('pointerup', endDrag);
   canvas.addEventListener('pointercancel', endDrag);
   canvas.addEventListener('wheel', (e) => {
+    if (worldMode) return;
     e.preventDefault();
     if (!state.freeCamera) {
       state.freeCamera = true;
@@ -435,6 +485,8 @@ window.understory = {
     return renderer.canvas.toDataURL('image/png');
   },
   get renderer() { return renderer; },
+  /** World mode (?world=1): the WorldMode (world.js), null otherwise. */
+  get world() { return world; },
 };
 
 // ------------------------------------------------------------------ start
