@@ -26,6 +26,7 @@
 #include "vw_options.h"
 #include "vw_scene.h"
 #include "vw_err.h"
+#include "vw_world_main.h"
 
 #define RETRY_SECONDS 3.0            /* interactive retry period after a failure */
 
@@ -753,6 +754,9 @@ int main(int argc, char **argv)
         !app->glPixelStorei_ || !app->glReadPixels_) {
         fprintf(stderr, "understory-viewer: the GL context lacks core GLES 3.0 functions\n");
         rc = 1;
+    } else if (app->opt.world) {   /* --world: vw_world_main.c */
+        rc = vw_world_run(app->win, &app->opt, &app->http, app->have_map_img ? &app->map_img : NULL,
+                          app->have_recipe ? &app->recipe : NULL, &quit_signal);
     } else if (app->opt.screenshot) {
         rc = run_screenshot(app);
     } else {

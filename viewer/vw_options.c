@@ -52,6 +52,16 @@ void vw_options_usage(FILE *f)
 "                     for 0.25 s; look=DX:DY: a mouse drag; wait: a frame\n"
 "                     without a key; resize=WxH: resize the window; tests)\n"
 "\n"
+"World (--world: walk through an unbounded world of tiles, docs/viewer.md):\n"
+"  --world            stream world tiles around a walk / fly camera instead of\n"
+"                     showing one scene (server or --local)\n"
+"  --at X,Y[,Z]       start position, world metres (default 7.5,7.5; without Z\n"
+"                     the eye stands 1.7 m above the ground)\n"
+"  --yaw DEG --pitch DEG  start heading (90: looking +y) and pitch (-7)\n"
+"  --fly              start flying (F switches walk / fly)\n"
+"  --view M --lod M   view distance (160) and level-0 distance (8), metres\n"
+"  --tiles N --mb N   budget: tiles held (96), MiB of loaded tiles (128)\n"
+"\n"
 "  --help             this text     --version   print the version\n"
 "\n"
 "Keys:\n"
@@ -128,6 +138,32 @@ static int parse_double(const char *s, double lo, double hi, double *out)
     return 0;
 }
 
+/* "X,Y" or "X,Y,Z": finite doubles, x and y within 1e13, z within 1e5. */
+static int parse_at(const char *s, double out[3], int *have_z)
+{
+    if (!s)
+        return -1;
+    const char *p = s;
+    for (int i = 0; i < 3; i++) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        double lim = i < 2 ? 1e13 : 1e5;
+        if (errno || end == p || !(v >= -lim && v <= lim))
+            return -1;
+        out[i] = v;
+        if (*end == ',' && i < 2) {
+            p = end + 1;
+        } else if (!*end && i >= 1) {
+            *have_z = i == 2;
+            return 0;
+        } else {
+            return -1;
+        }
+    }
+    return -1;
+}
+
 static int parse_vec3(const char *s, float out[3])
 {
     if (!s)
@@ -164,6 +200,14 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
     o->retry_delay = 1.0;
     o->timeout = 60.0;
     o->context = "auto";
+    o->at[0] = o->at[1] = 7.5;
+    o->at[2] = 1.7;
+    o->yaw = 90.0;
+    o->pitch = -7.0;
+    o->view = 160.0;
+    o->lod = 8.0;
+    o->max_tiles = 96;
+    o->max_mb = 128.0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -178,6 +222,26 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
         } else if (!strcmp(a, "--local")) {
             o->local = 1;
             takes = 0;
+        } else if (!strcmp(a, "--world")) {
+            o->world = 1;
+            takes = 0;
+        } else if (!strcmp(a, "--fly")) {
+            o->fly = 1;
+            takes = 0;
+        } else if (!strcmp(a, "--at")) {
+            bad = parse_at(v, o->at, &o->have_at_z);
+        } else if (!strcmp(a, "--yaw")) {
+            bad = parse_double(v, -36000.0, 36000.0, &o->yaw);
+        } else if (!strcmp(a, "--pitch")) {
+            bad = parse_double(v, -85.0, 85.0, &o->pitch);
+        } else if (!strcmp(a, "--view")) {
+            bad = parse_double(v, 10.0, 4000.0, &o->view);
+        } else if (!strcmp(a, "--lod")) {
+            bad = parse_double(v, 1.0, 500.0, &o->lod);
+        } else if (!strcmp(a, "--tiles")) {
+            bad = parse_int(v, 4, 512, &o->max_tiles);
+        } else if (!strcmp(a, "--mb")) {
+            bad = parse_double(v, 8.0, 2048.0, &o->max_mb);
         } else if (!strcmp(a, "--window-readback")) {
             o->window_readback = 1;
             takes = 0;
@@ -250,6 +314,10 @@ int vw_options_parse(vw_options *o, int argc, char **argv)
             return 2;
         }
         i += takes;
+    }
+    if (o->world && o->window_readback) {
+        fprintf(stderr, "understory-viewer: --window-readback is for scenes, not --world\n");
+        return 2;
     }
     if (o->textures && !o->local) {
         fprintf(stderr, "understory-viewer: --textures needs --local (a server serves its own)\n");

@@ -30,6 +30,15 @@ typedef struct vw_options {
     int msaa;                /* --msaa N (0 = renderer default) */
     const char *keys;        /* --keys K1,K2,..: keys pressed one per frame once loaded (tests) */
     int quit_after;          /* --quit-after N: interactive mode quits after N frames (0 = never) */
+    /* world mode (--world, vw_world.h) */
+    int world;               /* --world */
+    double at[3];            /* --at X,Y[,Z]: world metres (7.5, 7.5; z from the ground when walking) */
+    int have_at_z;
+    double yaw, pitch;       /* --yaw DEG (90: looking +y), --pitch DEG (-7) */
+    int fly;                 /* --fly: start flying (default walking) */
+    double view, lod;        /* --view M (160), --lod M (8) */
+    int max_tiles;           /* --tiles N (96) */
+    double max_mb;           /* --mb N (128) */
 } vw_options;
 
 /* Parse argv. Returns 0 ok, 1 when --help/--version was handled (exit 0),

@@ -31,7 +31,7 @@ endforeach()
 if(XVFB_RUN)
   foreach(case no_display unreachable server_error screenshot_matches_server bad_blobs custom
                hanging recovers
-               keys)
+               keys world)
     add_test(NAME viewer.${case}
              COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x720x24"
                      ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${case})

@@ -15,6 +15,7 @@
 #include "vw_manifest.h"
 #include "vw_options.h"
 #include "vw_scene.h"
+#include "vw_world.h"
 
 static ug_scene *small_scene(uint32_t seed)
 {
@@ -281,8 +282,95 @@ static void test_loader_supersedes(void)
     vw_loader_destroy(l);
 }
 
+/* --world options: defaults, doubles for far positions, ranges. */
+static void test_world_options(void)
+{
+    vw_options o;
+    char *a[] = {"v", "--world", "--at", "15000007.25,-14999992.5", "--yaw", "45", "--fly", "--view", "300",
+                 "--lod", "12", "--tiles", "40", "--mb", "64"};
+    CHECK(vw_options_parse(&o, (int)(sizeof a / sizeof *a), a) == 0);
+    CHECK(o.world && o.fly && o.at[0] == 15000007.25 && o.at[1] == -14999992.5 && !o.have_at_z);
+    CHECK(o.yaw == 45.0 && o.view == 300.0 && o.lod == 12.0 && o.max_tiles == 40 && o.max_mb == 64.0);
+    char *d[] = {"v", "--world"};
+    CHECK(vw_options_parse(&o, 2, d) == 0);
+    CHECK(o.at[0] == 7.5 && o.at[1] == 7.5 && o.yaw == 90.0 && o.pitch == -7.0 && o.view == 160.0 && o.lod == 8.0 &&
+          o.max_tiles == 96 && !o.fly);
+    char *bad[][4] = {{"v", "--world", "--at", "1"}, {"v", "--world", "--at", "1,2,3,4"},
+                      {"v", "--world", "--at", "2e13,0"}, {"v", "--world", "--view", "5"},
+                      {"v", "--world", "--lod", "0"}, {"v", "--world", "--tiles", "2"},
+                      {"v", "--world", "--pitch", "90"}, {"v", "--world", "--mb", "1"}};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++)
+        CHECK_MSG(vw_options_parse(&o, 4, bad[i]) == 2, "%s %s accepted", bad[i][2], bad[i][3]);
+}
+
+static double slope_ground(void *user, double x, double y, int *known)
+{
+    (void)user;
+    *known = 1;
+    return 0.1 * x + 0.05 * y;
+}
+
+/* The walk camera: the page's (web/js/walk.js) speeds and ground rule. */
+static void test_walk_camera(void)
+{
+    vw_walk c;
+    double e[3] = {0.0, 0.0, 9.0};
+    vw_walk_init(&c, e, M_PI / 2, -0.1, 1);
+    vw_walk_settle(&c, slope_ground, NULL);
+    CHECK_NEAR(c.eye[2], VW_WALK_HEIGHT, 1e-12);
+    vw_walk_input in = {.forward = 1.0};
+    vw_walk_update(&c, &in, 1.0, slope_ground, NULL);
+    CHECK_NEAR(c.eye[1], VW_WALK_SPEED, 1e-9);
+    CHECK_NEAR(c.eye[0], 0.0, 1e-9);
+    CHECK_NEAR(c.eye[2], slope_ground(NULL, c.eye[0], c.eye[1], &(int){0}) + VW_WALK_HEIGHT, 1e-12);
+    in.run = 1;
+    vw_walk_update(&c, &in, 1.0, slope_ground, NULL);
+    CHECK_NEAR(c.eye[1], VW_WALK_SPEED * (1.0 + VW_RUN_FACTOR), 1e-9);
+    vw_walk_input left = {.right = -1.0};
+    vw_walk_update(&c, &left, 0.5, slope_ground, NULL);
+    CHECK_NEAR(c.eye[0], -0.7, 1e-9);   /* A: left, facing +y */
+    /* fly: along the view, up, never below the ground */
+    vw_walk f;
+    double fe[3] = {0.0, 0.0, 10.0};
+    vw_walk_init(&f, fe, 0.0, -M_PI / 4, 0);
+    vw_walk_input fw = {.forward = 1.0};
+    vw_walk_update(&f, &fw, 1.0, slope_ground, NULL);
+    CHECK_NEAR(f.eye[0], VW_FLY_SPEED * M_SQRT1_2, 1e-9);
+    CHECK_NEAR(f.eye[2], 10.0 - VW_FLY_SPEED * M_SQRT1_2, 1e-9);
+    vw_walk_input down = {.up = -1.0};
+    vw_walk_update(&f, &down, 100.0, slope_ground, NULL);
+    CHECK(f.eye[2] >= slope_ground(NULL, f.eye[0], f.eye[1], &(int){0}) + 0.3 - 1e-9);
+    /* the camera relative to an anchor, far away */
+    vw_walk g;
+    double ge[3] = {15000007.25, -14999992.5, 2.0};
+    vw_walk_init(&g, ge, M_PI / 2, 0.0, 0);
+    ur_world_camera cam;
+    int64_t anchor[2] = {1000000, -1000000};
+    vw_walk_camera(&g, anchor, 15.0, 200.0f, &cam);
+    CHECK(cam.eye[0] == 7.25 && cam.eye[1] == 7.5 && cam.eye[2] == 2.0);
+    CHECK(ur_world_camera_valid(&cam) && cam.target[1] > cam.eye[1]);
+}
+
+/* The streamer refuses bad descriptions (its streaming is the viewer.world
+ * case: it needs a GL context for the uploads). */
+static void test_world_desc_checks(void)
+{
+    char err[UG_ERR_SIZE];
+    ug_recipe r;
+    ug_recipe_default(&r);
+    r.grid[0] = r.grid[1] = 16;
+    vw_world_desc d = {.local = 1, .recipe_local = &r, .seed = 13, .tile_size = 15.0f, .view = 60.0f, .lod = 8.0f,
+                       .max_tiles = 24, .max_bytes = 64u << 20, .max_inflight = 2};
+    CHECK(vw_world_create(&d, NULL, err) == NULL);
+    d.max_tiles = 0;
+    CHECK(vw_world_create(&d, (ur_world *)1, err) == NULL);
+}
+
 int main(void)
 {
+    RUN(test_world_options);
+    RUN(test_walk_camera);
+    RUN(test_world_desc_checks);
     RUN(test_manifest_roundtrip);
     RUN(test_manifest_rejects);
     RUN(test_resolve);

@@ -4,7 +4,7 @@
 #   UNDERSTORY_BIN  build/bin/understory      VIEWER_BIN  build/bin/understory-viewer
 #   IMGCMP          tests/viewer/imgcmp binary
 # Cases: help, no_display, unreachable, server_error, screenshot_matches_server,
-#        bad_blobs, custom, hanging, recovers, keys
+#        bad_blobs, custom, hanging, recovers, keys, world
 # Tolerances (docs/viewer.md): viewer vs server render.png and --local vs server
 # within MAX_MAD (mean abs luma difference, 0..255) and MIN_SSIM.
 set -uo pipefail
@@ -345,6 +345,83 @@ keys)
         grep -q "$w" <<<"$title" || fail "title lacks '$w': $title"
     done
     ok "keys: seed steps, screenshots, bob off, fly + look, C reset, reload, resize, quit; title"
+    ;;
+world)
+    # --world (docs/viewer.md, "World mode") against the real server: the
+    # screenshot of a fly camera is the server's world render.png of the
+    # same camera (same tiles, same renderer); walking keeps the eye 1.7 m
+    # above the ground; scripted walking moves the camera and streams;
+    # --local generates the tiles in-process; bad world options exit 2.
+    start_server --gen-threads 2 || fail "server did not start"
+    viewer --world --server "$URL" --fly --at 7.5,7.5,3 --yaw 90 --pitch -7 --view 120 --lod 8 \
+        --width 320 --height 180 --screenshot "$T/world.png" 2> "$T/viewer.log" \
+        || { cat "$T/viewer.log"; fail "world screenshot: exit $?"; }
+    cat "$T/viewer.log"
+    "$IMGCMP" "$T/world.png" --size 320x180 --min-nonsky 0.3 || fail "world screenshot"
+    target=$(python3 -c "
+import math
+y, p = 90 * math.pi / 180, -7 * math.pi / 180
+cp = math.cos(p)
+print('%r,%r,%r' % (7.5 + cp * math.cos(y), 7.5 + cp * math.sin(y), 3 + math.sin(p)))")
+    curl -s -o "$T/server.png" -w '%{http_code}' \
+        "$URL/v1/worlds/13/render.png?width=320&height=180&eye=7.5,7.5,3&target=$target&view=120&lod=8" \
+        > "$T/code" || fail "world render.png"
+    [ "$(cat "$T/code")" = 200 ] || fail "world render.png: HTTP $(cat "$T/code")"
+    "$IMGCMP" "$T/world.png" "$T/server.png" --max-mad "$MAX_MAD" --min-ssim "$MIN_SSIM" \
+        || fail "the viewer's world differs from the server's world render.png"
+    python3 - "$T/world.png" <<'PY' || fail "world screenshot: sky above, ground below"
+import struct, sys, zlib
+# a PNG reader for the viewer's 8-bit RGBA screenshots (filters 0-4)
+d = open(sys.argv[1], 'rb').read()
+w, h = struct.unpack('>II', d[16:24])
+idat, i = b'', 8
+while i < len(d):
+    n = struct.unpack('>I', d[i:i + 4])[0]
+    if d[i + 4:i + 8] == b'IDAT': idat += d[i + 8:i + 8 + n]
+    i += 12 + n
+raw, bpp, rows, prev = zlib.decompress(idat), 4, [], bytearray(w * 4)
+for y in range(h):
+    f, line = raw[y * (w * 4 + 1)], bytearray(raw[y * (w * 4 + 1) + 1:(y + 1) * (w * 4 + 1)])
+    for x in range(len(line)):
+        a = line[x - bpp] if x >= bpp else 0
+        b, c = prev[x], prev[x - bpp] if x >= bpp else 0
+        pr = a + b - c
+        pa, pb, pc = abs(pr - a), abs(pr - b), abs(pr - c)
+        line[x] = (line[x] + [0, a, b, (a + b) // 2, a if pa <= pb and pa <= pc else (b if pb <= pc else c)][f]) & 255
+    rows.append(line)
+    prev = line
+sky = lambda r, x: all(abs(r[x * 4 + k] - v) <= 6 for k, v in enumerate((186, 219, 222)))
+top = sum(sky(rows[y], x) for y in range(4) for x in range(w)) / (4.0 * w)
+low = sum(sky(rows[y], x) for y in range(h // 2, h) for x in range(w))
+print("world screenshot: sky share of the top rows %.2f, sky pixels in the lower half %d" % (top, low))
+sys.exit(0 if top > 0.3 and low == 0 else 1)
+PY
+    # walking: ten scripted running steps of 0.25 s forward (+y), then quit
+    viewer --world --server "$URL" --width 240 --height 135 --view 100 \
+        --keys W,W,W,W,W,W,W,W,W,W,wait,esc 2> "$T/walk.log" || { cat "$T/walk.log"; fail "world keys: exit $?"; }
+    title=$(grep "title at exit" "$T/walk.log")
+    echo "$title"
+    python3 - "$title" <<'PY' || fail "walking: position, mode or tiles in the title"
+import re, sys
+m = re.search(r"at (-?[\d.]+), (-?[\d.]+), (-?[\d.]+) - walk - tiles (\d+) loaded, (\d+) loading, (\d+) drawn", sys.argv[1])
+assert m, sys.argv[1]
+x, y, z, loaded, loading, drawn = float(m[1]), float(m[2]), float(m[3]), int(m[4]), int(m[5]), int(m[6])
+assert abs(x - 7.5) < 0.01, x
+assert abs(y - (7.5 + 10 * 1.4 * 4 * 0.25)) < 0.01, y        # 10 x 0.25 s running (4 x 1.4 m/s)
+assert 1.7 < z < 4.5, z                                        # 1.7 m above the ground
+assert loaded > 10 and drawn > 10, (loaded, drawn)
+PY
+    # --local: the tiles generated in-process
+    viewer --world --local --view 60 --width 160 --height 90 --screenshot "$T/local.png" 2> "$T/local.log" \
+        || { cat "$T/local.log"; fail "world --local: exit $?"; }
+    "$IMGCMP" "$T/local.png" --size 160x90 --min-nonsky 0.3 || fail "world --local screenshot"
+    for bad in "--at 1" "--at 1,2,3,4" "--view 5" "--lod 0" "--tiles 2" "--pitch 90" "--window-readback"; do
+        # shellcheck disable=SC2086
+        viewer --world $bad --screenshot "$T/never.png" 2>/dev/null; rc=$?
+        [ $rc -eq 2 ] || fail "--world $bad: exit $rc, not 2"
+    done
+    stop_server
+    ok "world: screenshot = the server's world render.png, walking 14 m on the ground, --local, bad options"
     ;;
 *)
     fail "unknown case $CASE"

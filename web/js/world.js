@@ -721,7 +721,7 @@ export class WorldMode {
     this.streamer.update(eye);
     const list = this.streamer.drawList();
     this.streamer.changed = false;
-    const cam = this.camera.camera(1.25 * this.streamer.budget.view + 2 * this.tileSize);
+    const cam = this.camera.camera(1.25 * Math.max(this.streamer.budget.view, 40));   // render.png's far plane
     if (!this.ready) return false;
     const ok = this.world.draw(list, cam, this._anchorFor(eye), width, height);
     if (ok) this.frames++;
