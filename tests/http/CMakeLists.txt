@@ -48,6 +48,11 @@ foreach(t api badinput durability concurrency render worlds)
   set_tests_properties(http.${t} PROPERTIES LABELS http TIMEOUT 240 SKIP_RETURN_CODE 77
     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
 endforeach()
+# World tiles through the server: time per new level-0 / level-2 tile beside a
+# new scene, bytes per km^2 per level (docs/generation.md, "Performance of worlds").
+add_test(NAME bench.world_http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/world_http_bench.sh)
+set_tests_properties(bench.world_http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   add_test(NAME bench.http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   set_tests_properties(bench.http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77

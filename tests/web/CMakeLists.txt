@@ -55,6 +55,13 @@ foreach(c walk input far)
     SKIP_RETURN_CODE 77
     TIMEOUT 300)
 endforeach()
+add_test(NAME web_world_bench COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_world.mjs bench)
+set_tests_properties(web_world_bench PROPERTIES
+  LABELS "bench;browser"
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+  SKIP_RETURN_CODE 77
+  RUN_SERIAL TRUE
+  TIMEOUT 400)
 add_test(NAME web_world_modules COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_world_modules.mjs)
 set_tests_properties(web_world_modules PROPERTIES
   LABELS web

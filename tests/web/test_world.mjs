@@ -211,6 +211,34 @@ const cases = {
   },
 };
 
+// The page's frame time while walking (label bench; reports, never
+// asserts): 60 m at a walker's pace, every frame timed (draw + finish), the
+// scene page's frame in the same browser for comparison.
+cases.bench = async ({ server, browser }) => {
+  const { page } = await openWorld(browser, server, '&view=160&lod=8&tiles=96&mb=128');
+  const st = await waitIdle(page, 'start');
+  const ms = [];
+  for (let step = 0; step < 60; step++) {
+    await page.evaluate(() => window.understory.world.walk(1));
+    const f = await probe(page);
+    ms.push(f.ms);
+    await new Promise((r) => setTimeout(r, 300));
+  }
+  const end = await status(page);
+  const scene = await newPage(browser, { width: W, height: H });
+  await scene.page.goto(`${server.url}/?seed=13&t=0`);
+  await scene.page.evaluate(() => window.understory.waitScene());
+  const sceneMs = await scene.page.evaluate(() => {
+    const r = window.understory.renderer, t = [];
+    for (let i = 0; i < 9; i++) { const a = performance.now(); window.understory.capture(); r.finish(); t.push(performance.now() - a); }
+    return t;
+  });
+  console.log(`world page, ${W}x${H} on SwiftShader, view 160 m, lod 8 m: ${st.loaded} tiles at the start, ${end.loaded} at the end`);
+  console.log(`  frame while walking (draw + finish + read back): median ${median(ms).toFixed(0)} ms, min ${Math.min(...ms).toFixed(0)}, max ${Math.max(...ms).toFixed(0)} (${ms.length} frames)`);
+  console.log(`  the scene page's frame (draw + read back as PNG), same browser: median ${median(sceneMs).toFixed(0)} ms, min ${Math.min(...sceneMs).toFixed(0)}`);
+  console.log(`  drawn at the end: ${end.drawn.tiles} tiles, ${end.drawn.triangles} ground triangles, instances ${JSON.stringify(end.drawn.instances)}`);
+};
+
 const name = process.argv[2];
 if (!cases[name]) {
   console.error(`usage: test_world.mjs ${Object.keys(cases).join('|')}`);
