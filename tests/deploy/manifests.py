@@ -7,12 +7,17 @@ resources, image, replica counts and HPA bounds, ConfigMap references and
 $(VAR) expansions, label selectors, Service ports, the nginx template's
 placeholders being set wherever it is used; that the Dockerfile's runtime
 stage installs the Debian package of every library the built program links
-(objdump, ldd, dpkg -S); and that every `understory serve` option written in
+(objdump, ldd, dpkg -S), or computes that list in its build stage; that
+every stage of the three Dockerfiles starts FROM ${DEBIAN_IMAGE}; that
+compose's images are variables defaulting to the public images, its roots
+read-only; and that every `understory serve` option written in
 compose, Kubernetes, the Dockerfile and the systemd unit is one the built
 program accepts (its --help).
 
 Usage: manifests.py SOURCE_DIR [UNDERSTORY_BIN]
 Exit status 0 when every check passes, 1 otherwise (each failure printed).
+The schema validation of the Kubernetes objects is k8s_schema.mjs; the images
+are built and run by the container tier (tests/container).
 """
 import os
 import re
@@ -105,6 +110,14 @@ for name in ("replica1", "replica2", "replica3"):
           "compose %s: waits for a healthy redis" % name)
     check(s.get("stop_grace_period") is not None, "compose %s: stop_grace_period" % name)
 check("healthcheck" in svcs.get("redis", {}), "compose redis: healthcheck")
+# Images selectable without editing the file, the public ones by default.
+for name, var, default in (("replica1", "UNDERSTORY_IMAGE", "understory:latest"),
+                           ("redis", "UNDERSTORY_REDIS_IMAGE", "redis:7-bookworm"),
+                           ("nginx", "UNDERSTORY_NGINX_IMAGE", "nginx:1.25-bookworm")):
+    check(svcs.get(name, {}).get("image") == "${%s:-%s}" % (var, default),
+          "compose %s: image ${%s:-%s}" % (name, var, default))
+for name in ("replica1", "replica2", "replica3", "redis", "nginx"):
+    check(svcs.get(name, {}).get("read_only") is True, "compose %s: read-only root filesystem" % name)
 ng = svcs.get("nginx", {})
 env = ng.get("environment", {})
 for p in PLACEHOLDERS:
@@ -274,10 +287,28 @@ if check(cmdm is not None, "Dockerfile: CMD"):
     cargs = re.findall(r'"([^"]*)"', cmdm.group(1))
     check(cargs[:1] == ["serve"], "Dockerfile: CMD runs serve")
     check_serve_args(cargs[1:], "Dockerfile CMD")
+# Every stage of every image starts FROM the one base image argument, so
+# they build from a local Debian as well as from a registry's.
+for fn in ("Dockerfile", "redis.Dockerfile", "nginx.Dockerfile"):
+    with open(os.path.join(DEPLOY, fn)) as f:
+        text = f.read()
+    froms = re.findall(r"^FROM\s+(\S+)", text, re.M)
+    check(bool(froms) and all(x == "${DEBIAN_IMAGE}" for x in froms),
+          "%s: every stage FROM ${DEBIAN_IMAGE} (got %s)" % (fn, froms))
+    check(re.search(r"^ARG DEBIAN_IMAGE=debian:bookworm-slim$", text, re.M) is not None,
+          "%s: ARG DEBIAN_IMAGE defaults to the public debian:bookworm-slim" % fn)
+    check("HEALTHCHECK" in text or fn == "nginx.Dockerfile", "%s: HEALTHCHECK" % fn)
+check("nodejs npm" in dockerfile, "Dockerfile: Node from Debian's nodejs and npm packages")
 # The runtime stage installs the package of every library the built program
-# needs directly (ELF NEEDED), found with ldd + dpkg -S on this Debian 12.
+# needs directly (ELF NEEDED), found with ldd + dpkg -S on this Debian 12 --
+# unless the build stage computes that list itself (objdump NEEDED + dpkg -S
+# into runtime-packages), which the container tier checks for real (ldd
+# inside the image).
 runtime = dockerfile.split("FROM ${DEBIAN_IMAGE}\n")[-1]
-if BIN and os.access(BIN, os.X_OK):
+computed = "runtime-packages" in runtime and re.search(r"objdump -p .*NEEDED", dockerfile) is not None
+if computed:
+    check("$(cat /tmp/runtime-packages)" in runtime, "Dockerfile: runtime stage installs the computed runtime-packages")
+if BIN and os.access(BIN, os.X_OK) and not computed:
     try:
         needed = re.findall(r"NEEDED\s+(\S+)", subprocess.run(["objdump", "-p", BIN], capture_output=True,
                                                                 text=True, timeout=30).stdout)

@@ -1,7 +1,7 @@
 // main.js - the Understory page: state, URL, interaction, frame loop, and the
 // test hook `window.understory` (docs/web.md).
 
-import { ApiError, getRecipe, postRecipe, uploadMap } from './api.js';
+import { ApiError, getRecipe, glbUrl, postRecipe, uploadMap } from './api.js';
 import { OrbitCamera, cameraFromManifest, referenceAt } from './camera.js';
 import { Renderer, fetchAssets } from './renderer.js';
 import { KINDS, loadScene } from './scene.js';
@@ -103,6 +103,9 @@ function updateUrl() {
   if (frozenTime !== null) q.set('t', String(frozenTime));
   if (world) world.urlParams(q);
   history.replaceState(null, '', `${location.pathname}?${q}`);
+  // the "download .glb" link follows the scene on screen
+  $('download-glb').href = glbUrl(BASE, state.seed, state.map, state.recipe);
+  $('download-glb').download = `understory-seed${state.seed}.glb`;
 }
 
 function updateOverlay() {
