@@ -13,33 +13,9 @@
 #include <string.h>
 
 #include "api.h"
+#include "world_params.h"
 
 int api_scene_ref(http_req *r, svc_scene_ref *ref, http_outcome *out);   /* scenes.c */
-
-/* A canonical decimal int64: "0" or an optional '-' and digits without a
- * leading zero, at most 19 digits. 0, or -1. */
-static int parse_i64(const char *s, int64_t *out)
-{
-    if (!s || !*s)
-        return -1;
-    const char *p = s;
-    int neg = *p == '-';
-    if (neg)
-        p++;
-    size_t n = strlen(p);
-    if (n == 0 || n > 19 || (p[0] == '0' && (n > 1 || neg)))
-        return -1;
-    uint64_t v = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (p[i] < '0' || p[i] > '9')
-            return -1;
-        v = v * 10 + (uint64_t)(p[i] - '0');
-    }
-    if (v > (uint64_t)INT64_MAX + (neg ? 1u : 0u))
-        return -1;
-    *out = neg ? (int64_t)(0 - v) : (int64_t)v;
-    return 0;
-}
 
 /* Seed, map, recipe, level, tx, ty of a tile route. 0, or answered (*out). */
 static int tile_ref(http_req *r, svc_tile_ref *ref, http_outcome *out)
@@ -49,7 +25,7 @@ static int tile_ref(http_req *r, svc_tile_ref *ref, http_outcome *out)
     int64_t v[3];
     for (int i = 0; i < 3; i++) {
         const char *t = http_param(r, names[i]);
-        if (parse_i64(t, &v[i])) {
+        if (api_parse_i64(t, &v[i])) {
             *out = http_reply_error(r, 400, "bad_tile",
                                     "%s '%.40s': expected a decimal integer (optional '-', no '+', "
                                     "spaces or leading zeros)", names[i], t ? t : "");
@@ -155,44 +131,6 @@ http_outcome api_tile_instances(http_req *r)
 
 /* ------------------------------------------------------------ render.png */
 
-/* A finite double in plain decimal (ug_parse_float's syntax). 0, or -1. */
-static int parse_f64(const char *s, double *out)
-{
-    if (!s || !*s || strlen(s) > 40)
-        return -1;
-    for (const char *p = s; *p; p++)
-        if (!strchr("0123456789+-.eE", *p))
-            return -1;
-    char *end;
-    double v = strtod(s, &end);
-    if (*end || !isfinite(v))
-        return -1;
-    *out = v;
-    return 0;
-}
-
-static int parse_vec3d(const char *s, double v[3])
-{
-    char buf[128];
-    if (!s || strlen(s) >= sizeof buf)
-        return -1;
-    strcpy(buf, s);
-    double t[3];
-    char *p = buf;
-    for (int i = 0; i < 3; i++) {
-        char *c = strchr(p, ',');
-        if ((i < 2) != (c != NULL))
-            return -1;
-        if (c)
-            *c = 0;
-        if (parse_f64(p, &t[i]) != 0)
-            return -1;
-        p = c ? c + 1 : p;
-    }
-    memcpy(v, t, sizeof t);
-    return 0;
-}
-
 /* Horizontal coordinates as far as any world reaches (the int32 tile range
  * of the largest level-0 tiles), heights as the scene renders'. */
 #define API_WORLD_MAX_XY 1e13
@@ -269,9 +207,9 @@ static http_outcome start(http_req *r)
         return bad(r, "width", v, "an integer 1..4096");
     if ((v = http_query(r, "height")) && ug_parse_int(v, 1, 4096, &q.height))
         return bad(r, "height", v, "an integer 1..4096");
-    if ((v = http_query(r, "eye")) && parse_vec3d(v, eye))
+    if ((v = http_query(r, "eye")) && api_parse_vec3d(v, eye))
         return bad(r, "eye", v, "x,y,z (finite numbers, metres)");
-    if ((v = http_query(r, "target")) && parse_vec3d(v, target))
+    if ((v = http_query(r, "target")) && api_parse_vec3d(v, target))
         return bad(r, "target", v, "x,y,z (finite numbers, metres)");
     if ((v = http_query(r, "fov")) && (ug_parse_float(v, &q.fov_y_deg) || !(q.fov_y_deg > 0.0f && q.fov_y_deg < 180.0f)))
         return bad(r, "fov", v, "degrees in (0, 180)");

@@ -132,7 +132,8 @@ understory_fuzz_target(fuzz_pack ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_pack.c
 understory_fuzz_target(fuzz_request ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_request.c
                        SOURCES ${CMAKE_SOURCE_DIR}/server/http/http_parse.c
                                ${CMAKE_SOURCE_DIR}/server/http/http_route.c
-                       INCLUDES ${CMAKE_SOURCE_DIR}/server/http
+                               ${CMAKE_SOURCE_DIR}/server/api/world_params.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/server/http ${CMAKE_SOURCE_DIR}/server/api
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/request.dict SECONDS 15)
 # The --store redis://HOST:PORT[/DB] spec parser (store_redis.c compiled
 # without UNDERSTORY_HAVE_HIREDIS: the parser and the stub, no hiredis).

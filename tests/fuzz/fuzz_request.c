@@ -20,6 +20,7 @@
 
 #include "http_parse.h"
 #include "http_route.h"
+#include "world_params.h"
 #include "ug.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
@@ -47,7 +48,24 @@ static const http_route routes[] = {
     {HTTP_GET, "/v1/scenes/{seed}/instances/{kind}.bin", no_handler, "blob", NULL, 0, 0, NULL, NULL},
     {HTTP_GET, "/vendor/{package}/{path+}", no_handler, "vendor", NULL, 0, 0, NULL, NULL},
     {HTTP_GET, "/web/{path+}", no_handler, "web", NULL, 0, 0, NULL, NULL},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}", no_handler, "tile", NULL, 0, 0, NULL, NULL},
+    {HTTP_GET, "/v1/worlds/{seed}/tiles/{level}/{tx}/{ty}/instances/{kind}.bin", no_handler, "tile_blob", NULL, 0,
+     0, NULL, NULL},
 };
+
+/* Tile coordinates as the world routes read them (api/world_params.c,
+ * before ug_tile_check's ranges): canonical int64 text only, so whatever
+ * parses prints back as the same text. */
+static void check_tile_int(const char *s)
+{
+    int64_t v = 0;
+    if (api_parse_i64(s, &v) != 0)
+        return;
+    char back[32];
+    snprintf(back, sizeof back, "%lld", (long long)v);
+    if (strcmp(back, s))
+        abort();
+}
 
 static void check_route(const http_target *t)
 {
@@ -70,6 +88,12 @@ static void check_route(const http_target *t)
             const char *kind = http_match_get(&m, "kind");
             if (kind && strchr(kind, '/'))
                 abort();
+            static const char *const tile_caps[] = {"level", "tx", "ty"};
+            for (int c = 0; c < 3; c++) {
+                const char *v = http_match_get(&m, tile_caps[c]);
+                if (v)
+                    check_tile_int(v);
+            }
         }
         http_match_free(&m);
     }
@@ -125,6 +149,12 @@ static void check_values(const char *s)
         abort();
     float f = NAN;
     if (ug_parse_float(s, &f) == 0 && (!isfinite(f) || strspn(s, "0123456789+-.eE") != strlen(s)))
+        abort();
+    check_tile_int(s);
+    double d = NAN, dv[3] = {NAN, NAN, NAN};
+    if (api_parse_f64(s, &d) == 0 && (!isfinite(d) || strspn(s, "0123456789+-.eE") != strlen(s)))
+        abort();
+    if (api_parse_vec3d(s, dv) == 0 && (!isfinite(dv[0]) || !isfinite(dv[1]) || !isfinite(dv[2])))
         abort();
     float v[3] = {NAN, NAN, NAN};
     if (ug_parse_vec3(s, v) == 0) {

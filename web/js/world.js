@@ -561,7 +561,15 @@ export class TileStreamer {
   update(eye) {
     this.eye = eye.slice();
     const b = this.budget;
-    const sel = selectTiles({ tileSize: this.tileSize, eye, view: b.view, lod: b.lod, max: b.maxTiles * 4 }) || [];
+    let sel = selectTiles({ tileSize: this.tileSize, eye, view: b.view, lod: b.lod });
+    if (!sel) {
+      // more than MAX_TILES: say so once, and stream the nearest maxTiles of them meanwhile
+      if (!this.tooMany) this.onError(new ApiError(`This view needs more than ${MAX_TILES} tiles: lower view= or raise lod= in the URL.`));
+      this.tooMany = true;
+      sel = selectTiles({ tileSize: this.tileSize, eye, view: b.view, lod: b.lod, maxLevel: MAX_LEVEL, max: MAX_TILES * 64 }) || [];
+    } else {
+      this.tooMany = false;
+    }
     for (const t of sel) { t.key = tileKey(t); t.d = tileDistance(this.tileSize, eye, t); }
     sel.sort((a, c) => a.d - c.d);
     this.wanted = sel.slice(0, b.maxTiles);
