@@ -43,7 +43,7 @@ const char *const api_error_codes[] = {
     "render_queue_full", "render_failed", "assets_unavailable", "internal_error",
     "insufficient_storage", "generation_queue_full", "scene_too_costly", "render_too_large",
     "bad_seed", "bad_parameter", "unknown_kind", "unsupported_media_type",
-    "bad_asset", "invalid_pack", "missing_file", NULL,
+    "bad_asset", "invalid_pack", "missing_file", "bad_tile", NULL,
 };
 
 unsigned api_http_status(svc_status st)

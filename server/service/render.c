@@ -26,6 +26,7 @@ struct svc_render_wait {
     svc_scene_wait *scene_wait; /* while the scene is being generated */
     svc_waiter scene_waiter;
     ur_assetset *assets;        /* the pack's set, held while the job runs (NULL: built-in) */
+    svc_world_hold *world;      /* a world render's tiles, held while the job runs */
     svc_cache_entry *result;    /* the PNG in the cache (ok only) */
     atomic_int refs;            /* requests attached */
     svc_waiter *waiters;
@@ -101,6 +102,7 @@ static void wait_unref(svc *s, svc_render_wait *rw)
         svc_cache_release(s->cache, rw->result);
         svc_scene_release(s, rw->scene);
         ur_assetset_release(rw->assets);
+        svc__world_release(s, rw->world);
         free(rw->job.png);
         free(rw);
     }
@@ -119,6 +121,8 @@ static void finish(svc_render_wait *rw)
     rw->scene = NULL;
     ur_assetset_release(rw->assets);
     rw->assets = NULL;
+    svc__world_release(s, rw->world);
+    rw->world = NULL;
     pthread_mutex_lock(&s->render_lock);
     svc_render_wait **pp = (svc_render_wait **)&s->renders_inflight;
     while (*pp && *pp != rw)
@@ -337,4 +341,75 @@ void svc_render_leave(svc *s, svc_render_wait *rw)
 {
     if (rw)
         wait_unref(s, rw);
+}
+
+/* A world render (svc.h): the same join-in and queue as a scene render,
+ * with the tiles the camera sees held instead of a scene. */
+svc_status svc_world_render_start(svc *s, const svc_world_render_req *q, const char *key, svc_waiter *w,
+                                  svc_render_wait **wait, char *err)
+{
+    *wait = NULL;
+    svc_render_pool *rp = svc__render_pool(s);
+    if (!svc_render_pool_available(rp)) {
+        ug_errf(err, "rendering is unavailable on this server: %s", svc_render_pool_error(rp));
+        return SVC_RENDER_UNAVAILABLE;
+    }
+    uint64_t pixels = (uint64_t)q->width * (uint64_t)q->height;
+    if (pixels > svc_max_render_pixels(s)) {
+        ug_errf(err, "a %dx%d render is %llu pixels, over this server's budget of %llu pixels "
+                "(--max-render-pixels)", q->width, q->height, (unsigned long long)pixels,
+                (unsigned long long)svc_max_render_pixels(s));
+        return SVC_RENDER_TOO_LARGE;
+    }
+    pthread_mutex_lock(&s->render_lock);
+    *wait = join_locked(s, key, w);
+    pthread_mutex_unlock(&s->render_lock);
+    if (*wait) {
+        svc_metrics_render_cache_hit(s->metrics);
+        return SVC_PENDING;
+    }
+    svc_render_wait *rw = calloc(1, sizeof *rw);
+    if (!rw) {
+        ug_errf(err, "out of memory");
+        return SVC_NOMEM;
+    }
+    rw->srv = s;
+    snprintf(rw->key, sizeof rw->key, "%s", key);
+    svc_status st = svc__world_hold(s, q, &rw->world, &rw->job.world, err);
+    if (st != SVC_OK) {
+        free(rw);
+        return st;
+    }
+    rw->job.width = q->width;
+    rw->job.height = q->height;
+    rw->job.done = job_done;
+    rw->job.user = rw;
+    atomic_init(&rw->refs, 2);   /* the request, and the render while in flight */
+    w->next = NULL;
+    rw->waiters = w;
+    pthread_mutex_lock(&s->render_lock);
+    /* the tiles may have taken a while: another request may have started
+     * the same render meanwhile */
+    svc_render_wait *other = join_locked(s, key, w);
+    if (!other) {
+        rw->next_inflight = s->renders_inflight;
+        s->renders_inflight = rw;
+    }
+    pthread_mutex_unlock(&s->render_lock);
+    if (other) {
+        svc__world_release(s, rw->world);
+        free(rw);
+        svc_metrics_render_cache_hit(s->metrics);
+        *wait = other;
+        return SVC_PENDING;
+    }
+    *wait = rw;
+    int sub = svc_render_pool_submit(rp, &rw->job);
+    if (sub != SVC_RENDER_POOL_QUEUED) {
+        rw->refused = sub == SVC_RENDER_POOL_FULL ? SVC_RENDER_BUSY : SVC_RENDER_UNAVAILABLE;
+        if (sub == SVC_RENDER_POOL_FULL)
+            svc_metrics_render_rejected(s->metrics);
+        finish(rw);
+    }
+    return SVC_PENDING;
 }

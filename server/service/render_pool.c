@@ -107,9 +107,19 @@ static void *render_main(void *arg)
         /* a GLB bakes its ground into a texture x texture framebuffer */
         uint64_t pixels = job->kind == SVC_JOB_GLB ? (uint64_t)job->glb.texture * (uint64_t)job->glb.texture
                                                    : (uint64_t)job->width * (uint64_t)job->height;
-        uint64_t cells = (uint64_t)job->scene->width * (uint64_t)job->scene->height, inst = 0;
-        for (int k = 0; k < UG_KIND_COUNT; k++)
-            inst += (uint64_t)job->scene->foliage[k].count;
+        uint64_t cells = 0, inst = 0;
+        if (job->world) {   /* a world render: every tile it draws */
+            for (int i = 0; i < job->world->count; i++) {
+                const ur_scene_data *d = &job->world->tiles[i].data;
+                cells += (uint64_t)d->width * (uint64_t)d->height;
+                for (int k = 0; k < UG_KIND_COUNT; k++)
+                    inst += (uint64_t)d->foliage[k].count;
+            }
+        } else {
+            cells = (uint64_t)job->scene->width * (uint64_t)job->scene->height;
+            for (int k = 0; k < UG_KIND_COUNT; k++)
+                inst += (uint64_t)job->scene->foliage[k].count;
+        }
         /* this thread now holds what this render needs, instead of what it kept */
         uint64_t need = svc_render_bytes(pixels, cells, inst);
         r->held = r->held - kept + need;
@@ -127,6 +137,10 @@ static void *render_main(void *arg)
          * (a GLB job's options carry the same pack: ur_renderer_glb). */
         if (glb)
             job->ok = h && plat_headless_glb(h, job->scene, &job->glb, &job->png, &job->png_len, job->err) == 0;
+        else if (job->world)
+            job->ok = h && plat_headless_use_assets(h, NULL, job->err) == 0 &&
+                      plat_headless_render_world_png(h, job->world, job->width, job->height, &job->png,
+                                                     &job->png_len, job->err) == 0;
         else
             job->ok = h && plat_headless_use_assets(h, job->assets, job->err) == 0 &&
                       plat_headless_render_png(h, job->scene, &job->camera, job->width, job->height,

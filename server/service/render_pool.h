@@ -24,10 +24,12 @@
 typedef struct svc_render_pool svc_render_pool;
 
 enum { SVC_JOB_PNG = 0, SVC_JOB_GLB = 1 };   /* svc_render_job.kind */
+struct plat_world_frame;   /* headless.h */
 
 typedef struct svc_render_job {
     /* inputs (owned by the submitter, valid until done is called) */
     const ug_scene *scene;
+    const struct plat_world_frame *world;   /* set: a world render (camera and scene unused) */
     ur_camera camera;
     int width, height;
     const ur_assetset *assets;   /* the asset pack to draw with (held by the submitter), NULL = built-in */

@@ -69,6 +69,13 @@ char *svc__packs_metrics(svc *s, char *text);   /* text realloc'd with the asset
 /* The assets part of the memory budget (svc_memory_get): the decoded files in the shared cache plus
  * the packs the render threads keep uploaded, and their bounds. */
 void svc__packs_memory(svc *s, uint64_t *used, uint64_t *limit);
+/* world_render.c: the tiles of a world render (selected for its camera,
+ * acquired), held while its job runs; *frame points into the hold. */
+typedef struct svc_world_hold svc_world_hold;
+struct plat_world_frame;
+svc_status svc__world_hold(svc *s, const svc_world_render_req *q, svc_world_hold **out,
+                           const struct plat_world_frame **frame, char *err);
+void svc__world_release(svc *s, svc_world_hold *h);   /* NULL ok */
 
 /* blob.c */
 svc_blob *svc__blob_new(uint8_t *data, size_t len);   /* takes data (malloc'd); NULL = OOM (data freed) */

@@ -67,7 +67,7 @@ if(NOT CURL_PROGRAM OR NOT PYTHON3_PROGRAM)
   message(WARNING "curl or python3 missing: the http tier is not run")
   return()
 endif()
-foreach(t api badinput durability concurrency render assets assets_render assets_walkthrough)
+foreach(t api badinput durability concurrency render assets assets_render assets_walkthrough worlds)
   add_test(NAME http.${t} COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh)
   set_tests_properties(http.${t} PROPERTIES LABELS http TIMEOUT 240 SKIP_RETURN_CODE 77
     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;ASSET_TOOL=$<TARGET_FILE:asset_tool>")
@@ -79,6 +79,11 @@ set_tests_properties(http.assets PROPERTIES TIMEOUT 600)
 add_test(NAME bench.assets COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/assets_bench.sh)
 set_tests_properties(bench.assets PROPERTIES LABELS bench TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
   ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;ASSET_TOOL=$<TARGET_FILE:asset_tool>")
+# World tiles through the server: time per new level-0 / level-2 tile beside a
+# new scene, bytes per km^2 per level (docs/generation.md, "Performance of worlds").
+add_test(NAME bench.world_http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/world_http_bench.sh)
+set_tests_properties(bench.world_http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>")
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   add_test(NAME bench.http COMMAND ${BASH_PROGRAM} ${CMAKE_SOURCE_DIR}/tests/bench/http_bench.sh)
   set_tests_properties(bench.http PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77

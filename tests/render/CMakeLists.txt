@@ -46,6 +46,9 @@ if(CURL_PROGRAM AND PYTHON3_PROGRAM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/endpo
   add_test(NAME render.endpoint COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/endpoint.sh)
   set_tests_properties(render.endpoint PROPERTIES LABELS render TIMEOUT 300
     ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;${RENDER_LSAN}")
+  add_test(NAME render.world_endpoint COMMAND ${BASH_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/world_endpoint.sh)
+  set_tests_properties(render.world_endpoint PROPERTIES LABELS render TIMEOUT 400 SKIP_RETURN_CODE 77
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;${RENDER_LSAN}")
 endif()
 
 # Benchmark (label bench, not in CI's sanitizer pass): median/min/max of the
@@ -62,3 +65,17 @@ set_target_properties(bench_pack PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BIN
 add_test(NAME bench.pack COMMAND bench_pack 7 1024)
 set_tests_properties(bench.pack PROPERTIES LABELS bench TIMEOUT 600 RUN_SERIAL TRUE
   ENVIRONMENT "${RENDER_LSAN}")
+
+# World tiles in the renderer (render/ur_world.h): the tile selection and
+# LOD lines (pure), the skirts against every measured gap between levels,
+# and world frames on the headless EGL backend (sky above, ground below, no
+# sky through cracks where levels meet, continuity across a tile edge, tile
+# 10^6 like tile 0).
+add_executable(test_render_world test_render_world.c)
+target_include_directories(test_render_world PRIVATE ${CMAKE_SOURCE_DIR}/tests/unit ${CMAKE_SOURCE_DIR}/render
+                           ${CMAKE_SOURCE_DIR}/server/platform)
+target_link_libraries(test_render_world PRIVATE understory_platform understory_render understory_gen m)
+set_target_properties(test_render_world PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME render.world COMMAND test_render_world)
+set_tests_properties(render.world PROPERTIES LABELS render TIMEOUT 300
+  ENVIRONMENT "${RENDER_LSAN};UNDERSTORY_WORLD_OUT=${CMAKE_CURRENT_BINARY_DIR}")
