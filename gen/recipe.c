@@ -19,7 +19,7 @@
 #include "ug.h"
 #include "ug_fmt.h"
 
-typedef enum ftype { F_FLOAT, F_INT, F_CHANNEL, F_AXES } ftype;
+typedef enum ftype { F_FLOAT, F_INT, F_CHANNEL, F_AXES, F_OUTSIDE } ftype;
 typedef enum fcheck { C_NONE, C_MINMAX, C_BOUNDS } fcheck;
 
 typedef struct field {
@@ -67,6 +67,20 @@ typedef struct field {
     {"foliage." name ".chunks", F_INT, 2, OFF(foliage[k].chunks), 1, 1000, C_NONE, "",        \
      "sampling chunks along x and y"}
 
+/* World-only rows (ug_world_recipe, paths "world."): left out of the
+ * canonical JSON while they hold their defaults (is_optional), so recipes
+ * that do not set them keep their canonical JSON and id. */
+#define WORLD_FOLIAGE_FIELDS(k, name)                                                         \
+    {"world.foliage." name ".size", F_FLOAT, 1, OFF(world.foliage[k].size), 0.001, 1000,      \
+     C_NONE, "m", "size of the model at scale 1; an instance's size is size * scale * "       \
+     "stretch (level thinning)"},                                                             \
+    {"world.foliage." name ".spacing", F_FLOAT, 1, OFF(world.foliage[k].spacing), 0, 1000,    \
+     C_NONE, "m", "0: chunk sampling; else one candidate per cell of a world-aligned "        \
+     "jittered grid of this side, kept with probability density * spacing^2 (in worlds it "   \
+     "replaces limit and bounds)"},                                                           \
+    {"world.foliage." name ".min_distance", F_FLOAT, 1, OFF(world.foliage[k].min_distance),   \
+     0, 1000, C_NONE, "m", "jittered grid: minimum distance between instances, <= spacing"}
+
 static const field fields[] = {
     {"extent", F_FLOAT, 2, OFF(extent), 1, 1000, C_NONE, "m", "size of the square along x and y"},
     {"grid", F_INT, 2, OFF(grid), 2, UG_MAX_GRID, C_NONE, "",
@@ -111,6 +125,25 @@ static const field fields[] = {
     FOLIAGE_FIELDS(UG_BUSH, "bush"),
     FOLIAGE_FIELDS(UG_SHRUB, "shrub"),
     FOLIAGE_FIELDS(UG_TREE, "tree"),
+    {"world.map.extent", F_FLOAT, 2, OFF(world.map.extent), 0, 1e7, C_NONE, "m",
+     "worlds: the scene map covers [0, extent[0]] x [0, extent[1]]; 0 = the recipe's extent"},
+    {"world.map.outside", F_OUTSIDE, 1, OFF(world.map.outside), 0, 0, C_NONE, "",
+     "worlds: what lies outside the map (clamp: the edge texels, repeat, mirror, procedural: "
+     "noise for r, g, b)"},
+    {"world.map.blend", F_FLOAT, 1, OFF(world.map.blend), 0, 100000, C_NONE, "m",
+     "procedural: the map's edge fades into the noise over this distance"},
+    {"world.map.mean", F_FLOAT, 3, OFF(world.map.mean), 0, 1, C_NONE, "",
+     "procedural: mean of r, g, b"},
+    {"world.map.amplitude", F_FLOAT, 3, OFF(world.map.amplitude), 0, 2, C_NONE, "",
+     "procedural: r, g, b = clamp(mean + amplitude * fbm, 0, 1)"},
+    FBM_FIELDS("world.map.noise", world.map.noise, "the procedural map noise (value fbm)"),
+    {"world.lod.min_samples", F_FLOAT, 1, OFF(world.lod_min_samples), 0, 1000, C_NONE, "",
+     "at level L >= 1 an instance survives when its size >= min_samples * the level's sample "
+     "spacing"},
+    WORLD_FOLIAGE_FIELDS(UG_SAPLING, "sapling"),
+    WORLD_FOLIAGE_FIELDS(UG_BUSH, "bush"),
+    WORLD_FOLIAGE_FIELDS(UG_SHRUB, "shrub"),
+    WORLD_FOLIAGE_FIELDS(UG_TREE, "tree"),
 };
 #define NFIELDS (sizeof fields / sizeof fields[0])
 
@@ -133,6 +166,11 @@ static const char *const *enum_names(const field *f, int *count)
     *count = 0;
     return NULL;
 }
+
+static const char *const outside_names[UG_OUTSIDE_COUNT] = {"clamp", "repeat", "mirror", "procedural"};
+
+/* World-only fields: optional in the canonical JSON. */
+static int is_optional(const field *f) { return !strncmp(f->path, "world.", 6); }
 
 /* ------------------------------------------------------------ access */
 
@@ -179,6 +217,10 @@ static void fmt_range(const field *f, char *out, size_t n)
         size_t at = 0;
         for (int i = 0; i < ne && at < n; i++)
             at += (size_t)snprintf(out + at, n - at, "%s%s", i ? ", " : "", names[i]);
+        return;
+    }
+    if (f->type == F_OUTSIDE) {
+        snprintf(out, n, "clamp, repeat, mirror, procedural");
         return;
     }
     char a[32], b[32];
@@ -234,6 +276,12 @@ static ug_status check_element(const ug_recipe *r, const field *f, int i, char *
         int v = iget(r, f, i);
         if (v < (int)f->min || v > (int)f->max) {
             set_err(err, "%s: expected an integer in %s, got %d", name, range, v);
+            return UG_ERR_INVALID;
+        }
+    } else if (f->type == F_OUTSIDE) {
+        int v = iget(r, f, 0);
+        if (v < 0 || v >= UG_OUTSIDE_COUNT) {
+            set_err(err, "%s: expected one of %s, got %d", name, range, v);
             return UG_ERR_INVALID;
         }
     } else {
@@ -362,6 +410,16 @@ static ug_status parse_element(ug_recipe *r, const field *f, int i, const cJSON 
         set_err(err, "%s: expected one of %s, got %s", name, range, got);
         return UG_ERR_INVALID;
     }
+    if (f->type == F_OUTSIDE) {
+        if (cJSON_IsString(v))
+            for (int c = 0; c < UG_OUTSIDE_COUNT; c++)
+                if (!strcmp(v->valuestring, outside_names[c])) {
+                    *iptr(r, f, 0) = c;
+                    return UG_OK;
+                }
+        set_err(err, "%s: expected one of %s, got %s", name, range, got);
+        return UG_ERR_INVALID;
+    }
     const char *what = f->type == F_INT ? "an integer" : "a number";
     if (!cJSON_IsNumber(v)) {
         set_err(err, "%s: expected %s in %s, got %s", name, what, range, got);
@@ -483,6 +541,260 @@ static ug_status parse_object(ug_recipe *r, const cJSON *obj, const char *prefix
     return UG_OK;
 }
 
+/* ------------------------------------------------------------ strict JSON
+ *
+ * cJSON is lenient: it takes leading zeros ("01"), "15." and "15.e1",
+ * "\u0000" (which ends its C strings early), raw control characters and
+ * bytes that are not UTF-8 inside strings. A recipe must be strict RFC 8259
+ * JSON, checked here before cJSON sees it, without recursion: */
+
+#define JSON_MAX_DEPTH 64   /* objects and arrays inside each other */
+
+/* Length of the well-formed UTF-8 sequence at p (RFC 3629: no overlong
+ * forms, no surrogates, nothing past U+10FFFF), 0 if it is not one. */
+static size_t utf8_len(const unsigned char *p, size_t avail)
+{
+    unsigned c = p[0];
+    size_t n = c < 0x80 ? 1 : (c >= 0xc2 && c <= 0xdf) ? 2 : (c >= 0xe0 && c <= 0xef) ? 3
+                            : (c >= 0xf0 && c <= 0xf4) ? 4 : 0;
+    if (!n || n > avail)
+        return 0;
+    for (size_t i = 1; i < n; i++)
+        if ((p[i] & 0xc0) != 0x80)
+            return 0;
+    if (n == 3 && ((c == 0xe0 && p[1] < 0xa0) || (c == 0xed && p[1] > 0x9f)))
+        return 0;
+    if (n == 4 && ((c == 0xf0 && p[1] < 0x90) || (c == 0xf4 && p[1] > 0x8f)))
+        return 0;
+    return n;
+}
+
+static int hex4(const unsigned char *p, size_t avail, unsigned *out)
+{
+    if (avail < 4)
+        return -1;
+    unsigned v = 0;
+    for (int i = 0; i < 4; i++) {
+        unsigned c = p[i], d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
+                                : c >= 'A' && c <= 'F' ? c - 'A' + 10 : 16;
+        if (d > 15)
+            return -1;
+        v = v * 16 + d;
+    }
+    *out = v;
+    return 0;
+}
+
+/* A string from its opening quote: offset past the closing one, or 0 with
+ * *why. Escapes are those of RFC 8259; \u0000 and unpaired surrogates are
+ * refused too (a recipe's strings are text). */
+static size_t json_string(const unsigned char *s, size_t len, size_t i, const char **why)
+{
+    for (i++; i < len;) {
+        unsigned c = s[i];
+        if (c == '"')
+            return i + 1;
+        if (c < 0x20) {
+            *why = "raw control character in a string (escape it)";
+            return 0;
+        }
+        if (c == '\\') {
+            if (i + 1 >= len)
+                break;
+            unsigned e = s[i + 1];
+            if (e != 'u') {
+                if (!strchr("\"\\/bfnrt", (int)e) || !e) {
+                    *why = "unknown escape in a string";
+                    return 0;
+                }
+                i += 2;
+                continue;
+            }
+            unsigned u;
+            if (hex4(s + i + 2, len - i - 2, &u)) {
+                *why = "\\u not followed by 4 hex digits";
+                return 0;
+            }
+            i += 6;
+            if (u == 0) {
+                *why = "\\u0000 in a string";
+                return 0;
+            }
+            if (u >= 0xdc00 && u <= 0xdfff) {
+                *why = "unpaired low surrogate escape";
+                return 0;
+            }
+            if (u >= 0xd800 && u <= 0xdbff) {
+                unsigned lo;
+                if (i + 1 >= len || s[i] != '\\' || s[i + 1] != 'u' || hex4(s + i + 2, len - i - 2, &lo) ||
+                    lo < 0xdc00 || lo > 0xdfff) {
+                    *why = "unpaired high surrogate escape";
+                    return 0;
+                }
+                i += 6;
+            }
+            continue;
+        }
+        size_t n = utf8_len(s + i, len - i);
+        if (!n) {
+            *why = "invalid UTF-8 in a string";
+            return 0;
+        }
+        i += n;
+    }
+    *why = "unterminated string";
+    return 0;
+}
+
+/* A number (RFC 8259 6): offset past it, or 0 with *why. */
+static size_t json_number(const unsigned char *s, size_t len, size_t i, const char **why)
+{
+#define DIGIT(k) ((k) < len && s[k] >= '0' && s[k] <= '9')
+    if (i < len && s[i] == '-')
+        i++;
+    if (!DIGIT(i)) {
+        *why = "a number needs a digit";
+        return 0;
+    }
+    if (s[i] == '0') {
+        i++;
+        if (DIGIT(i)) {
+            *why = "leading zero in a number";
+            return 0;
+        }
+    } else {
+        while (DIGIT(i))
+            i++;
+    }
+    if (i < len && s[i] == '.') {
+        i++;
+        if (!DIGIT(i)) {
+            *why = "a digit must follow the decimal point";
+            return 0;
+        }
+        while (DIGIT(i))
+            i++;
+    }
+    if (i < len && (s[i] == 'e' || s[i] == 'E')) {
+        i++;
+        if (i < len && (s[i] == '+' || s[i] == '-'))
+            i++;
+        if (!DIGIT(i)) {
+            *why = "a digit must follow the exponent";
+            return 0;
+        }
+        while (DIGIT(i))
+            i++;
+    }
+    return i;
+#undef DIGIT
+}
+
+ug_status ug_json_check_strict(const char *json, size_t len, char *err)
+{
+    const unsigned char *s = (const unsigned char *)(json ? json : "");
+    char stack[JSON_MAX_DEPTH];   /* '{' or '[' */
+    int depth = 0;
+    /* what may come next: a value; a value or ']' (after '['); a key or
+     * '}' (after '{'); a key (after ','); ':'; ',' or the container's end */
+    enum { VALUE, VALUE_OR_END, KEY_OR_END, KEY, COLON, NEXT } want = VALUE;
+    const char *why = NULL;
+    size_t i = 0;
+    int done = 0;
+    while (!why) {
+        while (i < len && (s[i] == ' ' || s[i] == '\t' || s[i] == '\n' || s[i] == '\r'))
+            i++;
+        if (i >= len)
+            break;
+        if (done) {
+            why = "trailing data after the document";
+            break;
+        }
+        unsigned c = s[i];
+        if (want == COLON) {
+            if (c != ':')
+                why = "expected ':' after a key";
+            i++;
+            want = VALUE;
+            continue;
+        }
+        if (want == NEXT) {
+            char top = stack[depth - 1];
+            if (c == ',') {
+                want = top == '{' ? KEY : VALUE;
+                i++;
+            } else if (c == (top == '{' ? '}' : ']')) {
+                depth--;
+                i++;
+                want = NEXT;
+                done = depth == 0;
+            } else {
+                why = top == '{' ? "expected ',' or '}'" : "expected ',' or ']'";
+            }
+            continue;
+        }
+        if ((want == VALUE_OR_END && c == ']') || (want == KEY_OR_END && c == '}')) {
+            depth--;
+            i++;
+            want = NEXT;
+            done = depth == 0;
+            continue;
+        }
+        if (want == KEY || want == KEY_OR_END) {
+            if (c != '"') {
+                why = "expected a string key";
+                break;
+            }
+            size_t e = json_string(s, len, i, &why);
+            if (!e)
+                break;
+            i = e;
+            want = COLON;
+            continue;
+        }
+        /* a value */
+        if (c == '{' || c == '[') {
+            if (depth == JSON_MAX_DEPTH) {
+                why = "nested deeper than 64 levels";
+                break;
+            }
+            stack[depth++] = (char)c;
+            i++;
+            want = c == '{' ? KEY_OR_END : VALUE_OR_END;
+            continue;
+        }
+        size_t e = 0;
+        if (c == '"')
+            e = json_string(s, len, i, &why);
+        else if (c == '-' || (c >= '0' && c <= '9'))
+            e = json_number(s, len, i, &why);
+        else if (len - i >= 4 && !memcmp(s + i, "true", 4))
+            e = i + 4;
+        else if (len - i >= 5 && !memcmp(s + i, "false", 5))
+            e = i + 5;
+        else if (len - i >= 4 && !memcmp(s + i, "null", 4))
+            e = i + 4;
+        else
+            why = "expected a value";
+        if (!e)
+            break;
+        i = e;
+        want = NEXT;
+        done = depth == 0;
+        /* a literal or number runs into the next token only through a delimiter */
+        if (i < len && ((s[i] >= 'a' && s[i] <= 'z') || (s[i] >= 'A' && s[i] <= 'Z') || s[i] == '.' ||
+                        (s[i] >= '0' && s[i] <= '9') || s[i] == '+' || s[i] == '-'))
+            why = c == '"' ? "expected ',' or the end after a string" : "malformed number or literal";
+    }
+    if (!why && !done)
+        why = i >= len && len ? "unexpected end of the document" : "empty document";
+    if (why) {
+        set_err(err, "recipe: invalid JSON at offset %zu: %s", i < len ? i : len, why);
+        return UG_ERR_FORMAT;
+    }
+    return UG_OK;
+}
+
 ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *err)
 {
     if (!out) {
@@ -506,6 +818,9 @@ ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *er
                 (size_t)((const char *)memchr(json, '\0', len) - json));
         return UG_ERR_FORMAT;
     }
+    ug_status strict = ug_json_check_strict(json, len, err);
+    if (strict != UG_OK)
+        return strict;
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(json, len, &end, 0);
     if (!root) {
@@ -574,6 +889,10 @@ static cJSON *field_value(const ug_recipe *r, const field *f)
         int c = eget(r, f);
         return cJSON_CreateString(names[c >= 0 && c < ne ? c : 0]);
     }
+    if (f->type == F_OUTSIDE) {
+        int v = iget(r, f, 0);
+        return cJSON_CreateString(outside_names[v >= 0 && v < UG_OUTSIDE_COUNT ? v : 0]);
+    }
     if (f->count > 1)
         txt[at++] = '[';
     for (int i = 0; i < f->count; i++) {
@@ -598,19 +917,33 @@ static void field_comment(const field *f, char *out, size_t n)
     leaf = leaf ? leaf + 1 : f->path;
     const char *kind = f->type == F_CHANNEL ? "channel"
                        : f->type == F_AXES  ? "axes"
+                       : f->type == F_OUTSIDE ? "string"
                        : f->type == F_INT   ? (f->count > 1 ? "integers" : "integer")
                                             : (f->count > 1 ? "numbers" : "number");
     snprintf(out, n, "%s: %s%s%s%s %s; %s", leaf, kind, *f->unit ? " (" : "", f->unit,
              *f->unit ? ")" : "", range, f->doc);
 }
 
+/* Does field f of r hold its default value (-0 equals 0)? */
+static int is_default(const ug_recipe *r, const ug_recipe *def, const field *f)
+{
+    for (int i = 0; i < f->count; i++) {
+        if (f->type == F_FLOAT && !(fget(r, f, i) == fget(def, f, i)))
+            return 0;
+        if ((f->type == F_INT || f->type == F_OUTSIDE) && iget(r, f, i) != iget(def, f, i))
+            return 0;
+        if (f->type == F_CHANNEL && cget(r, f) != cget(def, f))
+            return 0;
+    }
+    return 1;
+}
+
 char *ug_recipe_to_json(const ug_recipe *r, int documented)
 {
     ug_recipe def;
-    if (!r) {
-        ug_recipe_default(&def);
+    ug_recipe_default(&def);
+    if (!r)
         r = &def;
-    }
     cJSON *root = cJSON_CreateObject();
     if (!root)
         return NULL;
@@ -620,7 +953,8 @@ char *ug_recipe_to_json(const ug_recipe *r, int documented)
         cJSON *t = cJSON_CreateString("Understory recipe: every parameter of a scene. A partial "
                                       "document overrides only what it names; see "
                                       "docs/recipe.md. Lines read 'field: type (unit) range; "
-                                      "meaning'.");
+                                      "meaning'. World-only fields (world.*) appear when set; "
+                                      "docs/recipe.md lists them.");
         ok &= c && t;
         if (c && t)
             cJSON_AddItemToArray(c, t);
@@ -630,6 +964,8 @@ char *ug_recipe_to_json(const ug_recipe *r, int documented)
     ok &= cJSON_AddNumberToObject(root, "version", RECIPE_VERSION) != NULL;
     for (size_t k = 0; k < NFIELDS && ok; k++) {
         const field *f = &fields[k];
+        if (is_optional(f) && is_default(r, &def, f))
+            continue; /* world fields only when set (both forms) */
         const char *leaf = NULL;
         cJSON *obj = parent_of(root, f->path, &leaf);
         if (!obj) {
@@ -739,10 +1075,11 @@ char *ug_recipe_doc_markdown(void)
         fmt_range(f, range, sizeof range);
         cJSON *v = field_value(&def, f);
         char *vs = v ? cJSON_PrintUnformatted(v) : NULL;
-        const char *type = f->type == F_CHANNEL ? "channel"
-                           : f->type == F_AXES  ? "axes"
-                           : f->type == F_INT   ? "integer"
-                                                : "number";
+        const char *type = f->type == F_CHANNEL   ? "channel"
+                           : f->type == F_AXES    ? "axes"
+                           : f->type == F_OUTSIDE ? "string"
+                           : f->type == F_INT     ? "integer"
+                                                  : "number";
         if (f->count > 1)
             sb_printf(&b, "| `%s` | %d %ss | %s | %s | `%s` | %s |\n", f->path, f->count, type,
                       f->unit, range, vs ? vs : "?", f->doc);

@@ -13,6 +13,7 @@
 
 #include <cjson/cJSON.h>
 #include <openssl/evp.h>
+#include <zlib.h>
 
 #include "ug.h"
 #include "ug_fmt.h"
@@ -216,8 +217,23 @@ static cJSON *url(const char *prefix, ug_blob b, const char *suffix)
     return s;
 }
 
+static char *manifest(const ug_scene *s, const char *map_id, const char *recipe_id, const char *url_prefix,
+                      const char *url_suffix, int served);
+
 char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe_id,
                        const char *url_prefix, const char *url_suffix)
+{
+    return manifest(s, map_id, recipe_id, url_prefix, url_suffix, 0);
+}
+
+char *ug_manifest_json_served(const ug_scene *s, const char *map_id, const char *recipe_id,
+                              const char *url_prefix, const char *url_suffix)
+{
+    return manifest(s, map_id, recipe_id, url_prefix, url_suffix, 1);
+}
+
+static char *manifest(const ug_scene *s, const char *map_id, const char *recipe_id, const char *url_prefix,
+                      const char *url_suffix, int served)
 {
     if (!s || !map_id || !recipe_id)
         return NULL;
@@ -273,7 +289,7 @@ char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe
     }
     add(root, "foliage", fol, &ok);
 
-    /* The reference camera (REFERENCE.md): eye + bob(t), bob_i = amplitude_i *
+    /* The reference camera (docs/reference.md): eye + bob(t), bob_i = amplitude_i *
      * sin(frequency_i * t + phase_i), t in seconds. */
     static const float eye[3] = {1.0f, 1.0f, 2.0f}, target[3] = {3.5f, 3.5f, 0.3f},
                        up[3] = {0.0f, 0.0f, 1.0f};
@@ -296,6 +312,20 @@ char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe
     static const float sky[3] = {186.0f, 219.0f, 222.0f};
     add(root, "sky", arr_f(sky, 3), &ok);
 
+    if (served) {
+        /* made on request by the service's renderer, never a file beside a
+         * file manifest */
+        cJSON *glb = cJSON_CreateObject();
+        size_t n = strlen(pre) + sizeof "scene.glb" + strlen(suf);
+        char *u = malloc(n);
+        if (u)
+            snprintf(u, n, "%sscene.glb%s", pre, suf);
+        add(glb, "url", u ? cJSON_CreateString(u) : NULL, &ok);
+        free(u);
+        add(glb, "type", cJSON_CreateString("model/gltf-binary"), &ok);
+        add(root, "glb", glb, &ok);
+    }
+
     char *txt = ok ? cJSON_Print(root) : NULL;
     cJSON_Delete(root);
     if (!txt)
@@ -309,4 +339,30 @@ char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe
     }
     cJSON_free(txt);
     return outs;
+}
+
+uint8_t *ug_gzip(const void *data, size_t len, int level, size_t *out_len)
+{
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    if (len > 0xffffffffu || deflateInit2(&zs, level, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+        return NULL;
+    uLong bound = deflateBound(&zs, (uLong)len);
+    uint8_t *out = malloc(bound);
+    if (!out) {
+        deflateEnd(&zs);
+        return NULL;
+    }
+    zs.next_in = (Bytef *)(uintptr_t)data;
+    zs.avail_in = (uInt)len;
+    zs.next_out = out;
+    zs.avail_out = (uInt)bound;
+    int rc = deflate(&zs, Z_FINISH);
+    *out_len = zs.total_out;
+    deflateEnd(&zs);
+    if (rc != Z_STREAM_END) {
+        free(out);
+        return NULL;
+    }
+    return out;
 }

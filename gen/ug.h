@@ -53,6 +53,25 @@ typedef enum ug_status {
 /* Error buffers passed as `char err[UG_ERR_SIZE]`. */
 #define UG_ERR_SIZE 256
 
+/* The one way every module of the project (gen, render, server, viewer)
+ * reports an error message: printf into err, cut to UG_ERR_SIZE bytes;
+ * err NULL = the caller does not want the message. */
+void ug_errf(char *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* ----------------------------------------------------------- text values */
+
+/* The text forms of the inputs, shared by the command line, the server and
+ * the viewer (one parser each). All return 0, or -1 leaving *out as it was.
+ * Seed: a canonical decimal uint32, digits only, no sign, spaces or leading
+ * zero (except "0"), at most 4294967295. */
+int ug_parse_seed(const char *s, uint32_t *out);
+/* Decimal integer of 1..9 digits (no sign) in [lo, hi]. */
+int ug_parse_int(const char *s, int lo, int hi, int *out);
+/* A finite float in plain decimal (strtof's syntax without hex, inf, nan). */
+int ug_parse_float(const char *s, float *out);
+/* "x,y,z": three ug_parse_float values, the whole shorter than 128 bytes. */
+int ug_parse_vec3(const char *s, float v[3]);
+
 /* ---------------------------------------------------------------- hashing */
 
 /* 32-bit hash of a byte string mixed with a seed (deterministic, fast). */
@@ -170,6 +189,37 @@ typedef struct ug_foliage_recipe {
     int chunks[2];       /* sampling chunks along x and y. Default 100 x 100 */
 } ug_foliage_recipe;
 
+/* What lies outside the scene map in a world (ug_world.h, docs/recipe.md). */
+typedef enum ug_outside {
+    UG_OUTSIDE_CLAMP = 0,  /* the edge texels continue outwards */
+    UG_OUTSIDE_REPEAT,     /* the map tiles the plane */
+    UG_OUTSIDE_MIRROR,     /* the map tiles the plane, mirrored every other period */
+    UG_OUTSIDE_PROCEDURAL, /* low-frequency noise stands in for r, g, b */
+    UG_OUTSIDE_COUNT
+} ug_outside;
+
+/* World-only parameters (tiles, gen/ug_world.h). Scenes ignore them, and the
+ * canonical JSON leaves them out while they hold their defaults, so they
+ * change no scene and no existing recipe id. Defaults in docs/recipe.md. */
+typedef struct ug_world_recipe {
+    struct {
+        float extent[2];     /* metres covered by the map; 0 = the recipe's extent. Default 0, 0 */
+        int outside;         /* ug_outside. Default UG_OUTSIDE_PROCEDURAL */
+        float blend;         /* procedural: edge-to-noise blend width, metres. Default 15 */
+        float mean[3];       /* procedural r, g, b = clamp(mean + amplitude * fbm, 0, 1) */
+        float amplitude[3];  /* Default mean {0.25, 0.5, 0.45}, amplitude {0.4, 0.5, 0.5} */
+        ug_fbm noise;        /* value fbm. Default {4, 0.02, 2, 0.5} */
+    } map;
+    float lod_min_samples;   /* at level L >= 1 an instance survives when
+                                size * scale * stretch >= this * sample spacing. Default 4 */
+    struct {
+        float size;          /* model size at scale 1, metres. Default 0.7, 0.2, 0.3, 6.7 */
+        float spacing;       /* 0: chunk sampling; > 0: jittered grid of this cell side, metres.
+                                Default 0 except tree 2.9 (the scene's limit of 60 per 22.5 m square) */
+        float min_distance;  /* jittered grid: minimum distance, <= spacing. Default 1 */
+    } foliage[UG_KIND_COUNT];
+} ug_world_recipe;
+
 /* Every parameter of a scene. ug_recipe_default() gives the reference scene;
  * see docs/recipe.md for each field's meaning, range and default. */
 typedef struct ug_recipe {
@@ -200,6 +250,7 @@ typedef struct ug_recipe {
         float min, range; ug_fbm noise;                 /* 0.02 + 0.08 * u; {6, 0.8} */
     } leaf_layer;
     ug_foliage_recipe foliage[UG_KIND_COUNT];
+    ug_world_recipe world;   /* worlds only (tiles) */
 } ug_recipe;
 
 void ug_recipe_default(ug_recipe *r);
@@ -208,9 +259,15 @@ ug_status ug_recipe_validate(const ug_recipe *r, char *err);
 /* Parse JSON. Starts from the defaults: a partial document overrides only what
  * it names. Unknown keys (other than "$comment"/"$schema"), wrong types and
  * out-of-range values are rejected naming the field (e.g. "foliage.tree.limit:
- * expected an integer in [0, 100000]"). Input is limited to UG_RECIPE_MAX_BYTES. */
+ * expected an integer in [0, 200000]"). Input is limited to UG_RECIPE_MAX_BYTES. */
 #define UG_RECIPE_MAX_BYTES (64u << 10)
 ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *err);
+/* The syntax ug_recipe_parse accepts, checked before cJSON: strict RFC 8259
+ * JSON (no leading zeros, "15." or "15.e1", comments, trailing commas, raw
+ * control characters or invalid UTF-8 in strings), nested at most 64 deep,
+ * and no "\u0000" or unpaired surrogate escapes. UG_OK, or UG_ERR_FORMAT
+ * with err giving the offset and the reason (never echoing the input). */
+ug_status ug_json_check_strict(const char *json, size_t len, char *err);
 /* Complete JSON of a recipe (every field, "$comment"s documenting them when
  * `documented`). Canonical: same recipe -> same bytes. malloc'd; free(). */
 char *ug_recipe_to_json(const ug_recipe *r, int documented);
@@ -290,6 +347,16 @@ ug_status ug_scene_blob(const ug_scene *s, ug_blob b, uint8_t **out, size_t *len
  * "?map=...&recipe=..." for the service. malloc'd NUL-terminated string. */
 char *ug_manifest_json(const ug_scene *s, const char *map_id, const char *recipe_id,
                        const char *url_prefix, const char *url_suffix);
+/* The service's manifest: ug_manifest_json's keys, then "glb": {"url":
+ * url_prefix + "scene.glb" + url_suffix, "type": "model/gltf-binary"}, the
+ * scene as a binary glTF file that the service makes on request (a file
+ * manifest has none: `understory generate --out` writes no GLB beside it). */
+char *ug_manifest_json_served(const ug_scene *s, const char *map_id, const char *recipe_id,
+                              const char *url_prefix, const char *url_suffix);
+
+/* gzip (RFC 1952) of bytes at zlib level 1..9 (the transport encoding of
+ * blobs); malloc'd, NULL when out of memory. */
+uint8_t *ug_gzip(const void *data, size_t len, int level, size_t *out_len);
 
 /* Lowercase hex SHA-256 of bytes (content ids of maps). out: 65 bytes. */
 void ug_sha256_hex(const void *data, size_t len, char out[65]);

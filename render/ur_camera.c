@@ -1,4 +1,4 @@
-/* ur_camera.c - the reference camera and its bob (REFERENCE.md), the camera
+/* ur_camera.c - the reference camera and its bob (docs/reference.md), the camera
  * rule that keeps the default camera above the ground, and the
  * view-projection matrix the shaders take (column-major, GL clip space). */
 #include <math.h>

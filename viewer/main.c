@@ -26,6 +26,7 @@
 #include "vw_options.h"
 #include "vw_scene.h"
 #include "vw_err.h"
+#include "vw_world_main.h"
 
 #define RETRY_SECONDS 3.0            /* interactive retry period after a failure */
 
@@ -176,16 +177,30 @@ static int apply_result(vw_app *app, vw_load_result *r, char *err)
         vw_errf(err, "%s", r->err[0] ? r->err : "no scene");
         vw_scene_destroy(r->scene);
         ur_assets_destroy(r->assets);
+        ur_assetset_release(r->pack);
         return -1;
     }
     if (r->assets && make_renderer(app, r->assets, err)) {
         vw_scene_destroy(r->scene);
+        ur_assetset_release(r->pack);
         return -1;
     }
     if (!app->renderer) {
         vw_errf(err, "no renderer (the assets were not loaded)");
         vw_scene_destroy(r->scene);
+        ur_assetset_release(r->pack);
         return -1;
+    }
+    if (r->pack) {   /* --assets: uploaded once, drawn until the renderer is made again */
+        char pe[UG_ERR_SIZE] = "";
+        int bad = ur_renderer_use_assets(app->renderer, r->pack, pe);
+        ur_assetset_release(r->pack);
+        r->pack = NULL;
+        if (bad) {
+            vw_errf(err, "renderer: asset pack: %s", pe);
+            vw_scene_destroy(r->scene);
+            return -1;
+        }
     }
     ur_scene_data d;
     vw_scene_data(r->scene, &d);
@@ -763,6 +778,7 @@ int main(int argc, char **argv)
         .server = app->opt.server,
         .map = app->opt.map,
         .recipe = app->opt.recipe,
+        .assets = app->opt.assets,
         .http = app->http,
         .map_img = app->have_map_img ? &app->map_img : NULL,
         .recipe_local = app->have_recipe ? &app->recipe : NULL,
@@ -779,6 +795,9 @@ int main(int argc, char **argv)
         !app->glPixelStorei_ || !app->glReadPixels_) {
         fprintf(stderr, "understory-viewer: the GL context lacks core GLES 3.0 functions\n");
         rc = 1;
+    } else if (app->opt.world) {   /* --world: vw_world_main.c */
+        rc = vw_world_run(app->win, &app->opt, &app->http, app->have_map_img ? &app->map_img : NULL,
+                          app->have_recipe ? &app->recipe : NULL, &quit_signal);
     } else if (app->opt.screenshot) {
         rc = run_screenshot(app);
     } else {

@@ -35,7 +35,8 @@ if(UNDERSTORY_FUZZ_LIBFUZZER)
   # not built with -fsanitize=fuzzer-no-link).
   add_library(understory_gen_fuzz STATIC
     ${CMAKE_SOURCE_DIR}/gen/png.c ${CMAKE_SOURCE_DIR}/gen/recipe.c
-    ${CMAKE_SOURCE_DIR}/gen/recipe_default.c ${CMAKE_SOURCE_DIR}/gen/serialize.c)
+    ${CMAKE_SOURCE_DIR}/gen/recipe_default.c ${CMAKE_SOURCE_DIR}/gen/serialize.c
+    ${CMAKE_SOURCE_DIR}/gen/parse.c ${CMAKE_SOURCE_DIR}/gen/err.c)
   target_include_directories(understory_gen_fuzz PUBLIC ${CMAKE_SOURCE_DIR}/gen)
   target_compile_options(understory_gen_fuzz PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                          -fno-omit-frame-pointer)
@@ -102,27 +103,43 @@ understory_fuzz_target(fuzz_manifest ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_manifest.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/viewer
                        LIBS understory_gen PkgConfig::CJSON PkgConfig::CURL m
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/manifest.dict SECONDS 15)
-# OBJ models (render/ur_models.c: the parser and the generated models only).
+# OBJ models (render/ur_models.c: the parser and the generated models only):
+# asset pack uploads and what the viewer fetches.
 understory_fuzz_target(fuzz_obj ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_obj.c
                        SOURCES ${CMAKE_SOURCE_DIR}/render/ur_models.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/render
                        LIBS m DICT ${CMAKE_CURRENT_SOURCE_DIR}/obj.dict SECONDS 15)
+# JPEG textures of asset packs (render/ur_jpeg.c, ur_image.c; libjpeg-turbo
+# and the PNG decoder of gen/ linked, not instrumented).
+understory_fuzz_target(fuzz_jpeg ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_jpeg.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/render/ur_jpeg.c ${CMAKE_SOURCE_DIR}/render/ur_image.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/render
+                       LIBS understory_gen PkgConfig::JPEG m
+                       DICT ${CMAKE_CURRENT_SOURCE_DIR}/jpeg.dict SECONDS 20)
+# Asset pack documents (render/ur_pack.c; cJSON and gen's SHA-256 linked).
+understory_fuzz_target(fuzz_pack ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_pack.c
+                       SOURCES ${CMAKE_SOURCE_DIR}/render/ur_pack.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/render
+                       LIBS understory_gen PkgConfig::CJSON m
+                       DICT ${CMAKE_CURRENT_SOURCE_DIR}/pack.dict SECONDS 15)
 # Textures fetched by the viewer or read by --textures DIR go through
 # ug_png_decode, the same decoder as scene maps: fuzz_png covers them (the
 # regression inputs of the former texture decoder are in corpus/png/).
-# The server's request parsing (server/srv_parse.c: request target, path
-# segments, percent-decoding, query, If-None-Match, Accept-Encoding, seed and
-# render values); srv_http.h needs libmicrohttpd's header only.
+# The server's request parsing (server/http/http_parse.c: request target,
+# path segments, percent-decoding, query, If-None-Match, Accept-Encoding) and
+# the value parsers the API uses (gen/parse.c: seed, integers, floats,
+# vectors), with the route matcher (server/http/http_route.c).
 understory_fuzz_target(fuzz_request ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_request.c
-                       SOURCES ${CMAKE_SOURCE_DIR}/server/srv_parse.c
-                       INCLUDES ${CMAKE_SOURCE_DIR}/server ${CMAKE_SOURCE_DIR}/render
-                       LIBS PkgConfig::MHD m
+                       SOURCES ${CMAKE_SOURCE_DIR}/server/http/http_parse.c
+                               ${CMAKE_SOURCE_DIR}/server/http/http_route.c
+                               ${CMAKE_SOURCE_DIR}/server/api/world_params.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/server/http ${CMAKE_SOURCE_DIR}/server/api
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/request.dict SECONDS 15)
-# The --store redis://HOST:PORT[/DB] spec parser (srv_store_redis.c compiled
+# The --store redis://HOST:PORT[/DB] spec parser (store_redis.c compiled
 # without UNDERSTORY_HAVE_HIREDIS: the parser and the stub, no hiredis).
 understory_fuzz_target(fuzz_redis_spec ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_redis_spec.c
-                       SOURCES ${CMAKE_SOURCE_DIR}/server/srv_store_redis.c
-                       INCLUDES ${CMAKE_SOURCE_DIR}/server
+                       SOURCES ${CMAKE_SOURCE_DIR}/server/service/store_redis.c
+                       INCLUDES ${CMAKE_SOURCE_DIR}/server/service
                        LIBS m SECONDS 15)
 
 # The CLI tests live in tests/cli; registered from here until the "cli" tier

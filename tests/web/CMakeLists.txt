@@ -36,6 +36,17 @@ set_tests_properties(web_compare PROPERTIES
   SKIP_RETURN_CODE 77
   TIMEOUT 180)
 
+# Asset packs on the page (tests/lib/make_pack.sh's pack): the page against
+# render.png with the same pack, and the panel's control with the permalink.
+foreach(c compare control)
+  add_test(NAME web_packs_${c} COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_packs.mjs ${c})
+  set_tests_properties(web_packs_${c} PROPERTIES
+    LABELS browser
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;ASSET_TOOL=$<TARGET_FILE:asset_tool>;UNDERSTORY_WEB_OUT=${CMAKE_CURRENT_BINARY_DIR}/packs"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 240)
+endforeach()
+
 add_test(NAME web_bench COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench.mjs)
 set_tests_properties(web_bench PROPERTIES
   LABELS "bench;browser"
@@ -43,3 +54,29 @@ set_tests_properties(web_bench PROPERTIES
   SKIP_RETURN_CODE 77
   RUN_SERIAL TRUE
   TIMEOUT 300)
+
+# World mode (docs/web.md, "World mode"): walking 100 m with every frame
+# drawn, within the tile budget and bounded memory; keys and mouse; tile
+# 10^6, aborted requests and released tiles. The pure modules (selection,
+# LOD lines, ground, walk camera, streamer) against the C code in node.
+foreach(c walk input far)
+  add_test(NAME web_world_${c}
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_world.mjs ${c})
+  set_tests_properties(web_world_${c} PROPERTIES
+    LABELS browser
+    ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+    SKIP_RETURN_CODE 77
+    TIMEOUT 300)
+endforeach()
+add_test(NAME web_world_bench COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_world.mjs bench)
+set_tests_properties(web_world_bench PROPERTIES
+  LABELS "bench;browser"
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>"
+  SKIP_RETURN_CODE 77
+  RUN_SERIAL TRUE
+  TIMEOUT 400)
+add_test(NAME web_world_modules COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_world_modules.mjs)
+set_tests_properties(web_world_modules PROPERTIES
+  LABELS web
+  ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_WORLD_BIN=$<TARGET_FILE:test_render_world>"
+  TIMEOUT 120)

@@ -1,10 +1,12 @@
 // main.js - the Understory page: state, URL, interaction, frame loop, and the
 // test hook `window.understory` (docs/web.md).
 
-import { ApiError, getRecipe, postRecipe, uploadMap } from './api.js';
+import { ApiError, getRecipe, glbUrl, postRecipe, uploadMap } from './api.js';
 import { OrbitCamera, cameraFromManifest, referenceAt } from './camera.js';
 import { Renderer, fetchAssets } from './renderer.js';
 import { KINDS, loadScene } from './scene.js';
+import { deletePack, fetchPack, parsePackId, uploadPack } from './packs.js';
+import { WorldMode, bindWorldPanel } from './world.js';
 
 const BASE = '';                         // same origin as the page
 const DEFAULT_SEED = 13;                 // the reference demo starts at seed 13
@@ -26,6 +28,8 @@ const state = {
   seed: parseSeed(params.get('seed')) ?? DEFAULT_SEED,
   map: parseId(params.get('map')),
   recipe: parseId(params.get('recipe')),
+  assets: parsePackId(params.get('assets')) ?? 'default',   // asset pack wanted: 'default' = built-in
+  packLoaded: 'default',         // the asset pack on screen (packs.js)
   token: params.get('token') || sessionStorage.getItem('understory-token') || '',   // never written to the URL
   bob: params.get('bob') !== '0',
   ao: params.get('ao') !== '0',  // ambient occlusion (render.png's ao)
@@ -42,6 +46,11 @@ const state = {
 };
 
 let renderer = null;
+let packGpu = null;              // the pack on screen, uploaded (packs.js), or null
+// world mode (?world=1, docs/web.md): the tiles of an unbounded world around a walk camera
+const worldMode = params.get('world') === '1';
+let world = null;
+let worldUrlAt = 0;
 let referenceBase = cameraFromManifest(null);
 let orbit = null;
 // seconds, or null for the live clock; ?t=SECONDS freezes the bob (as render.png's t)
@@ -91,19 +100,26 @@ function shortId(id) { return id === 'default' ? 'default' : id.slice(0, 10) + '
 
 function updateUrl() {
   const q = new URLSearchParams();
+  if (worldMode) q.set('world', '1');
   q.set('seed', String(state.seed));
   if (state.map !== 'default') q.set('map', state.map);
   if (state.recipe !== 'default') q.set('recipe', state.recipe);
+  if (state.assets !== 'default') q.set('assets', state.assets);
   if (!state.bob) q.set('bob', '0');
   if (!state.ao) q.set('ao', '0');
   if (frozenTime !== null) q.set('t', String(frozenTime));
+  if (world) world.urlParams(q);
   history.replaceState(null, '', `${location.pathname}?${q}`);
+  // the "download .glb" link follows the scene on screen
+  $('download-glb').href = glbUrl(BASE, state.seed, state.map, state.recipe);
+  $('download-glb').download = `understory-seed${state.seed}.glb`;
 }
 
 function updateOverlay() {
   $('ov-seed').textContent = String(state.seed);
   $('ov-map').textContent = shortId(state.map);
   $('ov-recipe').textContent = shortId(state.recipe);
+  $('ov-assets').textContent = state.packLoaded === 'default' ? 'built-in' : shortId(state.packLoaded);
   const c = state.counts;
   $('ov-counts').textContent = c
     ? KINDS.map((k) => `${k} ${c[k]}`).join(' · ') + ` · total ${c.total}`
@@ -114,6 +130,7 @@ function updateOverlay() {
 
 // ------------------------------------------------------------------ loading
 async function loadCurrent() {
+  if (worldMode) return loadWorld();
   const seq = ++loadSeq;
   if (loadAbort) loadAbort.abort();
   const abort = new AbortController();
@@ -136,9 +153,24 @@ async function loadCurrent() {
           total ? loaded / total : undefined);
       },
     });
+    // an asset pack (docs/assets.md) downloads beside them when it changed
+    const wantPack = state.assets;
+    const packPromise = wantPack === state.packLoaded ? undefined
+      : wantPack === 'default' ? Promise.resolve(null)
+        : fetchPack(BASE, wantPack, {
+          signal: abort.signal,
+          onProgress: (done, total) => { if (seq === loadSeq) showStatus(`Loading asset pack: ${done} / ${total} files`, done / total); },
+        });
     // ... and goes to the GPU once they are there
-    const [, scene] = await Promise.all([assetsReady, scenePromise]);
+    const [, scene, packFiles] = await Promise.all([assetsReady, scenePromise, packPromise]);
     if (seq !== loadSeq) return;
+    if (packPromise !== undefined) {
+      const old = packGpu;
+      packGpu = packFiles ? uploadPack(renderer.gl, packFiles) : null;
+      renderer.usePack(packGpu);
+      deletePack(renderer.gl, old);
+      state.packLoaded = wantPack;
+    }
     renderer.setScene(scene);
     referenceBase = cameraFromManifest(scene.manifest);
     if (!state.freeCamera) orbit = new OrbitCamera(renderer.camera(referenceAt(referenceBase, 0, false)));
@@ -154,6 +186,38 @@ async function loadCurrent() {
     dirty = true;
   } catch (e) {
     if (seq !== loadSeq || (e && e.name === 'AbortError')) return;
+    showError(e);
+    if (state.frameCount === 0) rejectReady(e);
+  }
+}
+
+// World mode: the walk camera and tile streamer (world.js) for this seed, map, recipe.
+async function loadWorld() {
+  const seq = ++loadSeq;
+  state.status = 'loading';
+  clearError();
+  updateUrl();
+  updateOverlay();
+  $('seed').value = String(state.seed);
+  showStatus(`Loading world ${state.seed}…`);
+  try {
+    const [, recipeJson] = await Promise.all([assetsReady, getRecipe(BASE, state.recipe)]);
+    if (seq !== loadSeq) return;
+    if (!world) {
+      world = new WorldMode({ base: BASE, renderer, params, seed: state.seed, map: state.map, recipe: state.recipe, onError: showError });
+      world.camera.bind($('view'), () => { dirty = true; });
+      await world.start(recipeJson);
+      bindWorldPanel(() => world, () => { dirty = true; updateUrl(); });
+    } else {
+      world.setSource(state.seed, state.map, state.recipe, recipeJson);
+    }
+    state.sceneKey = `${state.seed}|${state.map}|${state.recipe}`;
+    state.status = 'ready';
+    hideStatus();
+    updateOverlay();
+    dirty = true;
+  } catch (e) {
+    if (seq !== loadSeq) return;
     showError(e);
     if (state.frameCount === 0) rejectReady(e);
   }
@@ -179,6 +243,15 @@ async function loadRecipePanel() {
 // ------------------------------------------------------------------ actions
 function setSeed(n) {
   state.seed = ((n % 0x100000000) + 0x100000000) % 0x100000000;
+  switchStart = performance.now();
+  return loadCurrent();
+}
+
+function loadAssets(value) {
+  const id = parsePackId(value.trim());
+  if (id === null) { showError(`"${value}" is not an asset pack id: paste the 64 hex digits POST /v1/assets/packs answered`); return Promise.resolve(); }
+  state.assets = id;
+  $('assets').value = id === 'default' ? '' : id;
   switchStart = performance.now();
   return loadCurrent();
 }
@@ -263,7 +336,7 @@ function drawFrame(now) {
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
   const t0 = performance.now();
   if (state.timings.firstFrameMs === null) state.timings.firstDrawAt = t0;
-  const complete = renderer.draw(currentCamera(now), w, h);
+  const complete = world ? world.draw(now, w, h) : renderer.draw(currentCamera(now), w, h);
   const dt = performance.now() - t0;
   frameMsAvg = frameMsAvg ? frameMsAvg * 0.9 + dt * 0.1 : dt;
   if (complete && state.status === 'ready') {
@@ -286,7 +359,8 @@ function drawFrame(now) {
 
 function tick(now) {
   requestAnimationFrame(tick);
-  const animating = state.status === 'ready' && !state.freeCamera && state.bob && frozenTime === null;
+  const animating = world ? world.camera.moving || world.streamer.changed
+    : state.status === 'ready' && !state.freeCamera && state.bob && frozenTime === null;
   if (dirty || animating || frameWaiters.length) {
     dirty = false;
     drawFrame(now);
@@ -297,8 +371,13 @@ function tick(now) {
     $('ov-fps').textContent = state.fps.toFixed(1);
     $('ov-rate').title = `JavaScript ${frameMsAvg.toFixed(1)} ms per frame`;
     $('ov-rate').lastChild.textContent = animating || fpsFrames ? ' fps' : ' fps (idle: draws on change)';
+    if (world) {
+      const ws = world.status();
+      $('ov-view').textContent = `tiles: ${ws.loaded} loaded, ${ws.inflight} loading, ${ws.drawn.tiles} drawn · ${(ws.bytes / 1048576).toFixed(0)} MiB`;
+      if (now - worldUrlAt > 1000) { worldUrlAt = now; updateUrl(); }
+    }
     const st = renderer.stats;
-    if (state.counts && st && KINDS.every((k) => st[k] !== undefined)) {
+    if (!world && state.counts && st && KINDS.every((k) => st[k] !== undefined)) {
       $('ov-view').textContent = `in view: ${KINDS.map((k) => st[k]).join(' / ')} (after frustum culling)`;
     }
     fpsFrames = 0;
@@ -312,6 +391,7 @@ function bindInput() {
   window.addEventListener('keydown', (e) => {
     const tag = e.target && e.target.tagName;
     if ((tag === 'INPUT' && e.target.type !== 'checkbox') || tag === 'TEXTAREA' || tag === 'SELECT') return;
+    if (worldMode) return;   // arrows move the walk camera (walk.js)
     if (e.key === 'ArrowLeft') { e.preventDefault(); setSeed(state.seed - 1); }
     else if (e.key === 'ArrowRight') { e.preventDefault(); setSeed(state.seed + 1); }
   });
@@ -325,6 +405,10 @@ function bindInput() {
   $('map-file').addEventListener('change', (e) => { uploadFile(e.target.files[0]); e.target.value = ''; });
   $('map-default').addEventListener('click', () => { state.map = 'default'; switchStart = performance.now(); loadCurrent(); });
   $('recipe-apply').addEventListener('click', applyRecipe);
+  $('assets').value = state.assets === 'default' ? '' : state.assets;
+  $('assets-load').addEventListener('click', () => loadAssets($('assets').value));
+  $('assets').addEventListener('change', () => loadAssets($('assets').value));
+  $('assets-default').addEventListener('click', () => loadAssets('default'));
   $('recipe-default').addEventListener('click', async () => {
     state.recipe = 'default';
     switchStart = performance.now();
@@ -347,6 +431,7 @@ function bindInput() {
     dirty = true;
   });
   $('screenshot').addEventListener('click', screenshot);
+  if (!worldMode) bindWorldPanel(() => null);
   $('error-close').addEventListener('click', clearError);
   $('token').value = state.token;
   if (state.token) $('token-row').hidden = false;
@@ -361,6 +446,7 @@ function bindInput() {
   let drag = null;
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
   canvas.addEventListener('pointerdown', (e) => {
+    if (worldMode) return;   // drag looks around (walk.js)
     canvas.focus();
     drag = { x: e.clientX, y: e.clientY, pan: e.shiftKey || e.button === 2 };
     canvas.setPointerCapture(e.pointerId);
@@ -381,6 +467,7 @@ function bindInput() {
   canvas.addEventListener('pointerup', endDrag);
   canvas.addEventListener('pointercancel', endDrag);
   canvas.addEventListener('wheel', (e) => {
+    if (worldMode) return;
     e.preventDefault();
     if (!state.freeCamera) {
       state.freeCamera = true;
@@ -427,6 +514,8 @@ window.understory = {
   /** Freeze the bob clock at t seconds (null: live clock again). */
   setTime(t) { frozenTime = t === null || t === undefined ? null : Number(t); updateUrl(); dirty = true; },
   setSeed,
+  /** Show the scene with an asset pack ('default': the built-in assets); resolves once loaded (or failed). */
+  setAssets: (id) => loadAssets(String(id)),
   setBob(on) { state.bob = !!on; $('bob').checked = state.bob; updateUrl(); dirty = true; },
   /** Ambient occlusion on or off (the page's checkbox; render.png's ao). */
   setAo,
@@ -452,6 +541,8 @@ window.understory = {
     return renderer.canvas.toDataURL('image/png');
   },
   get renderer() { return renderer; },
+  /** World mode (?world=1): the WorldMode (world.js), null otherwise. */
+  get world() { return world; },
 };
 
 // ------------------------------------------------------------------ start
