@@ -63,6 +63,23 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(Embed)
 
 add_subdirectory(tools)    # build-time helpers (bin2c, map generator)
+# The shared constants (docs/rendering.md, "Shared constants"): one source,
+# assets/constants.json, made into generated/uc_constants.h here (gen, render,
+# viewer and server include it through understory_gen) and into the committed
+# web/js/constants.js by `cmake --build build --target constants_js` (the test
+# unit.constants_js fails while the committed file differs).
+set(UC_JSON ${CMAKE_SOURCE_DIR}/assets/constants.json)
+set(UC_HEADER ${CMAKE_BINARY_DIR}/generated/uc_constants.h)
+add_custom_command(OUTPUT ${UC_HEADER}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/generated
+  COMMAND mkconstants --c ${UC_HEADER} ${UC_JSON}
+  DEPENDS mkconstants ${UC_JSON}
+  COMMENT "Generating uc_constants.h from assets/constants.json" VERBATIM)
+add_custom_target(understory_constants DEPENDS ${UC_HEADER})
+add_custom_target(constants_js
+  COMMAND mkconstants --js ${CMAKE_SOURCE_DIR}/web/js/constants.js ${UC_JSON}
+  DEPENDS mkconstants ${UC_JSON}
+  COMMENT "Writing web/js/constants.js from assets/constants.json" VERBATIM)
 add_subdirectory(gen)      # generation library: pure C, no GL, no HTTP, no globals
 add_subdirectory(render)   # renderer: draws into the caller's current GLES 3 context
 add_subdirectory(server)   # the `understory` program: serve, generate, render, bench

@@ -7,3 +7,9 @@ set_target_properties(bin2c PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_D
 add_executable(mkmap mkmap.c)
 target_link_libraries(mkmap PRIVATE PNG::PNG)
 set_target_properties(mkmap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
+# mkconstants: the shared constants (assets/constants.json) as the C header
+# uc_constants.h (made at build time, see ../CMakeLists.txt) and the page's
+# web/js/constants.js (committed; docs/rendering.md, "Shared constants").
+add_executable(mkconstants mkconstants.c)
+target_link_libraries(mkconstants PRIVATE PkgConfig::CJSON m)
+set_target_properties(mkconstants PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)

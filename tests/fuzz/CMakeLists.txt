@@ -37,7 +37,8 @@ if(UNDERSTORY_FUZZ_LIBFUZZER)
     ${CMAKE_SOURCE_DIR}/gen/png.c ${CMAKE_SOURCE_DIR}/gen/recipe.c
     ${CMAKE_SOURCE_DIR}/gen/recipe_default.c ${CMAKE_SOURCE_DIR}/gen/serialize.c
     ${CMAKE_SOURCE_DIR}/gen/parse.c ${CMAKE_SOURCE_DIR}/gen/err.c)
-  target_include_directories(understory_gen_fuzz PUBLIC ${CMAKE_SOURCE_DIR}/gen)
+  target_include_directories(understory_gen_fuzz PUBLIC ${CMAKE_SOURCE_DIR}/gen ${CMAKE_BINARY_DIR}/generated)
+  add_dependencies(understory_gen_fuzz understory_constants)   # uc_constants.h
   target_compile_options(understory_gen_fuzz PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                          -fno-omit-frame-pointer)
   target_link_libraries(understory_gen_fuzz PUBLIC PNG::PNG ZLIB::ZLIB OpenSSL::Crypto
@@ -59,7 +60,9 @@ function(understory_fuzz_target name src)
   endif()
 
   add_executable(${name}_replay ${src} ${F_SOURCES} ${CMAKE_SOURCE_DIR}/tests/fuzz/replay.c)
-  target_include_directories(${name}_replay PRIVATE ${CMAKE_SOURCE_DIR}/gen ${F_INCLUDES})
+  target_include_directories(${name}_replay PRIVATE ${CMAKE_SOURCE_DIR}/gen ${CMAKE_BINARY_DIR}/generated
+                             ${F_INCLUDES})
+  add_dependencies(${name}_replay understory_constants)   # uc_constants.h
   target_link_libraries(${name}_replay PRIVATE ${libs})
   set_target_properties(${name}_replay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_test(NAME fuzz.${name}.replay COMMAND ${name}_replay ${F_CORPUS})
@@ -71,7 +74,9 @@ function(understory_fuzz_target name src)
       set(flibs understory_gen_fuzz)
     endif()
     add_executable(${name} ${src} ${F_SOURCES})
-    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/gen ${F_INCLUDES})
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/gen ${CMAKE_BINARY_DIR}/generated
+                               ${F_INCLUDES})
+    add_dependencies(${name} understory_constants)   # uc_constants.h
     target_compile_options(${name} PRIVATE ${UNDERSTORY_FUZZ_FLAGS})
     target_link_options(${name} PRIVATE ${UNDERSTORY_FUZZ_FLAGS})
     target_link_libraries(${name} PRIVATE ${flibs})

@@ -19,7 +19,7 @@ add_test(NAME golden.determinism
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh ${CMAKE_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/gen/embed_ug_embedded_default_map.c
                  ${CMAKE_CURRENT_SOURCE_DIR}/digests.txt ${CMAKE_CURRENT_BINARY_DIR}/determinism
-                 ${CMAKE_CURRENT_SOURCE_DIR}/world_digests.txt)
+                 ${CMAKE_CURRENT_SOURCE_DIR}/world_digests.txt ${CMAKE_BINARY_DIR}/generated)
 set_tests_properties(golden.digests golden.world_digests PROPERTIES LABELS golden TIMEOUT 120)
 # It builds its own copies (incl. an ASan one), so the sanitizer pass of CI skips it (label "once").
 set_tests_properties(golden.determinism PROPERTIES LABELS "golden;once" TIMEOUT 600)

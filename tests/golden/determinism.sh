@@ -1,12 +1,15 @@
 #!/bin/sh
-# determinism.sh SRC_DIR EMBED_C GOLDEN WORK_DIR [WORLD_GOLDEN]
+# determinism.sh SRC_DIR EMBED_C GOLDEN WORK_DIR [WORLD_GOLDEN [GENERATED_DIR]]
 # Compiles the generation library's sources and the golden driver with every
 # available compiler at -O0, -O2 and -O3 (plus -O3 -march=native and one
 # ASan+UBSan build) and checks that each prints exactly the golden digests
 # (and, given WORLD_GOLDEN, the world tiles' digests: golden_driver 2 --world).
 # Flags are the project's determinism flags: -ffp-contract=off, no fast-math.
+# GENERATED_DIR holds the build's uc_constants.h (default: EMBED_C's build
+# tree's generated/).
 set -eu
 src=$1 embed=$2 golden=$3 work=$4 world=${5:-}
+generated=${6:-$(dirname "$embed")/../generated}
 mkdir -p "$work"
 libs="-lpng -lz -lcrypto -lcjson -lpthread -lm"
 base="-std=c11 -ffp-contract=off -fno-fast-math -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -w"
@@ -19,7 +22,7 @@ compile() { # name compiler flags... (records a skip when the compiler is missin
         return 0
     fi
     # shellcheck disable=SC2086
-    if "$cc" $base "$@" -I"$src/gen" "$src"/gen/*.c "$embed" "$src/tests/golden/golden_driver.c" \
+    if "$cc" $base "$@" -I"$src/gen" -I"$generated" "$src"/gen/*.c "$embed" "$src/tests/golden/golden_driver.c" \
             $libs -o "$work/driver-$name" 2> "$work/$name.log"; then
         echo built > "$work/$name.status"
     else
