@@ -16,6 +16,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "uc_constants.h"   /* the kind names (assets/constants.json) */
 #include "ug.h"
 #include "ug_fmt.h"
 
@@ -118,10 +119,10 @@ static const field fields[] = {
     {"leaf_layer.range", F_FLOAT, 1, OFF(leaf_layer.range), 0, 10, C_NONE, "m",
      "range of the leaf layer's height above the ground"},
     FBM_FIELDS("leaf_layer.noise", leaf_layer.noise, "the leaf-layer noise (value fbm)"),
-    FOLIAGE_FIELDS(UG_SAPLING, "sapling"),
-    FOLIAGE_FIELDS(UG_BUSH, "bush"),
-    FOLIAGE_FIELDS(UG_SHRUB, "shrub"),
-    FOLIAGE_FIELDS(UG_TREE, "tree"),
+    FOLIAGE_FIELDS(UG_SAPLING, UC_KIND_SAPLING_NAME),
+    FOLIAGE_FIELDS(UG_BUSH, UC_KIND_BUSH_NAME),
+    FOLIAGE_FIELDS(UG_SHRUB, UC_KIND_SHRUB_NAME),
+    FOLIAGE_FIELDS(UG_TREE, UC_KIND_TREE_NAME),
     {"world.map.extent", F_FLOAT, 2, OFF(world.map.extent), 0, 1e7, C_NONE, "m",
      "worlds: the scene map covers [0, extent[0]] x [0, extent[1]]; 0 = the recipe's extent"},
     {"world.map.outside", F_OUTSIDE, 1, OFF(world.map.outside), 0, 0, C_NONE, "",
@@ -137,10 +138,10 @@ static const field fields[] = {
     {"world.lod.min_samples", F_FLOAT, 1, OFF(world.lod_min_samples), 0, 1000, C_NONE, "",
      "at level L >= 1 an instance survives when its size >= min_samples * the level's sample "
      "spacing"},
-    WORLD_FOLIAGE_FIELDS(UG_SAPLING, "sapling"),
-    WORLD_FOLIAGE_FIELDS(UG_BUSH, "bush"),
-    WORLD_FOLIAGE_FIELDS(UG_SHRUB, "shrub"),
-    WORLD_FOLIAGE_FIELDS(UG_TREE, "tree"),
+    WORLD_FOLIAGE_FIELDS(UG_SAPLING, UC_KIND_SAPLING_NAME),
+    WORLD_FOLIAGE_FIELDS(UG_BUSH, UC_KIND_BUSH_NAME),
+    WORLD_FOLIAGE_FIELDS(UG_SHRUB, UC_KIND_SHRUB_NAME),
+    WORLD_FOLIAGE_FIELDS(UG_TREE, UC_KIND_TREE_NAME),
 };
 #define NFIELDS (sizeof fields / sizeof fields[0])
 

@@ -3,8 +3,14 @@
 #include <string.h>
 
 #include "ug.h"
+#include "uc_constants.h"   /* the kind names (assets/constants.json) */
 
-static const char *const kind_names[UG_KIND_COUNT] = {"sapling", "bush", "shrub", "tree"};
+/* ug_kind's order is that of the shared constants' "kinds" */
+_Static_assert(UC_KIND_COUNT == UG_KIND_COUNT && UC_KIND_SAPLING == UG_SAPLING && UC_KIND_BUSH == UG_BUSH &&
+                   UC_KIND_SHRUB == UG_SHRUB && UC_KIND_TREE == UG_TREE,
+               "ug_kind and assets/constants.json's kinds disagree");
+
+static const char *const kind_names[UG_KIND_COUNT] = UC_KIND_NAMES;
 
 const char *ug_kind_name(ug_kind k)
 {

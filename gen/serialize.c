@@ -16,6 +16,7 @@
 #include <zlib.h>
 
 #include "ug.h"
+#include "uc_constants.h"   /* camera, sky (assets/constants.json) */
 #include "ug_fmt.h"
 
 static const char *const blob_names[UG_BLOB_COUNT] = {
@@ -291,17 +292,16 @@ static char *manifest(const ug_scene *s, const char *map_id, const char *recipe_
 
     /* The reference camera (docs/reference.md): eye + bob(t), bob_i = amplitude_i *
      * sin(frequency_i * t + phase_i), t in seconds. */
-    static const float eye[3] = {1.0f, 1.0f, 2.0f}, target[3] = {3.5f, 3.5f, 0.3f},
-                       up[3] = {0.0f, 0.0f, 1.0f};
-    static const float bob_amp[3] = {0.1f, 0.03f, 0.05f}, bob_freq[3] = {0.32f, 0.33f, 0.34f},
-                       bob_phase[3] = {1.0f, 2.0f, 3.0f};
+    static const float eye[3] = UC_CAMERA_EYE, target[3] = UC_CAMERA_TARGET, up[3] = UC_CAMERA_UP;
+    static const float bob_amp[3] = UC_CAMERA_BOB_AMPLITUDE, bob_freq[3] = UC_CAMERA_BOB_FREQUENCY,
+                       bob_phase[3] = UC_CAMERA_BOB_PHASE;
     cJSON *cam = cJSON_CreateObject();
     add(cam, "eye", arr_f(eye, 3), &ok);
     add(cam, "target", arr_f(target, 3), &ok);
     add(cam, "up", arr_f(up, 3), &ok);
-    add(cam, "fov_y_deg", num_f(65.0f), &ok);
-    add(cam, "near", num_f(0.1f), &ok);
-    add(cam, "far", num_f(50.0f), &ok);
+    add(cam, "fov_y_deg", num_f(UC_CAMERA_FOV_Y_DEG), &ok);
+    add(cam, "near", num_f(UC_CAMERA_NEAR_Z), &ok);
+    add(cam, "far", num_f(UC_CAMERA_FAR_Z), &ok);
     cJSON *bob = cJSON_CreateObject();
     add(bob, "amplitude", arr_f(bob_amp, 3), &ok);
     add(bob, "frequency", arr_f(bob_freq, 3), &ok);
@@ -309,7 +309,7 @@ static char *manifest(const ug_scene *s, const char *map_id, const char *recipe_
     add(cam, "bob", bob, &ok);
     add(root, "camera", cam, &ok);
 
-    static const float sky[3] = {186.0f, 219.0f, 222.0f};
+    static const float sky[3] = UC_SKY_RGB8;
     add(root, "sky", arr_f(sky, 3), &ok);
 
     if (served) {

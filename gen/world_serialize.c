@@ -8,6 +8,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "uc_constants.h"   /* the sky (assets/constants.json) */
 #include "ug_fmt.h"
 #include "ug_world.h"
 
@@ -164,7 +165,7 @@ char *ug_tile_manifest_json(const ug_tile *t, const char *map_id, const char *re
         push(fol, o, &ok);
     }
     add(root, "foliage", fol, &ok);
-    static const float sky[3] = {186.0f, 219.0f, 222.0f};
+    static const float sky[3] = UC_SKY_RGB8;
     cJSON *sk = cJSON_CreateArray();
     for (int i = 0; i < 3; i++)
         push(sk, num_f(sky[i]), &ok);

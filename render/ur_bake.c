@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "uc_constants.h"   /* shader variants (assets/constants.json) */
 #include "ur_bake.h"
 #include "ur_gl.h"
 #include "ur_lod.h"
@@ -47,7 +48,7 @@ static struct ur_bake *bake_state(ur_renderer *r, char *err)
         snprintf(err, ERRSZ, "bake: out of memory");
         return NULL;
     }
-    b->prog = ur_renderer_terrain_program(r, "#define UR_GROUND 1\n#define UR_BAKE 1\n", err);
+    b->prog = ur_renderer_terrain_program(r, UC_DEFINES_TERRAIN_FRAG_BAKE, err);
     if (!b->prog) {
         free(b);
         return NULL;

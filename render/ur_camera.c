@@ -2,23 +2,24 @@
  * view-projection matrix the shaders take (column-major, GL clip space). */
 #include <math.h>
 
+#include "uc_constants.h"
 #include "ur.h"
 #include "ur_camera.h"
 
 void ur_camera_reference(ur_camera *c, float t)
 {
-    c->eye[0] = 1.0f + 0.1f * sinf(0.32f * t + 1.0f);
-    c->eye[1] = 1.0f + 0.03f * sinf(0.33f * t + 2.0f);
-    c->eye[2] = 2.0f + 0.05f * sinf(0.34f * t + 3.0f);
-    c->target[0] = 3.5f;
-    c->target[1] = 3.5f;
-    c->target[2] = 0.3f;
-    c->up[0] = 0.0f;
-    c->up[1] = 0.0f;
-    c->up[2] = 1.0f;
-    c->fov_y_deg = 65.0f;
-    c->near_z = 0.1f;
-    c->far_z = 50.0f;
+    /* the values: assets/constants.json's "camera" (uc_constants.h) */
+    static const float eye[3] = UC_CAMERA_EYE, target[3] = UC_CAMERA_TARGET, up[3] = UC_CAMERA_UP;
+    static const float amp[3] = UC_CAMERA_BOB_AMPLITUDE, freq[3] = UC_CAMERA_BOB_FREQUENCY,
+                       phase[3] = UC_CAMERA_BOB_PHASE;
+    for (int i = 0; i < 3; i++) {
+        c->eye[i] = eye[i] + amp[i] * sinf(freq[i] * t + phase[i]);
+        c->target[i] = target[i];
+        c->up[i] = up[i];
+    }
+    c->fov_y_deg = UC_CAMERA_FOV_Y_DEG;
+    c->near_z = UC_CAMERA_NEAR_Z;
+    c->far_z = UC_CAMERA_FAR_Z;
 }
 
 static void normalize3(float v[3])

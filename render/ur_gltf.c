@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "uc_constants.h"   /* the sapling's colour (assets/constants.json) */
 #include "ur_camera.h"
 #include "ur_gltf.h"
 #include "ur_jpeg_encode.h"
@@ -896,9 +897,11 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
         if (t >= 0) {
             text(&js, "\"baseColorTexture\":{\"index\":%d},", t);
         } else {
-            /* the sapling's flat colour (92, 63, 83) / 255, decoded from sRGB */
-            float c[4] = {(float)srgb_to_linear(92.0 / 255.0), (float)srgb_to_linear(63.0 / 255.0),
-                          (float)srgb_to_linear(83.0 / 255.0), 1.0f};
+            /* the sapling's flat colour (92, 63, 83) / 255 (assets/constants.json),
+             * decoded from sRGB */
+            float c[4] = {(float)srgb_to_linear(UC_MATERIAL_SAPLING_R8 / 255.0),
+                          (float)srgb_to_linear(UC_MATERIAL_SAPLING_G8 / 255.0),
+                          (float)srgb_to_linear(UC_MATERIAL_SAPLING_B8 / 255.0), 1.0f};
             text(&js, "\"baseColorFactor\":");
             text_floats(&js, c, 4);
             text(&js, ",");

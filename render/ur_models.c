@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "uc_constants.h"
 #include "ur_math.h"
 #include "ur_models.h"
 
@@ -180,11 +181,11 @@ static void shrub(mesh *m)
     }
 }
 
-static const char *const model_names[4] = {"sapling", "bush", "shrub", "tree"};
+static const char *const model_names[UC_KIND_COUNT] = UC_KIND_NAMES;   /* assets/constants.json */
 
 const char *ur_model_name(int kind)
 {
-    return kind >= 0 && kind < 4 ? model_names[kind] : NULL;
+    return kind >= 0 && kind < UC_KIND_COUNT ? model_names[kind] : NULL;
 }
 
 char *ur_model_obj(int kind, size_t *len)

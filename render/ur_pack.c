@@ -10,15 +10,17 @@
 
 #include <cjson/cJSON.h>
 
+#include "uc_constants.h"   /* the kind names, model slots (assets/constants.json) */
 #include "ug.h"
 #include "ug_fmt.h"     /* the canonical float text of recipes, shared */
 #include "ur_pack.h"
 
 static const char *const texture_names[UR_PACK_TEXTURES] = {"moss", "soil", "rock",
                                                             "bark", "leaf_bush", "leaf_shrub"};
-static const char *const model_names[UR_PACK_MODELS] = {"sapling", "bush", "shrub", "tree"};
+static const char *const model_names[UR_PACK_MODELS] = UC_KIND_NAMES;   /* assets/constants.json */
+_Static_assert(UR_PACK_MODELS == UC_KIND_COUNT, "a pack has a model slot per foliage kind");
 #define TEXTURE_LIST "moss, soil, rock, bark, leaf_bush, leaf_shrub"
-#define MODEL_LIST "sapling, bush, shrub, tree"
+#define MODEL_LIST UC_KIND_SAPLING_NAME ", " UC_KIND_BUSH_NAME ", " UC_KIND_SHRUB_NAME ", " UC_KIND_TREE_NAME
 
 static void set_err(char *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void set_err(char *err, const char *fmt, ...)

@@ -15,6 +15,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "uc_constants.h"   /* materials, shader variants, sky (assets/constants.json) */
 #include "ur.h"
 #include "ur_assets_priv.h"
 #include "ur_assetset_priv.h"
@@ -46,10 +47,10 @@ typedef struct foliage_prog {
  * so a software rasteriser runs no dead texture fetches or alpha code */
 enum { FP_TEXTURED, FP_FLAT, FP_ALPHA_TEST, FP_ALPHA_TO_COVERAGE, FP_COUNT };
 static const char *const fp_defines[FP_COUNT] = {
-    "#define UR_OPAQUE 1\n",
-    "#define UR_OPAQUE 1\n#define UR_FLAT 1\n",
-    "#define UR_ALPHA_TEST 1\n",
-    "#define UR_ALPHA_TO_COVERAGE 1\n",
+    UC_DEFINES_FOLIAGE_FRAG_TEXTURED,
+    UC_DEFINES_FOLIAGE_FRAG_FLAT,
+    UC_DEFINES_FOLIAGE_FRAG_ALPHA_TEST,
+    UC_DEFINES_FOLIAGE_FRAG_ALPHA_TO_COVERAGE,
 };
 
 typedef struct kind_gpu {
@@ -233,12 +234,31 @@ static void float_texture(ur_renderer *r, GLuint tex, int w, int h, const float 
     gl->TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
 }
 
-/* Distant saplings draw only their stem: the first UR_SAPLING_STEM_TRIANGLES
- * triangles of the model (ur_models.c writes the stem first). A sapling is
- * distant when its twigs (2 * 3.2 mm across, times the instance's scale)
- * would be under UR_FOLIAGE_LOD_PX pixels wide at its distance. */
+/* Per kind: albedo texture, colour, foliage.frag variant (FP_*; alpha-tested
+ * leaves switch to a2c when multisampled), uv shift by world xy, and the far
+ * level of detail: the first lod_triangles triangles of the model, drawn
+ * where a lod_detail-wide part would be under UR_FOLIAGE_LOD_PX pixels.
+ * The values: assets/constants.json's "materials" (UC_MATERIALS). Distant
+ * saplings draw only their stem, the first UR_SAPLING_STEM_TRIANGLES
+ * triangles (ur_models.c writes the stem first), when their twigs (2 * 3.2 mm
+ * across, times the instance's scale) are that thin. */
 #define UR_FOLIAGE_LOD_PX 0.5f
-#define UR_SAPLING_TWIG_WIDTH 0.0064f
+enum { TEX_NONE = TEX_WHITE };   /* an untextured material: white times its colour */
+typedef struct material {
+    int tex;
+    float color[4];
+    int variant;
+    float uv_world;
+    int lod_triangles;           /* 0: no far level of detail */
+    float lod_detail;            /* m */
+} material;
+#define UR_MATERIAL(kind, tex, r8, g8, b8, var, uvw, lod_tri, lod_det) \
+    [UG_##kind] = {TEX_##tex, {r8 / 255.0f, g8 / 255.0f, b8 / 255.0f, 1.0f}, FP_##var, uvw, lod_tri, lod_det},
+static const material materials[UG_KIND_COUNT] = {UC_MATERIALS(UR_MATERIAL)};
+#undef UR_MATERIAL
+_Static_assert(UC_MATERIAL_SAPLING_LOD_TRIANGLES == UR_SAPLING_STEM_TRIANGLES,
+               "the sapling's far level of detail is its stem (ur_models.h)");
+_Static_assert(UC_KIND_COUNT == UG_KIND_COUNT, "assets/constants.json's kinds and ug_kind disagree");
 
 /* ------------------------------------------------------------ create */
 
@@ -321,9 +341,9 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
         mesh_vao(r, &m, kg->inst_vbo, &kg->vao, &kg->mesh_vbo, &kg->mesh_ibo);
         kg->vertex_count = m.vertex_count;
         kg->index_count = m.index_count;
-        if (k == UG_SAPLING && m.index_count > UR_SAPLING_STEM_TRIANGLES * 3) {
-            kg->lod_index_count = UR_SAPLING_STEM_TRIANGLES * 3;
-            kg->lod_detail = UR_SAPLING_TWIG_WIDTH;
+        if (materials[k].lod_triangles > 0 && m.index_count > materials[k].lod_triangles * 3) {
+            kg->lod_index_count = materials[k].lod_triangles * 3;
+            kg->lod_detail = materials[k].lod_detail;
         }
         bounding_sphere(&m, kg->center, &kg->radius);
         ur_mesh_free(&m);
@@ -359,9 +379,9 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
 
     for (int l = 0; l < 2; l++) {
         terrain_prog *tp = &r->tp[l];
-        const char *def = l == 0              ? "#define UR_GROUND 1\n"
-                          : r->samples > 1 ? "#define UR_LEAF_LAYER 1\n#define UR_ALPHA_TO_COVERAGE 1\n"
-                                           : "#define UR_LEAF_LAYER 1\n";
+        const char *def = l == 0              ? UC_DEFINES_TERRAIN_FRAG_GROUND
+                          : r->samples > 1 ? UC_DEFINES_TERRAIN_FRAG_LEAF_LAYER_MULTISAMPLED
+                                           : UC_DEFINES_TERRAIN_FRAG_LEAF_LAYER;
         tp->prog = link(r, desc->assets, "shaders/terrain.vert", "shaders/terrain.frag", def, err);
         if (!tp->prog) goto fail;
 #define TU(f, n) tp->f = gl->GetUniformLocation(tp->prog, n)
@@ -785,17 +805,7 @@ static void instance_offset(ur_gl *gl, size_t first)
 
 static void draw_kind(ur_renderer *r, const float vp[16], int kind, const ur_camera *cam, float focal)
 {
-    static const struct {
-        int tex;
-        float color[4];
-        int variant;             /* FP_*; alpha-tested leaves switch to a2c when multisampled */
-        float uv_world;
-    } mat[UG_KIND_COUNT] = {
-        [UG_SAPLING] = {TEX_WHITE, {92.0f / 255.0f, 63.0f / 255.0f, 83.0f / 255.0f, 1.0f}, FP_FLAT, 0.0f},
-        [UG_BUSH] = {TEX_LEAF_BUSH, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 1.6f},
-        [UG_SHRUB] = {TEX_LEAF_SHRUB, {1.0f, 1.0f, 1.0f, 1.0f}, FP_ALPHA_TEST, 0.0f},
-        [UG_TREE] = {TEX_BARK, {1.0f, 1.0f, 1.0f, 1.0f}, FP_TEXTURED, 0.0f},
-    };
+    const material *mat = materials;
     kind_gpu *kg = &r->kinds[kind];
     if (kg->instance_count <= 0) return;
     float lod_k = kg->lod_index_count > 0 ? kg->lod_detail * focal / UR_FOLIAGE_LOD_PX : 0.0f;
@@ -858,7 +868,7 @@ static int draw_frame(ur_renderer *r, const ur_camera *cam, int width, int heigh
     gl->Disable(GL_STENCIL_TEST);
     gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     gl->DepthMask(GL_TRUE);
-    gl->ClearColor(186.0f / 255.0f, 219.0f / 255.0f, 222.0f / 255.0f, 1.0f);
+    gl->ClearColor(UC_SKY_R8 / 255.0f, UC_SKY_G8 / 255.0f, UC_SKY_B8 / 255.0f, 1.0f);
     gl->ClearDepthf(1.0f);
     gl->Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     gl->Enable(GL_DEPTH_TEST);
@@ -1248,7 +1258,7 @@ int ur_rhook_frame_begin(ur_renderer *r, int width, int height, char *err)
     gl->Disable(GL_STENCIL_TEST);
     gl->ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     gl->DepthMask(GL_TRUE);
-    gl->ClearColor(186.0f / 255.0f, 219.0f / 255.0f, 222.0f / 255.0f, 1.0f);
+    gl->ClearColor(UC_SKY_R8 / 255.0f, UC_SKY_G8 / 255.0f, UC_SKY_B8 / 255.0f, 1.0f);
     gl->ClearDepthf(1.0f);
     gl->Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     gl->Enable(GL_DEPTH_TEST);

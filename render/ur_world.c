@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "uc_constants.h"   /* shader variants (assets/constants.json) */
 #include "ur_gl.h"
 #include "ur_lod.h"
 #include "ur_rhooks.h"
@@ -129,10 +130,10 @@ static void translated(const float m[16], const double t[3], float out[16])
 static GLuint world_program(ur_renderer *r, int leaf, char *err)
 {
     int ms = ur_rhook_samples(r) > 1;
-    const char *fs = !leaf ? "#define UR_GROUND 1\n"
-                     : ms  ? "#define UR_LEAF_LAYER 1\n#define UR_ALPHA_TO_COVERAGE 1\n"
-                           : "#define UR_LEAF_LAYER 1\n";
-    return ur_rhook_program(r, "shaders/terrain.vert", "#define UR_VERTEX_LAYOUT 1\n", "shaders/terrain.frag", fs, err);
+    const char *fs = !leaf ? UC_DEFINES_TERRAIN_FRAG_GROUND
+                     : ms  ? UC_DEFINES_TERRAIN_FRAG_LEAF_LAYER_MULTISAMPLED
+                           : UC_DEFINES_TERRAIN_FRAG_LEAF_LAYER;
+    return ur_rhook_program(r, "shaders/terrain.vert", UC_DEFINES_TERRAIN_VERT_WORLD, "shaders/terrain.frag", fs, err);
 }
 
 ur_world *ur_world_create(ur_renderer *r, char *err)

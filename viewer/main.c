@@ -17,6 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "uc_constants.h"   /* the sky (assets/constants.json) */
 #include "ug.h"
 #include "ur.h"
 #include "ur_assets.h"
@@ -279,7 +280,7 @@ static void draw_frame(vw_app *app)
         snprintf(app->error, sizeof app->error, "draw: %s", err);
     }
     /* nothing to draw (yet): the sky colour */
-    app->glClearColor_(186.0f / 255.0f, 219.0f / 255.0f, 222.0f / 255.0f, 1.0f);
+    app->glClearColor_(UC_SKY_R8 / 255.0f, UC_SKY_G8 / 255.0f, UC_SKY_B8 / 255.0f, 1.0f);
     app->glClear_(VW_GL_COLOR_BUFFER_BIT | VW_GL_DEPTH_BUFFER_BIT);
 }
 

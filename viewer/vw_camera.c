@@ -1,5 +1,6 @@
 /* vw_camera.c - reference camera + fly camera. See vw_camera.h. */
 #include "vw_camera.h"
+#include "uc_constants.h"
 
 #include <math.h>
 #include <string.h>
@@ -13,7 +14,7 @@ void vw_camera_reset(vw_camera *c)
     memset(c, 0, sizeof *c);
     ur_camera r;
     ur_camera_reference(&r, 0.0f);
-    c->fov_y_deg = r.fov_y_deg > 0.0f ? r.fov_y_deg : 65.0f;
+    c->fov_y_deg = r.fov_y_deg > 0.0f ? r.fov_y_deg : UC_CAMERA_FOV_Y_DEG;
     c->near_z = r.near_z > 0.0f ? r.near_z : 0.1f;
     c->far_z = r.far_z > 0.0f ? r.far_z : 50.0f;
 }
