@@ -1,24 +1,18 @@
 // camera.js - the reference camera (ur_camera_reference in render/ur.h) and a
 // free orbit camera.
 //
-// Reference: eye (1, 1, 2) + bob(t), target (3.5, 3.5, 0.3), up +z,
-// vertical fov 65 degrees, near 0.1, far 50, with
+// Reference (docs/reference.md; the values: assets/constants.json's "camera",
+// through constants.js): eye (1, 1, 2) + bob(t), target (3.5, 3.5, 0.3), up
+// +z, vertical fov 65 degrees, near 0.1, far 50, with
 //   bob(t) = (0.1 sin(0.32 t + 1), 0.03 sin(0.33 t + 2), 0.05 sin(0.34 t + 3)).
 // A manifest may carry its own `camera` object (same field names as
 // ur_camera: eye, target, up, fov_y_deg, near_z, far_z, plus optional bob);
 // fields it gives replace these defaults.
 
 import { mat4, vec3 } from 'gl-matrix';
+import { REFERENCE_CAMERA } from './constants.js';
 
-export const REFERENCE_CAMERA = Object.freeze({
-  eye: [1, 1, 2],
-  target: [3.5, 3.5, 0.3],
-  up: [0, 0, 1],
-  fov_y_deg: 65,
-  near_z: 0.1,
-  far_z: 50,
-  bob: { amplitude: [0.1, 0.03, 0.05], frequency: [0.32, 0.33, 0.34], phase: [1, 2, 3] },
-});
+export { REFERENCE_CAMERA };
 
 function vec3Field(v, fallback) {
   return Array.isArray(v) && v.length === 3 && v.every(Number.isFinite) ? v.slice() : fallback.slice();

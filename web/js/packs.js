@@ -15,9 +15,10 @@
 import { ApiError, fetchArrayBuffer, fetchJSON, fetchText } from './api.js';
 import { GLError, textureFromBitmap } from './gl.js';
 import { parseObj } from './obj.js';
+import { KINDS } from './constants.js';
 
 export const TEXTURE_SLOTS = ['moss', 'soil', 'rock', 'bark', 'leaf_bush', 'leaf_shrub'];
-export const MODEL_SLOTS = ['sapling', 'bush', 'shrub', 'tree'];
+export const MODEL_SLOTS = KINDS;   // a model per foliage kind (assets/constants.json)
 export const LEAF_SLOTS = new Set(['leaf_bush', 'leaf_shrub']);
 export const PACK_ID = /^[0-9a-f]{64}$/;
 

@@ -8,23 +8,24 @@ import { fetchArrayBuffer, fetchText } from './api.js';
 import { GLError, decodePng, floatTexture, makeProgram, solidTexture, textureFromBitmap } from './gl.js';
 import { OBJ_FLOATS_PER_VERTEX, parseObj } from './obj.js';
 import { KINDS } from './scene.js';
+import { MATERIALS, SHADER_DEFINES, SKY_RGB8 } from './constants.js';
 import { LOD_MAX_PX, lodCellSums, lodGround, lodLeaf, lodLines } from './lod.js';
 
-export const SKY = [186 / 255, 219 / 255, 222 / 255];
+export const SKY = SKY_RGB8.map((c) => c / 255);   // assets/constants.json
 
 const TEXTURES = ['moss', 'soil', 'rock', 'bark', 'leaf_bush', 'leaf_shrub'];
 const SHADERS = ['terrain.vert', 'terrain.frag', 'foliage.vert', 'foliage.frag'];
 
-// Per kind, as draw_kind in render/ur_renderer.c (docs/rendering.md):
-// albedo texture (null: untextured), colour, foliage.frag variant (alpha
-// tested leaves use the alpha-to-coverage variant when multisampled), uv
-// shift by world xy.
-const KIND_LOOK = {
-  sapling: { model: 'sapling', texture: null, color: [92 / 255, 63 / 255, 83 / 255, 1], variant: 'flat', uvWorld: 0, lod: { triangles: 9, detail: 0.0064 } },
-  bush: { model: 'bush', texture: 'leaf_bush', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 1.6 },
-  shrub: { model: 'shrub', texture: 'leaf_shrub', color: [1, 1, 1, 1], variant: 'alphaTest', uvWorld: 0 },
-  tree: { model: 'tree', texture: 'bark', color: [1, 1, 1, 1], variant: 'textured', uvWorld: 0 },
-};
+// Per kind, as draw_kind in render/ur_renderer.c (docs/rendering.md), from
+// assets/constants.json's "materials": albedo texture (null: untextured),
+// colour, foliage.frag variant (alpha tested leaves use the alpha-to-coverage
+// variant when multisampled), uv shift by world xy, far level of detail
+// (null: none; the sapling's stem).
+export const KIND_LOOK = Object.freeze(Object.fromEntries(KINDS.map((k) => {
+  const m = MATERIALS[k];
+  return [k, Object.freeze({ model: k, texture: m.texture, color: [...m.color_rgb8.map((c) => c / 255), 1],
+    variant: m.variant, uvWorld: m.uv_world, lod: m.lod })];
+})));
 
 // Foliage level of detail (UR_FOLIAGE_LOD_PX, UR_SAPLING_STEM_TRIANGLES and
 // UR_SAPLING_TWIG_WIDTH in ur_renderer.c): a distant sapling, whose twigs
@@ -33,13 +34,10 @@ const KIND_LOOK = {
 const FOLIAGE_LOD_PX = 0.5;
 
 // The compile-time variants of the shaders (fp_defines and the terrain
-// defines in ur_renderer.c), inserted after the #version line.
-const FOLIAGE_DEFINES = {
-  textured: '#define UR_OPAQUE 1',
-  flat: '#define UR_OPAQUE 1\n#define UR_FLAT 1',
-  alphaTest: '#define UR_ALPHA_TEST 1',
-  alphaToCoverage: '#define UR_ALPHA_TO_COVERAGE 1',
-};
+// defines in ur_renderer.c; assets/constants.json's "shader_defines"),
+// inserted after the #version line.
+export const FOLIAGE_DEFINES = SHADER_DEFINES.foliage_frag;
+export const TERRAIN_DEFINES = SHADER_DEFINES.terrain_frag;
 
 // Leaf-layer cells drawn: those with a corner variant >= this (the start of
 // terrain.frag's smoothstep(0.42, 0.62, variant) mask; UR_LEAF_MASK_MIN in
@@ -168,9 +166,9 @@ export class Renderer {
     // Compile-time variants, as the C renderer builds them: the ground
     // (UR_GROUND: no discard, early depth test), the leaf layer (alpha to
     // coverage when multisampled), one foliage program per material kind.
-    const leafDefine = this.samples > 1 ? '#define UR_LEAF_LAYER 1\n#define UR_ALPHA_TO_COVERAGE 1' : '#define UR_LEAF_LAYER 1';
+    const leafDefine = this.samples > 1 ? TERRAIN_DEFINES.leaf_layer_multisampled : TERRAIN_DEFINES.leaf_layer;
     const progs = {
-      ground: makeProgram(gl, shaderSrc['terrain.vert'], withDefine(shaderSrc['terrain.frag'], '#define UR_GROUND 1'), 'terrain (ground)'),
+      ground: makeProgram(gl, shaderSrc['terrain.vert'], withDefine(shaderSrc['terrain.frag'], TERRAIN_DEFINES.ground), 'terrain (ground)'),
       leaf: makeProgram(gl, shaderSrc['terrain.vert'], withDefine(shaderSrc['terrain.frag'], leafDefine), 'terrain (leaf layer)'),
       foliage: {},
     };
@@ -421,7 +419,7 @@ export class Renderer {
     if (far) f.visible.set(f.visibleFar.subarray(0, far * 16), visible * 16);
     gl.bindBuffer(gl.ARRAY_BUFFER, f.inst);
     gl.bufferData(gl.ARRAY_BUFFER, f.visible.subarray(0, (visible + far) * 16), gl.STREAM_DRAW);
-    const variant = look.variant === 'alphaTest' && this.samples > 1 ? 'alphaToCoverage' : look.variant;
+    const variant = look.variant === 'alpha_test' && this.samples > 1 ? 'alpha_to_coverage' : look.variant;
     const prog = progs.foliage[variant];
     const u = prog.uniforms;
     gl.useProgram(prog.program);

@@ -9,8 +9,10 @@
 // height.png (16-bit) is for people and other tools; the page does not need it.
 
 import { ApiError, fetchArrayBuffer, fetchJSON, manifestUrl } from './api.js';
+import { KINDS } from './constants.js';
 
-export const KINDS = ['sapling', 'bush', 'shrub', 'tree'];
+// the foliage kinds in index order (assets/constants.json, through constants.js)
+export { KINDS };
 export const GRID_BLOBS = ['height.f32', 'variant.f32', 'leaf_layer.f32'];
 export const MAX_GRID = 2048;             // UG_MAX_GRID
 export const MAX_INSTANCES = 200000;      // UG_MAX_INSTANCES per kind

@@ -15,7 +15,8 @@ import { ApiError, fetchArrayBuffer, fetchJSON, sceneQuery } from './api.js';
 import { floatTexture, makeProgram } from './gl.js';
 import { LOD_MAX_PX, lodCellSums, lodGround, lodLeaf } from './lod.js';
 import { KINDS, readManifest } from './scene.js';
-import { SKY } from './renderer.js';
+import { SKY, TERRAIN_DEFINES } from './renderer.js';
+import { SHADER_DEFINES } from './constants.js';
 import { WalkCamera } from './walk.js';
 
 const f32 = Math.fround;
@@ -241,10 +242,10 @@ export class WorldRenderer {
     const [vs, fs] = await Promise.all([
       fetchText(`${base}/assets/shaders/terrain.vert`), fetchText(`${base}/assets/shaders/terrain.frag`)]);
     const gl = this.gl;
-    const vsw = withDefine(vs, '#define UR_VERTEX_LAYOUT 1');
-    const leafDefine = this.r.samples > 1 ? '#define UR_LEAF_LAYER 1\n#define UR_ALPHA_TO_COVERAGE 1' : '#define UR_LEAF_LAYER 1';
+    const vsw = withDefine(vs, SHADER_DEFINES.terrain_vert.world);
+    const leafDefine = this.r.samples > 1 ? TERRAIN_DEFINES.leaf_layer_multisampled : TERRAIN_DEFINES.leaf_layer;
     this.progs = [
-      makeProgram(gl, vsw, withDefine(fs, '#define UR_GROUND 1'), 'world terrain (ground)'),
+      makeProgram(gl, vsw, withDefine(fs, TERRAIN_DEFINES.ground), 'world terrain (ground)'),
       makeProgram(gl, vsw, withDefine(fs, leafDefine), 'world terrain (leaf layer)'),
     ];
   }
