@@ -13,6 +13,12 @@ foreach(name test_render_assets test_render_camera test_render_cli test_render_l
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 endforeach()
 
+# The C side of the shared constants for tests/web/test_constants.mjs (web_constants).
+add_executable(constants_dump constants_dump.c)
+target_include_directories(constants_dump PRIVATE ${CMAKE_SOURCE_DIR}/render)
+target_link_libraries(constants_dump PRIVATE understory_render understory_gen m)
+set_target_properties(constants_dump PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
 add_test(NAME render.assets COMMAND test_render_assets)
 add_test(NAME render.camera COMMAND test_render_camera)
 add_test(NAME render.cli COMMAND test_render_cli)

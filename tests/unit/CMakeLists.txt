@@ -10,3 +10,10 @@ foreach(src ${UNIT_TESTS})
   add_test(NAME unit.${name} COMMAND ${name})
   set_tests_properties(unit.${name} PROPERTIES LABELS unit TIMEOUT 300)
 endforeach()
+
+# The shared constants (tools/mkconstants.c, assets/constants.json): the
+# committed web/js/constants.js is up to date, and the check can fail.
+add_test(NAME unit.constants_js
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/constants_check.sh $<TARGET_FILE:mkconstants>
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/constants)
+set_tests_properties(unit.constants_js PROPERTIES LABELS unit TIMEOUT 60)

@@ -16,6 +16,14 @@ set_tests_properties(web_modules PROPERTIES
   ENVIRONMENT "UNDERSTORY_BIN=$<TARGET_FILE:understory>;UNDERSTORY_LOD_BIN=$<TARGET_FILE:test_render_lod>"
   TIMEOUT 60)
 
+# The shared constants: the page's values (web/js/constants.js and the modules
+# that use it) against the C code's (tests/render/constants_dump.c).
+add_test(NAME web_constants COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_constants.mjs)
+set_tests_properties(web_constants PROPERTIES
+  LABELS web
+  ENVIRONMENT "CONSTANTS_DUMP=$<TARGET_FILE:constants_dump>"
+  TIMEOUT 60)
+
 set(web_cases load seed view upload recipe errors)
 foreach(c ${web_cases})
   add_test(NAME web_${c}
