@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "check.h"
+#include "uc_constants.h"   /* the sky */
 #include "ug.h"
 #include "ur.h"
 #include "ur_camera.h"
@@ -75,7 +76,7 @@ static const uint8_t *px(const ug_image *im, int x, int y)
 
 static int is_sky(const uint8_t *p)
 {
-    return p[0] == 186 && p[1] == 219 && p[2] == 222;
+    return p[0] == UC_SKY_R8 && p[1] == UC_SKY_G8 && p[2] == UC_SKY_B8;
 }
 
 /* The reference render every other check compares against. */

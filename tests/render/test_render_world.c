@@ -17,6 +17,7 @@
 
 #include "check.h"
 #include "context.h"
+#include "uc_constants.h"   /* the sky */
 #include "ug_world.h"
 #include "ur.h"
 #include "ur_lod.h"
@@ -314,7 +315,7 @@ static void release(int *h, int n)
 
 static int is_sky(const uint8_t *p)
 {
-    return abs(p[0] - 186) <= 6 && abs(p[1] - 219) <= 6 && abs(p[2] - 222) <= 6;
+    return abs(p[0] - UC_SKY_R8) <= 6 && abs(p[1] - UC_SKY_G8) <= 6 && abs(p[2] - UC_SKY_B8) <= 6;
 }
 
 /* Sky pixels in rows [r0, r1). */
@@ -376,7 +377,7 @@ static int skyish_in_rows(const uint8_t *im, int w, int r0, int r1, int tol)
     for (int y = r0; y < r1; y++)
         for (int x = 0; x < w; x++) {
             const uint8_t *p = im + ((size_t)y * (size_t)w + (size_t)x) * 4;
-            n += abs(p[0] - 186) <= tol && abs(p[1] - 219) <= tol && abs(p[2] - 222) <= tol;
+            n += abs(p[0] - UC_SKY_R8) <= tol && abs(p[1] - UC_SKY_G8) <= tol && abs(p[2] - UC_SKY_B8) <= tol;
         }
     return n;
 }

@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "uc_constants.h"   /* the sky */
 #include "ug.h"
 
 static double luma(const uint8_t *p) { return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]; }
@@ -110,7 +111,7 @@ int main(int argc, char **argv)
     }
     size_t npx = (size_t)a.width * (size_t)a.height;
     size_t nonsky = 0;
-    static const int sky[3] = {186, 219, 222};
+    static const int sky[3] = UC_SKY_RGB8;
     for (size_t i = 0; i < npx; i++) {
         const uint8_t *p = a.rgba + 4 * i;
         for (int c = 0; c < 3; c++)

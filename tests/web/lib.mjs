@@ -11,6 +11,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { SKY_RGB8 } from '../../web/js/constants.js';
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..', '..');
 export const SKIP = 77;
@@ -132,7 +133,7 @@ export async function capture(page) {
 }
 
 /** Fraction of pixels that differ from the sky colour by more than `tol` in any channel. */
-export function nonSkyFraction(img, sky = [186, 219, 222], tol = 6) {
+export function nonSkyFraction(img, sky = SKY_RGB8, tol = 6) {
   let n = 0;
   const d = img.data;
   for (let i = 0; i < d.length; i += 4) {
