@@ -17,6 +17,7 @@
 
 #include "check.h"
 #include "context.h"
+#include "uc_constants.h"   /* the sky */
 #include "ug_world.h"
 #include "ur.h"
 #include "ur_lod.h"
@@ -314,7 +315,7 @@ static void release(int *h, int n)
 
 static int is_sky(const uint8_t *p)
 {
-    return abs(p[0] - 186) <= 6 && abs(p[1] - 219) <= 6 && abs(p[2] - 222) <= 6;
+    return abs(p[0] - UC_SKY_R8) <= 6 && abs(p[1] - UC_SKY_G8) <= 6 && abs(p[2] - UC_SKY_B8) <= 6;
 }
 
 /* Sky pixels in rows [r0, r1). */
@@ -378,7 +379,7 @@ static int skyish_in_rows(const uint8_t *im, int w, int r0, int r1, int tol)
             const uint8_t *p = im + ((size_t)y * (size_t)w + (size_t)x) * 4;
             /* near the sky colour and bluish like it (b - r = 36): a pale
              * yellow-green moss highlight such as (206, 209, 183) is not sky */
-            n += abs(p[0] - 186) <= tol && abs(p[1] - 219) <= tol && abs(p[2] - 222) <= tol && p[2] >= p[0] + 12;
+            n += abs(p[0] - UC_SKY_R8) <= tol && abs(p[1] - UC_SKY_G8) <= tol && abs(p[2] - UC_SKY_B8) <= tol && p[2] >= p[0] + 12;
         }
     return n;
 }
