@@ -1369,7 +1369,12 @@ void ur_rhook_draw_instances(ur_renderer *r, const float vp[16], int kind, const
     ur_camera cam;
     memset(&cam, 0, sizeof cam);
     memcpy(cam.eye, eye, sizeof cam.eye);
+    /* world tiles have no ambient-occlusion grid (the scene's is not theirs):
+     * their foliage is drawn with it off, as on the page (world.js) */
+    int ao_on = r->ao_on;
+    r->ao_on = 0;
     draw_kind(r, vp, kind, &cam, focal);
+    r->ao_on = ao_on;
     kg->matrices = m0;
     kg->visible = v0;
     kg->visible_far = f0;

@@ -453,11 +453,13 @@ export class Renderer {
     gl.uniform4fv(u.u_color, look.color);
     gl.uniform4fv(u.u_color2, look.color2);
     gl.uniform1i(u.u_ao, 1);
-    gl.uniform1f(u.u_ao_on, this.aoOn ? 1 : 0);
+    // world tiles (world.js, no scene) have no ambient-occlusion grid: off, as in C (ur_rhook_draw_instances)
+    const sc = this.scene && !cam.world ? this.scene : null;
+    gl.uniform1f(u.u_ao_on, this.aoOn && sc ? 1 : 0);
     gl.uniform3fv(u.u_ao_kind, look.ao);
-    gl.uniform2i(u.u_grid, this.scene.width, this.scene.height);
-    gl.uniform2f(u.u_extent, this.scene.extent[0], this.scene.extent[1]);
-    this._bindTex(1, this.scene.tex.ao);
+    gl.uniform2i(u.u_grid, sc ? sc.width : 1, sc ? sc.height : 1);
+    gl.uniform2f(u.u_extent, sc ? sc.extent[0] : 1, sc ? sc.extent[1] : 1);
+    this._bindTex(1, sc ? sc.tex.ao : this.white);
     this._bindTex(0, look.texture ? textures[look.texture] : this.white);
     gl.bindVertexArray(model.vao);
     if (visible) gl.drawArraysInstanced(gl.TRIANGLES, 0, model.vertexCount, visible);

@@ -372,7 +372,7 @@ export class WorldRenderer {
     f.visible = this.vis;
     f.visibleFar = this.far;
     try {
-      this.r._drawKind(p.vp, kind, { eye: p.eye }, focal);
+      this.r._drawKind(p.vp, kind, { eye: p.eye, world: true }, focal);
     } finally {
       [f.count, f.matrices, f.visible, f.visibleFar] = saved;
     }
