@@ -210,6 +210,49 @@ try {
     check(same.every((r) => r.status === 200 && r.body.equals(same[0].body)), '4 identical concurrent requests: 200, the same bytes');
     check(m1 === m0 + 1, `4 identical concurrent requests: one export (${m0} -> ${m1})`);
 
+    // ---- an asset pack (docs/assets.md): a pure red bark texture replaces the
+    // built-in bark in the file, the extras name the pack, and the bytes are
+    // those of `understory generate --glb --assets` over the same files
+    {
+      const side = 64, bark = new PNG({ width: side, height: side });
+      for (let i = 0; i < side * side; i++) bark.data.set([255, 0, 0, 255], i * 4);
+      const barkBytes = PNG.sync.write(bark);
+      const packDir = path.join(TMP, 'pack');
+      fs.mkdirSync(packDir, { recursive: true });
+      fs.writeFileSync(path.join(packDir, 'red-bark.png'), barkBytes);
+      const file = JSON.parse((await get(`${U}/v1/assets/files`, { method: 'POST', headers: { 'Content-Type': 'image/png' }, body: barkBytes })).body);
+      const packText = JSON.stringify({ textures: { bark: file.id } });
+      fs.writeFileSync(path.join(packDir, 'pack.json'), packText);
+      const pr = await get(`${U}/v1/assets/packs`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: packText });
+      const pack = JSON.parse(pr.body);
+      check((pr.status === 201 || pr.status === 200) && /^[0-9a-f]{64}$/.test(pack.id), `a pack with a red bark uploaded (${pr.status})`);
+      const plain = await get(`${U}/v1/scenes/13/scene.glb?texture=512`);
+      const withPack = await get(`${U}/v1/scenes/13/scene.glb?texture=512&assets=${pack.id}`);
+      check(withPack.status === 200 && plain.status === 200 && !withPack.body.equals(plain.body) &&
+        withPack.headers.get('etag') !== plain.headers.get('etag'), `scene.glb?assets=: 200, another file and another ETag (${withPack.body.length} bytes)`);
+      const j = glbJson(withPack.body), jp = glbJson(plain.body);
+      check(j && j.asset.extras.assets === pack.id && jp && jp.asset.extras.assets === undefined, 'the extras name the pack (and only with one)');
+      // the bark image: the material of the tree mesh, its base colour texture's image
+      const image = (jj, bytes) => {
+        const tree = jj.meshes.findIndex((m) => m.name === 'tree');
+        const mat = jj.materials[jj.meshes[tree].primitives[0].material];
+        const img = jj.images[jj.textures[mat.pbrMetallicRoughness.baseColorTexture.index].source];
+        const bv = jj.bufferViews[img.bufferView], bin = 20 + bytes.readUInt32LE(12) + 8;
+        return PNG.sync.read(bytes.subarray(bin + (bv.byteOffset || 0), bin + (bv.byteOffset || 0) + bv.byteLength));
+      };
+      const red = image(j, withPack.body), builtin = image(jp, plain.body);
+      let allRed = true;
+      for (let i = 0; i < red.width * red.height; i++) if (red.data[i * 4] !== 255 || red.data[i * 4 + 1] !== 0 || red.data[i * 4 + 2] !== 0) allRed = false;
+      check(allRed && red.width === side && builtin.width !== side, `the tree's texture is the pack's red bark (${red.width}x${red.height}), not the built-in one (${builtin.width})`);
+      const out = path.join(TMP, 'pack.glb');
+      cli(['generate', '--seed', '13', '--texture', '512', '--assets', path.join(packDir, 'pack.json'), '--glb', out]);
+      check(fs.readFileSync(out).equals(withPack.body), 'the bytes of understory generate --glb --assets pack.json');
+      const missing = await get(`${U}/v1/scenes/13/scene.glb?assets=${'e'.repeat(64)}`);
+      check(missing.status === 404 && jsonError(missing), `an unknown pack: ${missing.status} ${jsonError(missing)?.code}`);
+      const empty = await get(`${U}/v1/scenes/13/scene.glb?assets=`);
+      check(empty.status === 400 && jsonError(empty)?.code === 'bad_parameter', `an empty assets=: ${empty.status} ${jsonError(empty)?.code}`);
+    }
+
     // ---- bad input: 4xx JSON errors
     const zeros = '0'.repeat(64);
     const bad = [

@@ -21,10 +21,12 @@ expect_header Access-Control-Allow-Origin '^\*$' "tile manifest CORS"
 METAG=$(header ETag)
 check "tile manifest strong ETag" [ "${METAG:0:1}" = '"' ]
 cp "$BODY" "$TEST_TMP/m000.json"
-python3 - "$BODY" <<'PY' && pass || fail "tile manifest fields"
+python3 - "$BODY" "$(dirname "$0")/../golden/world_digests.txt" <<'PY' && pass || fail "tile manifest fields"
 import json, sys
 m = json.load(open(sys.argv[1]))
-assert m["generator"] == "understory-gen/3" and m["world"].startswith("understory-world/"), m
+# the versions the golden tiles were made with (tests/golden/world_digests.txt's first line)
+gen, world = open(sys.argv[2]).readline().split()[1:3]
+assert m["generator"] == gen and m["world"] == world, (m["generator"], m["world"], gen, world)
 assert (m["seed"], m["map"], m["recipe"]) == (13, "default", "default")
 assert (m["level"], m["tx"], m["ty"]) == (0, 0, 0)
 assert m["tile_size"] == 15 and m["extent"] == [15, 15]
