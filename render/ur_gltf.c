@@ -127,8 +127,8 @@ static void text_floats(bytes *b, const float *v, int n)
 
 /* ------------------------------------------------------------ glTF objects */
 
-#define MAX_VIEWS 64
-#define MAX_ACCESSORS 64
+#define MAX_VIEWS 128
+#define MAX_ACCESSORS 128
 
 typedef struct view {
     size_t off, len;
@@ -214,6 +214,22 @@ static int add_indices(gltf *g, const uint32_t *idx, size_t n, uint32_t vertex_c
 typedef struct prim {
     int position, normal, texcoord, color, indices;
 } prim;
+
+/* A grid mesh (the ground or the leaf layer) as up to MAX_GRID_PARTS
+ * primitives of one material with uint16 indices: its triangles, in order,
+ * cut where the vertices they use would be 65535 or more (the largest uint16,
+ * the restart value, is never an index) (the grid's
+ * vertices are in row order, so each part is a band of rows, the rows where
+ * two parts meet written in both). A grid needing more parts (grids over
+ * about 500 cells a side) stays one primitive with uint32 indices. */
+#define MAX_GRID_PARTS 4
+typedef struct grid_prims {
+    prim p[MAX_GRID_PARTS];
+    int n;
+} grid_prims;
+
+typedef struct grid_mesh grid_mesh;
+static int add_grid(gltf *g, const grid_mesh *m, grid_prims *out);
 
 /* ------------------------------------------------------------ colour */
 
@@ -413,6 +429,59 @@ oom:
     return -1;
 }
 
+static int add_grid(gltf *g, const grid_mesh *m, grid_prims *out)
+{
+    out->n = 0;
+    size_t ntri = m->ni / 3, t0[MAX_GRID_PARTS + 1], lo[MAX_GRID_PARTS], hi[MAX_GRID_PARTS];
+    int parts = 0, one = 0;
+    for (size_t t = 0; t < ntri && !one; t++) {
+        const uint32_t *v = m->idx + t * 3;
+        uint32_t a = v[0] < v[1] ? v[0] : v[1], b = v[0] < v[1] ? v[1] : v[0];
+        if (v[2] < a) a = v[2];
+        if (v[2] > b) b = v[2];
+        if (parts > 0 && (size_t)b - (a < lo[parts - 1] ? a : lo[parts - 1]) < 65534u &&
+            (size_t)(b > hi[parts - 1] ? b : hi[parts - 1]) - (a < lo[parts - 1] ? a : lo[parts - 1]) < 65534u) {
+            if (a < lo[parts - 1]) lo[parts - 1] = a;
+            if (b > hi[parts - 1]) hi[parts - 1] = b;
+            continue;
+        }
+        if (parts == MAX_GRID_PARTS) {
+            one = 1;
+            break;
+        }
+        t0[parts] = t;
+        lo[parts] = a;
+        hi[parts] = b;
+        parts++;
+    }
+    t0[parts] = ntri;
+    if (one || parts == 0) {   /* one primitive over every vertex */
+        parts = 1;
+        t0[0] = 0;
+        t0[1] = ntri;
+        lo[0] = 0;
+        hi[0] = m->nv ? m->nv - 1 : 0;
+    }
+    for (int q = 0; q < parts; q++) {
+        prim *p = &out->p[q];
+        int nv = (int)(hi[q] - lo[q] + 1);
+        size_t ni = (t0[q + 1] - t0[q]) * 3;
+        uint32_t *idx = malloc((ni ? ni : 1) * sizeof *idx);
+        if (!idx) return -1;
+        for (size_t i = 0; i < ni; i++) idx[i] = m->idx[t0[q] * 3 + i] - (uint32_t)lo[q];
+        p->position = add_accessor(g, m->pos + lo[q] * 3, nv, CT_FLOAT, "VEC3", 3, GL_ARRAY_BUFFER_T, 0, 1);
+        p->normal = add_accessor(g, m->nrm + lo[q] * 3, nv, CT_FLOAT, "VEC3", 3, GL_ARRAY_BUFFER_T, 0, 0);
+        p->texcoord = add_accessor(g, m->uv + lo[q] * 2, nv, CT_FLOAT, "VEC2", 2, GL_ARRAY_BUFFER_T, 0, 0);
+        p->color = m->col ? add_accessor(g, m->col + lo[q] * 4, nv, CT_UBYTE, "VEC4", 4, GL_ARRAY_BUFFER_T, 1, 0) : -1;
+        p->indices = add_indices(g, idx, ni, (uint32_t)nv);
+        free(idx);
+        if (p->position < 0 || p->normal < 0 || p->texcoord < 0 || (m->col && p->color < 0) || p->indices < 0)
+            return -1;
+        out->n++;
+    }
+    return 0;
+}
+
 /* ------------------------------------------------------------ instances */
 
 int ur_gltf_decompose(const float m[16], float t[3], float q[4], float s[3])
@@ -575,6 +644,9 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     if (!grid_finite(s->height_map, cells) || !grid_finite(s->variant_map, cells) ||
         !grid_finite(s->leaf_layer_map, cells))
         FAIL(UG_ERR_INVALID, "gltf: a grid value is not finite");
+    /* the camera as the renderer draws it: the camera rule (its UR_FIT_* bits;
+     * docs/rendering.md) keeps the reference eye above this scene's ground */
+    ur_camera_fit_ground(&cam, s->height_map, w, h, s->extent);
     size_t instances = 0;
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         int n = s->foliage[k].count;
@@ -627,24 +699,10 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
 
     /* ---- ground and leaf layer */
     if (build_grid(s, 0, &ground) || build_grid(s, 1, &leaf)) FAIL(UG_ERR_NOMEM, "gltf: out of memory for the grid");
-    prim pg, pl = {-1, -1, -1, -1, -1};
-    pg.position = add_accessor(&g, ground.pos, (int)ground.nv, CT_FLOAT, "VEC3", 3, GL_ARRAY_BUFFER_T, 0, 1);
-    pg.normal = add_accessor(&g, ground.nrm, (int)ground.nv, CT_FLOAT, "VEC3", 3, GL_ARRAY_BUFFER_T, 0, 0);
-    pg.texcoord = add_accessor(&g, ground.uv, (int)ground.nv, CT_FLOAT, "VEC2", 2, GL_ARRAY_BUFFER_T, 0, 0);
-    pg.color = -1;
-    pg.indices = add_indices(&g, ground.idx, ground.ni, (uint32_t)ground.nv);
-    if (pg.position < 0 || pg.normal < 0 || pg.texcoord < 0 || pg.indices < 0)
-        FAIL(UG_ERR_NOMEM, "gltf: out of memory for the ground");
+    grid_prims pg, pl = {.n = 0};
+    if (add_grid(&g, &ground, &pg)) FAIL(UG_ERR_NOMEM, "gltf: out of memory for the ground");
     int have_leaf = leaf.ni > 0;
-    if (have_leaf) {
-        pl.position = add_accessor(&g, leaf.pos, (int)leaf.nv, CT_FLOAT, "VEC3", 3, GL_ARRAY_BUFFER_T, 0, 1);
-        pl.normal = add_accessor(&g, leaf.nrm, (int)leaf.nv, CT_FLOAT, "VEC3", 3, GL_ARRAY_BUFFER_T, 0, 0);
-        pl.texcoord = add_accessor(&g, leaf.uv, (int)leaf.nv, CT_FLOAT, "VEC2", 2, GL_ARRAY_BUFFER_T, 0, 0);
-        pl.color = add_accessor(&g, leaf.col, (int)leaf.nv, CT_UBYTE, "VEC4", 4, GL_ARRAY_BUFFER_T, 1, 0);
-        pl.indices = add_indices(&g, leaf.idx, leaf.ni, (uint32_t)leaf.nv);
-        if (pl.position < 0 || pl.normal < 0 || pl.texcoord < 0 || pl.color < 0 || pl.indices < 0)
-            FAIL(UG_ERR_NOMEM, "gltf: out of memory for the leaf layer");
-    }
+    if (have_leaf && add_grid(&g, &leaf, &pl)) FAIL(UG_ERR_NOMEM, "gltf: out of memory for the leaf layer");
     grid_mesh_free(&ground);
     grid_mesh_free(&leaf);
 
@@ -860,25 +918,33 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     /* meshes */
     text(&js, ",\"meshes\":[");
     const prim *mp[2 + UG_KIND_COUNT];
+    int mparts[2 + UG_KIND_COUNT];
     const char *mname[2 + UG_KIND_COUNT];
     int nm = 0;
-    mp[nm] = &pg;
+    mp[nm] = pg.p;
+    mparts[nm] = pg.n;
     mname[nm++] = "ground";
     if (have_leaf) {
-        mp[nm] = &pl;
+        mp[nm] = pl.p;
+        mparts[nm] = pl.n;
         mname[nm++] = "leaf_layer";
     }
     for (int k = 0; k < UG_KIND_COUNT; k++)
         if (mesh_of_kind[k] >= 0) {
             mp[nm] = &pk[k];
+            mparts[nm] = 1;
             mname[nm++] = ug_kind_name((ug_kind)k);
         }
     for (int i = 0; i < nm; i++) {
-        text(&js, "%s{\"name\":\"%s\",\"primitives\":[{\"attributes\":{\"POSITION\":%d,\"NORMAL\":%d",
-             i ? "," : "", mname[i], mp[i]->position, mp[i]->normal);
-        if (mp[i]->texcoord >= 0) text(&js, ",\"TEXCOORD_0\":%d", mp[i]->texcoord);
-        if (mp[i]->color >= 0) text(&js, ",\"COLOR_0\":%d", mp[i]->color);
-        text(&js, "},\"indices\":%d,\"material\":%d,\"mode\":4}]}", mp[i]->indices, i);
+        text(&js, "%s{\"name\":\"%s\",\"primitives\":[", i ? "," : "", mname[i]);
+        for (int q = 0; q < mparts[i]; q++) {
+            const prim *pp = &mp[i][q];
+            text(&js, "%s{\"attributes\":{\"POSITION\":%d,\"NORMAL\":%d", q ? "," : "", pp->position, pp->normal);
+            if (pp->texcoord >= 0) text(&js, ",\"TEXCOORD_0\":%d", pp->texcoord);
+            if (pp->color >= 0) text(&js, ",\"COLOR_0\":%d", pp->color);
+            text(&js, "},\"indices\":%d,\"material\":%d,\"mode\":4}", pp->indices, i);
+        }
+        text(&js, "]}");
     }
     text(&js, "]");
 

@@ -55,7 +55,8 @@
  *    node per instance, each with the kind's mesh and the same T, R, S
  *    (geometry never duplicated), for engines without the extension.
  *    Reconstructing T R S reproduces each matrix to 1e-5.
- *  - node "camera": the reference camera at t = 0 (or the caller's),
+ *  - node "camera": the reference camera at t = 0 (or the caller's), after
+ *    the camera rule (ur_camera_fit_ground: as the renderer draws it),
  *    perspective, yfov in radians, znear, zfar, no aspect ratio.
  *  - asset.generator is UG_GENERATOR_VERSION; asset.extras and the scene's
  *    extras hold {"format": UR_GLTF_FORMAT, "seed", "map", "recipe",
@@ -87,7 +88,7 @@ extern "C" {
 #endif
 
 /* Version of this layout (asset.extras.format); bumped when it changes. */
-#define UR_GLTF_FORMAT "understory-glb/2"   /* 2: the ground texture is a JPEG (1: a PNG) */
+#define UR_GLTF_FORMAT "understory-glb/3"   /* 3: grids in uint16 parts; 2: the ground texture is a JPEG (1: a PNG) */
 
 /* Ground base-colour texture: texture x texture texels. */
 #define UR_GLTF_TEXTURE_MIN 512

@@ -31,8 +31,8 @@
  * the test prints the new ones. They include the ground JPEG, so they also
  * hold the JPEG encoder's bytes to one libjpeg-turbo (2.1.5, Debian 12):
  * another version may encode otherwise (then they are printed anew). */
-#define GOLDEN_INSTANCED "cb288552e0d429d15341e39e8441898d46a8be4b337593085051fee3e76a1ed9"
-#define GOLDEN_PLAIN "3f70612477d2c025cb2016d27c6660f3e16774db1fe552b9204ba229c8b2a1a4"
+#define GOLDEN_INSTANCED "dba312a221b56d68d88fd6b23b8d1e63d9554ab85f4169961f6bb2e2a00023e8"
+#define GOLDEN_PLAIN "45d4d12b50be4d1e3a270b5c75c391b97f01c9231f8fc86827a2d3765151b0ba"
 
 /* ------------------------------------------------------------ GLB reading */
 
@@ -578,6 +578,108 @@ static void check_instances(const glb *g, const ur_scene_data *d, int plain)
     }
 }
 
+
+/* A grid mesh (ground, leaf layer) written as one or more primitives (bands
+ * of rows with uint16 indices, sharing the rows where they meet) merged back
+ * into one vertex list and one index list, as accessors over memory of our
+ * own: every part's vertex 0 is found among the vertices merged so far (a
+ * shared row) or starts new ones. Each part is checked on its own first:
+ * one material, uint16 indices when there are several parts, indices in
+ * range, POSITION min / max its own vertices'. */
+typedef struct merged {
+    acc P, N, U, C, I;
+    int parts, u16, material;
+    void *mem[5];
+} merged;
+
+static void merged_free(merged *m)
+{
+    for (int i = 0; i < 5; i++) free(m->mem[i]);
+    memset(m, 0, sizeof *m);
+}
+
+static int merge_mesh(const glb *g, int mesh, merged *m)
+{
+    memset(m, 0, sizeof *m);
+    const cJSON *ms = cJSON_GetArrayItem(arr(g, "meshes"), mesh);
+    const cJSON *prims = cJSON_GetObjectItemCaseSensitive(ms, "primitives");
+    int np = cJSON_GetArraySize(prims);
+    CHECK(np >= 1 && np <= 4);
+    if (np < 1) return -1;
+    int tv = 0, ti = 0;
+    const cJSON *pr;
+    cJSON_ArrayForEach(pr, prims) {
+        tv += accessor(g, attr(pr, "POSITION")).count;
+        ti += accessor(g, geti(pr, "indices", -1)).count;
+    }
+    int has_c = attr(cJSON_GetArrayItem(prims, 0), "COLOR_0") >= 0;
+    float *pos = malloc((size_t)tv * 12), *nrm = malloc((size_t)tv * 12), *uv = malloc((size_t)tv * 8);
+    uint8_t *col = has_c ? malloc((size_t)tv * 4) : NULL;
+    uint32_t *idx = malloc((size_t)(ti ? ti : 1) * 4);
+    m->mem[0] = pos, m->mem[1] = nrm, m->mem[2] = uv, m->mem[3] = col, m->mem[4] = idx;
+    if (!pos || !nrm || !uv || (has_c && !col) || !idx) return -1;
+    int nv = 0, ni = 0;
+    m->u16 = 1;
+    m->material = geti(cJSON_GetArrayItem(prims, 0), "material", -1);
+    cJSON_ArrayForEach(pr, prims) {
+        acc P = accessor(g, attr(pr, "POSITION")), N = accessor(g, attr(pr, "NORMAL"));
+        acc U = accessor(g, attr(pr, "TEXCOORD_0")), I = accessor(g, geti(pr, "indices", -1));
+        acc C = has_c ? accessor(g, attr(pr, "COLOR_0")) : (acc){0};
+        CHECK(geti(pr, "material", -1) == m->material && geti(pr, "mode", 4) == 4);
+        CHECK(N.count == P.count && U.count == P.count && (!has_c || C.count == P.count));
+        CHECK(P.ctype == 5126 && N.ctype == 5126 && U.ctype == 5126);
+        if (I.ctype != 5123) m->u16 = 0;
+        m->I.ctype = I.ctype;
+        /* POSITION min / max: this part's vertices */
+        float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+        for (int v = 0; v < P.count; v++)
+            for (int c = 0; c < 3; c++) {
+                float x = accf(&P, v, c);
+                if (x < lo[c]) lo[c] = x;
+                if (x > hi[c]) hi[c] = x;
+            }
+        const cJSON *mn = cJSON_GetObjectItemCaseSensitive(P.json, "min"), *mx = cJSON_GetObjectItemCaseSensitive(P.json, "max");
+        for (int c = 0; c < 3; c++)
+            CHECK(mn && mx && (float)cJSON_GetArrayItem(mn, c)->valuedouble == lo[c] &&
+                  (float)cJSON_GetArrayItem(mx, c)->valuedouble == hi[c]);
+        /* where this part's vertex 0 is among those merged so far */
+        int base = nv;
+        for (int k = nv - 1; k >= 0 && P.count > 0; k--)
+            if (pos[k * 3] == accf(&P, 0, 0) && pos[k * 3 + 1] == accf(&P, 0, 1) && pos[k * 3 + 2] == accf(&P, 0, 2)) {
+                base = k;
+                break;
+            }
+        for (int v = 0; v < P.count; v++) {
+            int o = base + v;
+            if (o < nv) {   /* shared: the same vertex in both parts */
+                CHECK(pos[o * 3] == accf(&P, v, 0) && pos[o * 3 + 1] == accf(&P, v, 1) && pos[o * 3 + 2] == accf(&P, v, 2));
+                continue;
+            }
+            for (int c = 0; c < 3; c++) pos[o * 3 + c] = accf(&P, v, c), nrm[o * 3 + c] = accf(&N, v, c);
+            for (int c = 0; c < 2; c++) uv[o * 2 + c] = accf(&U, v, c);
+            if (has_c) memcpy(col + (size_t)o * 4, C.p + (size_t)v * 4, 4);
+            nv = o + 1;
+        }
+        int bad = 0;
+        for (int t = 0; t < I.count; t++) {
+            uint32_t x = acci(&I, t);
+            if (x >= (uint32_t)P.count) bad++;
+            idx[ni++] = (uint32_t)base + x;
+        }
+        CHECK_MSG(bad == 0, "%d indices past their part's vertices", bad);
+        m->parts++;
+    }
+    if (m->parts > 1) CHECK_MSG(m->u16, "a grid in %d parts has uint32 indices", m->parts);
+    m->P = (acc){nv, 5126, 3, 0, "VEC3", (const uint8_t *)pos, NULL};
+    m->N = (acc){nv, 5126, 3, 0, "VEC3", (const uint8_t *)nrm, NULL};
+    m->U = (acc){nv, 5126, 2, 0, "VEC2", (const uint8_t *)uv, NULL};
+    m->C = (acc){has_c ? nv : 0, 5121, 4, 1, "VEC4", col, NULL};
+    int ictype = m->I.ctype;
+    m->I = (acc){ni, 5125, 1, 0, "SCALAR", (const uint8_t *)idx, NULL};
+    m->I.normalized = ictype;   /* (the written component type, for the caller) */
+    return 0;
+}
+
 /* The ground mesh, vertex by vertex, against the renderer's grid. */
 static void check_ground(const glb *g, const ur_scene_data *d)
 {
@@ -587,17 +689,27 @@ static void check_ground(const glb *g, const ur_scene_data *d)
     CHECK(prim != NULL);
     if (!prim) return;
     int w = d->width, h = d->height, vw = w + 2, vh = h + 2;
-    acc P = accessor(g, attr(prim, "POSITION")), N = accessor(g, attr(prim, "NORMAL"));
-    acc U = accessor(g, attr(prim, "TEXCOORD_0")), I = accessor(g, geti(prim, "indices", -1));
+    merged mg;
+    if (merge_mesh(g, 0, &mg)) {
+        merged_free(&mg);
+        CHECK_MSG(0, "ground: out of memory");
+        return;
+    }
+    acc P = mg.P, N = mg.N, U = mg.U, I = mg.I;
     CHECK(P.count == vw * vh && N.count == P.count && U.count == P.count);
     CHECK(I.count == (w + 1) * (h + 1) * 6);
-    CHECK(geti(prim, "mode", 4) == 4 && attr(prim, "COLOR_0") < 0);
-    CHECK(P.ctype == 5126 && N.ctype == 5126 && U.ctype == 5126);
-    CHECK_STR(P.type, "VEC3");
-    CHECK_STR(N.type, "VEC3");
-    CHECK_STR(U.type, "VEC2");
-    CHECK(I.ctype == (vw * vh < 65535 ? 5123 : 5125));
-    if (P.count != vw * vh || I.count != (w + 1) * (h + 1) * 6) return;
+    CHECK(attr(prim, "COLOR_0") < 0);
+    /* uint16 parts while at most 4 of them do (65534 vertices each, a row
+     * shared between neighbours), else one uint32 primitive */
+    int rows_per_part = 65534 / vw - 1, parts_needed = vw * vh < 65535 ? 1 : (vh - 1 + rows_per_part - 1) / rows_per_part;
+    CHECK_MSG(parts_needed <= 4 ? mg.parts == parts_needed && (int)I.normalized == 5123
+                                : mg.parts == 1 && (int)I.normalized == 5125,
+              "ground: %d parts, index type %d (%d vertices)", mg.parts, (int)I.normalized, vw * vh);
+    printf("  ground: %d primitive(s), %d vertices\n", mg.parts, P.count);
+    if (P.count != vw * vh || I.count != (w + 1) * (h + 1) * 6) {
+        merged_free(&mg);
+        return;
+    }
     int bad_pos = 0, bad_n = 0, bad_uv = 0;
     float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
     for (int b = 0; b < vh; b++)
@@ -621,11 +733,7 @@ static void check_ground(const glb *g, const ur_scene_data *d)
     CHECK_MSG(bad_pos == 0, "%d ground positions off the grid", bad_pos);
     CHECK_MSG(bad_n == 0, "%d ground normals not unit or not upward", bad_n);
     CHECK_MSG(bad_uv == 0, "%d ground uvs off", bad_uv);
-    const cJSON *mn = cJSON_GetObjectItemCaseSensitive(P.json, "min"), *mx = cJSON_GetObjectItemCaseSensitive(P.json, "max");
-    for (int c = 0; c < 3; c++) {
-        CHECK((float)cJSON_GetArrayItem(mn, c)->valuedouble == lo[c]);
-        CHECK((float)cJSON_GetArrayItem(mx, c)->valuedouble == hi[c]);
-    }
+    CHECK(lo[0] == 0.0f && hi[0] == d->extent[0] && lo[2] == -d->extent[1] && hi[2] == 0.0f);
     /* the renderer's split and winding: (a,b) (a+1,b) (a+1,b+1), (a,b) (a+1,b+1) (a,b+1) */
     int bad_idx = 0;
     for (int b = 0, t = 0; b <= h; b++)
@@ -636,6 +744,7 @@ static void check_ground(const glb *g, const ur_scene_data *d)
                 if (acci(&I, t + e) != want[e]) bad_idx++;
         }
     CHECK_MSG(bad_idx == 0, "%d ground indices differ from the renderer's split", bad_idx);
+    merged_free(&mg);
 }
 
 /* Heights of the GLB ground mesh under each instance: the triangle of its
@@ -643,8 +752,13 @@ static void check_ground(const glb *g, const ur_scene_data *d)
 static void check_standing(const glb *g, const ur_scene_data *d, int plain)
 {
     if (plain) return;
-    const cJSON *prim = mesh_prim(g, 0);
-    acc P = accessor(g, attr(prim, "POSITION"));
+    merged mg;
+    if (merge_mesh(g, 0, &mg)) {
+        merged_free(&mg);
+        CHECK_MSG(0, "ground: out of memory");
+        return;
+    }
+    acc P = mg.P;
     int w = d->width, h = d->height, vw = w + 2;
     double worst = 0.0;
     int n_checked = 0;
@@ -675,6 +789,7 @@ static void check_standing(const glb *g, const ur_scene_data *d, int plain)
     }
     CHECK_MSG(worst <= 1e-5, "an instance is %.3g m off the ground mesh", worst);
     printf("  %d instances on the ground mesh, worst %.2g m\n", n_checked, worst);
+    merged_free(&mg);
 }
 
 static void check_leaf(const glb *g, const ur_scene_data *d)
@@ -685,8 +800,13 @@ static void check_leaf(const glb *g, const ur_scene_data *d)
     CHECK(mesh == 1);
     if (mesh != 1) return;
     const cJSON *prim = mesh_prim(g, mesh);
-    acc P = accessor(g, attr(prim, "POSITION")), C = accessor(g, attr(prim, "COLOR_0"));
-    acc U = accessor(g, attr(prim, "TEXCOORD_0")), I = accessor(g, geti(prim, "indices", -1));
+    merged mg;
+    if (merge_mesh(g, mesh, &mg)) {
+        merged_free(&mg);
+        CHECK_MSG(0, "leaf layer: out of memory");
+        return;
+    }
+    acc P = mg.P, C = mg.C, U = mg.U, I = mg.I;
     CHECK(C.count == P.count && U.count == P.count && C.ctype == 5121 && C.normalized);
     CHECK_STR(C.type, "VEC4");
     CHECK(I.count % 6 == 0 && I.count > 0);
@@ -711,6 +831,7 @@ static void check_leaf(const glb *g, const ur_scene_data *d)
     CHECK_STR(gets_(mat, "alphaMode"), "MASK");
     CHECK_NEAR(cJSON_GetObjectItemCaseSensitive(mat, "alphaCutoff")->valuedouble, 0.6, 1e-7);
     CHECK(cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(mat, "doubleSided")));
+    merged_free(&mg);
 }
 
 /* ------------------------------------------------------------ tests */
@@ -750,7 +871,7 @@ static void test_decompose(void)
 }
 
 /* names: the scene's nodes in order (the meshes' names, then "camera") */
-static void check_common(const glb *g, int plain, const char *const *names, int expect_meshes)
+static void check_common(const glb *g, const ur_scene_data *d, int plain, const char *const *names, int expect_meshes)
 {
     const cJSON *asset = arr(g, "asset");
     CHECK_STR(gets_(asset, "version"), "2.0");
@@ -840,7 +961,8 @@ static void check_common(const glb *g, int plain, const char *const *names, int 
     /* the camera: at the eye, looking at the target */
     const cJSON *cam = node_named(g, "camera");
     CHECK(geti(cam, "camera", -1) == 0);
-    ur_camera c = test_camera();
+    ur_camera c = test_camera();   /* as the renderer draws it: after the camera rule */
+    ur_camera_fit_ground(&c, d->height_map, d->width, d->height, d->extent);
     const cJSON *jt = cJSON_GetObjectItemCaseSensitive(cam, "translation"), *jr = cJSON_GetObjectItemCaseSensitive(cam, "rotation");
     CHECK((float)cJSON_GetArrayItem(jt, 0)->valuedouble == c.eye[0]);
     CHECK((float)cJSON_GetArrayItem(jt, 1)->valuedouble == c.eye[2]);
@@ -891,7 +1013,7 @@ static void test_synthetic(void)
             check_all_accessors(&g);
             /* meshes: ground, leaf layer, sapling, shrub, tree (no bushes) */
             static const char *const names[] = {"ground", "leaf_layer", "sapling", "shrub", "tree", "camera"};
-            check_common(&g, plain, names, 5);
+            check_common(&g, &s.d, plain, names, 5);
             check_ground(&g, &s.d);
             check_leaf(&g, &s.d);
             check_instances(&g, &s.d, plain);
@@ -1052,7 +1174,7 @@ static void test_default_scene(void)
         if (out && glb_open(&g, out, len) == 0) {
             check_all_accessors(&g);
             static const char *const names[] = {"ground", "leaf_layer", "sapling", "bush", "shrub", "tree", "camera"};
-            check_common(&g, plain, names, 6);
+            check_common(&g, &d, plain, names, 6);
             check_ground(&g, &d);
             check_leaf(&g, &d);
             check_instances(&g, &d, plain);

@@ -156,7 +156,7 @@ try {
       check(a.ok && a.meshes === c.meshes && a.materials === c.meshes && a.textures === c.textures && a.cameras === 1 && a.nodes === nodes,
         `${c.name}: assimp: ${a.meshes} meshes, ${a.materials} materials, ${a.textures} textures, ${a.cameras} camera, ${a.nodes} nodes`);
       check(j.asset.extras.seed === c.seed && j.asset.extras.instancing === c.instancing &&
-        j.images[0].mimeType === 'image/jpeg' && j.asset.extras.format === 'understory-glb/2',
+        j.images[0].mimeType === 'image/jpeg' && j.asset.extras.format === 'understory-glb/3',
       `${c.name}: extras seed ${j.asset.extras.seed}, map ${j.asset.extras.map.slice(0, 12)}, texture ${j.asset.extras.texture}, a JPEG ground`);
     }
     check(etags.size === 3, 'three files, three ETags');

@@ -20,8 +20,12 @@
 //           difference > 20; the masks' IoU >= TREE_IOU;
 //   light:  mean luma of 40 x 40 px blocks; correlation >= BLOCK_CORR and
 //           mean absolute difference <= BLOCK_MAD (0..255).
-// Measured on the default scene (seed 13, 640x360): sky IoU 0.90, trunks IoU
-// 0.77, blocks r 0.97 and difference 6. A control run compares three.js with
+// Measured on the default scene (seed 13, 640x360): sky IoU 0.98, trunks IoU
+// 0.89, blocks r 0.97 and difference 19.5 (understory-gen/4; 6 before it):
+// render.png darkens bush undersides, sapling and trunk feet with the
+// foliage's ambient occlusion, which a glTF file does not carry (only the
+// ground's occlusion is baked into its texture), so three.js's picture is
+// lighter where the foliage is dense; hence BLOCK_MAD 24. A control run compares three.js with
 // the server's picture mirrored left to right: it must fail the trunk and
 // block checks, so the checks can tell a wrong frame or camera apart.
 
@@ -32,7 +36,7 @@ import path from 'node:path';
 import { spawnSync } from 'node:child_process';
 import { ROOT, launchBrowser, loadDeps, newPage, startServer } from '../web/lib.mjs';
 
-const SKY_IOU = 0.75, TREE_IOU = 0.6, BLOCK_CORR = 0.85, BLOCK_MAD = 15;
+const SKY_IOU = 0.75, TREE_IOU = 0.6, BLOCK_CORR = 0.85, BLOCK_MAD = 24;
 const W = 640, H = 360, SKY = [186, 219, 222];
 
 let passed = 0, failed = 0;
@@ -161,7 +165,11 @@ try {
   }
   check(full.errors.length === 0 && noTree.errors.length === 0, `the page loads without errors ${JSON.stringify(full.errors.slice(0, 3))}`);
   const info = full.info;
-  check(info.cameras === 1 && info.meshes === 6, `GLTFLoader: ${info.meshes} meshes, ${info.cameras} camera`);
+  // three.js makes one Mesh per glTF primitive: the ground is in uint16 parts (docs/formats.md)
+  const gj = (() => { const b = fs.readFileSync(glb); return JSON.parse(b.subarray(20, 20 + b.readUInt32LE(12)).toString('utf8')); })();
+  const prims = gj.meshes.reduce((n, m) => n + m.primitives.length, 0);
+  check(info.cameras === 1 && gj.meshes.length === 6 && info.meshes === prims,
+    `GLTFLoader: ${info.meshes} meshes for the file's ${gj.meshes.length} meshes of ${prims} primitives, ${info.cameras} camera`);
   const counts = Object.fromEntries(manifest.foliage.map((f) => [f.kind, f.count]));
   check(info.instanced === 4 && Object.entries(counts).every(([k, n]) => info.instances[k] === n),
     `EXT_mesh_gpu_instancing as InstancedMesh: ${JSON.stringify(info.instances)}`);
