@@ -8,12 +8,6 @@
 #include "rng.h"
 #include "terrain.h"
 
-static void set_err(char *err, const char *msg)
-{
-    if (err)
-        snprintf(err, UG_ERR_SIZE, "%s", msg);
-}
-
 float ug_foliage_density(const ug_foliage_recipe *fr, const ug_octaves *density, const ug_image *map,
                          const float extent[2], float x, float y)
 {
@@ -75,7 +69,7 @@ ug_status ug_foliage_begin(ug_foliage_job *j, ug_kind kind, const ug_foliage_rec
     }
     if (!j->counts || !j->raw_start || !j->out_start || !plan_ok || !j->axc) {
         ug_foliage_end(j);
-        set_err(err, "foliage: out of memory for the chunk tables");
+        ug_errf(err, "foliage: out of memory for the chunk tables");
         return UG_ERR_NOMEM;
     }
     return UG_OK;
@@ -120,7 +114,7 @@ ug_status ug_foliage_plan(ug_foliage_job *j, char *err)
 {
     for (int t = 0; t < UG_FOLIAGE_MAX_WORKERS; t++)
         if (j->failed[t]) {
-            set_err(err, "foliage: out of memory for the density rows");
+            ug_errf(err, "foliage: out of memory for the density rows");
             return UG_ERR_NOMEM;
         }
     int64_t raw = 0;
@@ -131,28 +125,25 @@ ug_status ug_foliage_plan(ug_foliage_job *j, char *err)
     int limit = j->fr->limit;
     int64_t cap = limit > 0 ? UG_FOLIAGE_MAX_CANDIDATES : UG_MAX_INSTANCES;
     if (raw > cap) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE,
-                     "foliage.%s: %s%lld instances (density %g over the bounds) exceed the limit of %lld "
-                     "per kind; lower foliage.%s.density%s",
-                     j->name, raw >= UG_FOLIAGE_MAX_CANDIDATES ? "at least " : "", (long long)raw,
-                     (double)j->fr->density, (long long)cap, j->name,
-                     limit > 0 ? "" : " or set foliage.<kind>.limit");
+        ug_errf(err, "foliage.%s: %s%lld instances (density %g over the bounds) exceed the limit of %lld "
+                "per kind; lower foliage.%s.density%s",
+                j->name, raw >= UG_FOLIAGE_MAX_CANDIDATES ? "at least " : "", (long long)raw,
+                (double)j->fr->density, (long long)cap, j->name,
+                limit > 0 ? "" : " or set foliage.<kind>.limit");
         return UG_ERR_LIMIT;
     }
     j->raw_start[j->nchunks] = (int32_t)raw;
     if (limit > 0 && raw > limit) {
         if (limit > UG_MAX_INSTANCES) {
-            if (err)
-                snprintf(err, UG_ERR_SIZE, "foliage.%s.limit: %d exceeds %d", j->name, limit,
-                         UG_MAX_INSTANCES);
+            ug_errf(err, "foliage.%s.limit: %d exceeds %d", j->name, limit,
+                    UG_MAX_INSTANCES);
             return UG_ERR_LIMIT;
         }
         int32_t *idx = malloc((size_t)raw * sizeof *idx);
         j->keep = calloc((size_t)raw, 1);
         if (!idx || !j->keep) {
             free(idx);
-            set_err(err, "foliage: out of memory for the limit selection");
+            ug_errf(err, "foliage: out of memory for the limit selection");
             return UG_ERR_NOMEM;
         }
         for (int32_t i = 0; i < (int32_t)raw; i++)
@@ -182,7 +173,7 @@ ug_status ug_foliage_plan(ug_foliage_job *j, char *err)
     }
     j->out = malloc((size_t)(j->total > 0 ? j->total : 1) * 16 * sizeof(float));
     if (!j->out) {
-        set_err(err, "foliage: out of memory for the instances");
+        ug_errf(err, "foliage: out of memory for the instances");
         return UG_ERR_NOMEM;
     }
     return UG_OK;

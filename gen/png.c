@@ -29,12 +29,6 @@
 /* At most this many ancillary chunks are kept (sPLT/text flooding). */
 #define UG_PNG_CHUNK_CACHE_MAX 64u
 
-static void set_err(char *err, const char *fmt, const char *arg)
-{
-    if (err)
-        snprintf(err, UG_ERR_SIZE, fmt, arg);
-}
-
 /* ---------------------------------------------------------------- decode */
 
 typedef struct png_reader {
@@ -90,38 +84,32 @@ static ug_status scan_chunks(const uint8_t *p, size_t len, char *err)
     size_t at = 8;
     while (at < len) {
         if (len - at < 12) {
-            if (err)
-                snprintf(err, UG_ERR_SIZE, "png: file is truncated (chunk at offset %zu)", at);
+            ug_errf(err, "png: file is truncated (chunk at offset %zu)", at);
             return UG_ERR_CORRUPT;
         }
         uint32_t n = be32(p + at);
         const uint8_t *type = p + at + 4;
         if (!is_alpha(type[0]) || !is_alpha(type[1]) || !is_alpha(type[2]) ||
             !is_alpha(type[3])) {
-            if (err)
-                snprintf(err, UG_ERR_SIZE, "png: invalid chunk type at offset %zu", at);
+            ug_errf(err, "png: invalid chunk type at offset %zu", at);
             return UG_ERR_CORRUPT;
         }
         if (n > 0x7fffffffu || n > len - at - 12) {
-            if (err)
-                snprintf(err, UG_ERR_SIZE,
-                         "png: file is truncated (%.4s chunk at offset %zu needs %" PRIu32
-                         " bytes)", (const char *)type, at, n);
+            ug_errf(err, "png: file is truncated (%.4s chunk at offset %zu needs %" PRIu32
+                    " bytes)", (const char *)type, at, n);
             return UG_ERR_CORRUPT;
         }
         uint32_t crc = (uint32_t)crc32(0L, type, (uInt)n + 4u);
         if (crc != be32(p + at + 8 + n)) {
-            if (err)
-                snprintf(err, UG_ERR_SIZE, "png: CRC error in the %.4s chunk at offset %zu",
-                         (const char *)type, at);
+            ug_errf(err, "png: CRC error in the %.4s chunk at offset %zu",
+                    (const char *)type, at);
             return UG_ERR_CORRUPT;
         }
         if (!memcmp(type, "IEND", 4))
             return UG_OK;
         at += 12 + (size_t)n;
     }
-    if (err)
-        snprintf(err, UG_ERR_SIZE, "png: file is truncated (no IEND chunk)");
+    ug_errf(err, "png: file is truncated (no IEND chunk)");
     return UG_ERR_CORRUPT;
 }
 
@@ -197,43 +185,41 @@ ug_status ug_png_decode(const void *data, size_t len, ug_image *out, char *err)
 {
     static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     if (!out) {
-        set_err(err, "png: %s", "no output image");
+        ug_errf(err, "png: no output image");
         return UG_ERR_INVALID;
     }
     memset(out, 0, sizeof *out);
     if (!data && len) {
-        set_err(err, "png: %s", "no input");
+        ug_errf(err, "png: no input");
         return UG_ERR_INVALID;
     }
     if (len > UG_MAP_MAX_BYTES) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: file is %zu bytes, the limit is %u bytes", len,
-                     (unsigned)UG_MAP_MAX_BYTES);
+        ug_errf(err, "png: file is %zu bytes, the limit is %u bytes", len,
+                (unsigned)UG_MAP_MAX_BYTES);
         return UG_ERR_LIMIT;
     }
     const uint8_t *p = data;
     if (len < 8 || memcmp(p, sig, 8) != 0) {
-        set_err(err, "png: %s", "not a PNG file (bad signature)");
+        ug_errf(err, "png: not a PNG file (bad signature)");
         return UG_ERR_FORMAT;
     }
     /* IHDR must come first: length 13, type, width, height, ... */
     if (len < 8 + 8 + 13 + 4) {
-        set_err(err, "png: %s", "file is truncated (no complete IHDR chunk)");
+        ug_errf(err, "png: file is truncated (no complete IHDR chunk)");
         return UG_ERR_CORRUPT;
     }
     if (be32(p + 8) != 13 || memcmp(p + 12, "IHDR", 4) != 0) {
-        set_err(err, "png: %s", "first chunk is not a valid IHDR");
+        ug_errf(err, "png: first chunk is not a valid IHDR");
         return UG_ERR_CORRUPT;
     }
     uint32_t w = be32(p + 16), h = be32(p + 20);
     if (w == 0 || h == 0) {
-        set_err(err, "png: %s", "image has zero width or height");
+        ug_errf(err, "png: image has zero width or height");
         return UG_ERR_CORRUPT;
     }
     if (w > UG_MAP_MAX_DIM || h > UG_MAP_MAX_DIM) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: image is %" PRIu32 "x%" PRIu32
-                     ", the limit is %dx%d pixels", w, h, UG_MAP_MAX_DIM, UG_MAP_MAX_DIM);
+        ug_errf(err, "png: image is %" PRIu32 "x%" PRIu32
+                ", the limit is %dx%d pixels", w, h, UG_MAP_MAX_DIM, UG_MAP_MAX_DIM);
         return UG_ERR_LIMIT;
     }
 
@@ -243,7 +229,7 @@ ug_status ug_png_decode(const void *data, size_t len, ug_image *out, char *err)
 
     png_reader *r = calloc(1, sizeof *r);
     if (!r) {
-        set_err(err, "png: %s", "out of memory");
+        ug_errf(err, "png: out of memory");
         return UG_ERR_NOMEM;
     }
     r->data = p;
@@ -257,7 +243,7 @@ ug_status ug_png_decode(const void *data, size_t len, ug_image *out, char *err)
             st = UG_ERR_NOMEM;
         else if (strstr(r->msg, "limit") || strstr(r->msg, "too large"))
             st = UG_ERR_LIMIT;
-        set_err(err, "png: %s", r->msg);
+        ug_errf(err, "png: %s", r->msg);
         free(r);
         return st;
     }
@@ -273,33 +259,31 @@ ug_status ug_png_load(const char *path, ug_image *out, char *err)
     if (out)
         memset(out, 0, sizeof *out);
     if (!path || !out) {
-        set_err(err, "png: %s", "no path or output image");
+        ug_errf(err, "png: no path or output image");
         return UG_ERR_INVALID;
     }
     FILE *f = fopen(path, "rb");
     if (!f) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: cannot open %s: %s", path, strerror(errno));
+        ug_errf(err, "png: cannot open %s: %s", path, strerror(errno));
         return UG_ERR_IO;
     }
     struct stat st;
     if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) {
         fclose(f);
-        set_err(err, "png: %s is not a regular file", path);
+        ug_errf(err, "png: %s is not a regular file", path);
         return UG_ERR_IO;
     }
     if ((unsigned long long)st.st_size > UG_MAP_MAX_BYTES) {
         fclose(f);
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: %s is %lld bytes, the limit is %u bytes", path,
-                     (long long)st.st_size, (unsigned)UG_MAP_MAX_BYTES);
+        ug_errf(err, "png: %s is %lld bytes, the limit is %u bytes", path,
+                (long long)st.st_size, (unsigned)UG_MAP_MAX_BYTES);
         return UG_ERR_LIMIT;
     }
     size_t n = (size_t)st.st_size;
     uint8_t *buf = malloc(n + 1);
     if (!buf) {
         fclose(f);
-        set_err(err, "png: %s", "out of memory");
+        ug_errf(err, "png: out of memory");
         return UG_ERR_NOMEM;
     }
     /* Read one byte more than expected to catch a file that grew. */
@@ -308,7 +292,7 @@ ug_status ug_png_load(const char *path, ug_image *out, char *err)
     fclose(f);
     if (bad) {
         free(buf);
-        set_err(err, "png: read error on %s", path);
+        ug_errf(err, "png: read error on %s", path);
         return UG_ERR_IO;
     }
     ug_status s = ug_png_decode(buf, got, out, err);
@@ -468,36 +452,32 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
     if (out_len)
         *out_len = 0;
     if (!out || !out_len || (!job->pixels && !job->gray16 && !job->idat)) {
-        set_err(err, "png: %s", "missing pixels or output");
+        ug_errf(err, "png: missing pixels or output");
         return UG_ERR_INVALID;
     }
     if (job->width <= 0 || job->height <= 0 || job->width > UG_PNG_ENCODE_MAX_DIM ||
         job->height > UG_PNG_ENCODE_MAX_DIM) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: cannot encode a %dx%d image (1..%d per side)",
-                     job->width, job->height, UG_PNG_ENCODE_MAX_DIM);
+        ug_errf(err, "png: cannot encode a %dx%d image (1..%d per side)",
+                job->width, job->height, UG_PNG_ENCODE_MAX_DIM);
         return UG_ERR_INVALID;
     }
     if (job->level < 0 || job->level > 9) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: compression level %d is not in [0, 9]", job->level);
+        ug_errf(err, "png: compression level %d is not in [0, 9]", job->level);
         return UG_ERR_INVALID;
     }
     if (job->strategy < -1 || job->strategy > 4) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: zlib strategy %d is not -1 or in [0, 4]",
-                     job->strategy);
+        ug_errf(err, "png: zlib strategy %d is not -1 or in [0, 4]",
+                job->strategy);
         return UG_ERR_INVALID;
     }
     if (job->filter != -1 && (job->filter & ~PNG_ALL_FILTERS)) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: filter mask 0x%x is not a PNG_FILTER_* mask",
-                     (unsigned)job->filter);
+        ug_errf(err, "png: filter mask 0x%x is not a PNG_FILTER_* mask",
+                (unsigned)job->filter);
         return UG_ERR_INVALID;
     }
     png_writer *w = calloc(1, sizeof *w);
     if (!w) {
-        set_err(err, "png: %s", "out of memory");
+        ug_errf(err, "png: out of memory");
         return UG_ERR_NOMEM;
     }
     if (job->idat) {
@@ -515,7 +495,7 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
         job->rowbuf = malloc((size_t)job->width * 2);
         if (!job->rowbuf) {
             free(w);
-            set_err(err, "png: %s", "out of memory");
+            ug_errf(err, "png: out of memory");
             return UG_ERR_NOMEM;
         }
     }
@@ -524,7 +504,7 @@ static ug_status encode(png_job *job, uint8_t **out, size_t *out_len, char *err)
     job->rowbuf = NULL;
     if (rc != 0) {
         ug_status st = (rc == -2 || w->nomem) ? UG_ERR_NOMEM : UG_ERR_INVALID;
-        set_err(err, "png: %s", w->msg);
+        ug_errf(err, "png: %s", w->msg);
         free(w->data);
         free(w);
         return st;
@@ -548,9 +528,8 @@ static ug_status encode_rgba_rows(const uint8_t *rgba, int width, int height, in
                                   uint8_t **out, size_t *out_len, char *err)
 {
     if (width > 0 && stride_bytes < width * 4) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "png: row stride %d is less than width * 4 = %d",
-                     stride_bytes, width * 4);
+        ug_errf(err, "png: row stride %d is less than width * 4 = %d",
+                stride_bytes, width * 4);
         if (out)
             *out = NULL;
         if (out_len)
@@ -690,11 +669,9 @@ ug_status ug_png_encode_rgb_up_bands(const uint8_t *rgba, int width, int height,
     if (!rgba || !out || !out_len || width < 1 || height < 1 || width > UG_PNG_ENCODE_MAX_DIM ||
         height > UG_PNG_ENCODE_MAX_DIM || stride_bytes < width * 4 || level < 0 || level > 9 ||
         strategy < 0 || strategy > Z_FIXED || bands < 1 || bands > UG_PNG_MAX_BANDS) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE,
-                     "png: banded encode needs an image of 1..%d pixels a side, stride >= width * 4, "
-                     "level 0..9, strategy 0..%d and 1..%d bands",
-                     UG_PNG_ENCODE_MAX_DIM, Z_FIXED, UG_PNG_MAX_BANDS);
+        ug_errf(err, "png: banded encode needs an image of 1..%d pixels a side, stride >= width * 4, "
+                "level 0..9, strategy 0..%d and 1..%d bands",
+                UG_PNG_ENCODE_MAX_DIM, Z_FIXED, UG_PNG_MAX_BANDS);
         return UG_ERR_INVALID;
     }
     if (bands > height)
@@ -762,7 +739,7 @@ ug_status ug_png_encode_rgb_up_bands(const uint8_t *rgba, int width, int height,
         };
         st = encode(&pj, out, out_len, err);
     } else if (err) {
-        snprintf(err, UG_ERR_SIZE, "png: %s", st == UG_ERR_NOMEM ? "out of memory" : "deflate failed");
+        ug_errf(err, "png: %s", st == UG_ERR_NOMEM ? "out of memory" : "deflate failed");
     }
     free(z);
     for (int i = 0; i < bands; i++)

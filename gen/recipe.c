@@ -234,17 +234,6 @@ static void fmt_range(const field *f, char *out, size_t n)
     snprintf(out, n, "[%s, %s]", a, b);
 }
 
-static void set_err(char *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void set_err(char *err, const char *fmt, ...)
-{
-    if (!err)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, UG_ERR_SIZE, fmt, ap);
-    va_end(ap);
-}
-
 /* "foliage.tree.bounds[2]" or the plain path for scalars. */
 static void elem_name(const field *f, int i, char *out, size_t n)
 {
@@ -264,32 +253,32 @@ static ug_status check_element(const ug_recipe *r, const field *f, int i, char *
     if (f->type == F_FLOAT) {
         float v = fget(r, f, i);
         if (!isfinite(v)) {
-            set_err(err, "%s: expected a finite number in %s", name, range);
+            ug_errf(err, "%s: expected a finite number in %s", name, range);
             return UG_ERR_INVALID;
         }
         if ((double)v < (double)(float)f->min || (double)v > (double)(float)f->max) {
             char got[32];
             ug__fmt_float(v, got);
-            set_err(err, "%s: expected a number in %s, got %s", name, range, got);
+            ug_errf(err, "%s: expected a number in %s, got %s", name, range, got);
             return UG_ERR_INVALID;
         }
     } else if (f->type == F_INT) {
         int v = iget(r, f, i);
         if (v < (int)f->min || v > (int)f->max) {
-            set_err(err, "%s: expected an integer in %s, got %d", name, range, v);
+            ug_errf(err, "%s: expected an integer in %s, got %d", name, range, v);
             return UG_ERR_INVALID;
         }
     } else if (f->type == F_OUTSIDE) {
         int v = iget(r, f, 0);
         if (v < 0 || v >= UG_OUTSIDE_COUNT) {
-            set_err(err, "%s: expected one of %s, got %d", name, range, v);
+            ug_errf(err, "%s: expected one of %s, got %d", name, range, v);
             return UG_ERR_INVALID;
         }
     } else {
         int ne, c = eget(r, f);
         enum_names(f, &ne);
         if (c < 0 || c >= ne) {
-            set_err(err, "%s: expected one of %s, got %d", name, range, c);
+            ug_errf(err, "%s: expected one of %s, got %d", name, range, c);
             return UG_ERR_INVALID;
         }
     }
@@ -307,7 +296,7 @@ static ug_status check_field(const ug_recipe *r, const field *f, char *err)
     if (f->check == C_MINMAX && fget(r, f, 0) > fget(r, f, 1)) {
         ug__fmt_float(fget(r, f, 0), a);
         ug__fmt_float(fget(r, f, 1), b);
-        set_err(err, "%s: expected [min, max] with min <= max, got [%s, %s]", f->path, a, b);
+        ug_errf(err, "%s: expected [min, max] with min <= max, got [%s, %s]", f->path, a, b);
         return UG_ERR_INVALID;
     }
     if (f->check == C_BOUNDS) {
@@ -316,7 +305,7 @@ static ug_status check_field(const ug_recipe *r, const field *f, char *err)
             if (lo >= hi) {
                 ug__fmt_float(lo, a);
                 ug__fmt_float(hi, b);
-                set_err(err, "%s: expected %s0 < %s1, got %s0 = %s, %s1 = %s", f->path,
+                ug_errf(err, "%s: expected %s0 < %s1, got %s0 = %s, %s1 = %s", f->path,
                         axis ? "y" : "x", axis ? "y" : "x", axis ? "y" : "x", a,
                         axis ? "y" : "x", b);
                 return UG_ERR_INVALID;
@@ -341,7 +330,7 @@ static double max_points(const ug_foliage_recipe *f)
 ug_status ug_recipe_validate(const ug_recipe *r, char *err)
 {
     if (!r) {
-        set_err(err, "recipe: no recipe");
+        ug_errf(err, "recipe: no recipe");
         return UG_ERR_INVALID;
     }
     for (size_t k = 0; k < NFIELDS; k++) {
@@ -352,7 +341,7 @@ ug_status ug_recipe_validate(const ug_recipe *r, char *err)
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         double n = max_points(&r->foliage[k]);
         if (n > (double)UG_MAX_INSTANCES) {
-            set_err(err,
+            ug_errf(err,
                     "foliage.%s: up to %.0f instances could be drawn (density * bounds area * "
                     "(channel_gain + channel_bias) + chunks[0] * chunks[1]), the limit is %d",
                     ug_kind_name((ug_kind)k), ceil(n), UG_MAX_INSTANCES);
@@ -408,7 +397,7 @@ static ug_status parse_element(ug_recipe *r, const field *f, int i, const cJSON 
                         *cptr(r, f) = (ug_channel)c;
                     return UG_OK;
                 }
-        set_err(err, "%s: expected one of %s, got %s", name, range, got);
+        ug_errf(err, "%s: expected one of %s, got %s", name, range, got);
         return UG_ERR_INVALID;
     }
     if (f->type == F_OUTSIDE) {
@@ -418,22 +407,22 @@ static ug_status parse_element(ug_recipe *r, const field *f, int i, const cJSON 
                     *iptr(r, f, 0) = c;
                     return UG_OK;
                 }
-        set_err(err, "%s: expected one of %s, got %s", name, range, got);
+        ug_errf(err, "%s: expected one of %s, got %s", name, range, got);
         return UG_ERR_INVALID;
     }
     const char *what = f->type == F_INT ? "an integer" : "a number";
     if (!cJSON_IsNumber(v)) {
-        set_err(err, "%s: expected %s in %s, got %s", name, what, range, got);
+        ug_errf(err, "%s: expected %s in %s, got %s", name, what, range, got);
         return UG_ERR_INVALID;
     }
     double d = v->valuedouble;
     if (!isfinite(d)) {
-        set_err(err, "%s: expected a finite number in %s", name, range);
+        ug_errf(err, "%s: expected a finite number in %s", name, range);
         return UG_ERR_INVALID;
     }
     if (f->type == F_INT) {
         if (d != floor(d) || d < f->min || d > f->max) {
-            set_err(err, "%s: expected an integer in %s, got %s", name, range, got);
+            ug_errf(err, "%s: expected an integer in %s, got %s", name, range, got);
             return UG_ERR_INVALID;
         }
         *iptr(r, f, i) = (int)d;
@@ -441,7 +430,7 @@ static ug_status parse_element(ug_recipe *r, const field *f, int i, const cJSON 
     }
     float fv = (float)d;
     if ((double)fv < (double)(float)f->min || (double)fv > (double)(float)f->max) {
-        set_err(err, "%s: expected a number in %s, got %s", name, range, got);
+        ug_errf(err, "%s: expected a number in %s, got %s", name, range, got);
         return UG_ERR_INVALID;
     }
     *fptr(r, f, i) = fv;
@@ -461,7 +450,7 @@ static ug_status parse_field(ug_recipe *r, const field *f, const cJSON *v, char 
             snprintf(got, sizeof got, "an array of %d", cJSON_GetArraySize(v));
         else
             fmt_got(v, got, sizeof got);
-        set_err(err, "%s: expected an array of %d %s in %s, got %s", f->path, f->count, what,
+        ug_errf(err, "%s: expected an array of %d %s in %s, got %s", f->path, f->count, what,
                 range, got);
         return UG_ERR_INVALID;
     }
@@ -496,7 +485,7 @@ static ug_status parse_object(ug_recipe *r, const cJSON *obj, const char *prefix
         const char *key = m->string ? m->string : "";
         for (const cJSON *o = obj->child; o != m; o = o->next)
             if (o->string && !strcmp(o->string, key)) {
-                set_err(err, "%s%s%.64s: duplicate key", prefix, *prefix ? "." : "", key);
+                ug_errf(err, "%s%s%.64s: duplicate key", prefix, *prefix ? "." : "", key);
                 return UG_ERR_INVALID;
             }
         if (is_comment_key(key))
@@ -504,14 +493,14 @@ static ug_status parse_object(ug_recipe *r, const cJSON *obj, const char *prefix
         char path[128];
         int pn = snprintf(path, sizeof path, "%s%s%s", prefix, *prefix ? "." : "", key);
         if (pn < 0 || (size_t)pn >= sizeof path) {
-            set_err(err, "%s%s%.64s...: unknown key", prefix, *prefix ? "." : "", key);
+            ug_errf(err, "%s%s%.64s...: unknown key", prefix, *prefix ? "." : "", key);
             return UG_ERR_INVALID;
         }
         if (depth == 0 && !strcmp(key, "version")) {
             if (!cJSON_IsNumber(m) || m->valuedouble != RECIPE_VERSION) {
                 char got[64];
                 fmt_got(m, got, sizeof got);
-                set_err(err, "version: expected %d, got %s", RECIPE_VERSION, got);
+                ug_errf(err, "version: expected %d, got %s", RECIPE_VERSION, got);
                 return UG_ERR_INVALID;
             }
             continue;
@@ -528,14 +517,14 @@ static ug_status parse_object(ug_recipe *r, const cJSON *obj, const char *prefix
             if (!cJSON_IsObject(m)) {
                 char got[64];
                 fmt_got(m, got, sizeof got);
-                set_err(err, "%s: expected an object, got %s", path, got);
+                ug_errf(err, "%s: expected an object, got %s", path, got);
                 return UG_ERR_INVALID;
             }
             ug_status s = parse_object(r, m, path, depth + 1, err);
             if (s != UG_OK)
                 return s;
         } else {
-            set_err(err, "%s: unknown key", path);
+            ug_errf(err, "%s: unknown key", path);
             return UG_ERR_INVALID;
         }
     }
@@ -790,7 +779,7 @@ ug_status ug_json_check_strict(const char *json, size_t len, char *err)
     if (!why && !done)
         why = i >= len && len ? "unexpected end of the document" : "empty document";
     if (why) {
-        set_err(err, "recipe: invalid JSON at offset %zu: %s", i < len ? i : len, why);
+        ug_errf(err, "recipe: invalid JSON at offset %zu: %s", i < len ? i : len, why);
         return UG_ERR_FORMAT;
     }
     return UG_OK;
@@ -799,23 +788,23 @@ ug_status ug_json_check_strict(const char *json, size_t len, char *err)
 ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *err)
 {
     if (!out) {
-        set_err(err, "recipe: no output recipe");
+        ug_errf(err, "recipe: no output recipe");
         return UG_ERR_INVALID;
     }
     ug_recipe_default(out);
     if (!json && len) {
-        set_err(err, "recipe: no input");
+        ug_errf(err, "recipe: no input");
         return UG_ERR_INVALID;
     }
     if (len > UG_RECIPE_MAX_BYTES) {
-        set_err(err, "recipe: %zu bytes, the limit is %u bytes", len,
+        ug_errf(err, "recipe: %zu bytes, the limit is %u bytes", len,
                 (unsigned)UG_RECIPE_MAX_BYTES);
         return UG_ERR_LIMIT;
     }
     if (!json)
         json = "";
     if (memchr(json, '\0', len)) {
-        set_err(err, "recipe: invalid JSON (NUL byte at offset %zu)",
+        ug_errf(err, "recipe: invalid JSON (NUL byte at offset %zu)",
                 (size_t)((const char *)memchr(json, '\0', len) - json));
         return UG_ERR_FORMAT;
     }
@@ -827,18 +816,18 @@ ug_status ug_recipe_parse(const char *json, size_t len, ug_recipe *out, char *er
     if (!root) {
         const char *at = cJSON_GetErrorPtr();
         size_t off = (at && at >= json && at <= json + len) ? (size_t)(at - json) : len;
-        set_err(err, "recipe: invalid JSON near offset %zu", off);
+        ug_errf(err, "recipe: invalid JSON near offset %zu", off);
         return UG_ERR_FORMAT;
     }
     for (const char *p = end; p && p < json + len; p++)
         if (*p != ' ' && *p != '\t' && *p != '\n' && *p != '\r') {
             cJSON_Delete(root);
-            set_err(err, "recipe: invalid JSON (trailing data at offset %zu)",
+            ug_errf(err, "recipe: invalid JSON (trailing data at offset %zu)",
                     (size_t)(p - json));
             return UG_ERR_FORMAT;
         }
     if (!cJSON_IsObject(root)) {
-        set_err(err, "recipe: expected a JSON object at the top level, got %s", json_type(root));
+        ug_errf(err, "recipe: expected a JSON object at the top level, got %s", json_type(root));
         cJSON_Delete(root);
         return UG_ERR_INVALID;
     }

@@ -53,7 +53,7 @@ float ug_ground_height(const float *hm, int w, int h, const float extent[2], flo
 
 /* ------------------------------------------------------- validation */
 
-#define FAIL(...) do { if (err) snprintf(err, UG_ERR_SIZE, __VA_ARGS__); return UG_ERR_INVALID; } while (0)
+#define FAIL(...) do { ug_errf(err, __VA_ARGS__); return UG_ERR_INVALID; } while (0)
 
 /* ---------------------------------------------------------- threads */
 
@@ -264,7 +264,7 @@ static ug_status generate(const ug_generate_desc *desc, ug_scene **out, char *er
 
     ug_scene *s = calloc(1, sizeof *s);
     if (!s) {
-        if (err) snprintf(err, UG_ERR_SIZE, "out of memory");
+        ug_errf(err, "out of memory");
         return UG_ERR_NOMEM;
     }
     s->seed = desc->seed;
@@ -282,7 +282,7 @@ static ug_status generate(const ug_generate_desc *desc, ug_scene **out, char *er
         if (terr_ok)
             ug_terrain_free(&t);
         ug_scene_destroy(s);
-        if (err) snprintf(err, UG_ERR_SIZE, "out of memory for %dx%d grids", r->grid[0], r->grid[1]);
+        ug_errf(err, "out of memory for %dx%d grids", r->grid[0], r->grid[1]);
         return UG_ERR_NOMEM;
     }
 
@@ -304,7 +304,7 @@ static ug_status generate(const ug_generate_desc *desc, ug_scene **out, char *er
                 pool_stop(&pl);
                 ug_terrain_free(&t);
                 ug_scene_destroy(s);
-                if (err) snprintf(err, UG_ERR_SIZE, "out of memory for row scratch");
+                ug_errf(err, "out of memory for row scratch");
                 return UG_ERR_NOMEM;
             }
         stage_ms[stage] = now_ms() - ts;

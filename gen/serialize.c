@@ -65,12 +65,6 @@ static void put_f32le(uint8_t *p, float v)
 }
 
 
-static void set_err(char *err, const char *msg)
-{
-    if (err)
-        snprintf(err, UG_ERR_SIZE, "%s", msg);
-}
-
 static const float *grid_of(const ug_scene *s, ug_blob b)
 {
     return b == UG_BLOB_HEIGHT_F32    ? s->height_map
@@ -90,7 +84,7 @@ static ug_status height_png(const ug_scene *s, uint8_t **out, size_t *len, char 
     size_t n = (size_t)s->width * (size_t)s->height;
     uint16_t *px = malloc(n * sizeof *px);
     if (!px) {
-        set_err(err, "serialize: out of memory");
+        ug_errf(err, "serialize: out of memory");
         return UG_ERR_NOMEM;
     }
     double off = (double)s->height_min;
@@ -129,13 +123,13 @@ ug_status ug_scene_blob(const ug_scene *s, ug_blob b, uint8_t **out, size_t *len
     if (len)
         *len = 0;
     if (!s || !out || !len || (unsigned)b >= UG_BLOB_COUNT) {
-        set_err(err, "serialize: bad scene, blob or output");
+        ug_errf(err, "serialize: bad scene, blob or output");
         return UG_ERR_INVALID;
     }
     if (b <= UG_BLOB_HEIGHT_PNG) {
         if (s->width <= 0 || s->height <= 0 || s->width > UG_MAX_GRID ||
             s->height > UG_MAX_GRID || !grid_of(s, b == UG_BLOB_HEIGHT_PNG ? UG_BLOB_HEIGHT_F32 : b)) {
-            set_err(err, "serialize: scene has no grid");
+            ug_errf(err, "serialize: scene has no grid");
             return UG_ERR_INVALID;
         }
     }
@@ -149,7 +143,7 @@ ug_status ug_scene_blob(const ug_scene *s, ug_blob b, uint8_t **out, size_t *len
     } else {
         const ug_instances *in = &s->foliage[b - UG_BLOB_INSTANCES];
         if (in->count < 0 || in->count > UG_MAX_INSTANCES || (in->count && !in->matrices)) {
-            set_err(err, "serialize: bad instance set");
+            ug_errf(err, "serialize: bad instance set");
             return UG_ERR_INVALID;
         }
         src = in->matrices;
@@ -157,7 +151,7 @@ ug_status ug_scene_blob(const ug_scene *s, ug_blob b, uint8_t **out, size_t *len
     }
     uint8_t *d = malloc(nf * 4 + 1); /* +1: a valid pointer for empty blobs */
     if (!d) {
-        set_err(err, "serialize: out of memory");
+        ug_errf(err, "serialize: out of memory");
         return UG_ERR_NOMEM;
     }
     for (size_t i = 0; i < nf; i++)

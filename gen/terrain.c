@@ -58,15 +58,13 @@ ug_status ug_map_top_down(const ug_image *map, ug_axes axes, ug_image *out, char
         memset(out, 0, sizeof *out);
     if (!map || !out || !map->rgba || map->width < 1 || map->height < 1 || map->width > UG_MAP_MAX_DIM ||
         map->height > UG_MAP_MAX_DIM || (axes != UG_AXES_TOP_DOWN && axes != UG_AXES_ROW_X)) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "map: no image or unknown axes");
+        ug_errf(err, "map: no image or unknown axes");
         return UG_ERR_INVALID;
     }
     const size_t w = (size_t)map->width, h = (size_t)map->height;
     uint8_t *px = malloc(w * h * 4);
     if (!px) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "out of memory for a %zux%zu map", w, h);
+        ug_errf(err, "out of memory for a %zux%zu map", w, h);
         return UG_ERR_NOMEM;
     }
     if (axes == UG_AXES_TOP_DOWN) {

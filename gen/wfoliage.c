@@ -77,12 +77,6 @@ typedef struct wkind {
     int failed[UG_POOL_MAX_THREADS];
 } wkind;
 
-static void set_err(char *err, const char *msg)
-{
-    if (err)
-        snprintf(err, UG_ERR_SIZE, "%s", msg);
-}
-
 /* The largest float below v (v > 0, finite). */
 static float below(float v)
 {
@@ -349,8 +343,7 @@ static void cell_worker(void *p, int worker, int nworkers)
 
 static ug_status fail(wkind *j, ug_status st, char *err, const char *msg)
 {
-    if (err)
-        snprintf(err, UG_ERR_SIZE, "foliage.%s: %s", ug_kind_name(j->kind), msg);
+    ug_errf(err, "foliage.%s: %s", ug_kind_name(j->kind), msg);
     free(j->out);
     wkind_free(j);
     free(j);
@@ -372,7 +365,7 @@ ug_status ug_wfoliage_generate(const ug_wtile *w, ug_kind k, ug_pool *pool, ug_i
     if (w->level > w->tile->max_level[k]) { /* thinned away at this level */
         out->matrices = malloc(16 * sizeof *out->matrices); /* never NULL, as a scene's */
         if (!out->matrices) {
-            set_err(err, "foliage: out of memory");
+            ug_errf(err, "foliage: out of memory");
             return UG_ERR_NOMEM;
         }
         return UG_OK;
@@ -380,7 +373,7 @@ ug_status ug_wfoliage_generate(const ug_wtile *w, ug_kind k, ug_pool *pool, ug_i
     const ug_recipe *r = w->r;
     wkind *j = calloc(1, sizeof *j);
     if (!j) {
-        set_err(err, "foliage: out of memory");
+        ug_errf(err, "foliage: out of memory");
         return UG_ERR_NOMEM;
     }
     j->w = w;

@@ -18,8 +18,7 @@
 
 #define FAIL(code, ...)                                                                       \
     do {                                                                                      \
-        if (err)                                                                              \
-            snprintf(err, UG_ERR_SIZE, __VA_ARGS__);                                          \
+        ug_errf(err, __VA_ARGS__);                                                            \
         return code;                                                                          \
     } while (0)
 

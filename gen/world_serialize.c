@@ -19,8 +19,7 @@ ug_status ug_tile_blob(const ug_tile *t, ug_blob b, uint8_t **out, size_t *len, 
             *out = NULL;
         if (len)
             *len = 0;
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "serialize: no tile");
+        ug_errf(err, "serialize: no tile");
         return UG_ERR_INVALID;
     }
     return ug_scene_blob(&t->scene, b, out, len, err);

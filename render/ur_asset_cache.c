@@ -11,6 +11,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "ug.h"
 #include "ur_asset_cache.h"
 
 enum { ST_LOADING, ST_READY };
@@ -124,7 +125,7 @@ ur_cache_entry *ur_asset_cache_acquire(ur_asset_cache *c, const char *key, ur_ca
     *hit = 0;
     *status = -1;
     if (!c || !key || !load || strlen(key) > UR_ASSET_CACHE_MAX_KEY) {
-        if (err) snprintf(err, 256, "asset cache: bad key or loader");
+        ug_errf(err, "asset cache: bad key or loader");
         return NULL;
     }
     pthread_mutex_lock(&c->lock);
@@ -152,7 +153,7 @@ ur_cache_entry *ur_asset_cache_acquire(ur_asset_cache *c, const char *key, ur_ca
     if (!e || !k) {
         free(e);
         pthread_mutex_unlock(&c->lock);
-        if (err) snprintf(err, 256, "asset cache: out of memory");
+        ug_errf(err, "asset cache: out of memory");
         return NULL;
     }
     e->key = k;
@@ -178,7 +179,7 @@ ur_cache_entry *ur_asset_cache_acquire(ur_asset_cache *c, const char *key, ur_ca
         free_entry(e);
         if (value && free_value) free_value(value);
         *status = rc;
-        if (err) snprintf(err, 256, "%s", lerr[0] ? lerr : "cannot load");
+        ug_errf(err, "%s", lerr[0] ? lerr : "cannot load");
         return NULL;
     }
     e->value = value;

@@ -19,7 +19,6 @@
 #include "ur_models.h"
 #include "ur_texgen.h"
 
-#define ERRSZ 256
 
 /* Embedded shader sources (render/CMakeLists.txt, understory_embed). */
 extern const unsigned char ur_shader_terrain_vert[], ur_shader_terrain_frag[], ur_shader_foliage_vert[],
@@ -73,7 +72,7 @@ static int read_file(const char *path, uint8_t **data, size_t *len, size_t limit
     for (;;) {
         if (n == cap) {
             if (cap >= limit) {
-                snprintf(err, ERRSZ, "assets: %.180s is over %zu bytes", path, limit);
+                ug_errf(err, "assets: %.180s is over %zu bytes", path, limit);
                 free(buf);
                 fclose(f);
                 return -1;
@@ -81,7 +80,7 @@ static int read_file(const char *path, uint8_t **data, size_t *len, size_t limit
             cap = cap ? cap * 2 : 65536;
             uint8_t *p = realloc(buf, cap);
             if (!p) {
-                snprintf(err, ERRSZ, "assets: out of memory reading %.180s", path);
+                ug_errf(err, "assets: out of memory reading %.180s", path);
                 free(buf);
                 fclose(f);
                 return -1;
@@ -95,7 +94,7 @@ static int read_file(const char *path, uint8_t **data, size_t *len, size_t limit
     int bad = ferror(f);
     fclose(f);
     if (bad) {
-        snprintf(err, ERRSZ, "assets: cannot read %.200s", path);
+        ug_errf(err, "assets: cannot read %.200s", path);
         free(buf);
         return -1;
     }
@@ -111,7 +110,7 @@ typedef struct gen_job {
     uint8_t *png;
     size_t png_len;
     int status;
-    char err[ERRSZ];
+    char err[UG_ERR_SIZE];
 } gen_job;
 
 static void *gen_thread(void *arg)
@@ -119,7 +118,7 @@ static void *gen_thread(void *arg)
     gen_job *j = arg;
     j->status = -1;
     if (ur_texgen(ur_texgen_name(j->index), &j->w, &j->h, &j->rgba)) {
-        snprintf(j->err, ERRSZ, "assets: cannot generate texture %s", ur_texgen_name(j->index));
+        ug_errf(j->err, "assets: cannot generate texture %s", ur_texgen_name(j->index));
         return NULL;
     }
     if (ug_png_encode_rgba8(j->rgba, j->w, j->h, j->w * 4, 6, -1, &j->png, &j->png_len, j->err) != UG_OK)
@@ -134,7 +133,7 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
     if (desc) d = *desc;
     ur_assets *a = calloc(1, sizeof *a);
     if (!a) {
-        snprintf(err, ERRSZ, "assets: out of memory");
+        ug_errf(err, "assets: out of memory");
         return NULL;
     }
     int fi = 0;
@@ -148,9 +147,9 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
 
     if (d.fetch) {
         for (int i = 0; i < FILE_COUNT; i++) {
-            char ferr[ERRSZ] = "";
+            char ferr[UG_ERR_SIZE] = "";
             if (d.fetch(d.fetch_user, a->files[i].path, &a->files[i].data, &a->files[i].len, ferr)) {
-                snprintf(err, ERRSZ, "assets: cannot fetch %.60s: %.160s", a->files[i].path, ferr);
+                ug_errf(err, "assets: cannot fetch %.60s: %.160s", a->files[i].path, ferr);
                 ur_assets_destroy(a);
                 return NULL;
             }
@@ -178,7 +177,7 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
             if (started[i] == 1) pthread_join(th[i], NULL);
             if (!started[i]) continue;
             if (jobs[i].status && !fail) {
-                snprintf(err, ERRSZ, "%s", jobs[i].err);
+                ug_errf(err, "%s", jobs[i].err);
                 fail = 1;
             }
             a->files[i].data = jobs[i].png;
@@ -195,7 +194,7 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
             asset_file *f = &a->files[UR_TEXGEN_COUNT + k];
             f->data = (uint8_t *)ur_model_obj(k, &f->len);
             if (!f->data) {
-                snprintf(err, ERRSZ, "assets: cannot build model %s", ur_model_name(k));
+                ug_errf(err, "assets: cannot build model %s", ur_model_name(k));
                 ur_assets_destroy(a);
                 return NULL;
             }
@@ -210,11 +209,11 @@ ur_assets *ur_assets_create(const ur_assets_desc *desc, char *err)
     /* decode textures not generated here (user files, fetched files) */
     for (int i = 0; i < UR_TEXGEN_COUNT; i++) {
         if (a->tex[i].rgba) continue;
-        char perr[ERRSZ];
+        char perr[UG_ERR_SIZE];
         /* the same hardened decoder (and limits) as uploaded scene maps */
         ug_image img;
         if (ug_png_decode(a->files[i].data, a->files[i].len, &img, perr) != UG_OK) {
-            snprintf(err, ERRSZ, "assets: %.60s: %.160s", a->files[i].path, perr);
+            ug_errf(err, "assets: %.60s: %.160s", a->files[i].path, perr);
             ur_assets_destroy(a);
             return NULL;
         }

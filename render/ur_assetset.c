@@ -39,16 +39,6 @@ typedef struct model_value {
     float lo[3], hi[3];
 } model_value;
 
-static void set_err(char *err, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void set_err(char *err, size_t n, const char *fmt, ...)
-{
-    if (!err) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, n, fmt, ap);
-    va_end(ap);
-}
-
 static ur_file_kind kind_of(ur_image_format f)
 {
     return f == UR_IMAGE_PNG ? UR_FILE_PNG : f == UR_IMAGE_JPEG ? UR_FILE_JPEG : UR_FILE_UNKNOWN;
@@ -77,17 +67,17 @@ int ur_asset_file_check(const void *data, size_t len, const char *content_type, 
     else if (tl == 10 && !strncasecmp(content_type, "image/jpeg", 10)) want = UR_FILE_JPEG;
     else if (tl == 9 && !strncasecmp(content_type, "model/obj", 9)) want = UR_FILE_OBJ;
     if (want == UR_FILE_UNKNOWN) {
-        set_err(err, UG_ERR_SIZE, "content type \"%.60s\": expected image/png, image/jpeg or model/obj", content_type);
+        ug_errf(err, "content type \"%.60s\": expected image/png, image/jpeg or model/obj", content_type);
         return UR_ASSET_INVALID;
     }
     if (!data && len) {
-        set_err(err, UG_ERR_SIZE, "no data");
+        ug_errf(err, "no data");
         return UR_ASSET_INVALID;
     }
     ur_file_kind is = kind_of(ur_image_sniff(data, len));
     if (want == UR_FILE_OBJ) {
         if (is != UR_FILE_UNKNOWN) {
-            set_err(err, UG_ERR_SIZE, "the body is a %s image, not an OBJ model (Content-Type: model/obj)",
+            ug_errf(err, "the body is a %s image, not an OBJ model (Content-Type: model/obj)",
                     is == UR_FILE_PNG ? "PNG" : "JPEG");
             return UR_ASSET_BAD_FILE;
         }
@@ -95,7 +85,7 @@ int ur_asset_file_check(const void *data, size_t len, const char *content_type, 
         ur_obj_info oi;
         char perr[UG_ERR_SIZE];
         if (ur_obj_parse_ex(data, len, &m, &oi, perr, sizeof perr)) {
-            set_err(err, UG_ERR_SIZE, "%s", perr);
+            ug_errf(err, "%s", perr);
             return UR_ASSET_BAD_FILE;
         }
         info->kind = UR_FILE_OBJ;
@@ -109,10 +99,10 @@ int ur_asset_file_check(const void *data, size_t len, const char *content_type, 
     }
     if (is != want) {
         if (is == UR_FILE_UNKNOWN)
-            set_err(err, UG_ERR_SIZE, "the body is not a %s file (no %s signature)", want == UR_FILE_PNG ? "PNG" : "JPEG",
+            ug_errf(err, "the body is not a %s file (no %s signature)", want == UR_FILE_PNG ? "PNG" : "JPEG",
                     want == UR_FILE_PNG ? "PNG" : "JPEG");
         else
-            set_err(err, UG_ERR_SIZE, "the body is a %s file, but the Content-Type says %s",
+            ug_errf(err, "the body is a %s file, but the Content-Type says %s",
                     is == UR_FILE_PNG ? "PNG" : "JPEG", want == UR_FILE_PNG ? "image/png" : "image/jpeg");
         return UR_ASSET_BAD_FILE;
     }
@@ -162,13 +152,13 @@ static int fetch(load_ctx *c, uint8_t **data, size_t *len, char *err)
     if (rc == 1) {
         free(*data);
         *data = NULL;
-        set_err(err, 256, "%s: no file with id %s (upload it first)", c->slot, c->id);
+        ug_errf(err, "%s: no file with id %s (upload it first)", c->slot, c->id);
         return UR_ASSET_MISSING;
     }
     if (rc != 0 || (!*data && *len)) {
         free(*data);
         *data = NULL;
-        set_err(err, 256, "%s: cannot fetch file %.16s...: %.160s", c->slot, c->id, ferr[0] ? ferr : "failed");
+        ug_errf(err, "%s: cannot fetch file %.16s...: %.160s", c->slot, c->id, ferr[0] ? ferr : "failed");
         return UR_ASSET_UNAVAILABLE;
     }
     return 0;
@@ -184,19 +174,19 @@ static int load_texture(void *user, void **value, size_t *bytes, char *err)
     ur_image_format fmt = ur_image_sniff(data, len);
     if (fmt == UR_IMAGE_UNKNOWN) {
         free(data);
-        set_err(err, 256, "%s: file %.16s... is not a PNG or JPEG image", c->slot, c->id);
+        ug_errf(err, "%s: file %.16s... is not a PNG or JPEG image", c->slot, c->id);
         return UR_ASSET_BAD_FILE;
     }
     if (c->alpha && fmt == UR_IMAGE_JPEG) {
         free(data);
-        set_err(err, 256, "%s: file %.16s... is a JPEG, which has no alpha: a leaf texture needs an alpha mask "
+        ug_errf(err, "%s: file %.16s... is a JPEG, which has no alpha: a leaf texture needs an alpha mask "
                 "(a PNG with transparency)", c->slot, c->id);
         return UR_ASSET_BAD_FILE;
     }
     tex_value *t = calloc(1, sizeof *t);
     if (!t) {
         free(data);
-        set_err(err, 256, "%s: out of memory", c->slot);
+        ug_errf(err, "%s: out of memory", c->slot);
         return UR_ASSET_NOMEM;
     }
     char derr[UG_ERR_SIZE];
@@ -204,7 +194,7 @@ static int load_texture(void *user, void **value, size_t *bytes, char *err)
     free(data);
     if (st != UG_OK) {
         free(t);
-        set_err(err, 256, "%s: file %.16s...: %.180s", c->slot, c->id, derr);
+        ug_errf(err, "%s: file %.16s...: %.180s", c->slot, c->id, derr);
         return st == UG_ERR_NOMEM ? UR_ASSET_NOMEM : UR_ASSET_BAD_FILE;
     }
     t->kind = kind_of(fmt);
@@ -212,7 +202,7 @@ static int load_texture(void *user, void **value, size_t *bytes, char *err)
     if (c->alpha) {
         int pm = transparent_permille(&t->img);
         if (pm < 10 || pm > 990) {
-            set_err(err, 256, "%s: file %.16s...: %d.%d%% of the texels are transparent (alpha < 128); a leaf "
+            ug_errf(err, "%s: file %.16s...: %d.%d%% of the texels are transparent (alpha < 128); a leaf "
                     "texture needs an alpha mask with 1%% to 99%% transparent", c->slot, c->id, pm / 10, pm % 10);
             free_tex(t);
             return UR_ASSET_BAD_FILE;
@@ -222,7 +212,7 @@ static int load_texture(void *user, void **value, size_t *bytes, char *err)
     }
     if (ur_mips_build(t->img.rgba, t->img.width, t->img.height, c->alpha, &t->mips)) {
         free_tex(t);
-        set_err(err, 256, "%s: out of memory for the mip chain", c->slot);
+        ug_errf(err, "%s: out of memory for the mip chain", c->slot);
         return UR_ASSET_NOMEM;
     }
     *value = t;
@@ -240,14 +230,14 @@ static int load_model(void *user, void **value, size_t *bytes, char *err)
     ur_image_format fmt = ur_image_sniff(data, len);
     if (fmt != UR_IMAGE_UNKNOWN) {
         free(data);
-        set_err(err, 256, "%s: file %.16s... is a %s image, not an OBJ model", c->slot, c->id,
+        ug_errf(err, "%s: file %.16s... is a %s image, not an OBJ model", c->slot, c->id,
                 fmt == UR_IMAGE_PNG ? "PNG" : "JPEG");
         return UR_ASSET_BAD_FILE;
     }
     model_value *m = calloc(1, sizeof *m);
     if (!m) {
         free(data);
-        set_err(err, 256, "%s: out of memory", c->slot);
+        ug_errf(err, "%s: out of memory", c->slot);
         return UR_ASSET_NOMEM;
     }
     char perr[UG_ERR_SIZE];
@@ -255,7 +245,7 @@ static int load_model(void *user, void **value, size_t *bytes, char *err)
     free(data);
     if (bad) {
         free(m);
-        set_err(err, 256, "%s: file %.16s...: %.180s", c->slot, c->id, perr);
+        ug_errf(err, "%s: file %.16s...: %.180s", c->slot, c->id, perr);
         return strstr(perr, "out of memory") ? UR_ASSET_NOMEM : UR_ASSET_BAD_FILE;
     }
     ur_mesh_orient(&m->mesh, c->up_y, c->scale);
@@ -365,28 +355,28 @@ int ur_assetset_create(const ur_assetset_desc *desc, ur_assetset **out, ur_asset
     memset(report, 0, sizeof *report);
     if (out) *out = NULL;
     if (!desc || !desc->pack || !out) {
-        set_err(err, UG_ERR_SIZE, "assets: no pack or output");
+        ug_errf(err, "assets: no pack or output");
         return UR_ASSET_INVALID;
     }
     char perr[UG_ERR_SIZE];
     if (ur_pack_validate(desc->pack, perr) != UG_OK) {
-        set_err(err, UG_ERR_SIZE, "%s", perr);
+        ug_errf(err, "%s", perr);
         return UR_ASSET_INVALID;
     }
     if (!desc->fetch && !ur_pack_is_empty(desc->pack)) {
-        set_err(err, UG_ERR_SIZE, "assets: no fetch callback for the pack's files");
+        ug_errf(err, "assets: no fetch callback for the pack's files");
         return UR_ASSET_INVALID;
     }
     ur_assetset *s = calloc(1, sizeof *s);
     if (!s) {
-        set_err(err, UG_ERR_SIZE, "assets: out of memory");
+        ug_errf(err, "assets: out of memory");
         return UR_ASSET_NOMEM;
     }
     s->refs = 1;
     s->pack = *desc->pack;
     if (ur_pack_id(&s->pack, s->id)) {
         free(s);
-        set_err(err, UG_ERR_SIZE, "assets: out of memory");
+        ug_errf(err, "assets: out of memory");
         return UR_ASSET_NOMEM;
     }
     s->cache = desc->cache;
@@ -396,7 +386,7 @@ int ur_assetset_create(const ur_assetset_desc *desc, ur_assetset **out, ur_asset
         s->own_cache = 1;
         if (!s->cache) {
             free(s);
-            set_err(err, UG_ERR_SIZE, "assets: out of memory");
+            ug_errf(err, "assets: out of memory");
             return UR_ASSET_NOMEM;
         }
     }
@@ -412,7 +402,7 @@ int ur_assetset_create(const ur_assetset_desc *desc, ur_assetset **out, ur_asset
         s->tex[i] = ur_asset_cache_acquire(s->cache, key, load_texture, free_tex, &c, &hit, &st, lerr);
         if (!s->tex[i]) {
             snprintf(report->failed_slot, sizeof report->failed_slot, "%s", c.slot);
-            set_err(err, UG_ERR_SIZE, "%s", lerr);
+            ug_errf(err, "%s", lerr);
             set_free(s);
             return st > 0 && st <= UR_ASSET_NOMEM ? st : UR_ASSET_NOMEM;
         }
@@ -437,7 +427,7 @@ int ur_assetset_create(const ur_assetset_desc *desc, ur_assetset **out, ur_asset
         s->model[k] = ur_asset_cache_acquire(s->cache, key, load_model, free_model, &c, &hit, &st, lerr);
         if (!s->model[k]) {
             snprintf(report->failed_slot, sizeof report->failed_slot, "%s", c.slot);
-            set_err(err, UG_ERR_SIZE, "%s", lerr);
+            ug_errf(err, "%s", lerr);
             set_free(s);
             return st > 0 && st <= UR_ASSET_NOMEM ? st : UR_ASSET_NOMEM;
         }

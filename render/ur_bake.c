@@ -24,7 +24,6 @@
 #include "ur_lod.h"
 #include "ur_renderer_priv.h"
 
-#define ERRSZ 256
 
 struct ur_bake {
     GLuint prog;
@@ -45,7 +44,7 @@ static struct ur_bake *bake_state(ur_renderer *r, char *err)
     ur_gl *gl = ur_renderer_gl(r);
     struct ur_bake *b = calloc(1, sizeof *b);
     if (!b) {
-        snprintf(err, ERRSZ, "bake: out of memory");
+        ug_errf(err, "bake: out of memory");
         return NULL;
     }
     b->prog = ur_renderer_terrain_program(r, UC_DEFINES_TERRAIN_FRAG_BAKE, err);
@@ -65,7 +64,7 @@ static int gl_fail(ur_gl *gl, const char *what, char *err)
 {
     GLenum e = gl->GetError();
     if (e == GL_NO_ERROR) return 0;
-    snprintf(err, ERRSZ, "bake: GL error 0x%04x in %s", (unsigned)e, what);
+    ug_errf(err, "bake: GL error 0x%04x in %s", (unsigned)e, what);
     while (gl->GetError() != GL_NO_ERROR) {
     }
     return -1;
@@ -74,17 +73,17 @@ static int gl_fail(ur_gl *gl, const char *what, char *err)
 int ur_renderer_bake_ground(ur_renderer *r, int size, uint8_t *rgba, char *err)
 {
     if (!r || !rgba) {
-        snprintf(err, ERRSZ, "bake: no renderer or output");
+        ug_errf(err, "bake: no renderer or output");
         return -1;
     }
     ur_renderer_ground_view g;
     if (ur_renderer_ground(r, &g)) {
-        snprintf(err, ERRSZ, "bake: no scene uploaded");
+        ug_errf(err, "bake: no scene uploaded");
         return -1;
     }
     int maxs = g.max_rb > 0 && g.max_rb < UR_GLTF_TEXTURE_MAX ? g.max_rb : UR_GLTF_TEXTURE_MAX;
     if (size < UR_GLTF_TEXTURE_MIN || size > maxs) {
-        snprintf(err, ERRSZ, "bake: texture size %d outside %d..%d", size, UR_GLTF_TEXTURE_MIN, maxs);
+        ug_errf(err, "bake: texture size %d outside %d..%d", size, UR_GLTF_TEXTURE_MIN, maxs);
         return -1;
     }
     struct ur_bake *b = bake_state(r, err);
@@ -101,7 +100,7 @@ int ur_renderer_bake_ground(ur_renderer *r, int size, uint8_t *rgba, char *err)
     if (!lines || !idx) {
         free(lines);
         free(idx);
-        snprintf(err, ERRSZ, "bake: out of memory for the %dx%d grid", w, h);
+        ug_errf(err, "bake: out of memory for the %dx%d grid", w, h);
         return -1;
     }
     uint32_t *xl = lines, *yl = lines + w + 2;
@@ -132,7 +131,7 @@ int ur_renderer_bake_ground(ur_renderer *r, int size, uint8_t *rgba, char *err)
     int rc = -1;
     GLenum st = gl->CheckFramebufferStatus(GL_FRAMEBUFFER);
     if (st != GL_FRAMEBUFFER_COMPLETE) {
-        snprintf(err, ERRSZ, "bake: framebuffer %dx%d incomplete: 0x%04x", size, size, st);
+        ug_errf(err, "bake: framebuffer %dx%d incomplete: 0x%04x", size, size, st);
         goto done;
     }
 
@@ -189,14 +188,14 @@ int ur_renderer_glb(ur_renderer *r, const ur_scene_data *scene, uint32_t seed, c
     *glb = NULL;
     *len = 0;
     if (!r || !scene) {
-        snprintf(err, ERRSZ, "glb: no renderer or scene");
+        ug_errf(err, "glb: no renderer or scene");
         return -1;
     }
     ur_gltf_options o = {0};
     if (opt) o = *opt;
     if (o.texture == 0) o.texture = UR_GLTF_TEXTURE_DEFAULT;
     if (o.texture < UR_GLTF_TEXTURE_MIN || o.texture > UR_GLTF_TEXTURE_MAX) {
-        snprintf(err, ERRSZ, "glb: texture %d outside %d..%d", o.texture, UR_GLTF_TEXTURE_MIN, UR_GLTF_TEXTURE_MAX);
+        ug_errf(err, "glb: texture %d outside %d..%d", o.texture, UR_GLTF_TEXTURE_MIN, UR_GLTF_TEXTURE_MAX);
         return -1;
     }
     /* the asset pack asked for (NULL: the built-in assets), for the bake
@@ -205,13 +204,13 @@ int ur_renderer_glb(ur_renderer *r, const ur_scene_data *scene, uint32_t seed, c
     ur_renderer_ground_view g;
     if (ur_renderer_ground(r, &g) || g.grid_w != scene->width || g.grid_h != scene->height ||
         g.extent[0] != scene->extent[0] || g.extent[1] != scene->extent[1]) {
-        snprintf(err, ERRSZ, "glb: the scene is not the one uploaded to the renderer");
+        ug_errf(err, "glb: the scene is not the one uploaded to the renderer");
         return -1;
     }
     size_t n = (size_t)o.texture * (size_t)o.texture * 4;
     uint8_t *rgba = malloc(n);
     if (!rgba) {
-        snprintf(err, ERRSZ, "glb: out of memory for a %dx%d texture", o.texture, o.texture);
+        ug_errf(err, "glb: out of memory for a %dx%d texture", o.texture, o.texture);
         return -1;
     }
     if (ur_renderer_bake_ground(r, o.texture, rgba, err)) {

@@ -8,14 +8,14 @@ int ur_gl_load(ur_gl *gl, ur_getproc_fn getproc, char *err)
 {
     memset(gl, 0, sizeof *gl);
     if (!getproc) {
-        snprintf(err, 256, "renderer: no getproc function");
+        ug_errf(err, "renderer: no getproc function");
         return -1;
     }
 #define UR_GL_LOAD(type, name)                                                      \
     {                                                                               \
         void *p = getproc("gl" #name);                                              \
         if (!p) {                                                                   \
-            snprintf(err, 256, "renderer: GL entry point gl%s not found", #name);  \
+            ug_errf(err, "renderer: GL entry point gl%s not found", #name);         \
             return -1;                                                              \
         }                                                                           \
         memcpy(&gl->name, &p, sizeof p);                                            \

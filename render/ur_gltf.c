@@ -23,10 +23,9 @@
 #include "ur_assetset_priv.h"
 #include "ur_models.h"
 
-#define ERRSZ UG_ERR_SIZE
 #define FAIL(code, ...)                                 \
     do {                                                \
-        if (err) snprintf(err, ERRSZ, __VA_ARGS__);     \
+        ug_errf(err, __VA_ARGS__);                      \
         st = (code);                                    \
         goto done;                                      \
     } while (0)
@@ -598,7 +597,7 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     /* ---- the ground texture first: then the BIN chunk's size is known
      * closely and its buffer is allocated once (no growth, no copies) */
     {
-        char perr[ERRSZ] = "";
+        char perr[UG_ERR_SIZE] = "";
         ug_status je = ur_jpeg_encode_rgbx(d->ground_rgba, tex, tex, (size_t)tex * 4, UR_JPEG_GROUND_QUALITY,
                                            &ground_jpg, &ground_jpg_len, perr);
         if (je != UG_OK) FAIL(je == UG_ERR_NOMEM ? UG_ERR_NOMEM : UG_ERR_INVALID, "gltf: ground texture: %.200s", perr);
@@ -653,7 +652,7 @@ ug_status ur_gltf_write(const ur_gltf_desc *d, uint8_t **glb, size_t *len, char 
     for (int k = 0; k < UG_KIND_COUNT; k++) {
         pk[k] = (prim){-1, -1, -1, -1, -1};
         if (s->foliage[k].count == 0) continue;
-        char path[64], perr[ERRSZ];
+        char path[64], perr[UG_ERR_SIZE];
         snprintf(path, sizeof path, "models/%s.obj", ur_model_name(k));
         /* an asset pack's model as the renderer draws it, else the built-in one */
         const ur_mesh *m = pack ? ur_assetset_mesh(pack, ur_pack_model_index(ur_model_name(k))) : NULL;

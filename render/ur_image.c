@@ -36,9 +36,8 @@ ug_status ur_image_decode(const void *data, size_t len, ug_image *out, char *err
          * budget is implied by it, checked here so the contract holds if
          * either ever changes */
         if (st == UG_OK && (uint64_t)out->width * (uint64_t)out->height > UR_IMAGE_MAX_PIXELS) {
-            if (err)
-                snprintf(err, UG_ERR_SIZE, "png: image is %dx%d, more than %u pixels", out->width,
-                         out->height, (unsigned)UR_IMAGE_MAX_PIXELS);
+            ug_errf(err, "png: image is %dx%d, more than %u pixels", out->width,
+                    out->height, (unsigned)UR_IMAGE_MAX_PIXELS);
             ug_image_free(out);
             return UG_ERR_LIMIT;
         }
@@ -47,7 +46,7 @@ ug_status ur_image_decode(const void *data, size_t len, ug_image *out, char *err
     case UR_IMAGE_JPEG: return ur_jpeg_decode(data, len, out, err);
     default:
         if (out) memset(out, 0, sizeof *out);
-        if (err) snprintf(err, UG_ERR_SIZE, "image: neither a PNG nor a JPEG file (by its first bytes)");
+        ug_errf(err, "image: neither a PNG nor a JPEG file (by its first bytes)");
         return UG_ERR_FORMAT;
     }
 }

@@ -81,10 +81,10 @@ static void on_progress(j_common_ptr c)
     }
 }
 
-static void set_err(char *err, ug_status *st, ug_status code, const char *msg)
+static void jpeg_fail(char *err, ug_status *st, ug_status code, const char *msg)
 {
     *st = code;
-    if (err) snprintf(err, UG_ERR_SIZE, "jpeg: %s", msg);
+    ug_errf(err, "jpeg: %s", msg);
 }
 
 /* The libjpeg part. Returns UG_OK with s->pixels, or a status with s->msg. */
@@ -174,33 +174,32 @@ ug_status ur_jpeg_decode(const void *data, size_t len, ug_image *out, char *err)
 {
     ug_status st = UG_OK;
     if (!out) {
-        set_err(err, &st, UG_ERR_INVALID, "no output image");
+        jpeg_fail(err, &st, UG_ERR_INVALID, "no output image");
         return st;
     }
     memset(out, 0, sizeof *out);
     if (!data && len) {
-        set_err(err, &st, UG_ERR_INVALID, "no input");
+        jpeg_fail(err, &st, UG_ERR_INVALID, "no input");
         return st;
     }
     if (len > UR_IMAGE_MAX_BYTES) {
-        if (err)
-            snprintf(err, UG_ERR_SIZE, "jpeg: file is %zu bytes, the limit is %u bytes", len,
-                     (unsigned)UR_IMAGE_MAX_BYTES);
+        ug_errf(err, "jpeg: file is %zu bytes, the limit is %u bytes", len,
+                (unsigned)UR_IMAGE_MAX_BYTES);
         return UG_ERR_LIMIT;
     }
     if (ur_image_sniff(data, len) != UR_IMAGE_JPEG) {
-        set_err(err, &st, UG_ERR_FORMAT, "not a JPEG file (no FF D8 FF start of image)");
+        jpeg_fail(err, &st, UG_ERR_FORMAT, "not a JPEG file (no FF D8 FF start of image)");
         return st;
     }
     jpeg_state *s = calloc(1, sizeof *s);
     if (!s) {
-        set_err(err, &st, UG_ERR_NOMEM, "out of memory");
+        jpeg_fail(err, &st, UG_ERR_NOMEM, "out of memory");
         return st;
     }
     int w = 0, h = 0;
     st = decode(s, data, len, &w, &h);
     if (st != UG_OK) {
-        if (err) snprintf(err, UG_ERR_SIZE, "jpeg: %.240s", s->msg[0] ? s->msg : "cannot decode");
+        ug_errf(err, "jpeg: %.240s", s->msg[0] ? s->msg : "cannot decode");
         free(s);
         return st;
     }

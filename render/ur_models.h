@@ -70,7 +70,10 @@ typedef struct ur_obj_info {
  * clipping when concave, keeping the winding); degenerate triangles are
  * dropped and counted (an error only when none is left). Deterministic.
  * 0 on success (info, when not NULL, filled); -1 with a message naming the
- * line in err, and `out` zeroed. */
+ * line in err, and `out` zeroed. err holds errsz bytes: not ug_errf's
+ * UG_ERR_SIZE, because the parser stands alone (no gen/ dependency; the
+ * fuzz_obj target links it with libm only) and callers embed its message
+ * in their own, so they size it. */
 int ur_obj_parse_ex(const char *text, size_t len, ur_mesh *out, ur_obj_info *info, char *err, size_t errsz);
 /* ur_obj_parse_ex without the info. */
 int ur_obj_parse(const char *text, size_t len, ur_mesh *out, char *err, size_t errsz);

@@ -3,7 +3,6 @@
  * canonical JSON written by hand, the id (ur_pack.h, docs/assets.md).
  */
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,16 +20,6 @@ static const char *const model_names[UR_PACK_MODELS] = UC_KIND_NAMES;   /* asset
 _Static_assert(UR_PACK_MODELS == UC_KIND_COUNT, "a pack has a model slot per foliage kind");
 #define TEXTURE_LIST "moss, soil, rock, bark, leaf_bush, leaf_shrub"
 #define MODEL_LIST UC_KIND_SAPLING_NAME ", " UC_KIND_BUSH_NAME ", " UC_KIND_SHRUB_NAME ", " UC_KIND_TREE_NAME
-
-static void set_err(char *err, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void set_err(char *err, const char *fmt, ...)
-{
-    if (!err) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, UG_ERR_SIZE, fmt, ap);
-    va_end(ap);
-}
 
 void ur_pack_init(ur_pack *p)
 {
@@ -107,12 +96,12 @@ static const char *duplicate_key(const cJSON *obj)
 static ug_status check_object(const cJSON *v, const char *path, char *err)
 {
     if (!cJSON_IsObject(v)) {
-        set_err(err, "%s: expected an object, got %s", path, json_type(v));
+        ug_errf(err, "%s: expected an object, got %s", path, json_type(v));
         return UG_ERR_INVALID;
     }
     const char *dup = duplicate_key(v);
     if (dup) {
-        set_err(err, "%s%s%.64s: duplicate key", path, *path ? "." : "", dup);
+        ug_errf(err, "%s%s%.64s: duplicate key", path, *path ? "." : "", dup);
         return UG_ERR_INVALID;
     }
     return UG_OK;
@@ -121,11 +110,11 @@ static ug_status check_object(const cJSON *v, const char *path, char *err)
 static ug_status read_id(const cJSON *v, const char *path, char out[UR_FILE_ID_LEN + 1], char *err)
 {
     if (!cJSON_IsString(v) || !v->valuestring) {
-        set_err(err, "%s: expected a file id (a string of 64 lowercase hex digits), got %s", path, json_type(v));
+        ug_errf(err, "%s: expected a file id (a string of 64 lowercase hex digits), got %s", path, json_type(v));
         return UG_ERR_INVALID;
     }
     if (!ur_pack_is_id(v->valuestring)) {
-        set_err(err, "%s: expected a file id (64 lowercase hex digits: the SHA-256 the upload answered), got \"%.80s\"",
+        ug_errf(err, "%s: expected a file id (64 lowercase hex digits: the SHA-256 the upload answered), got \"%.80s\"",
                 path, v->valuestring);
         return UG_ERR_INVALID;
     }
@@ -147,9 +136,9 @@ static ug_status read_model(const cJSON *v, const char *path, ur_pack_model *m, 
         } else if (!strcmp(c->string, "up")) {
             if (!cJSON_IsString(c) || !c->valuestring || (strcmp(c->valuestring, "y") && strcmp(c->valuestring, "z"))) {
                 if (cJSON_IsString(c) && c->valuestring)
-                    set_err(err, "%s: expected \"y\" or \"z\", got \"%.40s\"", sub, c->valuestring);
+                    ug_errf(err, "%s: expected \"y\" or \"z\", got \"%.40s\"", sub, c->valuestring);
                 else
-                    set_err(err, "%s: expected \"y\" or \"z\", got %s", sub, json_type(c));
+                    ug_errf(err, "%s: expected \"y\" or \"z\", got %s", sub, json_type(c));
                 return UG_ERR_INVALID;
             }
             m->up_y = c->valuestring[0] == 'y';
@@ -158,19 +147,19 @@ static ug_status read_model(const cJSON *v, const char *path, ur_pack_model *m, 
             float f = isfinite(d) && fabs(d) < 1e30 ? (float)d : NAN;
             if (!(f >= UR_PACK_SCALE_MIN && f <= UR_PACK_SCALE_MAX)) {
                 if (cJSON_IsNumber(c))
-                    set_err(err, "%s: expected a number in [0.0001, 10000], got %.9g", sub, d);
+                    ug_errf(err, "%s: expected a number in [0.0001, 10000], got %.9g", sub, d);
                 else
-                    set_err(err, "%s: expected a number in [0.0001, 10000], got %s", sub, json_type(c));
+                    ug_errf(err, "%s: expected a number in [0.0001, 10000], got %s", sub, json_type(c));
                 return UG_ERR_INVALID;
             }
             m->scale = f;
         } else {
-            set_err(err, "%s: unknown key (a model has \"file\", \"up\", \"scale\")", sub);
+            ug_errf(err, "%s: unknown key (a model has \"file\", \"up\", \"scale\")", sub);
             return UG_ERR_INVALID;
         }
     }
     if (!have_file) {
-        set_err(err, "%s.file: missing (the id of an uploaded OBJ model)", path);
+        ug_errf(err, "%s.file: missing (the id of an uploaded OBJ model)", path);
         return UG_ERR_INVALID;
     }
     return UG_OK;
@@ -179,7 +168,7 @@ static ug_status read_model(const cJSON *v, const char *path, ur_pack_model *m, 
 static ug_status parse_root(const cJSON *root, ur_pack *p, char *err)
 {
     if (!cJSON_IsObject(root)) {
-        set_err(err, "pack: expected a JSON object at the top level, got %s", json_type(root));
+        ug_errf(err, "pack: expected a JSON object at the top level, got %s", json_type(root));
         return UG_ERR_INVALID;
     }
     ug_status s = check_object(root, "", err);
@@ -188,7 +177,7 @@ static ug_status parse_root(const cJSON *root, ur_pack *p, char *err)
     for (const cJSON *sec = root->child; sec; sec = sec->next) {
         int tex = !strcmp(sec->string, "textures");
         if (!tex && strcmp(sec->string, "models")) {
-            set_err(err, "%.64s: unknown key (a pack has \"textures\" and \"models\")", sec->string);
+            ug_errf(err, "%.64s: unknown key (a pack has \"textures\" and \"models\")", sec->string);
             return UG_ERR_INVALID;
         }
         if ((s = check_object(sec, sec->string, err)) != UG_OK) return s;
@@ -197,14 +186,14 @@ static ug_status parse_root(const cJSON *root, ur_pack *p, char *err)
             if (tex) {
                 int i = ur_pack_texture_index(c->string);
                 if (i < 0) {
-                    set_err(err, "%s: unknown texture slot (the slots: " TEXTURE_LIST ")", path);
+                    ug_errf(err, "%s: unknown texture slot (the slots: " TEXTURE_LIST ")", path);
                     return UG_ERR_INVALID;
                 }
                 if ((s = read_id(c, path, p->texture[i], err)) != UG_OK) return s;
             } else {
                 int k = ur_pack_model_index(c->string);
                 if (k < 0) {
-                    set_err(err, "%s: unknown model slot (the slots: " MODEL_LIST ")", path);
+                    ug_errf(err, "%s: unknown model slot (the slots: " MODEL_LIST ")", path);
                     return UG_ERR_INVALID;
                 }
                 if ((s = read_model(c, path, &p->model[k], err)) != UG_OK) return s;
@@ -217,35 +206,35 @@ static ug_status parse_root(const cJSON *root, ur_pack *p, char *err)
 ug_status ur_pack_parse(const char *json, size_t len, ur_pack *out, char *err)
 {
     if (!out) {
-        set_err(err, "pack: no output");
+        ug_errf(err, "pack: no output");
         return UG_ERR_INVALID;
     }
     ur_pack_init(out);
     if (!json && len) {
-        set_err(err, "pack: no input");
+        ug_errf(err, "pack: no input");
         return UG_ERR_INVALID;
     }
     if (len > UR_PACK_MAX_BYTES) {
-        set_err(err, "pack: %zu bytes, the limit is %u bytes", len, (unsigned)UR_PACK_MAX_BYTES);
+        ug_errf(err, "pack: %zu bytes, the limit is %u bytes", len, (unsigned)UR_PACK_MAX_BYTES);
         return UG_ERR_LIMIT;
     }
     if (!json) json = "";
     const char *nul = memchr(json, '\0', len);
     if (nul) {
-        set_err(err, "pack: invalid JSON (NUL byte at offset %zu)", (size_t)(nul - json));
+        ug_errf(err, "pack: invalid JSON (NUL byte at offset %zu)", (size_t)(nul - json));
         return UG_ERR_FORMAT;
     }
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(json, len, &end, 0);
     if (!root) {
         /* cJSON_GetErrorPtr is process-global (not thread-safe): no offset */
-        set_err(err, "pack: invalid JSON");
+        ug_errf(err, "pack: invalid JSON");
         return UG_ERR_FORMAT;
     }
     for (const char *q = end; q && q < json + len; q++)
         if (*q != ' ' && *q != '\t' && *q != '\n' && *q != '\r') {
             cJSON_Delete(root);
-            set_err(err, "pack: invalid JSON (trailing data at offset %zu)", (size_t)(q - json));
+            ug_errf(err, "pack: invalid JSON (trailing data at offset %zu)", (size_t)(q - json));
             return UG_ERR_FORMAT;
         }
     ur_pack p;
@@ -259,27 +248,27 @@ ug_status ur_pack_parse(const char *json, size_t len, ur_pack *out, char *err)
 ug_status ur_pack_validate(const ur_pack *p, char *err)
 {
     if (!p) {
-        set_err(err, "pack: no pack");
+        ug_errf(err, "pack: no pack");
         return UG_ERR_INVALID;
     }
     for (int i = 0; i < UR_PACK_TEXTURES; i++)
         if (p->texture[i][0] && !ur_pack_is_id(p->texture[i])) {
-            set_err(err, "textures.%s: expected a file id (64 lowercase hex digits)", texture_names[i]);
+            ug_errf(err, "textures.%s: expected a file id (64 lowercase hex digits)", texture_names[i]);
             return UG_ERR_INVALID;
         }
     for (int k = 0; k < UR_PACK_MODELS; k++) {
         const ur_pack_model *m = &p->model[k];
         if (!m->file[0]) continue;
         if (!ur_pack_is_id(m->file)) {
-            set_err(err, "models.%s.file: expected a file id (64 lowercase hex digits)", model_names[k]);
+            ug_errf(err, "models.%s.file: expected a file id (64 lowercase hex digits)", model_names[k]);
             return UG_ERR_INVALID;
         }
         if (m->up_y != 0 && m->up_y != 1) {
-            set_err(err, "models.%s.up: expected \"y\" or \"z\"", model_names[k]);
+            ug_errf(err, "models.%s.up: expected \"y\" or \"z\"", model_names[k]);
             return UG_ERR_INVALID;
         }
         if (!(m->scale >= UR_PACK_SCALE_MIN && m->scale <= UR_PACK_SCALE_MAX)) {
-            set_err(err, "models.%s.scale: expected a number in [0.0001, 10000], got %.9g", model_names[k],
+            ug_errf(err, "models.%s.scale: expected a number in [0.0001, 10000], got %.9g", model_names[k],
                     (double)m->scale);
             return UG_ERR_INVALID;
         }

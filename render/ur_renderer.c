@@ -28,7 +28,6 @@
 #include "ur_renderer_priv.h"
 #include "ur_rhooks.h"
 
-#define ERRSZ 256
 #define UR_MAX_SIDE 4096
 
 enum { TEX_MOSS, TEX_SOIL, TEX_ROCK, TEX_BARK, TEX_LEAF_BUSH, TEX_LEAF_SHRUB, TEX_WHITE, TEX_COUNT };
@@ -108,7 +107,7 @@ static int gl_check(ur_renderer *r, const char *what, char *err)
 {
     GLenum e = r->gl.GetError();
     if (e != GL_NO_ERROR) {
-        snprintf(err, ERRSZ, "renderer: GL error 0x%04x in %s", (unsigned)e, what);
+        ug_errf(err, "renderer: GL error 0x%04x in %s", (unsigned)e, what);
         while (r->gl.GetError() != GL_NO_ERROR) {
         }
         return -1;
@@ -124,7 +123,7 @@ static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, cons
     const uint8_t *src;
     size_t len;
     if (ur_assets_file(assets, path, &src, &len, NULL)) {
-        snprintf(err, ERRSZ, "renderer: shader %s missing from the assets", path);
+        ug_errf(err, "renderer: shader %s missing from the assets", path);
         return 0;
     }
     GLuint s = r->gl.CreateShader(type);
@@ -142,7 +141,7 @@ static GLuint compile(ur_renderer *r, GLenum type, const ur_assets *assets, cons
         char log[200];
         log[0] = 0;
         r->gl.GetShaderInfoLog(s, sizeof log, NULL, log);
-        snprintf(err, ERRSZ, "renderer: %.60s: %.160s", path, log);
+        ug_errf(err, "renderer: %.60s: %.160s", path, log);
         r->gl.DeleteShader(s);
         return 0;
     }
@@ -171,7 +170,7 @@ static GLuint link(ur_renderer *r, const ur_assets *a, const char *vs_path, cons
         char log[200];
         log[0] = 0;
         r->gl.GetProgramInfoLog(p, sizeof log, NULL, log);
-        snprintf(err, ERRSZ, "renderer: link %.30s + %.30s: %.160s", vs_path, fs_path, log);
+        ug_errf(err, "renderer: link %.30s + %.30s: %.160s", vs_path, fs_path, log);
         r->gl.DeleteProgram(p);
         return 0;
     }
@@ -332,13 +331,13 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
         const uint8_t *data;
         size_t len;
         if (ur_assets_file(a, path, &data, &len, NULL)) {
-            snprintf(err, ERRSZ, "renderer: %s missing from the assets", path);
+            ug_errf(err, "renderer: %s missing from the assets", path);
             return -1;
         }
         ur_mesh m;
-        char perr[ERRSZ];
+        char perr[UG_ERR_SIZE];
         if (ur_obj_parse((const char *)data, len, &m, perr, sizeof perr)) {
-            snprintf(err, ERRSZ, "renderer: %.60s: %.160s", path, perr);
+            ug_errf(err, "renderer: %.60s: %.160s", path, perr);
             return -1;
         }
         kind_gpu *kg = &r->kinds[k];
@@ -361,12 +360,12 @@ static int load_models(ur_renderer *r, const ur_assets *a, char *err)
 ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
 {
     if (!desc || !desc->getproc || !desc->assets) {
-        snprintf(err, ERRSZ, "renderer: desc, getproc and assets are required");
+        ug_errf(err, "renderer: desc, getproc and assets are required");
         return NULL;
     }
     ur_renderer *r = calloc(1, sizeof *r);
     if (!r) {
-        snprintf(err, ERRSZ, "renderer: out of memory");
+        ug_errf(err, "renderer: out of memory");
         return NULL;
     }
     if (ur_gl_load(&r->gl, desc->getproc, err)) {
@@ -412,7 +411,7 @@ ur_renderer *ur_renderer_create(const ur_desc *desc, char *err)
     for (int i = 0; i < TEX_WHITE; i++) {
         const ur_texture *t = ur_assets_texture(desc->assets, tex_names[i]);
         if (!t || !t->rgba) {
-            snprintf(err, ERRSZ, "renderer: texture %s missing from the assets", tex_names[i]);
+            ug_errf(err, "renderer: texture %s missing from the assets", tex_names[i]);
             goto fail;
         }
         upload_texture(r, r->tex[i], t->rgba, t->width, t->height, i == TEX_LEAF_BUSH || i == TEX_LEAF_SHRUB);
@@ -519,7 +518,7 @@ static int leaf_cells(ur_renderer *r, const ur_scene_data *s, char *err)
     size_t cells = ((size_t)w + 1) * ((size_t)h + 1);
     uint8_t *flag = malloc(cells);
     if (!flag) {
-        snprintf(err, ERRSZ, "renderer: out of memory for the leaf layer");
+        ug_errf(err, "renderer: out of memory for the leaf layer");
         return -1;
     }
     for (int b = 0; b <= h; b++)
@@ -553,7 +552,7 @@ static int build_grid(ur_renderer *r, int w, int h, char *err)
         free(idx);
         free(lines);
         free(sum);
-        snprintf(err, ERRSZ, "renderer: out of memory for the terrain grid");
+        ug_errf(err, "renderer: out of memory for the terrain grid");
         return -1;
     }
     free(r->lod_idx);
@@ -598,26 +597,26 @@ static int build_grid(ur_renderer *r, int w, int h, char *err)
 int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
 {
     if (!r || !s) {
-        snprintf(err, ERRSZ, "renderer: no scene");
+        ug_errf(err, "renderer: no scene");
         return -1;
     }
     if (s->width < 1 || s->height < 1 || s->width > UG_MAX_GRID || s->height > UG_MAX_GRID) {
-        snprintf(err, ERRSZ, "renderer: grid %dx%d outside 1..%d", s->width, s->height, UG_MAX_GRID);
+        ug_errf(err, "renderer: grid %dx%d outside 1..%d", s->width, s->height, UG_MAX_GRID);
         return -1;
     }
     if (!s->height_map || !s->variant_map || !s->leaf_layer_map) {
-        snprintf(err, ERRSZ, "renderer: scene grids missing");
+        ug_errf(err, "renderer: scene grids missing");
         return -1;
     }
     if (!(s->extent[0] > 0.0f && s->extent[1] > 0.0f)) {
-        snprintf(err, ERRSZ, "renderer: scene extent must be positive");
+        ug_errf(err, "renderer: scene extent must be positive");
         return -1;
     }
     for (int k = 0; k < UG_KIND_COUNT; k++)
         if (s->foliage[k].count < 0 || s->foliage[k].count > UG_MAX_INSTANCES ||
             (s->foliage[k].count > 0 && !s->foliage[k].matrices)) {
-            snprintf(err, ERRSZ, "renderer: %s instance count %d outside 0..%d", ur_model_name(k),
-                     s->foliage[k].count, UG_MAX_INSTANCES);
+            ug_errf(err, "renderer: %s instance count %d outside 0..%d", ur_model_name(k),
+                    s->foliage[k].count, UG_MAX_INSTANCES);
             return -1;
         }
     if ((s->width != r->grid_w || s->height != r->grid_h) && build_grid(r, s->width, s->height, err)) return -1;
@@ -631,7 +630,7 @@ int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
         if (!ao || !hc || ur_ao_ground(s, ao)) {
             free(ao);
             free(hc);
-            snprintf(err, ERRSZ, "renderer: out of memory for the ambient occlusion");
+            ug_errf(err, "renderer: out of memory for the ambient occlusion");
             return -1;
         }
         float_texture(r, r->ao_tex, s->width, s->height, ao);
@@ -649,7 +648,7 @@ int ur_renderer_set_scene(ur_renderer *r, const ur_scene_data *s, char *err)
             free(m);
             free(vis);
             free(far);
-            snprintf(err, ERRSZ, "renderer: out of memory for %zu instances", n);
+            ug_errf(err, "renderer: out of memory for %zu instances", n);
             return -1;
         }
         if (n) memcpy(m, s->foliage[k].matrices, n * 64);
@@ -701,7 +700,7 @@ static int ensure_targets(ur_renderer *r, int w, int h, char *err)
     GLenum st = gl->CheckFramebufferStatus(GL_FRAMEBUFFER);
     gl->BindRenderbuffer(GL_RENDERBUFFER, 0);
     if (st != GL_FRAMEBUFFER_COMPLETE) {
-        snprintf(err, ERRSZ, "renderer: framebuffer %dx%d (%d samples) incomplete: 0x%04x", w, h, r->samples, st);
+        ug_errf(err, "renderer: framebuffer %dx%d (%d samples) incomplete: 0x%04x", w, h, r->samples, st);
         free_targets(r);
         return -1;
     }
@@ -898,20 +897,20 @@ static int draw_frame(ur_renderer *r, const ur_camera *cam_in, int width, int he
         cam = &fitted;
     }
     if (!r || !cam) {
-        snprintf(err, ERRSZ, "renderer: no renderer or camera");
+        ug_errf(err, "renderer: no renderer or camera");
         return -1;
     }
     if (!r->have_scene) {
-        snprintf(err, ERRSZ, "renderer: no scene uploaded");
+        ug_errf(err, "renderer: no scene uploaded");
         return -1;
     }
     int maxs = r->max_rb > 0 && r->max_rb < UR_MAX_SIDE ? r->max_rb : UR_MAX_SIDE;
     if (width < 1 || height < 1 || width > maxs || height > maxs) {
-        snprintf(err, ERRSZ, "renderer: size %dx%d outside 1..%d", width, height, maxs);
+        ug_errf(err, "renderer: size %dx%d outside 1..%d", width, height, maxs);
         return -1;
     }
     if (!ur_camera_valid(cam)) {
-        snprintf(err, ERRSZ, "renderer: invalid camera");
+        ug_errf(err, "renderer: invalid camera");
         return -1;
     }
     if (ensure_targets(r, width, height, err)) return -1;
@@ -979,7 +978,7 @@ int ur_renderer_draw(ur_renderer *r, const ur_camera *cam, int width, int height
 int ur_renderer_draw_rgba(ur_renderer *r, const ur_camera *cam, int width, int height, uint8_t *rgba, char *err)
 {
     if (!rgba) {
-        snprintf(err, ERRSZ, "renderer: no output buffer");
+        ug_errf(err, "renderer: no output buffer");
         return -1;
     }
     if (draw_frame(r, cam, width, height, err)) return -1;
@@ -1057,7 +1056,7 @@ static int assets_init(ur_renderer *r, const ur_desc *desc, char *err)
 {
     r->builtin_mesh = calloc(UG_KIND_COUNT, sizeof *r->builtin_mesh);
     if (!r->builtin_mesh) {
-        snprintf(err, ERRSZ, "renderer: out of memory");
+        ug_errf(err, "renderer: out of memory");
         return -1;
     }
     memcpy(r->builtin_tex, r->tex, sizeof r->builtin_tex);
@@ -1103,7 +1102,7 @@ static gpu_set *upload_set(ur_renderer *r, const ur_assetset *set, char *err)
 {
     gpu_set *g = calloc(1, sizeof *g);
     if (!g) {
-        snprintf(err, ERRSZ, "renderer: out of memory");
+        ug_errf(err, "renderer: out of memory");
         return NULL;
     }
     snprintf(g->id, sizeof g->id, "%s", ur_assetset_id(set));
@@ -1141,7 +1140,7 @@ static gpu_set *upload_set(ur_renderer *r, const ur_assetset *set, char *err)
 int ur_renderer_use_assets(ur_renderer *r, const ur_assetset *set, char *err)
 {
     if (!r) {
-        snprintf(err, ERRSZ, "renderer: no renderer");
+        ug_errf(err, "renderer: no renderer");
         return -1;
     }
     if (!set || ur_pack_is_empty(ur_assetset_pack(set))) {
@@ -1286,7 +1285,7 @@ GLuint ur_rhook_program(ur_renderer *r, const char *vs_path, const char *vs_defi
         char log[200];
         log[0] = 0;
         r->gl.GetProgramInfoLog(p, sizeof log, NULL, log);
-        snprintf(err, ERRSZ, "renderer: link %.30s + %.30s: %.160s", vs_path, fs_path, log);
+        ug_errf(err, "renderer: link %.30s + %.30s: %.160s", vs_path, fs_path, log);
         r->gl.DeleteProgram(p);
         return 0;
     }
@@ -1304,7 +1303,7 @@ int ur_rhook_frame_begin(ur_renderer *r, int width, int height, char *err)
 {
     int maxs = r->max_rb > 0 && r->max_rb < UR_MAX_SIDE ? r->max_rb : UR_MAX_SIDE;
     if (width < 1 || height < 1 || width > maxs || height > maxs) {
-        snprintf(err, ERRSZ, "renderer: size %dx%d outside 1..%d", width, height, maxs);
+        ug_errf(err, "renderer: size %dx%d outside 1..%d", width, height, maxs);
         return -1;
     }
     if (ensure_targets(r, width, height, err)) return -1;

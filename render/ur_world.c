@@ -21,7 +21,6 @@
 #include "ur_rhooks.h"
 #include "ur_world.h"
 
-#define ERRSZ 256
 /* Leaf-layer cells drawn: those with a corner variant >= this (as
  * UR_LEAF_MASK_MIN in ur_renderer.c: terrain.frag's mask starts there). */
 #define UR_WORLD_LEAF_MASK_MIN 0.42f

@@ -26,7 +26,6 @@
 #include "vw_loader.h"
 #include "vw_options.h"
 #include "vw_scene.h"
-#include "vw_err.h"
 #include "vw_world_main.h"
 
 #define RETRY_SECONDS 3.0            /* interactive retry period after a failure */
@@ -154,7 +153,7 @@ static int make_renderer(vw_app *app, ur_assets *assets, char *err)
     if (app->renderer)
         ur_renderer_set_ao(app->renderer, app->ao);
     if (!app->renderer) {
-        vw_errf(err, "renderer: %s", e[0] ? e : "could not be created");
+        ug_errf(err, "renderer: %s", e[0] ? e : "could not be created");
         drop_renderer(app);
         return -1;
     }
@@ -175,7 +174,7 @@ static void request_load(vw_app *app)
 static int apply_result(vw_app *app, vw_load_result *r, char *err)
 {
     if (r->err[0] || !r->scene) {
-        vw_errf(err, "%s", r->err[0] ? r->err : "no scene");
+        ug_errf(err, "%s", r->err[0] ? r->err : "no scene");
         vw_scene_destroy(r->scene);
         ur_assets_destroy(r->assets);
         ur_assetset_release(r->pack);
@@ -187,7 +186,7 @@ static int apply_result(vw_app *app, vw_load_result *r, char *err)
         return -1;
     }
     if (!app->renderer) {
-        vw_errf(err, "no renderer (the assets were not loaded)");
+        ug_errf(err, "no renderer (the assets were not loaded)");
         vw_scene_destroy(r->scene);
         ur_assetset_release(r->pack);
         return -1;
@@ -198,7 +197,7 @@ static int apply_result(vw_app *app, vw_load_result *r, char *err)
         ur_assetset_release(r->pack);
         r->pack = NULL;
         if (bad) {
-            vw_errf(err, "renderer: asset pack: %s", pe);
+            ug_errf(err, "renderer: asset pack: %s", pe);
             vw_scene_destroy(r->scene);
             return -1;
         }
@@ -207,7 +206,7 @@ static int apply_result(vw_app *app, vw_load_result *r, char *err)
     vw_scene_data(r->scene, &d);
     char e[UG_ERR_SIZE] = "";
     if (ur_renderer_set_scene(app->renderer, &d, e)) {
-        vw_errf(err, "renderer: set_scene: %s", e);
+        ug_errf(err, "renderer: set_scene: %s", e);
         vw_scene_destroy(r->scene);
         return -1;
     }
@@ -304,12 +303,12 @@ static int write_file_atomic(const char *path, const uint8_t *data, size_t len, 
     char tmp[4096];
     int n = snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
     if (n < 0 || (size_t)n >= sizeof tmp) {
-        vw_errf(err, "%s: path too long", path);
+        ug_errf(err, "%s: path too long", path);
         return -1;
     }
     FILE *f = fopen(tmp, "wb");
     if (!f) {
-        vw_errf(err, "%s: %s", tmp, strerror(errno));
+        ug_errf(err, "%s: %s", tmp, strerror(errno));
         return -1;
     }
     int ok = fwrite(data, 1, len, f) == len;
@@ -317,7 +316,7 @@ static int write_file_atomic(const char *path, const uint8_t *data, size_t len, 
     ok = (fsync(fileno(f)) == 0) && ok;
     ok = (fclose(f) == 0) && ok;
     if (!ok || rename(tmp, path)) {
-        vw_errf(err, "%s: %s", path, strerror(errno));
+        ug_errf(err, "%s: %s", path, strerror(errno));
         remove(tmp);
         return -1;
     }
@@ -329,12 +328,12 @@ static int write_file_atomic(const char *path, const uint8_t *data, size_t len, 
 static int save_screenshot(vw_app *app, const char *path, int w, int h, char *err)
 {
     if (!app->renderer || !app->scene) {
-        vw_errf(err, "no scene loaded");
+        ug_errf(err, "no scene loaded");
         return -1;
     }
     uint8_t *rgba = malloc((size_t)w * (size_t)h * 4u);
     if (!rgba) {
-        vw_errf(err, "out of memory for a %dx%d screenshot", w, h);
+        ug_errf(err, "out of memory for a %dx%d screenshot", w, h);
         return -1;
     }
     ur_camera c;
@@ -344,7 +343,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         /* What the window shows: ur_renderer_draw into the default
          * framebuffer, read back before the swap (rows bottom-up in GL). */
         if (w != app->fb_w || h != app->fb_h) {
-            vw_errf(err, "the window is %dx%d, not %dx%d", app->fb_w, app->fb_h, w,
+            ug_errf(err, "the window is %dx%d, not %dx%d", app->fb_w, app->fb_h, w,
                     h);
             free(rgba);
             return -1;
@@ -352,7 +351,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         app->error[0] = 0;
         draw_frame(app);
         if (app->error[0]) {
-            vw_errf(err, "render: %s", app->error);
+            ug_errf(err, "render: %s", app->error);
             free(rgba);
             return -1;
         }
@@ -360,7 +359,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
         app->glReadPixels_(0, 0, w, h, VW_GL_RGBA, VW_GL_UNSIGNED_BYTE, rgba);
         ur_flip_rows_rgba(rgba, w, h);
     } else if (ur_renderer_draw_rgba(app->renderer, &c, w, h, rgba, e)) {
-        vw_errf(err, "render: %s", e);
+        ug_errf(err, "render: %s", e);
         free(rgba);
         return -1;
     }
@@ -369,7 +368,7 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
     ug_status st = ug_png_encode_rgba8(rgba, w, h, w * 4, 6, -1, &png, &png_len, e);
     free(rgba);
     if (st != UG_OK) {
-        vw_errf(err, "PNG encoding: %s", e);
+        ug_errf(err, "PNG encoding: %s", e);
         return -1;
     }
     int rc = write_file_atomic(path, png, png_len, err);
@@ -505,7 +504,7 @@ static void poll_camera(vw_app *app, float dt)
 static GLFWwindow *open_window(vw_app *app, int visible, char *err)
 {
     if (!glfwInit()) {
-        vw_errf(err, "cannot open a window: %s%s",
+        ug_errf(err, "cannot open a window: %s%s",
                 glfw_last_error[0] ? glfw_last_error : "glfwInit failed",
                 getenv("DISPLAY") ? "" : " (no DISPLAY: run under X11 or xvfb-run)");
         return NULL;
@@ -534,7 +533,7 @@ static GLFWwindow *open_window(vw_app *app, int visible, char *err)
         }
         snprintf(why[i], sizeof why[i], "%s", glfw_last_error[0] ? glfw_last_error : "unknown");
     }
-    vw_errf(err,
+    ug_errf(err,
             "cannot create an OpenGL ES 3.0 context: native: %.100s; EGL: %.100s", why[0],
             why[1]);
     glfwTerminate();

@@ -9,13 +9,12 @@
 #include <string.h>
 
 #include "ug.h"
-#include "vw_err.h"
 
 int vw_http_global_init(char *err)
 {
     CURLcode rc = curl_global_init(CURL_GLOBAL_DEFAULT);
     if (rc != CURLE_OK) {
-        vw_errf(err, "libcurl initialisation failed: %s", curl_easy_strerror(rc));
+        ug_errf(err, "libcurl initialisation failed: %s", curl_easy_strerror(rc));
         return -1;
     }
     return 0;
@@ -127,7 +126,7 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
 
     CURL *c = curl_easy_init();
     if (!c) {
-        vw_errf(err, "GET %s: libcurl could not create a handle", url);
+        ug_errf(err, "GET %s: libcurl could not create a handle", url);
         return -1;
     }
     sink s = {NULL, 0, 0, max_bytes > err_body_max ? max_bytes : err_body_max, 0};
@@ -159,26 +158,26 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
 
     if (rc != CURLE_OK) {
         if (rc == CURLE_ABORTED_BY_CALLBACK)
-            vw_errf(err, "GET %s: cancelled", url);
+            ug_errf(err, "GET %s: cancelled", url);
         else if (s.too_big || rc == CURLE_FILESIZE_EXCEEDED)
-            vw_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
+            ug_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
                     max_bytes);
         else
-            vw_errf(err, "GET %s: %s", url, cerr[0] ? cerr : curl_easy_strerror(rc));
+            ug_errf(err, "GET %s: %s", url, cerr[0] ? cerr : curl_easy_strerror(rc));
         free(s.data);
         return -1;
     }
     if (status < 200 || status > 299) {
         char msg[200];
         if (vw_http_error_message((const char *)s.data, s.len, msg, sizeof msg) == 0)
-            vw_errf(err, "GET %s: HTTP %ld: %s", url, status, msg);
+            ug_errf(err, "GET %s: HTTP %ld: %s", url, status, msg);
         else
-            vw_errf(err, "GET %s: HTTP %ld", url, status);
+            ug_errf(err, "GET %s: HTTP %ld", url, status);
         free(s.data);
         return -1;
     }
     if (s.len > max_bytes) {
-        vw_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
+        ug_errf(err, "GET %s: the answer is larger than the %zu byte limit", url,
                 max_bytes);
         free(s.data);
         return -1;
@@ -186,7 +185,7 @@ int vw_http_get(const vw_http_desc *desc, const char *url, size_t max_bytes, uin
     if (!s.data) {  /* empty body: still hand back a NUL-terminated buffer */
         s.data = malloc(1);
         if (!s.data) {
-            vw_errf(err, "GET %s: out of memory", url);
+            ug_errf(err, "GET %s: out of memory", url);
             return -1;
         }
     }

@@ -3,11 +3,12 @@
 
 #include <pthread.h>
 #include <stdatomic.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "vw_assets.h"
-#include "vw_err.h"
+#include "ug.h"
 
 struct vw_loader {
     vw_loader_desc desc;
@@ -41,7 +42,7 @@ static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len
         int ok = (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
                  *p == '/' || *p == '.' || *p == '_' || *p == '-';
         if (!ok || (p[0] == '.' && p[1] == '.')) {
-            vw_errf(err, "asset path '%s' has characters outside [A-Za-z0-9/._-]", path);
+            ug_errf(err, "asset path '%s' has characters outside [A-Za-z0-9/._-]", path);
             return -1;
         }
     }
@@ -51,7 +52,7 @@ static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len
         sl--;
     int n = snprintf(url, sizeof url, "%.*s/assets/%s", (int)sl, l->desc.server, path);
     if (n < 0 || (size_t)n >= sizeof url) {
-        vw_errf(err, "asset URL too long");
+        ug_errf(err, "asset URL too long");
         return -1;
     }
     return vw_http_get(&l->desc.http, url, ASSET_MAX_BYTES, data, len, NULL, err);
@@ -79,7 +80,7 @@ static void load(vw_loader *l, uint32_t seed, int with_assets, vw_load_result *r
         char e[UG_ERR_SIZE] = "";
         r->assets = ur_assets_create(&ad, e);
         if (!r->assets) {
-            vw_errf(r->err, "%s", e[0] ? e : "assets: could not be loaded");
+            ug_errf(r->err, "%s", e[0] ? e : "assets: could not be loaded");
             rc = -1;
         }
         /* --assets: the pack, with the assets it draws over */
@@ -88,7 +89,7 @@ static void load(vw_loader *l, uint32_t seed, int with_assets, vw_load_result *r
     }
     if (rc) {
         if (!r->err[0])
-            vw_errf(r->err, "loading seed %u failed", (unsigned)seed);
+            ug_errf(r->err, "loading seed %u failed", (unsigned)seed);
         vw_scene_destroy(r->scene);
         ur_assets_destroy(r->assets);
         ur_assetset_release(r->pack);
@@ -140,7 +141,7 @@ vw_loader *vw_loader_create(const vw_loader_desc *desc, char *err)
 {
     vw_loader *l = calloc(1, sizeof *l);
     if (!l) {
-        vw_errf(err, "out of memory");
+        ug_errf(err, "out of memory");
         return NULL;
     }
     l->desc = *desc;
@@ -149,7 +150,7 @@ vw_loader *vw_loader_create(const vw_loader_desc *desc, char *err)
     pthread_mutex_init(&l->mu, NULL);
     pthread_cond_init(&l->cv, NULL);
     if (pthread_create(&l->thread, NULL, worker, l)) {
-        vw_errf(err, "cannot start the loader thread");
+        ug_errf(err, "cannot start the loader thread");
         pthread_cond_destroy(&l->cv);
         pthread_mutex_destroy(&l->mu);
         free(l);

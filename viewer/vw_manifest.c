@@ -1,6 +1,6 @@
 /* vw_manifest.c - parse and check a scene manifest. See vw_manifest.h. */
 #include "vw_manifest.h"
-#include "vw_err.h"
+#include "ug.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -27,11 +27,11 @@ static int parse_url(const cJSON *o, const char *what, vw_manifest_blob *out, ch
 {
     const cJSON *url = get(o, "url");
     if (!cJSON_IsString(url) || !url->valuestring[0]) {
-        vw_errf(err, "manifest: %s.url: expected a non-empty string", what);
+        ug_errf(err, "manifest: %s.url: expected a non-empty string", what);
         return -1;
     }
     if (strlen(url->valuestring) >= sizeof out->url) {
-        vw_errf(err, "manifest: %s.url: longer than %zu bytes", what,
+        ug_errf(err, "manifest: %s.url: longer than %zu bytes", what,
                 sizeof out->url - 1);
         return -1;
     }
@@ -44,7 +44,7 @@ static int expect_string(const cJSON *o, const char *key, const char *want, cons
 {
     const cJSON *v = get(o, key);
     if (!cJSON_IsString(v) || strcmp(v->valuestring, want)) {
-        vw_errf(err, "manifest: %s.%s: expected \"%s\"", what, key, want);
+        ug_errf(err, "manifest: %s.%s: expected \"%s\"", what, key, want);
         return -1;
     }
     return 0;
@@ -54,7 +54,7 @@ static int copy_id(const cJSON *doc, const char *key, char *out, size_t size, ch
 {
     const cJSON *v = get(doc, key);
     if (!cJSON_IsString(v) || !v->valuestring[0] || strlen(v->valuestring) >= size) {
-        vw_errf(err, "manifest: %s: expected a string of 1 to %zu bytes", key,
+        ug_errf(err, "manifest: %s: expected a string of 1 to %zu bytes", key,
                 size - 1);
         return -1;
     }
@@ -70,13 +70,13 @@ static int parse_grid(const cJSON *grids, ug_blob b, const char *name, vw_manife
     snprintf(what, sizeof what, "grids.%s", name);
     const cJSON *o = get(grids, name);
     if (!cJSON_IsObject(o)) {
-        vw_errf(err, "manifest: %s: missing", what);
+        ug_errf(err, "manifest: %s: missing", what);
         return -1;
     }
     long long w, h, bytes;
     if (as_int(get(o, "width"), 1, UG_MAX_GRID, &w) ||
         as_int(get(o, "height"), 1, UG_MAX_GRID, &h)) {
-        vw_errf(err, "manifest: %s: expected width and height in [1, %d]", what,
+        ug_errf(err, "manifest: %s: expected width and height in [1, %d]", what,
                 UG_MAX_GRID);
         return -1;
     }
@@ -84,18 +84,18 @@ static int parse_grid(const cJSON *grids, ug_blob b, const char *name, vw_manife
         m->width = (int)w;
         m->height = (int)h;
     } else if (w != m->width || h != m->height) {
-        vw_errf(err, "manifest: %s is %lldx%lld, grids.height %dx%d", what, w, h,
+        ug_errf(err, "manifest: %s is %lldx%lld, grids.height %dx%d", what, w, h,
                 m->width, m->height);
         return -1;
     }
     if (expect_string(o, "format", "float32le", what, err))
         return -1;
     if (as_int(get(o, "bytes"), 0, 9007199254740991.0, &bytes)) {
-        vw_errf(err, "manifest: %s.bytes: expected a non-negative integer", what);
+        ug_errf(err, "manifest: %s.bytes: expected a non-negative integer", what);
         return -1;
     }
     if (bytes != w * h * 4) {
-        vw_errf(err, "manifest: %s.bytes is %lld, width * height * 4 = %lld", what,
+        ug_errf(err, "manifest: %s.bytes is %lld, width * height * 4 = %lld", what,
                 bytes, w * h * 4);
         return -1;
     }
@@ -107,7 +107,7 @@ static int parse_grid(const cJSON *grids, ug_blob b, const char *name, vw_manife
 static int parse_foliage(const cJSON *fol, vw_manifest *m, char *err)
 {
     if (!cJSON_IsArray(fol)) {
-        vw_errf(err, "manifest: foliage: expected an array");
+        ug_errf(err, "manifest: foliage: expected an array");
         return -1;
     }
     int seen[UG_KIND_COUNT] = {0};
@@ -119,23 +119,23 @@ static int parse_foliage(const cJSON *fol, vw_manifest *m, char *err)
         const cJSON *kind = get(o, "kind");
         int k = cJSON_IsString(kind) ? ug_kind_from_name(kind->valuestring) : -1;
         if (k < 0) {
-            vw_errf(err, "manifest: %s.kind: expected sapling, bush, shrub or tree",
+            ug_errf(err, "manifest: %s.kind: expected sapling, bush, shrub or tree",
                     what);
             return -1;
         }
         if (seen[k]++) {
-            vw_errf(err, "manifest: %s: kind %s listed twice", what,
+            ug_errf(err, "manifest: %s: kind %s listed twice", what,
                     kind->valuestring);
             return -1;
         }
         long long count, stride;
         if (as_int(get(o, "count"), 0, UG_MAX_INSTANCES, &count)) {
-            vw_errf(err, "manifest: %s.count: expected an integer in [0, %d]", what,
+            ug_errf(err, "manifest: %s.count: expected an integer in [0, %d]", what,
                     UG_MAX_INSTANCES);
             return -1;
         }
         if (as_int(get(o, "stride"), 0, 1 << 20, &stride) || stride != 64) {
-            vw_errf(err, "manifest: %s.stride: expected 64 (a 4x4 float32 matrix)",
+            ug_errf(err, "manifest: %s.stride: expected 64 (a 4x4 float32 matrix)",
                     what);
             return -1;
         }
@@ -148,7 +148,7 @@ static int parse_foliage(const cJSON *fol, vw_manifest *m, char *err)
     }
     for (int k = 0; k < UG_KIND_COUNT; k++)
         if (!seen[k]) {
-            vw_errf(err, "manifest: foliage: no entry for %s",
+            ug_errf(err, "manifest: foliage: no entry for %s",
                     ug_kind_name((ug_kind)k));
             return -1;
         }
@@ -159,19 +159,19 @@ int vw_manifest_parse(const char *json, size_t len, vw_manifest *m, char *err)
 {
     memset(m, 0, sizeof *m);
     if (len > VW_MANIFEST_MAX_BYTES) {
-        vw_errf(err, "manifest: larger than %u bytes", VW_MANIFEST_MAX_BYTES);
+        ug_errf(err, "manifest: larger than %u bytes", VW_MANIFEST_MAX_BYTES);
         return -1;
     }
     cJSON *doc = cJSON_ParseWithLength(json, len);
     if (!cJSON_IsObject(doc)) {
-        vw_errf(err, "manifest: not a JSON object");
+        ug_errf(err, "manifest: not a JSON object");
         cJSON_Delete(doc);
         return -1;
     }
     int rc = -1;
     long long v;
     if (as_int(get(doc, "seed"), 0, 4294967295.0, &v)) {
-        vw_errf(err, "manifest: seed: expected an integer in [0, 4294967295]");
+        ug_errf(err, "manifest: seed: expected an integer in [0, 4294967295]");
         goto done;
     }
     m->seed = (uint32_t)v;
@@ -182,20 +182,20 @@ int vw_manifest_parse(const char *json, size_t len, vw_manifest *m, char *err)
     const cJSON *gen = get(doc, "generator");
     if (!cJSON_IsString(gen) || strncmp(gen->valuestring, "understory-gen/", 15) ||
         strlen(gen->valuestring) >= sizeof m->generator) {
-        vw_errf(err, "manifest: generator: expected \"understory-gen/<version>\"");
+        ug_errf(err, "manifest: generator: expected \"understory-gen/<version>\"");
         goto done;
     }
     snprintf(m->generator, sizeof m->generator, "%s", gen->valuestring);
 
     const cJSON *ext = get(doc, "extent");
     if (!cJSON_IsArray(ext) || cJSON_GetArraySize(ext) != 2) {
-        vw_errf(err, "manifest: extent: expected [x, y] in metres");
+        ug_errf(err, "manifest: extent: expected [x, y] in metres");
         goto done;
     }
     for (int i = 0; i < 2; i++) {
         const cJSON *e = cJSON_GetArrayItem(ext, i);
         if (!cJSON_IsNumber(e) || !(e->valuedouble > 0.0 && e->valuedouble <= 1e6)) {
-            vw_errf(err, "manifest: extent[%d]: expected a number in (0, 1e6]", i);
+            ug_errf(err, "manifest: extent[%d]: expected a number in (0, 1e6]", i);
             goto done;
         }
         m->extent[i] = (float)e->valuedouble;

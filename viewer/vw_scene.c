@@ -7,7 +7,7 @@
 #include <time.h>
 
 #include "vw_manifest.h"
-#include "vw_err.h"
+#include "ug.h"
 
 static double now_ms(void)
 {
@@ -54,7 +54,7 @@ static int fetch_blob(const vw_http_desc *http, const char *manifest_url,
     *out = NULL;
     char url[VW_URL_MAX];
     if (vw_manifest_resolve(manifest_url, b->url, url, sizeof url)) {
-        vw_errf(err, "manifest: %s: URL too long", name);
+        ug_errf(err, "manifest: %s: URL too long", name);
         return -1;
     }
     uint8_t *data;
@@ -62,7 +62,7 @@ static int fetch_blob(const vw_http_desc *http, const char *manifest_url,
     if (vw_http_get(http, url, b->bytes, &data, &len, NULL, err))
         return -1;
     if (len != b->bytes) {
-        vw_errf(err, "GET %s: %zu bytes, the manifest says %zu", url, len, b->bytes);
+        ug_errf(err, "GET %s: %zu bytes, the manifest says %zu", url, len, b->bytes);
         free(data);
         return -1;
     }
@@ -79,7 +79,7 @@ int vw_scene_fetch(const vw_http_desc *http, const char *server, uint32_t seed, 
     char emap[200], erecipe[200], url[VW_URL_MAX];
     if (vw_http_escape(map ? map : "default", emap, sizeof emap) ||
         vw_http_escape(recipe ? recipe : "default", erecipe, sizeof erecipe)) {
-        vw_errf(err, "map or recipe id too long");
+        ug_errf(err, "map or recipe id too long");
         return -1;
     }
     size_t sl = strlen(server);
@@ -88,7 +88,7 @@ int vw_scene_fetch(const vw_http_desc *http, const char *server, uint32_t seed, 
     int n = snprintf(url, sizeof url, "%.*s/v1/scenes/%u?map=%s&recipe=%s", (int)sl, server,
                      (unsigned)seed, emap, erecipe);
     if (n < 0 || (size_t)n >= sizeof url) {
-        vw_errf(err, "server URL too long");
+        ug_errf(err, "server URL too long");
         return -1;
     }
     uint8_t *json;
@@ -98,16 +98,16 @@ int vw_scene_fetch(const vw_http_desc *http, const char *server, uint32_t seed, 
     vw_manifest *m = malloc(sizeof *m);
     vw_scene *s = calloc(1, sizeof *s);
     if (!m || !s) {
-        vw_errf(err, "out of memory");
+        ug_errf(err, "out of memory");
         goto fail;
     }
     char merr[UG_ERR_SIZE];
     if (vw_manifest_parse((const char *)json, len, m, merr)) {
-        vw_errf(err, "GET %s: %s", url, merr);
+        ug_errf(err, "GET %s: %s", url, merr);
         goto fail;
     }
     if (m->seed != seed) {
-        vw_errf(err, "GET %s: the manifest is for seed %u", url, (unsigned)m->seed);
+        ug_errf(err, "GET %s: the manifest is for seed %u", url, (unsigned)m->seed);
         goto fail;
     }
     s->seed = seed;
@@ -153,7 +153,7 @@ int vw_scene_generate(uint32_t seed, const ug_image *map, const ug_recipe *recip
         const uint8_t *png = ug_default_map_png(&len);
         char perr[UG_ERR_SIZE];
         if (ug_png_decode(png, len, &def, perr) != UG_OK) {
-            vw_errf(err, "embedded default map: %s", perr);
+            ug_errf(err, "embedded default map: %s", perr);
             return -1;
         }
         map = &def;
@@ -161,7 +161,7 @@ int vw_scene_generate(uint32_t seed, const ug_image *map, const ug_recipe *recip
     vw_scene *s = calloc(1, sizeof *s);
     if (!s) {
         ug_image_free(&def);
-        vw_errf(err, "out of memory");
+        ug_errf(err, "out of memory");
         return -1;
     }
     ug_generate_desc gd = {.seed = seed, .map = map, .recipe = recipe, .threads = 2};
@@ -169,7 +169,7 @@ int vw_scene_generate(uint32_t seed, const ug_image *map, const ug_recipe *recip
     ug_status st = ug_scene_generate(&gd, &s->generated, gerr);
     ug_image_free(&def);
     if (st != UG_OK) {
-        vw_errf(err, "generating seed %u: %s", (unsigned)seed, gerr);
+        ug_errf(err, "generating seed %u: %s", (unsigned)seed, gerr);
         free(s);
         return -1;
     }

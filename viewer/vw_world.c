@@ -11,7 +11,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "vw_err.h"
+#include "ug.h"
 #include "vw_manifest.h"
 
 /* ------------------------------------------------------------ walk camera */
@@ -170,14 +170,14 @@ static int fetch_floats(const vw_http_desc *http, const char *manifest_url, cons
 {
     char url[VW_URL_MAX];
     if (vw_manifest_resolve(manifest_url, b->url, url, sizeof url)) {
-        vw_errf(err, "tile manifest: URL too long");
+        ug_errf(err, "tile manifest: URL too long");
         return -1;
     }
     uint8_t *data;
     size_t len;
     if (vw_http_get(http, url, b->bytes, &data, &len, NULL, err)) return -1;
     if (len != b->bytes) {
-        vw_errf(err, "GET %s: %zu bytes, the manifest says %zu", url, len, b->bytes);
+        ug_errf(err, "GET %s: %zu bytes, the manifest says %zu", url, len, b->bytes);
         free(data);
         return -1;
     }
@@ -194,7 +194,7 @@ static int fetch_tile(const vw_world_desc *d, const _Atomic int *cancel, job *j)
     char emap[200], erecipe[200], url[VW_URL_MAX];
     if (vw_http_escape(d->map ? d->map : "default", emap, sizeof emap) ||
         vw_http_escape(d->recipe ? d->recipe : "default", erecipe, sizeof erecipe)) {
-        vw_errf(j->err, "map or recipe id too long");
+        ug_errf(j->err, "map or recipe id too long");
         return -1;
     }
     size_t sl = strlen(d->server);
@@ -202,7 +202,7 @@ static int fetch_tile(const vw_world_desc *d, const _Atomic int *cancel, job *j)
     int n = snprintf(url, sizeof url, "%.*s/v1/worlds/%u/tiles/%d/%d/%d?map=%s&recipe=%s", (int)sl, d->server,
                      (unsigned)d->seed, j->id.level, (int)j->id.tx, (int)j->id.ty, emap, erecipe);
     if (n < 0 || (size_t)n >= sizeof url) {
-        vw_errf(j->err, "server URL too long");
+        ug_errf(j->err, "server URL too long");
         return -1;
     }
     uint8_t *body;
@@ -213,11 +213,11 @@ static int fetch_tile(const vw_world_desc *d, const _Atomic int *cancel, job *j)
     int rc = -1;
     char merr[UG_ERR_SIZE];
     if (!m || !doc) {
-        vw_errf(j->err, "GET %s: %s", url, !m ? "out of memory" : "not JSON");
+        ug_errf(j->err, "GET %s: %s", url, !m ? "out of memory" : "not JSON");
         goto out;
     }
     if (vw_manifest_parse((const char *)body, len, m, merr)) {
-        vw_errf(j->err, "GET %s: %s", url, merr);
+        ug_errf(j->err, "GET %s: %s", url, merr);
         goto out;
     }
     const cJSON *layout = cJSON_GetObjectItemCaseSensitive(doc, "layout");
@@ -226,21 +226,21 @@ static int fetch_tile(const vw_world_desc *d, const _Atomic int *cancel, job *j)
     if (!cJSON_IsString(layout) || strcmp(layout->valuestring, "vertex") || !cJSON_IsArray(ot) ||
         cJSON_GetArraySize(ot) != 2 || !cJSON_IsNumber(lv) || lv->valuedouble != (double)j->id.level ||
         m->width != m->height || m->width < 2 || m->extent[0] != m->extent[1]) {
-        vw_errf(j->err, "GET %s: not a tile manifest of level %d (layout \"vertex\", origin_tile, square grids)", url,
+        ug_errf(j->err, "GET %s: not a tile manifest of level %d (layout \"vertex\", origin_tile, square grids)", url,
                 j->id.level);
         goto out;
     }
     for (int i = 0; i < 2; i++) {
         double v = cJSON_GetArrayItem(ot, i)->valuedouble;
         if (!(fabs(v) < 9.0e15) || v != floor(v)) {
-            vw_errf(j->err, "GET %s: origin_tile is not two integers", url);
+            ug_errf(j->err, "GET %s: origin_tile is not two integers", url);
             goto out;
         }
         j->origin_tile[i] = (int64_t)v;
     }
     int64_t s = (int64_t)1 << j->id.level;
     if (j->origin_tile[0] != (int64_t)j->id.tx * s || j->origin_tile[1] != (int64_t)j->id.ty * s) {
-        vw_errf(j->err, "GET %s: origin_tile does not match the tile's coordinates", url);
+        ug_errf(j->err, "GET %s: origin_tile does not match the tile's coordinates", url);
         goto out;
     }
     j->cells = m->width - 1;
@@ -271,14 +271,14 @@ static void *worker(void *arg)
         if (!w->queue) w->queue_tail = NULL;
         pthread_mutex_unlock(&w->mu);
         if (atomic_load(&j->cancel)) {
-            vw_errf(j->err, "cancelled");
+            ug_errf(j->err, "cancelled");
         } else if (w->desc.local) {
             ug_tile_desc td = {.seed = w->desc.seed, .map = w->map, .recipe = w->desc.recipe_local,
                                .level = j->id.level, .tx = j->id.tx, .ty = j->id.ty};
             char e[UG_ERR_SIZE] = "";
             ug_status st = ug_tile_generate(&td, &j->generated, e);
             j->ok = st == UG_OK;
-            if (!j->ok) vw_errf(j->err, "tile %d/%d/%d: %s", j->id.level, (int)j->id.tx, (int)j->id.ty, e);
+            if (!j->ok) ug_errf(j->err, "tile %d/%d/%d: %s", j->id.level, (int)j->id.tx, (int)j->id.ty, e);
             else {
                 j->cells = j->generated->cells;
                 j->size = j->generated->size;
@@ -300,12 +300,12 @@ vw_world *vw_world_create(const vw_world_desc *desc, ur_world *gpu, char *err)
 {
     if (!desc || !gpu || !(desc->tile_size > 0.0f) || desc->max_tiles < 1 || desc->max_inflight < 1 ||
         (!desc->local && !desc->server)) {
-        vw_errf(err, "world: bad description");
+        ug_errf(err, "world: bad description");
         return NULL;
     }
     vw_world *w = calloc(1, sizeof *w);
     if (!w) {
-        vw_errf(err, "world: out of memory");
+        ug_errf(err, "world: out of memory");
         return NULL;
     }
     w->desc = *desc;
@@ -317,7 +317,7 @@ vw_world *vw_world_create(const vw_world_desc *desc, ur_world *gpu, char *err)
         const uint8_t *png = ug_default_map_png(&len);
         char e[UG_ERR_SIZE];
         if (ug_png_decode(png, len, &w->default_map, e) != UG_OK) {
-            vw_errf(err, "world: the default map: %s", e);
+            ug_errf(err, "world: the default map: %s", e);
             free(w);
             return NULL;
         }
@@ -328,7 +328,7 @@ vw_world *vw_world_create(const vw_world_desc *desc, ur_world *gpu, char *err)
     w->sel = malloc(UR_WORLD_MAX_TILES * sizeof *w->sel);
     w->threads = calloc((size_t)desc->max_inflight, sizeof *w->threads);
     if (!w->sel || !w->threads) {
-        vw_errf(err, "world: out of memory");
+        ug_errf(err, "world: out of memory");
         vw_world_destroy(w);
         return NULL;
     }
@@ -337,7 +337,7 @@ vw_world *vw_world_create(const vw_world_desc *desc, ur_world *gpu, char *err)
         w->nthreads++;
     }
     if (w->nthreads == 0) {
-        vw_errf(err, "world: cannot start a worker thread");
+        ug_errf(err, "world: cannot start a worker thread");
         vw_world_destroy(w);
         return NULL;
     }
@@ -608,7 +608,7 @@ int vw_world_update(vw_world *w, const double eye[3], char *err)
     if (inflight > w->st.max_inflight) w->st.max_inflight = inflight;
     if (held > w->st.max_held) w->st.max_held = held;
     if (w->bytes > w->st.max_bytes) w->st.max_bytes = w->bytes;
-    if (err) snprintf(err, UG_ERR_SIZE, "%s", w->last_err);
+    ug_errf(err, "%s", w->last_err);
     return 0;
 }
 

@@ -21,7 +21,6 @@
 #include "ur.h"
 #include "ur_assets.h"
 #include "ur_world.h"
-#include "vw_err.h"
 #include "vw_http.h"
 #include "vw_options.h"
 #include "vw_world.h"
@@ -71,7 +70,7 @@ static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len
         int ok = (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') || *p == '/' ||
                  *p == '.' || *p == '_' || *p == '-';
         if (!ok || (p[0] == '.' && p[1] == '.')) {
-            vw_errf(err, "asset path '%s' has characters outside [A-Za-z0-9/._-]", path);
+            ug_errf(err, "asset path '%s' has characters outside [A-Za-z0-9/._-]", path);
             return -1;
         }
     }
@@ -80,7 +79,7 @@ static int fetch_asset(void *user, const char *path, uint8_t **data, size_t *len
     while (sl && a->opt->server[sl - 1] == '/') sl--;
     int n = snprintf(url, sizeof url, "%.*s/assets/%s", (int)sl, a->opt->server, path);
     if (n < 0 || (size_t)n >= sizeof url) {
-        vw_errf(err, "asset URL too long");
+        ug_errf(err, "asset URL too long");
         return -1;
     }
     return vw_http_get(&a->http, url, ASSET_MAX_BYTES, data, len, NULL, err);
@@ -97,7 +96,7 @@ static int tile_size_of(wapp *a, const ug_recipe *local, double *out, char *err)
     }
     char url[2048], id[200];
     if (vw_http_escape(a->opt->recipe ? a->opt->recipe : "default", id, sizeof id)) {
-        vw_errf(err, "recipe id too long");
+        ug_errf(err, "recipe id too long");
         return -1;
     }
     size_t sl = strlen(a->opt->server);
@@ -112,7 +111,7 @@ static int tile_size_of(wapp *a, const ug_recipe *local, double *out, char *err)
     const cJSON *x = cJSON_IsArray(ext) ? cJSON_GetArrayItem(ext, 0) : NULL;
     int ok = cJSON_IsNumber(x) && x->valuedouble > 0.0;
     if (ok) *out = x->valuedouble;
-    else vw_errf(err, "GET %s: no extent in the recipe", url);
+    else ug_errf(err, "GET %s: no extent in the recipe", url);
     cJSON_Delete(doc);
     return ok ? 0 : -1;
 }
@@ -155,7 +154,7 @@ static int write_png(const char *path, const uint8_t *rgba, int w, int h, char *
     size_t len;
     char e[UG_ERR_SIZE];
     if (ug_png_encode_rgba8(rgba, w, h, w * 4, 6, -1, &png, &len, e) != UG_OK) {
-        vw_errf(err, "PNG encoding: %s", e);
+        ug_errf(err, "PNG encoding: %s", e);
         return -1;
     }
     char tmp[4096];
@@ -167,7 +166,7 @@ static int write_png(const char *path, const uint8_t *rgba, int w, int h, char *
     ok = f && fclose(f) == 0 && ok;
     free(png);
     if (!ok || rename(tmp, path)) {
-        vw_errf(err, "%s: %s", path, strerror(errno));
+        ug_errf(err, "%s: %s", path, strerror(errno));
         remove(tmp);
         return -1;
     }
@@ -178,7 +177,7 @@ static int screenshot(wapp *a, const char *path, int w, int h, char *err)
 {
     uint8_t *rgba = malloc((size_t)w * (size_t)h * 4);
     if (!rgba) {
-        vw_errf(err, "out of memory for a %dx%d screenshot", w, h);
+        ug_errf(err, "out of memory for a %dx%d screenshot", w, h);
         return -1;
     }
     int rc = frame(a, w, h, rgba, err);
@@ -405,14 +404,14 @@ int vw_world_run(GLFWwindow *win, const vw_options *opt, const vw_http_desc *htt
     if (tile_size_of(a, recipe, &a->tile_size, err)) goto out;
     a->assets = ur_assets_create(&ad, e);
     if (!a->assets) {
-        vw_errf(err, "assets: %s", e);
+        ug_errf(err, "assets: %s", e);
         goto out;
     }
     ur_desc rd = {.getproc = getproc, .assets = a->assets, .msaa_samples = opt->msaa};
     a->renderer = ur_renderer_create(&rd, e);
     a->gpu = a->renderer ? ur_world_create(a->renderer, e) : NULL;
     if (!a->gpu) {
-        vw_errf(err, "renderer: %s", e);
+        ug_errf(err, "renderer: %s", e);
         goto out;
     }
     vw_world_desc wd = {
@@ -423,7 +422,7 @@ int vw_world_run(GLFWwindow *win, const vw_options *opt, const vw_http_desc *htt
     };
     a->world = vw_world_create(&wd, a->gpu, e);
     if (!a->world) {
-        vw_errf(err, "%s", e);
+        ug_errf(err, "%s", e);
         goto out;
     }
     const double pi = 3.14159265358979323846;

@@ -86,14 +86,14 @@ static int fetch_file(void *user, const char *id, uint8_t **data, size_t *len, c
         if (f) fclose(f);
         if (!buf || !got) {
             free(buf);
-            snprintf(err, 256, "cannot read %.200s", c->index->path[i]);
+            ug_errf(err, "cannot read %.200s", c->index->path[i]);
             return -1;
         }
         char again[65];
         ug_sha256_hex(buf, got, again);
         if (strcmp(again, id)) {   /* changed since it was indexed */
             free(buf);
-            snprintf(err, 256, "%.200s changed while it was read", c->index->path[i]);
+            ug_errf(err, "%.200s changed while it was read", c->index->path[i]);
             return -1;
         }
         *data = buf;

@@ -10,7 +10,10 @@
  * Returns 0; -1 when the file could not be put in place (err filled: the
  * step, the file and strerror; tmp removed; errno kept); 1 when it is in place but the
  * directory fsync failed (err filled: the rename may not be durable yet).
- * err holds err_size bytes. */
+ * err holds err_size bytes, not ug_errf's UG_ERR_SIZE: a message can name
+ * two paths of up to 200 characters (the CLI passes 512 bytes), and callers
+ * that wrap it in a UG_ERR_SIZE message of their own pass less, leaving
+ * room for their prefix. */
 int svc_write_file_atomic(const char *path, const char *tmp, const void *data, size_t len, int excl, char *err,
                           size_t err_size);
 

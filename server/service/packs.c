@@ -223,7 +223,7 @@ static int store_fetch(void *user, const char *id, uint8_t **data, size_t *len, 
     int st = svc_store_get(s->store, SVC_BUCKET_ASSET_FILES, id, data, len, e);
     if (st == SVC_STORE_OK) return 0;
     if (st == SVC_STORE_NOTFOUND) return 1;
-    snprintf(err, 256, "%s", e[0] ? e : "the store failed");
+    ug_errf(err, "%s", e[0] ? e : "the store failed");
     return -1;
 }
 

@@ -16,7 +16,7 @@ svc_store *svc_store_open(const svc_store_desc *desc, char *err)
     const svc_store_ops *ops = NULL;
     void *self;
     if (!desc) {
-        snprintf(err, 256, "store: no description");
+        ug_errf(err, "store: no description");
         return NULL;
     }
     if (!desc->spec || !desc->spec[0] || !strncmp(desc->spec, "dir:", 4)) {
@@ -24,8 +24,8 @@ svc_store *svc_store_open(const svc_store_desc *desc, char *err)
     } else if (!strncmp(desc->spec, "redis://", 8)) {
         self = svc_store_redis_open(desc, &ops, err);
     } else {
-        snprintf(err, 256, "store: unknown spec '%.100s' (expected empty for the data directory "
-                 "or redis://HOST:PORT[/DB])", desc->spec);
+        ug_errf(err, "store: unknown spec '%.100s' (expected empty for the data directory "
+                "or redis://HOST:PORT[/DB])", desc->spec);
         return NULL;
     }
     if (!self || !ops)
@@ -33,7 +33,7 @@ svc_store *svc_store_open(const svc_store_desc *desc, char *err)
     svc_store *s = calloc(1, sizeof *s);
     if (!s) {
         ops->close(self);
-        snprintf(err, 256, "store: out of memory");
+        ug_errf(err, "store: out of memory");
         return NULL;
     }
     s->ops = ops;

@@ -23,7 +23,6 @@
 #include "store.h"
 #include "ug.h"
 
-#define ERRSZ UG_ERR_SIZE
 
 typedef struct dir_bucket {
     char path[4096];
@@ -71,7 +70,7 @@ static int mkdir_p(const char *path, char *err)
     char tmp[4096];
     size_t n = strlen(path);
     if (n == 0 || n >= sizeof tmp) {
-        snprintf(err, ERRSZ, "store: bad data directory path");
+        ug_errf(err, "store: bad data directory path");
         return -1;
     }
     memcpy(tmp, path, n + 1);
@@ -80,7 +79,7 @@ static int mkdir_p(const char *path, char *err)
             char c = tmp[i];
             tmp[i] = 0;
             if (mkdir(tmp, 0755) != 0 && errno != EEXIST) {
-                snprintf(err, ERRSZ, "store: cannot create %.200s: %s", tmp, strerror(errno));
+                ug_errf(err, "store: cannot create %.200s: %s", tmp, strerror(errno));
                 return -1;
             }
             tmp[i] = c;
@@ -88,7 +87,7 @@ static int mkdir_p(const char *path, char *err)
     }
     struct stat st;
     if (stat(path, &st) != 0 || !S_ISDIR(st.st_mode)) {
-        snprintf(err, ERRSZ, "store: %.200s is not a directory", path);
+        ug_errf(err, "store: %.200s is not a directory", path);
         return -1;
     }
     return 0;
@@ -99,7 +98,7 @@ static int scan_bucket(dir_bucket *bk, svc_bucket b, char *err)
 {
     DIR *d = opendir(bk->path);
     if (!d) {
-        snprintf(err, ERRSZ, "store: cannot open %.200s: %s", bk->path, strerror(errno));
+        ug_errf(err, "store: cannot open %.200s: %s", bk->path, strerror(errno));
         return -1;
     }
     struct dirent *e;
@@ -134,12 +133,12 @@ static int dir_put(void *self, svc_bucket b, const char *id, const void *data, s
 {
     dir_store *s = self;
     if ((unsigned)b >= SVC_BUCKET_COUNT || !valid_id(id)) {
-        snprintf(err, ERRSZ, "store: invalid bucket or id");
+        ug_errf(err, "store: invalid bucket or id");
         return SVC_STORE_IO;
     }
     dir_bucket *bk = &s->b[b];
     if (len > bk->max_object) {
-        snprintf(err, ERRSZ, "store: object of %zu bytes exceeds the limit of %zu", len, bk->max_object);
+        ug_errf(err, "store: object of %zu bytes exceeds the limit of %zu", len, bk->max_object);
         return SVC_STORE_FULL;
     }
     char final[4400], tmp[4500];
@@ -153,22 +152,22 @@ static int dir_put(void *self, svc_bucket b, const char *id, const void *data, s
     }
     if ((bk->max_count && bk->count + 1 > bk->max_count) ||
         (bk->max_bytes && bk->bytes + len > bk->max_bytes)) {
-        snprintf(err, ERRSZ, "store: %s quota reached (%zu of %zu objects, %llu + %zu of %llu bytes)",
-                 svc_bucket_noun(b), bk->count, bk->max_count, (unsigned long long)bk->bytes, len,
-                 (unsigned long long)bk->max_bytes);
+        ug_errf(err, "store: %s quota reached (%zu of %zu objects, %llu + %zu of %llu bytes)",
+                svc_bucket_noun(b), bk->count, bk->max_count, (unsigned long long)bk->bytes, len,
+                (unsigned long long)bk->max_bytes);
         pthread_mutex_unlock(&s->lock);
         return SVC_STORE_FULL;
     }
     snprintf(tmp, sizeof tmp, "%s/.tmp.%s.%ld.%lu", bk->path, id, (long)getpid(), ++s->tmp_counter);
-    char e[ERRSZ - 8];
+    char e[UG_ERR_SIZE - 8];
     int rc = svc_write_file_atomic(final, tmp, data, len, 1, e, sizeof e);
     if (rc < 0) {
         int full = errno == ENOSPC || errno == EDQUOT;
         pthread_mutex_unlock(&s->lock);
         fprintf(stderr, "STORE: %s\n", e);   /* the path stays in the log */
-        snprintf(err, ERRSZ, full ? "store: no space left on the server's disk"
-                                  : "store: the %s could not be written (see the server log)",
-                 svc_bucket_noun(b));
+        ug_errf(err, full ? "store: no space left on the server's disk"
+                : "store: the %s could not be written (see the server log)",
+                svc_bucket_noun(b));
         return full ? SVC_STORE_NOSPACE : SVC_STORE_IO;
     }
     if (rc > 0) /* The object is in place; durability of the rename is uncertain. */
@@ -194,21 +193,21 @@ static int dir_get(void *self, svc_bucket b, const char *id, uint8_t **data, siz
         if (errno == ENOENT)
             return SVC_STORE_NOTFOUND;
         fprintf(stderr, "STORE: open %s: %s\n", final, strerror(errno));
-        snprintf(err, ERRSZ, "store: a stored object could not be read (see the server log)");
+        ug_errf(err, "store: a stored object could not be read (see the server log)");
         return SVC_STORE_IO;
     }
     struct stat st;
     if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || (uint64_t)st.st_size > bk->max_object) {
         close(fd);
         fprintf(stderr, "STORE: %s is not a regular file within the size limit\n", final);
-        snprintf(err, ERRSZ, "store: a stored object is unusable (see the server log)");
+        ug_errf(err, "store: a stored object is unusable (see the server log)");
         return SVC_STORE_IO;
     }
     size_t n = (size_t)st.st_size;
     uint8_t *buf = malloc(n ? n : 1);
     if (!buf) {
         close(fd);
-        snprintf(err, ERRSZ, "store: out of memory reading %zu bytes", n);
+        ug_errf(err, "store: out of memory reading %zu bytes", n);
         return SVC_STORE_IO;
     }
     size_t got = 0;
@@ -224,7 +223,7 @@ static int dir_get(void *self, svc_bucket b, const char *id, uint8_t **data, siz
     if (got != n) {
         free(buf);
         fprintf(stderr, "STORE: short read of %s\n", final);
-        snprintf(err, ERRSZ, "store: a stored object could not be read (see the server log)");
+        ug_errf(err, "store: a stored object could not be read (see the server log)");
         return SVC_STORE_IO;
     }
     *data = buf;
@@ -247,7 +246,7 @@ static int dir_list(void *self, svc_bucket b, char ***ids, size_t *n, char *err)
     DIR *d = opendir(s->b[b].path);
     if (!d) {
         fprintf(stderr, "STORE: cannot open %s: %s\n", s->b[b].path, strerror(errno));
-        snprintf(err, ERRSZ, "store: the store could not be listed (see the server log)");
+        ug_errf(err, "store: the store could not be listed (see the server log)");
         return SVC_STORE_IO;
     }
     size_t cap = 0, cnt = 0;
@@ -278,7 +277,7 @@ static int dir_list(void *self, svc_bucket b, char ***ids, size_t *n, char *err)
 oom:
     closedir(d);
     svc_store_free_list(v, cnt);
-    snprintf(err, ERRSZ, "store: out of memory listing");
+    ug_errf(err, "store: out of memory listing");
     return SVC_STORE_IO;
 }
 
@@ -321,14 +320,14 @@ void *svc_store_dir_open(const svc_store_desc *desc, const svc_store_ops **ops, 
     if (!strncmp(root, "dir:", 4))
         root += 4;
     if (strlen(root) > 3000) {
-        snprintf(err, ERRSZ, "store: data directory path too long");
+        ug_errf(err, "store: data directory path too long");
         return NULL;
     }
     if (mkdir_p(root, err) != 0)
         return NULL;
     dir_store *s = calloc(1, sizeof *s);
     if (!s) {
-        snprintf(err, ERRSZ, "store: out of memory");
+        ug_errf(err, "store: out of memory");
         return NULL;
     }
     pthread_mutex_init(&s->lock, NULL);

@@ -44,22 +44,12 @@
  * server/CMakeLists.txt); otherwise svc_store_redis_open() reports that this
  * build has no Redis support.
  */
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include "store.h"
 #include "ug.h"
 
 #define RS_HOST_MAX SVC_REDIS_HOST_MAX
-
-static void rs_err(char *err, const char *fmt, ...)
-{
-    if (!err) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, UG_ERR_SIZE, fmt, ap);
-    va_end(ap);
-}
 
 /* Parses a decimal number of 1..maxdigits digits, no sign, no leading zero
  * (except "0" itself), ending exactly at `end`. */
@@ -83,21 +73,21 @@ int svc_store_redis_parse_spec(const char *spec, char *host, int *port, int *db,
     static const char scheme[] = "redis://";
     const size_t sl = sizeof scheme - 1;
     if (strncmp(spec, scheme, sl) != 0) {
-        rs_err(err, "store spec '%.120s': expected redis://HOST:PORT[/DB]", spec);
+        ug_errf(err, "store spec '%.120s': expected redis://HOST:PORT[/DB]", spec);
         return -1;
     }
     const char *h = spec + sl, *hend, *p;
     if (*h == '[') {               /* [IPv6] */
         hend = strchr(h, ']');
         if (!hend) {
-            rs_err(err, "store spec '%.120s': missing ']' after the IPv6 address", spec);
+            ug_errf(err, "store spec '%.120s': missing ']' after the IPv6 address", spec);
             return -1;
         }
         h++;
         for (const char *q = h; q < hend; q++)
             if (!(*q == ':' || *q == '.' || (*q >= '0' && *q <= '9') ||
                   (*q >= 'a' && *q <= 'f') || (*q >= 'A' && *q <= 'F'))) {
-                rs_err(err, "store spec '%.120s': bad character in the IPv6 address", spec);
+                ug_errf(err, "store spec '%.120s': bad character in the IPv6 address", spec);
                 return -1;
             }
         p = hend + 1;
@@ -109,19 +99,19 @@ int svc_store_redis_parse_spec(const char *spec, char *host, int *port, int *db,
         p = hend;
     }
     if (hend == h) {
-        rs_err(err, "store spec '%.120s': missing host (expected redis://HOST:PORT[/DB])", spec);
+        ug_errf(err, "store spec '%.120s': missing host (expected redis://HOST:PORT[/DB])", spec);
         return -1;
     }
     if ((size_t)(hend - h) > RS_HOST_MAX) {
-        rs_err(err, "store spec: host longer than %d characters", RS_HOST_MAX);
+        ug_errf(err, "store spec: host longer than %d characters", RS_HOST_MAX);
         return -1;
     }
     if (*p != ':') {
         if (*p == '\0')
-            rs_err(err, "store spec '%.120s': missing ':PORT' (expected redis://HOST:PORT[/DB])", spec);
+            ug_errf(err, "store spec '%.120s': missing ':PORT' (expected redis://HOST:PORT[/DB])", spec);
         else
-            rs_err(err, "store spec '%.120s': unexpected character '%c' in the host "
-                   "(user, password and options are not accepted)", spec, *p);
+            ug_errf(err, "store spec '%.120s': unexpected character '%c' in the host "
+                    "(user, password and options are not accepted)", spec, *p);
         return -1;
     }
     p++;
@@ -129,7 +119,7 @@ int svc_store_redis_parse_spec(const char *spec, char *host, int *port, int *db,
     while (*pend >= '0' && *pend <= '9') pend++;
     long v;
     if (rs_parse_uint(p, pend, 5, &v) != 0 || v < 1 || v > 65535) {
-        rs_err(err, "store spec '%.120s': port must be a decimal number 1..65535", spec);
+        ug_errf(err, "store spec '%.120s': port must be a decimal number 1..65535", spec);
         return -1;
     }
     *port = (int)v;
@@ -138,14 +128,14 @@ int svc_store_redis_parse_spec(const char *spec, char *host, int *port, int *db,
         const char *d = pend + 1, *dend = d;
         while (*dend >= '0' && *dend <= '9') dend++;
         if (*dend != '\0' || rs_parse_uint(d, dend, 6, &v) != 0) {
-            rs_err(err, "store spec '%.120s': database must be a decimal number 0..999999 "
-                   "and end the spec", spec);
+            ug_errf(err, "store spec '%.120s': database must be a decimal number 0..999999 "
+                    "and end the spec", spec);
             return -1;
         }
         *db = (int)v;
     } else if (*pend != '\0') {
-        rs_err(err, "store spec '%.120s': unexpected '%c' after the port "
-               "(expected redis://HOST:PORT[/DB])", spec, *pend);
+        ug_errf(err, "store spec '%.120s': unexpected '%c' after the port "
+                "(expected redis://HOST:PORT[/DB])", spec, *pend);
         return -1;
     }
     memcpy(host, h, (size_t)(hend - h));
@@ -158,9 +148,8 @@ int svc_store_redis_parse_spec(const char *spec, char *host, int *port, int *db,
 void *svc_store_redis_open(const svc_store_desc *desc, const svc_store_ops **ops, char *err)
 {
     (void)desc; (void)ops;
-    if (err)
-        snprintf(err, UG_ERR_SIZE, "redis store: this build has no Redis support "
-                 "(install libhiredis-dev and rebuild)");
+    ug_errf(err, "redis store: this build has no Redis support "
+            "(install libhiredis-dev and rebuild)");
     return NULL;
 }
 
@@ -168,7 +157,6 @@ void *svc_store_redis_open(const svc_store_desc *desc, const svc_store_ops **ops
 
 #include <errno.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <sys/time.h>
@@ -315,8 +303,8 @@ static int rs_gate(rs_store *s, char *err)
     int64_t now = rs_now_ms();
     pthread_mutex_lock(&s->state_mu);
     if (atomic_load(&s->down) && now < s->retry_at_ms) {
-        rs_err(err, "redis %s:%d unavailable (%s); retrying in %d ms", s->host, s->port,
-               s->last_err, (int)(s->retry_at_ms - now));
+        ug_errf(err, "redis %s:%d unavailable (%s); retrying in %d ms", s->host, s->port,
+                s->last_err, (int)(s->retry_at_ms - now));
         pthread_mutex_unlock(&s->state_mu);
         return SVC_STORE_UNAVAILABLE;
     }
@@ -357,7 +345,7 @@ static int rs_connect(rs_store *s, rs_conn *k, char *err)
     return SVC_STORE_OK;
 fail:
     rs_mark_down(s, why);
-    rs_err(err, "redis %s:%d unavailable: %s", s->host, s->port, why);
+    ug_errf(err, "redis %s:%d unavailable: %s", s->host, s->port, why);
     return SVC_STORE_UNAVAILABLE;
 }
 
@@ -415,7 +403,7 @@ static int rs_command(rs_store *s, int argc, const char **argv, const size_t *ar
                                 (saved_errno == ECONNRESET || saved_errno == EPIPE)));
         if (!stale) {
             rs_mark_down(s, why);
-            rs_err(err, "redis %s:%d unavailable: %s", s->host, s->port, why);
+            ug_errf(err, "redis %s:%d unavailable: %s", s->host, s->port, why);
             st = SVC_STORE_UNAVAILABLE;
             break;
         }
@@ -428,14 +416,14 @@ static int rs_command(rs_store *s, int argc, const char **argv, const size_t *ar
  * the store cannot serve now. */
 static int rs_reply_error(const rs_store *s, redisReply *r, const char *what, char *err)
 {
-    rs_err(err, "redis %s:%d: %s failed: %.150s", s->host, s->port, what, r->str ? r->str : "error");
+    ug_errf(err, "redis %s:%d: %s failed: %.150s", s->host, s->port, what, r->str ? r->str : "error");
     freeReplyObject(r);
     return SVC_STORE_UNAVAILABLE;
 }
 
 static int rs_unexpected(const rs_store *s, redisReply *r, const char *what, char *err)
 {
-    rs_err(err, "redis %s:%d: unexpected reply type %d to %s", s->host, s->port, r->type, what);
+    ug_errf(err, "redis %s:%d: unexpected reply type %d to %s", s->host, s->port, r->type, what);
     freeReplyObject(r);
     return SVC_STORE_IO;
 }
@@ -449,11 +437,11 @@ static int rs_key(char *key, size_t keysz, svc_bucket b, const char *id)
 static int rs_check(svc_bucket b, const char *id, char *err)
 {
     if ((unsigned)b >= SVC_BUCKET_COUNT) {
-        rs_err(err, "redis store: bad bucket %d", (int)b);
+        ug_errf(err, "redis store: bad bucket %d", (int)b);
         return -1;
     }
     if (id && !rs_valid_id(id)) {
-        rs_err(err, "redis store: invalid id (expected %d lowercase hex digits)", RS_ID_LEN);
+        ug_errf(err, "redis store: invalid id (expected %d lowercase hex digits)", RS_ID_LEN);
         return -1;
     }
     return 0;
@@ -464,7 +452,7 @@ static int rs_put(void *self, svc_bucket b, const char *id, const void *data, si
     rs_store *s = self;
     if (rs_check(b, id, err) != 0) return SVC_STORE_IO;
     if (len > rs_max_object[b]) {
-        rs_err(err, "redis store: object of %zu bytes exceeds the limit of %zu", len, rs_max_object[b]);
+        ug_errf(err, "redis store: object of %zu bytes exceeds the limit of %zu", len, rs_max_object[b]);
         return SVC_STORE_FULL;
     }
     char key[64 + RS_ID_LEN], mc[32], mb[32];
@@ -485,12 +473,12 @@ static int rs_put(void *self, svc_bucket b, const char *id, const void *data, si
     if (v == 0) return SVC_STORE_OK;
     if (v == 1) return SVC_STORE_EXISTS;
     if (v == -2) {
-        rs_err(err, "%s quota reached (%zu objects, %llu bytes at most)",
-               rs_noun[b], s->max_count[b],
-               (unsigned long long)s->max_bytes[b]);
+        ug_errf(err, "%s quota reached (%zu objects, %llu bytes at most)",
+                rs_noun[b], s->max_count[b],
+                (unsigned long long)s->max_bytes[b]);
         return SVC_STORE_FULL;
     }
-    rs_err(err, "redis store: put script answered %lld", v);
+    ug_errf(err, "redis store: put script answered %lld", v);
     return SVC_STORE_IO;
 }
 
@@ -508,20 +496,20 @@ static int rs_get(void *self, svc_bucket b, const char *id, uint8_t **data, size
     if (st != SVC_STORE_OK) return st;
     if (r->type == REDIS_REPLY_NIL) {
         freeReplyObject(r);
-        rs_err(err, "%s '%s' not found", rs_noun[b], id);
+        ug_errf(err, "%s '%s' not found", rs_noun[b], id);
         return SVC_STORE_NOTFOUND;
     }
     if (r->type == REDIS_REPLY_ERROR) return rs_reply_error(s, r, "get", err);
     if (r->type != REDIS_REPLY_STRING) return rs_unexpected(s, r, "get", err);
     if (r->len > rs_max_object[b]) {
-        rs_err(err, "redis store: object '%s' is %zu bytes, over the %zu limit", id, r->len, rs_max_object[b]);
+        ug_errf(err, "redis store: object '%s' is %zu bytes, over the %zu limit", id, r->len, rs_max_object[b]);
         freeReplyObject(r);
         return SVC_STORE_IO;
     }
     uint8_t *buf = malloc(r->len ? r->len : 1);
     if (!buf) {
         freeReplyObject(r);
-        rs_err(err, "redis store: out of memory (%zu bytes)", r->len);
+        ug_errf(err, "redis store: out of memory (%zu bytes)", r->len);
         return SVC_STORE_IO;
     }
     memcpy(buf, r->str, r->len);
@@ -551,7 +539,7 @@ static int rs_list(void *self, svc_bucket b, char ***ids, size_t *n, char *err)
     char **out = calloc(r->elements ? r->elements : 1, sizeof *out);
     if (!out) {
         freeReplyObject(r);
-        rs_err(err, "redis store: out of memory listing %zu ids", r->elements);
+        ug_errf(err, "redis store: out of memory listing %zu ids", r->elements);
         return SVC_STORE_IO;
     }
     size_t m = 0;
@@ -564,7 +552,7 @@ static int rs_list(void *self, svc_bucket b, char ***ids, size_t *n, char *err)
             for (size_t j = 0; j < m; j++) free(out[j]);
             free(out);
             freeReplyObject(r);
-            rs_err(err, "redis store: out of memory listing ids");
+            ug_errf(err, "redis store: out of memory listing ids");
             return SVC_STORE_IO;
         }
         memcpy(out[m], e->str, e->len + 1);
@@ -623,12 +611,12 @@ static const svc_store_ops rs_ops = {
 void *svc_store_redis_open(const svc_store_desc *desc, const svc_store_ops **ops, char *err)
 {
     if (!desc || !desc->spec) {
-        rs_err(err, "redis store: no spec");
+        ug_errf(err, "redis store: no spec");
         return NULL;
     }
     rs_store *s = calloc(1, sizeof *s);
     if (!s) {
-        rs_err(err, "redis store: out of memory");
+        ug_errf(err, "redis store: out of memory");
         return NULL;
     }
     if (svc_store_redis_parse_spec(desc->spec, s->host, &s->port, &s->db, err) != 0) {
@@ -640,7 +628,7 @@ void *svc_store_redis_open(const svc_store_desc *desc, const svc_store_ops **ops
         s->password = strdup(pw);
         if (!s->password) {
             free(s);
-            rs_err(err, "redis store: out of memory");
+            ug_errf(err, "redis store: out of memory");
             return NULL;
         }
     }

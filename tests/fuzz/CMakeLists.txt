@@ -141,11 +141,12 @@ understory_fuzz_target(fuzz_request ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_request.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/server/http ${CMAKE_SOURCE_DIR}/server/api
                        DICT ${CMAKE_CURRENT_SOURCE_DIR}/request.dict SECONDS 15)
 # The --store redis://HOST:PORT[/DB] spec parser (store_redis.c compiled
-# without UNDERSTORY_HAVE_HIREDIS: the parser and the stub, no hiredis).
+# without UNDERSTORY_HAVE_HIREDIS: the parser and the stub, no hiredis; gen
+# linked for ug_errf).
 understory_fuzz_target(fuzz_redis_spec ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_redis_spec.c
                        SOURCES ${CMAKE_SOURCE_DIR}/server/service/store_redis.c
                        INCLUDES ${CMAKE_SOURCE_DIR}/server/service
-                       LIBS m SECONDS 15)
+                       LIBS understory_gen m SECONDS 15)
 
 # The CLI tests live in tests/cli; registered from here until the "cli" tier
 # is listed in tests/CMakeLists.txt (cli.cmake registers them only once).
