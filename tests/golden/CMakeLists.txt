@@ -41,3 +41,11 @@ set_target_properties(bench_world PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BI
 add_test(NAME bench.world COMMAND bench_world --runs 21)
 add_test(NAME bench.world_warm_heap COMMAND bench_world --runs 21 --warm-heap)
 set_tests_properties(bench.world bench.world_warm_heap PROPERTIES LABELS bench TIMEOUT 600)
+
+# The noise functions' cost per sample (tests/bench/bench_noise.c: gen's
+# private noise.h, so not in `understory bench`): median / min of the runs.
+add_executable(bench_noise ${CMAKE_SOURCE_DIR}/tests/bench/bench_noise.c)
+target_link_libraries(bench_noise PRIVATE understory_gen)
+set_target_properties(bench_noise PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_test(NAME bench.noise COMMAND bench_noise --runs 9)
+set_tests_properties(bench.noise PROPERTIES LABELS bench TIMEOUT 300)

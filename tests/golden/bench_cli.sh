@@ -7,7 +7,7 @@ bin=$1
 fail=0
 out=$("$bin" bench --runs 3 --threads 2 --json) || { echo "FAIL: bench --json exited $?"; exit 1; }
 for key in '"total"' '"stages"' '"median_ms"' '"min_ms"' '"max_ms"' '"height"' '"variant"' '"leaf_layer"' \
-           '"foliage.sapling"' '"foliage.bush"' '"foliage.shrub"' '"foliage.tree"' '"noise"' '"worley_ns"' \
+           '"foliage.sapling"' '"foliage.bush"' '"foliage.shrub"' '"foliage.tree"' \
            '"threads": 2' '"runs": 3' '"generator"'; do
     case $out in
     *"$key"*) ;;
