@@ -59,6 +59,10 @@ typedef struct ur_camera {
  * (3.5,3.5,0.3), up +z, fov 65, near 0.1, far 50, fit = UR_FIT_EYE |
  * UR_FIT_TARGET (a caller that sets eye or target itself clears its bit). */
 void ur_camera_reference(ur_camera *c, float t);
+/* 1 when eye, target, up are finite, eye != target, up not parallel to the
+ * view direction, 0 < fov < 180 and 0 < near < far (what every caller that
+ * takes a camera from outside checks first). */
+int ur_camera_valid(const ur_camera *c);
 
 /* The camera rule, the one implementation (web/js/camera.js fitGround is its
  * binary32 twin): with UR_FIT_EYE, eye[2] = max(eye[2], g(eye) +

@@ -3,9 +3,7 @@
 #define UR_CAMERA_H
 #include "ur.h"
 
-/* 1 when eye, target, up are finite, eye != target, up not parallel to the
- * view direction, 0 < fov < 180 and 0 < near < far. */
-int ur_camera_valid(const ur_camera *c);
+/* ur_camera_valid: ur.h. */
 /* projection * view, column-major (m[col * 4 + row]), GL clip space. */
 void ur_camera_view_proj(const ur_camera *c, float aspect, float m[16]);
 /* clip = m * (p, 1). */

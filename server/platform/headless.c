@@ -14,7 +14,6 @@
 #include "context.h"
 #include "headless.h"
 #include "ur_bake.h"
-#include "ur_camera.h"
 
 /* The backends, in the order "auto" tries them. */
 static const struct {
