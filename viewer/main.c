@@ -4,6 +4,8 @@
  * data the server serves. See `understory-viewer --help` and docs/viewer.md.
  */
 #define _GNU_SOURCE  /* dl_iterate_phdr, RTLD_NOLOAD, RTLD_NODELETE */
+#define GL_GLES_PROTOTYPES 0
+#include <GLES3/gl3.h>
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include <dlfcn.h>
@@ -45,19 +47,6 @@ static void on_glfw_error(int code, const char *desc)
              desc ? desc : "?");
 }
 
-typedef void (*gl_clear_color_fn)(float, float, float, float);
-typedef void (*gl_clear_fn)(unsigned);
-typedef void (*gl_viewport_fn)(int, int, int, int);
-typedef void (*gl_bind_fb_fn)(unsigned, unsigned);
-#define VW_GL_COLOR_BUFFER_BIT 0x00004000u
-#define VW_GL_DEPTH_BUFFER_BIT 0x00000100u
-#define VW_GL_FRAMEBUFFER 0x8D40u
-#define VW_GL_PACK_ALIGNMENT 0x0D05u
-#define VW_GL_RGBA 0x1908u
-#define VW_GL_UNSIGNED_BYTE 0x1401u
-typedef void (*gl_pixel_store_fn)(unsigned, int);
-typedef void (*gl_read_pixels_fn)(int, int, int, int, unsigned, unsigned, void *);
-
 typedef struct vw_app {
     vw_options opt;
     vw_http_desc http;
@@ -94,12 +83,14 @@ typedef struct vw_app {
     const char *keys_next;   /* --keys: what is left to press */
     char title[512];         /* as last set */
     int script_error;        /* --keys named an unknown key */
-    gl_clear_color_fn glClearColor_;
-    gl_clear_fn glClear_;
-    gl_viewport_fn glViewport_;
-    gl_bind_fb_fn glBindFramebuffer_;
-    gl_pixel_store_fn glPixelStorei_;
-    gl_read_pixels_fn glReadPixels_;
+    /* GL entry points through glfwGetProcAddress (the viewer links no GL
+     * library); types and constants from the header render/ur_gl.h uses */
+    PFNGLCLEARCOLORPROC glClearColor_;
+    PFNGLCLEARPROC glClear_;
+    PFNGLVIEWPORTPROC glViewport_;
+    PFNGLBINDFRAMEBUFFERPROC glBindFramebuffer_;
+    PFNGLPIXELSTOREIPROC glPixelStorei_;
+    PFNGLREADPIXELSPROC glReadPixels_;
 } vw_app;
 
 /* Sanitizer builds: Mesa unloads its driver (and LLVM) when the display
@@ -281,7 +272,7 @@ static void drawn_camera(const vw_app *app, ur_camera *c)
 
 static void draw_frame(vw_app *app)
 {
-    app->glBindFramebuffer_(VW_GL_FRAMEBUFFER, 0);
+    app->glBindFramebuffer_(GL_FRAMEBUFFER, 0);
     app->glViewport_(0, 0, app->fb_w, app->fb_h);
     if (app->renderer && app->scene && app->fb_w > 0 && app->fb_h > 0) {
         ur_camera c;
@@ -295,7 +286,7 @@ static void draw_frame(vw_app *app)
     }
     /* nothing to draw (yet): the sky colour */
     app->glClearColor_(UC_SKY_R8 / 255.0f, UC_SKY_G8 / 255.0f, UC_SKY_B8 / 255.0f, 1.0f);
-    app->glClear_(VW_GL_COLOR_BUFFER_BIT | VW_GL_DEPTH_BUFFER_BIT);
+    app->glClear_(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 }
 
 static int write_file_atomic(const char *path, const uint8_t *data, size_t len, char *err)
@@ -355,8 +346,8 @@ static int save_screenshot(vw_app *app, const char *path, int w, int h, char *er
             free(rgba);
             return -1;
         }
-        app->glPixelStorei_(VW_GL_PACK_ALIGNMENT, 1);
-        app->glReadPixels_(0, 0, w, h, VW_GL_RGBA, VW_GL_UNSIGNED_BYTE, rgba);
+        app->glPixelStorei_(GL_PACK_ALIGNMENT, 1);
+        app->glReadPixels_(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba);
         ur_flip_rows_rgba(rgba, w, h);
     } else if (ur_renderer_draw_rgba(app->renderer, &c, w, h, rgba, e)) {
         ug_errf(err, "render: %s", e);
@@ -767,12 +758,12 @@ int main(int argc, char **argv)
     glfwSetMouseButtonCallback(app->win, on_mouse_button);
     glfwSetFramebufferSizeCallback(app->win, on_framebuffer_size);
     glfwGetFramebufferSize(app->win, &app->fb_w, &app->fb_h);
-    app->glClearColor_ = (gl_clear_color_fn)glfwGetProcAddress("glClearColor");
-    app->glClear_ = (gl_clear_fn)glfwGetProcAddress("glClear");
-    app->glViewport_ = (gl_viewport_fn)glfwGetProcAddress("glViewport");
-    app->glBindFramebuffer_ = (gl_bind_fb_fn)glfwGetProcAddress("glBindFramebuffer");
-    app->glPixelStorei_ = (gl_pixel_store_fn)glfwGetProcAddress("glPixelStorei");
-    app->glReadPixels_ = (gl_read_pixels_fn)glfwGetProcAddress("glReadPixels");
+    app->glClearColor_ = (PFNGLCLEARCOLORPROC)glfwGetProcAddress("glClearColor");
+    app->glClear_ = (PFNGLCLEARPROC)glfwGetProcAddress("glClear");
+    app->glViewport_ = (PFNGLVIEWPORTPROC)glfwGetProcAddress("glViewport");
+    app->glBindFramebuffer_ = (PFNGLBINDFRAMEBUFFERPROC)glfwGetProcAddress("glBindFramebuffer");
+    app->glPixelStorei_ = (PFNGLPIXELSTOREIPROC)glfwGetProcAddress("glPixelStorei");
+    app->glReadPixels_ = (PFNGLREADPIXELSPROC)glfwGetProcAddress("glReadPixels");
     vw_loader_desc ld = {
         .local = app->opt.local,
         .server = app->opt.server,
