@@ -51,7 +51,7 @@ static int mkdir_p(const char *dir)
     return 0;
 }
 
-/* Write dir/name atomically (srv_fs.h): dir/.name.tmp.PID, fsync, rename,
+/* Write dir/name atomically (fs.h): dir/.name.tmp.PID, fsync, rename,
  * fsync dir. */
 static int write_atomic(const char *dir, const char *name, const void *data, size_t len)
 {

@@ -1,5 +1,5 @@
 /* cmd_render.c - `understory render`: generate a scene and render it to a PNG
- * through the headless context (server/headless.c), the same code path as
+ * through the headless context (server/platform/headless.c), the same code path as
  * GET /v1/scenes/{seed}/render.png, so the same request gives the same bytes
  * on one machine. `--bench N` times the render path instead (docs/rendering.md).
  */

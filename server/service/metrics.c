@@ -1,4 +1,4 @@
-/* svc_metrics.c - counters and histograms with C11 atomics, Prometheus text. */
+/* metrics.c - counters and histograms with C11 atomics, Prometheus text. */
 #include <stdarg.h>
 #include <stdatomic.h>
 #include <stdio.h>

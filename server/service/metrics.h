@@ -1,5 +1,5 @@
 /*
- * svc_metrics.h - the server's counters, exported as Prometheus text
+ * metrics.h - the server's counters, exported as Prometheus text
  * (GET /metrics). Lock-free: every function may be called from any thread.
  * One instance per server, created by svc_metrics_create and passed around
  * (no globals).

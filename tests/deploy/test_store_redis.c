@@ -1,7 +1,7 @@
 /*
- * test_store_redis.c - the Redis store backend (server/svc_store_redis.c)
+ * test_store_redis.c - the Redis store backend (server/service/store_redis.c)
  * against a real redis-server on loopback, and through the store dispatch
- * (server/svc_store.c) side by side with the dir backend.
+ * (server/service/store.c) side by side with the dir backend.
  *
  * Run by tests/deploy/store_redis.sh, which starts a private redis-server and
  * passes in the environment:
@@ -486,7 +486,7 @@ static void test_hung_redis_times_out(void)
     close_store(s);
 }
 
-/* The same sequence through svc_store_open() (server/svc_store.c) on the
+/* The same sequence through svc_store_open() (server/service/store.c) on the
  * dir backend and on Redis: both must answer alike (the server cannot tell
  * them apart), and the dispatch must pick the backend from the spec. */
 static void run_contract(svc_store *st, const char *name, int *codes, int *ncodes)

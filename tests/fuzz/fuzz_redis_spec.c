@@ -1,5 +1,5 @@
 /* fuzz_redis_spec.c - libFuzzer target for svc_store_redis_parse_spec (the
- * --store redis://HOST:PORT[/DB] spec; server/svc_store_redis.c, parser only,
+ * --store redis://HOST:PORT[/DB] spec; server/service/store_redis.c, parser only,
  * built without hiredis). Properties: no crash or overflow; a rejected spec
  * has a message; an accepted one gives a host of 1..SVC_REDIS_HOST_MAX bytes
  * of the allowed characters, port 1..65535, db 0..999999, and the spec

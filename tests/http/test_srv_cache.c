@@ -1,4 +1,4 @@
-/* test_svc_cache.c - the server's LRU cache (server/svc_cache.c): byte
+/* test_srv_cache.c - the server's LRU cache (server/service/cache.c): byte
  * budget, LRU order, values kept alive while referenced, single flight
  * under threads, failures handed to the waiters and then forgotten. */
 #include <pthread.h>
