@@ -14,6 +14,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_stats.h"
 #include "noise.h"
 
 enum { N = 256, NFUNC = 5, RUNS_MAX = 1000 };
@@ -23,18 +24,6 @@ static double now_ns(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 static volatile float g_sink;

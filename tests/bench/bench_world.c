@@ -20,6 +20,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_stats.h"
 #include "ug.h"
 #include "ug_world.h"
 
@@ -35,18 +36,6 @@ static double cpu_ms(void)
     struct timespec ts;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
-}
-
-static int cmp(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 static ug_tile *tile(const ug_image *map, int level, int32_t tx, int32_t ty, int threads)
