@@ -17,8 +17,8 @@ static ug_image make_map(int w, int h, uint8_t green, int gradient)
         for (int u = 0; u < w; u++) {
             uint8_t *p = m.rgba + ((size_t)v * (size_t)w + (size_t)u) * 4;
             p[0] = (uint8_t)(v * 7);
-            p[1] = gradient ? (uint8_t)(u * 255 / (w - 1)) : green;
-            p[2] = gradient ? (uint8_t)(v * 255 / (h - 1)) : green;
+            p[1] = (uint8_t)(gradient ? u * 255 / (w - 1) : green);
+            p[2] = (uint8_t)(gradient ? v * 255 / (h - 1) : green);
             p[3] = 255;
         }
     return m;
