@@ -31,7 +31,10 @@ struct svc_metrics {
     histo latency[SVC_METRICS_MAX_ROUTES + 1];
     atomic_uint_fast64_t cache_hits, cache_misses;
     atomic_uint_fast64_t generations, generation_failures, generation_refused;
+    atomic_uint_fast64_t generation_rejected;
     histo generation;
+    atomic_uint_fast64_t tile_generations, tile_generation_failures, tile_refused, tile_rejected;
+    histo tile_generation;
     atomic_uint_fast64_t render_hits, renders, render_failures, render_rejected;
     histo render;
     atomic_uint_fast64_t glbs, glb_failures;
@@ -95,6 +98,20 @@ void svc_metrics_render_rejected(svc_metrics *m) { atomic_fetch_add(&m->render_r
 void svc_metrics_upload_rejected(svc_metrics *m) { atomic_fetch_add(&m->upload_rejected, 1); }
 void svc_metrics_generation_refused(svc_metrics *m) { atomic_fetch_add(&m->generation_refused, 1); }
 
+void svc_metrics_generation_rejected(svc_metrics *m) { atomic_fetch_add(&m->generation_rejected, 1); }
+void svc_metrics_tile_refused(svc_metrics *m) { atomic_fetch_add(&m->tile_refused, 1); }
+void svc_metrics_tile_rejected(svc_metrics *m) { atomic_fetch_add(&m->tile_rejected, 1); }
+
+void svc_metrics_tile_generation(svc_metrics *m, double seconds, int ok)
+{
+    if (ok) {
+        atomic_fetch_add(&m->tile_generations, 1);
+        histo_add(&m->tile_generation, seconds);
+    } else {
+        atomic_fetch_add(&m->tile_generation_failures, 1);
+    }
+}
+
 void svc_metrics_generation(svc_metrics *m, double seconds, int ok)
 {
     if (ok) {
@@ -128,6 +145,11 @@ void svc_metrics_glb(svc_metrics *m, double seconds, int ok)
 uint64_t svc_metrics_generations(const svc_metrics *m)
 {
     return atomic_load(&((svc_metrics *)m)->generations);
+}
+
+uint64_t svc_metrics_tile_generations(const svc_metrics *m)
+{
+    return atomic_load(&((svc_metrics *)m)->tile_generations);
 }
 
 /* ---------------------------------------------------------- text output */
@@ -259,16 +281,30 @@ char *svc_metrics_text_of(const svc_metrics *m, const svc_metrics_gauges *g)
             ld(&m->generation_refused));
     counter(&b, "understory_scene_generation_rejected_total",
             "Scene generations refused with 503: the generation queue was full.",
-            g ? g->gen_rejected : 0);
-    gauge(&b, "understory_generation_queue_depth", "Scene generations queued or running.",
-          g ? g->gen_queue_depth : 0);
-    gauge(&b, "understory_generation_queue_capacity", "Generation queue size (--gen-queue).",
-          g ? g->gen_queue_capacity : 0);
-    gauge(&b, "understory_generations_running", "Scene generations running now.", g ? g->gen_running : 0);
-    gauge(&b, "understory_generation_workers", "Generation threads (--gen-workers).", g ? g->gen_workers : 0);
+            ld(&m->generation_rejected));
     sb_printf(&b, "# HELP understory_scene_generation_seconds Scene generation time.\n"
                   "# TYPE understory_scene_generation_seconds histogram\n");
     histo_text(&b, "understory_scene_generation_seconds", "", &m->generation);
+    counter(&b, "understory_tile_generations_total",
+            "World tiles generated (for tile requests and world renders).", ld(&m->tile_generations));
+    counter(&b, "understory_tile_generation_failures_total", "World tile generations that failed.",
+            ld(&m->tile_generation_failures));
+    counter(&b, "understory_tile_generation_refused_total",
+            "Tile requests and world renders refused with 422: a tile's generation cost over --max-scene-cost.",
+            ld(&m->tile_refused));
+    counter(&b, "understory_tile_generation_rejected_total",
+            "Tile requests and world renders refused with 503: the generation queue was full.",
+            ld(&m->tile_rejected));
+    sb_printf(&b, "# HELP understory_tile_generation_seconds World tile generation time.\n"
+                  "# TYPE understory_tile_generation_seconds histogram\n");
+    histo_text(&b, "understory_tile_generation_seconds", "", &m->tile_generation);
+    gauge(&b, "understory_generation_queue_depth",
+          "Generation jobs (scenes, tiles, world renders' tiles) queued or running.",
+          g ? g->gen_queue_depth : 0);
+    gauge(&b, "understory_generation_queue_capacity", "Generation queue size (--gen-queue).",
+          g ? g->gen_queue_capacity : 0);
+    gauge(&b, "understory_generations_running", "Generation jobs running now.", g ? g->gen_running : 0);
+    gauge(&b, "understory_generation_workers", "Generation threads (--gen-workers).", g ? g->gen_workers : 0);
     gauge(&b, "understory_stored_maps", "Uploaded maps in the store.", g ? g->maps_count : 0);
     gauge(&b, "understory_stored_map_bytes", "Bytes of uploaded maps in the store.",
           g ? g->maps_bytes : 0);

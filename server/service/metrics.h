@@ -20,7 +20,7 @@ typedef struct svc_metrics_gauges {
     uint64_t cache_bytes, cache_held, cache_entries, cache_capacity, cache_evictions;
     uint64_t maps_count, maps_bytes, recipes_count, recipes_bytes;
     uint64_t render_queue_depth, render_queue_capacity, render_threads_ready;
-    uint64_t gen_queue_depth, gen_queue_capacity, gen_running, gen_workers, gen_rejected;
+    uint64_t gen_queue_depth, gen_queue_capacity, gen_running, gen_workers;
     uint64_t inflight_requests, connections;
     /* the memory budget by part (names: svc_memory_part_names) */
     uint64_t memory_used[SVC_METRICS_MEM_PARTS], memory_limit[SVC_METRICS_MEM_PARTS], memory_budget;
@@ -41,6 +41,13 @@ void svc_metrics_cache_hit(svc_metrics *m);
 void svc_metrics_cache_miss(svc_metrics *m);
 void svc_metrics_generation(svc_metrics *m, double seconds, int ok);
 void svc_metrics_generation_refused(svc_metrics *m);   /* over the cost ceiling */
+void svc_metrics_generation_rejected(svc_metrics *m);  /* the generation queue full */
+/* World tiles' generations (a tile request's or a world render's), their
+ * refusals by cost (422) and by the queue (503: a tile request, or a world
+ * render whose tiles could not be queued). */
+void svc_metrics_tile_generation(svc_metrics *m, double seconds, int ok);
+void svc_metrics_tile_refused(svc_metrics *m);
+void svc_metrics_tile_rejected(svc_metrics *m);
 /* Render PNG cache and renders. */
 void svc_metrics_render_cache_hit(svc_metrics *m);
 void svc_metrics_render(svc_metrics *m, double seconds, int ok);
@@ -52,6 +59,7 @@ void svc_metrics_upload_rejected(svc_metrics *m);   /* 413 */
 
 /* Read back (tests, logs). */
 uint64_t svc_metrics_generations(const svc_metrics *m);
+uint64_t svc_metrics_tile_generations(const svc_metrics *m);
 
 /* Prometheus text exposition format 0.0.4; malloc'd NUL-terminated. */
 char *svc_metrics_text_of(const svc_metrics *m, const svc_metrics_gauges *g);

@@ -260,7 +260,6 @@ char *svc_metrics_text(svc *s, const svc_http_figures *http)
     g.gen_queue_capacity = gs.capacity;
     g.gen_running = gs.running;
     g.gen_workers = gs.threads;
-    g.gen_rejected = gs.rejected;
     g.inflight_requests = http && http->inflight > 0 ? (uint64_t)http->inflight : 0;
     g.connections = http ? http->connections : 0;
     _Static_assert(SVC_MEM_PARTS == SVC_METRICS_MEM_PARTS, "metrics.h names every memory part");
