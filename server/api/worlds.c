@@ -6,7 +6,11 @@
  * (generator and world versions, seed, map and recipe ids, level, tx, ty,
  * part), so a revalidation generates nothing; immutable caching when map
  * and recipe are named by content id. Coordinates are parsed as int64 and
- * checked by ug_tile_check (400 bad_tile) before anything else. */
+ * checked by ug_tile_check (400 bad_tile) before anything else. A tile
+ * not in the cache is generated on the generation threads (svc_tile_start):
+ * the request suspends meanwhile, so no worker waits for a generation, and a
+ * full queue or a tile over the cost ceiling answers at once (503 with
+ * Retry-After, 422). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -73,6 +77,74 @@ static const char *part_type(int part)
     return "application/octet-stream";
 }
 
+/* A tile request waiting for its generation (suspended: no worker thread
+ * waits), as a scene request (scenes.c). */
+typedef struct tile_wait {
+    svc_waiter w;
+    http_req *r;
+    svc *svc;
+    svc_tile_ref ref;             /* map/recipe point into the request's query */
+    int part;
+    svc_tile_wait *wait;          /* NULL when the tile came at once or was refused */
+    svc_tile *tile;
+    svc_status st;
+    char msg[UG_ERR_SIZE];
+} tile_wait;
+
+static void tile_wait_free(void *p)
+{
+    tile_wait *tw = p;
+    svc_tile_leave(tw->svc, tw->wait, &tw->w);
+    svc_tile_release(tw->svc, tw->tile);
+    free(tw);
+}
+
+static void tile_ready(void *user)
+{
+    tile_wait *tw = user;
+    http_resume(tw->r);
+}
+
+/* The tile is there: answer with the part. */
+static http_outcome send_part(http_req *r, const svc_tile_ref *ref, int part, svc_tile *t)
+{
+    svc *s = api_svc(r);
+    char plain[48], gzt[48];
+    tile_etag(ref, part, 0, plain);
+    tile_etag(ref, part, 1, gzt);
+    int gz = http_accepts_gzip(r);
+    int compressible = svc_part_compressible(part);
+    const char *cc = ref->scene.variant == 0 ? API_CC_IMMUTABLE : API_CC_SHORT;
+    char prefix[128], suffix[200], err[UG_ERR_SIZE] = "";
+    snprintf(prefix, sizeof prefix, "/v1/worlds/%u/tiles/%d/%d/%d/", (unsigned)ref->scene.seed, ref->level,
+             (int)ref->tx, (int)ref->ty);
+    snprintf(suffix, sizeof suffix, "?map=%s&recipe=%s", ref->scene.map, ref->scene.recipe);
+    svc_blob *blob = NULL;
+    int is_gz = 0;
+    svc_status st = svc_tile_part(s, t, ref, part, gz, prefix, suffix, &blob, &is_gz, err);
+    if (st != SVC_OK)
+        return api_fail(r, st, err);
+    return http_reply(r, 200, &(http_body){
+        .type = part_type(part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
+        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
+        .etag = is_gz ? gzt : plain, .cache_control = cc,
+        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
+        .encoding = is_gz ? "gzip" : NULL});
+}
+
+static http_outcome tile_resumed(http_req *r)
+{
+    tile_wait *tw = http_state(r);
+    if (tw->wait) {
+        tw->st = svc_tile_outcome(tw->svc, tw->wait, &tw->tile, tw->msg);
+        svc_tile_leave(tw->svc, tw->wait, &tw->w);
+        tw->wait = NULL;
+    }
+    if (tw->st != SVC_OK)
+        return api_fail(r, tw->st, tw->msg);
+    return send_part(r, &tw->ref, tw->part, tw->tile);   /* the tile is released with the state */
+}
+
 static http_outcome serve_part(http_req *r, int part)
 {
     svc *s = api_svc(r);
@@ -91,27 +163,31 @@ static http_outcome serve_part(http_req *r, int part)
     const char *inm = http_header(r, "If-None-Match");
     if (inm && !strchr(inm, '*') && (http_etag_matches(r, plain) || http_etag_matches(r, gzt)))
         return http_reply_not_modified(r, gz && compressible ? gzt : plain, cc, compressible);
-    svc_tile *t = NULL;
-    char err[UG_ERR_SIZE] = "";
-    svc_status st = svc_tile_acquire(s, &ref, &t, err);
-    if (st != SVC_OK)
-        return api_fail(r, st, err);
-    char prefix[128], suffix[200];
-    snprintf(prefix, sizeof prefix, "/v1/worlds/%u/tiles/%d/%d/%d/", (unsigned)ref.scene.seed, ref.level,
-             (int)ref.tx, (int)ref.ty);
-    snprintf(suffix, sizeof suffix, "?map=%s&recipe=%s", ref.scene.map, ref.scene.recipe);
-    svc_blob *blob = NULL;
-    int is_gz = 0;
-    st = svc_tile_part(s, t, &ref, part, gz, prefix, suffix, &blob, &is_gz, err);
-    svc_tile_release(s, t);
-    if (st != SVC_OK)
-        return api_fail(r, st, err);
-    return http_reply(r, 200, &(http_body){
-        .type = part_type(part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
-        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
-        .etag = is_gz ? gzt : plain, .cache_control = cc,
-        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
-        .encoding = is_gz ? "gzip" : NULL});
+    svc_tile *cached = NULL;
+    if (svc_tile_lookup(s, &ref, &cached) == SVC_OK) {
+        http_outcome sent = send_part(r, &ref, part, cached);   /* cached: at once, no suspension */
+        svc_tile_release(s, cached);
+        return sent;
+    }
+    tile_wait *tw = calloc(1, sizeof *tw);
+    if (!tw)
+        return http_reply_error(r, 503, NULL, "out of memory");
+    tw->w.fn = tile_ready;
+    tw->w.user = tw;
+    tw->r = r;
+    tw->svc = s;
+    tw->ref = ref;
+    tw->part = part;
+    http_set_state(r, tw, tile_wait_free);
+    /* A tile being made parks the request until its generation thread calls back (suspend
+     * first: it may call back before svc_tile_start returns). */
+    http_outcome o = http_suspend(r, tile_resumed);
+    svc_status st = svc_tile_start(s, &ref, &tw->w, &tw->tile, &tw->wait, tw->msg);
+    if (st != SVC_PENDING) {
+        tw->st = st;
+        http_resume(r);   /* answered on the resumed call, from this worker */
+    }
+    return o;
 }
 
 http_outcome api_tile_part(http_req *r)

@@ -8,6 +8,7 @@
  * last to leave frees the state. */
 #include <pthread.h>
 #include <stdatomic.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,6 +28,7 @@ struct svc_render_wait {
     svc_waiter scene_waiter;
     ur_assetset *assets;        /* the pack's set, held while the job runs (NULL: built-in) */
     svc_world_hold *world;      /* a world render's tiles, held while the job runs */
+    svc_gen_job prep;           /* a world render's new tiles, made on a generation thread */
     svc_cache_entry *result;    /* the PNG in the cache (ok only) */
     atomic_int refs;            /* requests attached */
     svc_waiter *waiters;
@@ -344,8 +346,36 @@ void svc_render_leave(svc *s, svc_render_wait *rw)
         wait_unref(s, rw);
 }
 
+/* A world render's tiles are all held: queue the render (or finish
+ * refused). */
+static void world_submit(svc_render_wait *rw)
+{
+    svc *s = rw->srv;
+    rw->refused = svc__world_fill(s, rw->world, &rw->job.world, rw->msg);
+    if (rw->refused != SVC_OK) {
+        finish(rw);
+        return;
+    }
+    int sub = svc_render_pool_submit(svc__render_pool(s), &rw->job);
+    if (sub != SVC_RENDER_POOL_QUEUED) {
+        rw->refused = sub == SVC_RENDER_POOL_FULL ? SVC_RENDER_BUSY : SVC_RENDER_UNAVAILABLE;
+        if (sub == SVC_RENDER_POOL_FULL)
+            svc_metrics_render_rejected(s->metrics);
+        finish(rw);
+    }
+}
+
+/* On a generation thread, within the reservation of the largest new tile:
+ * make the new tiles one after the other, then queue the render. */
+static void world_prep_run(svc_gen_job *job)
+{
+    svc_render_wait *rw = (svc_render_wait *)((char *)job - offsetof(svc_render_wait, prep));
+    world_submit(rw);
+}
+
 /* A world render (svc.h): the same join-in and queue as a scene render,
- * with the tiles the camera sees held instead of a scene. */
+ * with the tiles the camera sees held instead of a scene; the tiles not in
+ * the cache are made by one job on the generation threads first. */
 svc_status svc_world_render_start(svc *s, const svc_world_render_req *q, const char *key, svc_waiter *w,
                                   svc_render_wait **wait, char *err)
 {
@@ -376,7 +406,8 @@ svc_status svc_world_render_start(svc *s, const svc_world_render_req *q, const c
     }
     rw->srv = s;
     snprintf(rw->key, sizeof rw->key, "%s", key);
-    svc_status st = svc__world_hold(s, q, &rw->world, &rw->job.world, err);
+    /* the selection and the cache lookups only: nothing is generated here */
+    svc_status st = svc__world_plan(s, q, &rw->world, err);
     if (st != SVC_OK) {
         free(rw);
         return st;
@@ -389,8 +420,7 @@ svc_status svc_world_render_start(svc *s, const svc_world_render_req *q, const c
     w->next = NULL;
     rw->waiters = w;
     pthread_mutex_lock(&s->render_lock);
-    /* the tiles may have taken a while: another request may have started
-     * the same render meanwhile */
+    /* another request may have started the same render meanwhile */
     svc_render_wait *other = join_locked(s, key, w);
     if (!other) {
         rw->next_inflight = s->renders_inflight;
@@ -405,11 +435,17 @@ svc_status svc_world_render_start(svc *s, const svc_world_render_req *q, const c
         return SVC_PENDING;
     }
     *wait = rw;
-    int sub = svc_render_pool_submit(rp, &rw->job);
-    if (sub != SVC_RENDER_POOL_QUEUED) {
-        rw->refused = sub == SVC_RENDER_POOL_FULL ? SVC_RENDER_BUSY : SVC_RENDER_UNAVAILABLE;
-        if (sub == SVC_RENDER_POOL_FULL)
-            svc_metrics_render_rejected(s->metrics);
+    if (!svc__world_missing(rw->world)) {
+        world_submit(rw);   /* every tile cached: nothing to generate */
+        return SVC_PENDING;
+    }
+    rw->prep.scratch = svc__world_scratch(rw->world);
+    rw->prep.run = world_prep_run;
+    int sub = svc_gen_pool_submit(s->gen, &rw->prep);
+    if (sub != SVC_GEN_POOL_QUEUED) {
+        svc__gen_refusal(s, sub, rw->prep.scratch, "tile", &rw->refused, rw->msg, sizeof rw->msg);
+        if (sub == SVC_GEN_POOL_FULL)
+            svc_metrics_tile_rejected(s->metrics);
         finish(rw);
     }
     return SVC_PENDING;

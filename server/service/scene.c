@@ -6,7 +6,8 @@
  * content id of the built-in map / recipe). A scene not in the cache is
  * made by one generation job on the generation threads (gen_pool.h),
  * admitted by its cost (cost.c) and its memory; concurrent requests for it
- * join that job's waiters. */
+ * join that job's waiters. The jobs' join-in (svc_gen_wait,
+ * svc_internal.h) is shared with world tiles (tiles.c). */
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -107,17 +108,17 @@ static size_t scene_bytes(const ug_scene *sc)
 
 /* Generate the scene of a producer entry (on a generation thread):
  * publish it, or fail it. */
-static svc_status produce(svc *s, svc_cache_entry *e, uint32_t seed, const char *map_id,
-                          const char *recipe_id, const ug_recipe *recipe, char *err)
+static svc_status produce(svc *s, svc_cache_entry *e, svc_gen_wait *w, char *err)
 {
+    const svc_scene_ref *ref = &w->what.scene;
     char m[UG_ERR_SIZE] = "";
     svc_cache_entry *hold = NULL;
     const ug_image *img = NULL;
-    svc_status st = svc__map_acquire(s, map_id, &img, &hold, m);
+    svc_status st = svc__map_acquire(s, ref->map_id, &img, &hold, m);
     if (st != SVC_OK)
         goto fail;
     ug_generate_desc desc = {
-        .seed = seed, .map = img, .recipe = recipe, .threads = s->desc.gen_threads,
+        .seed = ref->seed, .map = img, .recipe = &w->recipe, .threads = s->desc.gen_threads,
     };
     ug_scene *scene = NULL;
     char ge[UG_ERR_SIZE] = "";
@@ -131,7 +132,8 @@ static svc_status produce(svc *s, svc_cache_entry *e, uint32_t seed, const char 
              : (gs == UG_ERR_LIMIT || gs == UG_ERR_INVALID) ? SVC_GEN_FAILED
                                                               : SVC_INTERNAL;
         snprintf(m, sizeof m, "scene generation failed: %.200s", ge);
-        fprintf(stderr, "SCENE: seed %u map %s recipe %s: %s\n", (unsigned)seed, map_id, recipe_id, ge);
+        fprintf(stderr, "SCENE: seed %u map %s recipe %s: %s\n", (unsigned)ref->seed, ref->map_id,
+                ref->recipe_id, ge);
         goto fail;
     }
     scene_value *sc = calloc(1, sizeof *sc);
@@ -151,30 +153,15 @@ fail:
     return st;
 }
 
-/* ---- generation jobs: one per scene being made, shared by every request
- * for it that arrives meanwhile (they join its waiters). The job runs on
- * the generation threads (gen_pool.h); the last of the requests and the
- * pool to let go frees it. */
+/* ---- generation jobs (svc_internal.h, svc_gen_wait): one per cache key
+ * being made, shared by every request for it that arrives meanwhile (they
+ * join its waiters). The job runs on the generation threads (gen_pool.h);
+ * the last of the requests and the pool to let go frees it. Scenes and
+ * world tiles (tiles.c) both go through here. */
 
-struct svc_scene_wait {
-    svc_gen_job job;
-    svc *srv;
-    char key[160];
-    uint32_t seed;
-    char map_id[65], recipe_id[65];
-    ug_recipe recipe;
-    int refs;                   /* requests attached + 1 while queued or running (gen_lock) */
-    int done;
-    svc_waiter *waiters;
-    svc_status status;
-    char msg[UG_ERR_SIZE];
-    svc_cache_entry *entry;     /* the scene (status SVC_OK), held until freed */
-    struct svc_scene_wait *next_inflight;
-};
-
-static void scene_key(const svc_scene_ref *ref, char key[160])
+static void scene_key(const svc_scene_ref *ref, char key[SVC_GEN_KEY_MAX])
 {
-    snprintf(key, 160, "s:%u:%s:%s", (unsigned)ref->seed, ref->map_id, ref->recipe_id);
+    snprintf(key, SVC_GEN_KEY_MAX, "s:%u:%s:%s", (unsigned)ref->seed, ref->map_id, ref->recipe_id);
 }
 
 static svc_scene *handle_of(svc_cache_entry *e)
@@ -185,25 +172,25 @@ static svc_scene *handle_of(svc_cache_entry *e)
     return h;
 }
 
-static void wait_free(svc *s, svc_scene_wait *w)
+static void wait_free(svc *s, svc_gen_wait *w)
 {
     svc_cache_release(s->cache, w->entry);
     free(w);
 }
 
 /* Drop one reference (gen_lock held); 1 when it was the last. */
-static int unref_locked(svc_scene_wait *w)
+static int unref_locked(svc_gen_wait *w)
 {
     return --w->refs == 0;
 }
 
 /* The job is over (made, failed or refused): call every waiter, drop the
  * pool's reference. */
-static void job_finish(svc_scene_wait *w)
+static void job_finish(svc_gen_wait *w)
 {
     svc *s = w->srv;
     pthread_mutex_lock(&s->gen_lock);
-    svc_scene_wait **pp = (svc_scene_wait **)&s->scenes_inflight;
+    svc_gen_wait **pp = (svc_gen_wait **)&s->scenes_inflight;
     while (*pp && *pp != w)
         pp = &(*pp)->next_inflight;
     if (*pp)
@@ -224,7 +211,7 @@ static void job_finish(svc_scene_wait *w)
 
 static void job_run(svc_gen_job *job)
 {
-    svc_scene_wait *w = (svc_scene_wait *)job;
+    svc_gen_wait *w = (svc_gen_wait *)job;
     svc *s = w->srv;
     svc_cache_result res;
     svc_cache_entry *e = svc_cache_acquire(s->cache, w->key, &res, NULL);
@@ -239,7 +226,7 @@ static void job_run(svc_gen_job *job)
         snprintf(w->msg, sizeof w->msg, "%s", svc_cache_fail_message(e));
         svc_cache_release(s->cache, e);
     } else {
-        w->status = produce(s, e, w->seed, w->map_id, w->recipe_id, &w->recipe, w->msg);
+        w->status = w->produce(s, e, w, w->msg);
         if (w->status == SVC_OK)
             w->entry = e;
         else
@@ -249,9 +236,9 @@ static void job_run(svc_gen_job *job)
 }
 
 /* The job in flight for key, joined by waiter (gen_lock held), or NULL. */
-static svc_scene_wait *join_locked(svc *s, const char *key, svc_waiter *waiter)
+static svc_gen_wait *join_locked(svc *s, const char *key, svc_waiter *waiter)
 {
-    svc_scene_wait *x = s->scenes_inflight;
+    svc_gen_wait *x = s->scenes_inflight;
     while (x && strcmp(x->key, key))
         x = x->next_inflight;
     if (x) {
@@ -262,29 +249,11 @@ static svc_scene_wait *join_locked(svc *s, const char *key, svc_waiter *waiter)
     return x;
 }
 
-svc_status svc_scene_lookup(svc *s, const svc_scene_ref *ref, svc_scene **out)
+svc_status svc__gen_find(svc *s, const char *key, svc_waiter *waiter, svc_cache_entry **hit,
+                         svc_gen_wait **wait)
 {
-    *out = NULL;
-    char key[160];
-    scene_key(ref, key);
-    svc_cache_entry *e = svc_cache_lookup(s->cache, key);
-    if (!e)
-        return SVC_NOT_FOUND;
-    if (!(*out = handle_of(e))) {
-        svc_cache_release(s->cache, e);
-        return SVC_NOT_FOUND;
-    }
-    svc_metrics_cache_hit(s->metrics);
-    return SVC_OK;
-}
-
-svc_status svc_scene_start(svc *s, const svc_scene_ref *ref, svc_waiter *waiter, svc_scene **out,
-                           svc_scene_wait **wait, char *err)
-{
-    *out = NULL;
+    *hit = NULL;
     *wait = NULL;
-    char key[160];
-    scene_key(ref, key);
     svc_cache_entry *e = svc_cache_lookup(s->cache, key);
     if (!e) {
         pthread_mutex_lock(&s->gen_lock);
@@ -293,57 +262,30 @@ svc_status svc_scene_start(svc *s, const svc_scene_ref *ref, svc_waiter *waiter,
         if (!*wait)
             e = svc_cache_lookup(s->cache, key);
         pthread_mutex_unlock(&s->gen_lock);
-        if (*wait) {
-            svc_metrics_cache_hit(s->metrics);   /* waits for another request's generation */
+        if (*wait)
             return SVC_PENDING;
-        }
     }
-    if (e) {
-        svc_metrics_cache_hit(s->metrics);
-        if (!(*out = handle_of(e))) {
-            svc_cache_release(s->cache, e);
-            ug_errf(err, "out of memory");
-            return SVC_NOMEM;
-        }
-        return SVC_OK;
-    }
-    /* A new generation: its recipe decides its cost, then admission. */
-    svc_scene_wait *w = calloc(1, sizeof *w);
-    if (!w) {
-        ug_errf(err, "out of memory");
-        return SVC_NOMEM;
-    }
-    svc_status st = svc__recipe_load(s, ref->recipe_id, &w->recipe, err);
-    if (st != SVC_OK) {
-        free(w);
-        return st;
-    }
-    double cost = svc_scene_cost(&w->recipe);
-    if (s->desc.max_scene_cost > 0 && cost > s->desc.max_scene_cost) {
-        ug_errf(err, "the recipe's generation cost is %.1f M units, over this server's ceiling of %.1f M "
-                "(--max-scene-cost; docs/api.md, Generation cost: grid %dx%d, octaves, foliage points)",
-                cost / 1e6, s->desc.max_scene_cost / 1e6, w->recipe.grid[0], w->recipe.grid[1]);
-        free(w);
-        svc_metrics_generation_refused(s->metrics);
-        return SVC_TOO_COSTLY;
-    }
+    *hit = e;
+    return e ? SVC_OK : SVC_NOT_FOUND;
+}
+
+int svc__map_cached(svc *s, const char *map_id)
+{
+    if (!strcmp(map_id, s->defaults.map_id))
+        return 1;
     char mkey[80];
-    snprintf(mkey, sizeof mkey, "m:%s", ref->map_id);
-    int map_cached = !strcmp(ref->map_id, s->defaults.map_id);
-    if (!map_cached) {
-        svc_cache_entry *me = svc_cache_lookup(s->cache, mkey);
-        map_cached = me != NULL;
-        svc_cache_release(s->cache, me);
-    }
-    w->job.scratch = svc_scene_scratch(&w->recipe, map_cached);
+    snprintf(mkey, sizeof mkey, "m:%s", map_id);
+    svc_cache_entry *me = svc_cache_lookup(s->cache, mkey);
+    svc_cache_release(s->cache, me);
+    return me != NULL;
+}
+
+int svc__gen_submit(svc *s, svc_gen_wait *w, svc_waiter *waiter, svc_gen_wait **wait)
+{
     w->job.run = job_run;
     w->srv = s;
-    memcpy(w->key, key, sizeof key);
-    w->seed = ref->seed;
-    memcpy(w->map_id, ref->map_id, 65);
-    memcpy(w->recipe_id, ref->recipe_id, 65);
     pthread_mutex_lock(&s->gen_lock);
-    svc_scene_wait *other = join_locked(s, key, waiter);   /* another request was quicker */
+    svc_gen_wait *other = join_locked(s, w->key, waiter);   /* another request was quicker */
     if (!other) {
         w->refs = 2;   /* this request and the pool */
         waiter->next = NULL;
@@ -354,36 +296,42 @@ svc_status svc_scene_start(svc *s, const svc_scene_ref *ref, svc_waiter *waiter,
     pthread_mutex_unlock(&s->gen_lock);
     if (other) {
         free(w);
-        svc_metrics_cache_hit(s->metrics);
         *wait = other;
-        return SVC_PENDING;
+        return 0;
     }
-    svc_metrics_cache_miss(s->metrics);
     *wait = w;
     int sub = svc_gen_pool_submit(s->gen, &w->job);
     if (sub != SVC_GEN_POOL_QUEUED) {
-        if (sub == SVC_GEN_POOL_FULL) {
-            svc_gen_pool_stats gs;
-            svc_gen_pool_get_stats(s->gen, &gs);
-            w->status = SVC_GEN_BUSY;
-            snprintf(w->msg, sizeof w->msg, "scene generation is saturated (%llu scenes queued or being "
-                     "generated, the limit is %llu); retry later",
-                     (unsigned long long)gs.depth, (unsigned long long)gs.capacity);
-        } else if (sub == SVC_GEN_POOL_TOO_BIG) {
-            w->status = SVC_TOO_COSTLY;
-            snprintf(w->msg, sizeof w->msg, "generating this scene needs %.0f MiB of working memory, over "
-                     "this server's generation budget of %.0f MiB (--gen-memory-mb)",
-                     (double)w->job.scratch / 1048576.0, (double)s->desc.gen_memory / 1048576.0);
-        } else {
-            w->status = SVC_GEN_BUSY;
-            snprintf(w->msg, sizeof w->msg, "the server is stopping");
-        }
+        svc__gen_refusal(s, sub, w->job.scratch, w->noun, &w->status, w->msg, sizeof w->msg);
+        if (sub == SVC_GEN_POOL_FULL && w->rejected)
+            w->rejected(s->metrics);
         job_finish(w);   /* calls waiter, maybe before this returns */
     }
-    return SVC_PENDING;
+    return 1;
 }
 
-svc_status svc_scene_outcome(svc *s, svc_scene_wait *w, svc_scene **out, char *err)
+void svc__gen_refusal(svc *s, int sub, uint64_t scratch, const char *noun, svc_status *st, char *msg,
+                      size_t msg_size)
+{
+    if (sub == SVC_GEN_POOL_FULL) {
+        svc_gen_pool_stats gs;
+        svc_gen_pool_get_stats(s->gen, &gs);
+        *st = SVC_GEN_BUSY;
+        snprintf(msg, msg_size, "%s generation is saturated (%llu generation jobs queued or running, "
+                 "the limit is %llu: --gen-queue); retry later", noun,
+                 (unsigned long long)gs.depth, (unsigned long long)gs.capacity);
+    } else if (sub == SVC_GEN_POOL_TOO_BIG) {
+        *st = SVC_TOO_COSTLY;
+        snprintf(msg, msg_size, "generating this %s needs %.0f MiB of working memory, over "
+                 "this server's generation budget of %.0f MiB (--gen-memory-mb)", noun,
+                 (double)scratch / 1048576.0, (double)s->desc.gen_memory / 1048576.0);
+    } else {
+        *st = SVC_GEN_BUSY;
+        snprintf(msg, msg_size, "the server is stopping");
+    }
+}
+
+svc_status svc__gen_outcome(svc *s, svc_gen_wait *w, svc_cache_entry **out, char *err)
 {
     *out = NULL;
     if (w->status != SVC_OK) {
@@ -391,15 +339,11 @@ svc_status svc_scene_outcome(svc *s, svc_scene_wait *w, svc_scene **out, char *e
         return w->status;
     }
     svc_cache_ref(s->cache, w->entry);
-    if (!(*out = handle_of(w->entry))) {
-        svc_cache_release(s->cache, w->entry);
-        ug_errf(err, "out of memory");
-        return SVC_NOMEM;
-    }
+    *out = w->entry;
     return SVC_OK;
 }
 
-void svc_scene_leave(svc *s, svc_scene_wait *w, svc_waiter *waiter)
+void svc__gen_leave(svc *s, svc_gen_wait *w, svc_waiter *waiter)
 {
     if (!w)
         return;
@@ -418,41 +362,145 @@ void svc_scene_leave(svc *s, svc_scene_wait *w, svc_waiter *waiter)
         wait_free(s, w);
 }
 
-/* The blocking form: the same admission, waiting on a condition variable. */
-typedef struct blocking_wait {
-    svc_waiter w;
-    pthread_mutex_t mu;
-    pthread_cond_t cv;
-    int done;
-} blocking_wait;
+/* ---- scenes on the generation jobs */
 
+svc_status svc_scene_lookup(svc *s, const svc_scene_ref *ref, svc_scene **out)
+{
+    *out = NULL;
+    char key[SVC_GEN_KEY_MAX];
+    scene_key(ref, key);
+    svc_cache_entry *e = svc_cache_lookup(s->cache, key);
+    if (!e)
+        return SVC_NOT_FOUND;
+    if (!(*out = handle_of(e))) {
+        svc_cache_release(s->cache, e);
+        return SVC_NOT_FOUND;
+    }
+    svc_metrics_cache_hit(s->metrics);
+    return SVC_OK;
+}
+
+svc_status svc_scene_start(svc *s, const svc_scene_ref *ref, svc_waiter *waiter, svc_scene **out,
+                           svc_scene_wait **wait, char *err)
+{
+    *out = NULL;
+    *wait = NULL;
+    char key[SVC_GEN_KEY_MAX];
+    scene_key(ref, key);
+    svc_cache_entry *e = NULL;
+    svc_status found = svc__gen_find(s, key, waiter, &e, wait);
+    if (found == SVC_PENDING) {
+        svc_metrics_cache_hit(s->metrics);   /* waits for another request's generation */
+        return SVC_PENDING;
+    }
+    if (e) {
+        svc_metrics_cache_hit(s->metrics);
+        if (!(*out = handle_of(e))) {
+            svc_cache_release(s->cache, e);
+            ug_errf(err, "out of memory");
+            return SVC_NOMEM;
+        }
+        return SVC_OK;
+    }
+    /* A new generation: its recipe decides its cost, then admission. */
+    svc_gen_wait *w = calloc(1, sizeof *w);
+    if (!w) {
+        ug_errf(err, "out of memory");
+        return SVC_NOMEM;
+    }
+    svc_status st = svc__recipe_load(s, ref->recipe_id, &w->recipe, err);
+    if (st != SVC_OK) {
+        free(w);
+        return st;
+    }
+    double cost = svc_scene_cost(&w->recipe);
+    if (s->desc.max_scene_cost > 0 && cost > s->desc.max_scene_cost) {
+        ug_errf(err, "the recipe's generation cost is %.1f M units, over this server's ceiling of %.1f M "
+                "(--max-scene-cost; docs/api.md, Generation cost: grid %dx%d, octaves, foliage points)",
+                cost / 1e6, s->desc.max_scene_cost / 1e6, w->recipe.grid[0], w->recipe.grid[1]);
+        free(w);
+        svc_metrics_generation_refused(s->metrics);
+        return SVC_TOO_COSTLY;
+    }
+    w->job.scratch = svc_scene_scratch(&w->recipe, svc__map_cached(s, ref->map_id));
+    memcpy(w->key, key, sizeof key);
+    w->what.scene = *ref;
+    w->what.scene.map = w->what.scene.recipe = NULL;   /* the names as given are not needed */
+    w->produce = produce;
+    w->rejected = svc_metrics_generation_rejected;
+    w->noun = "scene";
+    if (svc__gen_submit(s, w, waiter, wait))
+        svc_metrics_cache_miss(s->metrics);
+    else
+        svc_metrics_cache_hit(s->metrics);
+    return SVC_PENDING;
+}
+
+svc_status svc_scene_outcome(svc *s, svc_scene_wait *w, svc_scene **out, char *err)
+{
+    *out = NULL;
+    svc_cache_entry *e = NULL;
+    svc_status st = svc__gen_outcome(s, w, &e, err);
+    if (st != SVC_OK)
+        return st;
+    if (!(*out = handle_of(e))) {
+        svc_cache_release(s->cache, e);
+        ug_errf(err, "out of memory");
+        return SVC_NOMEM;
+    }
+    return SVC_OK;
+}
+
+void svc_scene_leave(svc *s, svc_scene_wait *w, svc_waiter *waiter)
+{
+    svc__gen_leave(s, w, waiter);
+}
+
+/* The blocking forms: the same admission, waiting on a condition variable. */
 static void blocking_done(void *user)
 {
-    blocking_wait *b = user;
+    svc_blocking *b = user;
     pthread_mutex_lock(&b->mu);
     b->done = 1;
     pthread_cond_signal(&b->cv);
     pthread_mutex_unlock(&b->mu);
 }
 
+void svc__blocking_init(svc_blocking *b)
+{
+    memset(b, 0, sizeof *b);
+    b->w.fn = blocking_done;
+    b->w.user = b;
+    pthread_mutex_init(&b->mu, NULL);
+    pthread_cond_init(&b->cv, NULL);
+}
+
+void svc__blocking_wait(svc_blocking *b)
+{
+    pthread_mutex_lock(&b->mu);
+    while (!b->done)
+        pthread_cond_wait(&b->cv, &b->mu);
+    pthread_mutex_unlock(&b->mu);
+}
+
+void svc__blocking_destroy(svc_blocking *b)
+{
+    pthread_cond_destroy(&b->cv);
+    pthread_mutex_destroy(&b->mu);
+}
+
 svc_status svc_scene_acquire(svc *s, const svc_scene_ref *ref, svc_scene **out, char *err)
 {
-    blocking_wait b = {.w = {.fn = blocking_done}};
-    b.w.user = &b;
-    pthread_mutex_init(&b.mu, NULL);
-    pthread_cond_init(&b.cv, NULL);
+    svc_blocking b;
+    svc__blocking_init(&b);
     svc_scene_wait *wait = NULL;
     svc_status st = svc_scene_start(s, ref, &b.w, out, &wait, err);
     if (st == SVC_PENDING) {
-        pthread_mutex_lock(&b.mu);
-        while (!b.done)
-            pthread_cond_wait(&b.cv, &b.mu);
-        pthread_mutex_unlock(&b.mu);
+        svc__blocking_wait(&b);
         st = svc_scene_outcome(s, wait, out, err);
         svc_scene_leave(s, wait, &b.w);
     }
-    pthread_cond_destroy(&b.cv);
-    pthread_mutex_destroy(&b.mu);
+    svc__blocking_destroy(&b);
     return st;
 }
 

@@ -3,12 +3,13 @@
  * (svc.h, "world tiles"). The twin of scene.c.
  *
  * Key: "t:<seed>:<map id>:<recipe id>:<level>:<tx>:<ty>" with ids resolved.
- * Production is single-flight through the cache, as for scenes: concurrent
- * requests for a new tile wait for the one generation. svc_tile_acquire
- * generates on the caller's thread, like svc_scene_acquire; when scene
- * generation moves onto an admission pool, produce() below is the one call
- * to route through it (it has the scene's shape: recipe, map, generate,
- * publish or fail). */
+ * A tile not in the cache is made as a scene is (scene.c): one generation
+ * job on the generation threads, admitted by its cost and memory (cost.c,
+ * svc_tile_cost / svc_tile_scratch), joined by every request for it that
+ * arrives meanwhile (svc_gen_wait). A world render's preparation, already
+ * on a generation thread, makes its tiles in place (svc__tile_make); both
+ * paths produce through the cache's single flight, so a tile is generated
+ * once whichever asks. */
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -63,25 +64,34 @@ static size_t tile_bytes(const ug_tile *t)
     return n;
 }
 
-/* Generate the tile of a producer entry: publish it, or fail it. */
-static svc_status produce(svc *s, svc_cache_entry *e, const svc_tile_ref *ref, char *err)
+static void tile_key(const svc_tile_ref *ref, char key[SVC_GEN_KEY_MAX])
+{
+    snprintf(key, SVC_GEN_KEY_MAX, "t:%u:%s:%s:%d:%d:%d", (unsigned)ref->scene.seed, ref->scene.map_id,
+             ref->scene.recipe_id, ref->level, (int)ref->tx, (int)ref->ty);
+}
+
+static svc_tile *handle_of(svc_cache_entry *e)
+{
+    svc_tile *h = malloc(sizeof *h);
+    if (h)
+        h->entry = e;
+    return h;
+}
+
+/* Generate the tile of a producer entry (on a generation thread): publish
+ * it, or fail it. recipe: loaded, passed ug_world_validate. */
+static svc_status make(svc *s, svc_cache_entry *e, const svc_tile_ref *ref, const ug_recipe *recipe,
+                       char *err)
 {
     const svc_scene_ref *sr = &ref->scene;
-    ug_recipe recipe;
     char m[UG_ERR_SIZE] = "", ge[UG_ERR_SIZE] = "";
     svc_cache_entry *hold = NULL;
     const ug_image *img = NULL;
-    svc_status st = svc__recipe_load(s, sr->recipe_id, &recipe, m);
-    if (st == SVC_OK && ug_world_validate(&recipe, ge) != UG_OK) {
-        snprintf(m, sizeof m, "recipe '%.64s' cannot make a world: %.150s", sr->recipe, ge);
-        st = SVC_BAD_RECIPE;
-    }
-    if (st == SVC_OK)
-        st = svc__map_acquire(s, sr->map_id, &img, &hold, m);
+    svc_status st = svc__map_acquire(s, sr->map_id, &img, &hold, m);
     if (st != SVC_OK)
         goto fail;
     ug_tile_desc desc = {
-        .seed = sr->seed, .map = img, .recipe = &recipe, .level = ref->level, .tx = ref->tx,
+        .seed = sr->seed, .map = img, .recipe = recipe, .level = ref->level, .tx = ref->tx,
         .ty = ref->ty, .threads = s->desc.gen_threads,
     };
     ug_tile *tile = NULL;
@@ -89,7 +99,7 @@ static svc_status produce(svc *s, svc_cache_entry *e, const svc_tile_ref *ref, c
     ug_status gs = ug_tile_generate(&desc, &tile, ge);
     double dt = svc_now() - t0;
     svc_cache_release(s->cache, hold);
-    svc_metrics_generation(s->metrics, dt, gs == UG_OK);
+    svc_metrics_tile_generation(s->metrics, dt, gs == UG_OK);
     if (gs != UG_OK) {
         st = gs == UG_ERR_NOMEM ? SVC_NOMEM
              : (gs == UG_ERR_LIMIT || gs == UG_ERR_INVALID) ? SVC_GEN_FAILED
@@ -116,38 +126,159 @@ fail:
     return st;
 }
 
-svc_status svc_tile_acquire(svc *s, const svc_tile_ref *ref, svc_tile **out, char *err)
+static svc_status produce(svc *s, svc_cache_entry *e, svc_gen_wait *w, char *err)
+{
+    return make(s, e, &w->what, &w->recipe, err);
+}
+
+svc_status svc__tile_make(svc *s, const svc_tile_ref *ref, const ug_recipe *recipe, svc_tile **out,
+                          char *err)
 {
     *out = NULL;
-    char key[200];
-    snprintf(key, sizeof key, "t:%u:%s:%s:%d:%d:%d", (unsigned)ref->scene.seed, ref->scene.map_id,
-             ref->scene.recipe_id, ref->level, (int)ref->tx, (int)ref->ty);
+    char key[SVC_GEN_KEY_MAX];
+    tile_key(ref, key);
     svc_cache_result res;
     svc_cache_entry *e = svc_cache_acquire(s->cache, key, &res, NULL);
-    svc_tile *h = e ? malloc(sizeof *h) : NULL;
+    svc_tile *h = e ? handle_of(e) : NULL;
     if (!h) {
         svc_cache_release(s->cache, e);
         ug_errf(err, "out of memory");
         return SVC_NOMEM;
     }
     svc_status st = SVC_OK;
-    if (res == SVC_CACHE_HIT) {
-        svc_metrics_cache_hit(s->metrics);
-    } else if (res == SVC_CACHE_FAILED) {
+    if (res == SVC_CACHE_FAILED) {
         st = (svc_status)svc_cache_fail_status(e);
         ug_errf(err, "%s", svc_cache_fail_message(e));
-    } else {
-        svc_metrics_cache_miss(s->metrics);
-        st = produce(s, e, ref, err);
+    } else if (res == SVC_CACHE_PRODUCE) {
+        st = make(s, e, ref, recipe, err);
     }
     if (st != SVC_OK) {
         svc_cache_release(s->cache, e);
         free(h);
         return st;
     }
-    h->entry = e;
     *out = h;
     return SVC_OK;
+}
+
+svc_tile *svc__tile_cached(svc *s, const svc_tile_ref *ref)
+{
+    char key[SVC_GEN_KEY_MAX];
+    tile_key(ref, key);
+    svc_cache_entry *e = svc_cache_lookup(s->cache, key);
+    svc_tile *h = e ? handle_of(e) : NULL;
+    if (!h)
+        svc_cache_release(s->cache, e);
+    return h;
+}
+
+svc_status svc_tile_lookup(svc *s, const svc_tile_ref *ref, svc_tile **out)
+{
+    *out = svc__tile_cached(s, ref);
+    if (!*out)
+        return SVC_NOT_FOUND;
+    svc_metrics_cache_hit(s->metrics);
+    return SVC_OK;
+}
+
+svc_status svc_tile_start(svc *s, const svc_tile_ref *ref, svc_waiter *waiter, svc_tile **out,
+                          svc_tile_wait **wait, char *err)
+{
+    *out = NULL;
+    *wait = NULL;
+    char key[SVC_GEN_KEY_MAX];
+    tile_key(ref, key);
+    svc_cache_entry *e = NULL;
+    if (svc__gen_find(s, key, waiter, &e, wait) == SVC_PENDING) {
+        svc_metrics_cache_hit(s->metrics);   /* waits for another request's generation */
+        return SVC_PENDING;
+    }
+    if (e) {
+        svc_metrics_cache_hit(s->metrics);
+        if (!(*out = handle_of(e))) {
+            svc_cache_release(s->cache, e);
+            ug_errf(err, "out of memory");
+            return SVC_NOMEM;
+        }
+        return SVC_OK;
+    }
+    /* A new generation: the recipe decides whether it can be a world, its
+     * cost, then admission. */
+    svc_gen_wait *w = calloc(1, sizeof *w);
+    if (!w) {
+        ug_errf(err, "out of memory");
+        return SVC_NOMEM;
+    }
+    char ge[UG_ERR_SIZE] = "";
+    svc_status st = svc__recipe_load(s, ref->scene.recipe_id, &w->recipe, err);
+    if (st == SVC_OK && ug_world_validate(&w->recipe, ge) != UG_OK) {
+        ug_errf(err, "recipe '%.64s' cannot make a world: %.150s", ref->scene.recipe, ge);
+        st = SVC_BAD_RECIPE;
+    }
+    if (st != SVC_OK) {
+        free(w);
+        return st;
+    }
+    double cost = svc_tile_cost(&w->recipe, ref->level);
+    if (s->desc.max_scene_cost > 0 && cost > s->desc.max_scene_cost) {
+        ug_errf(err, "a level-%d tile of this recipe costs %.1f M units to generate, over this server's "
+                "ceiling of %.1f M (--max-scene-cost; docs/api.md, Generation cost: %d+1 samples per side, "
+                "octaves, foliage points)", ref->level, cost / 1e6, s->desc.max_scene_cost / 1e6,
+                w->recipe.grid[0]);
+        free(w);
+        svc_metrics_tile_refused(s->metrics);
+        return SVC_TOO_COSTLY;
+    }
+    w->job.scratch = svc_tile_scratch(&w->recipe, ref->level, svc__map_cached(s, ref->scene.map_id));
+    memcpy(w->key, key, sizeof key);
+    w->what = *ref;
+    snprintf(w->map_as, sizeof w->map_as, "%s", ref->scene.map ? ref->scene.map : "default");
+    snprintf(w->recipe_as, sizeof w->recipe_as, "%s", ref->scene.recipe ? ref->scene.recipe : "default");
+    w->what.scene.map = w->map_as;
+    w->what.scene.recipe = w->recipe_as;
+    w->produce = produce;
+    w->rejected = svc_metrics_tile_rejected;
+    w->noun = "tile";
+    if (svc__gen_submit(s, w, waiter, wait))
+        svc_metrics_cache_miss(s->metrics);
+    else
+        svc_metrics_cache_hit(s->metrics);
+    return SVC_PENDING;
+}
+
+svc_status svc_tile_outcome(svc *s, svc_tile_wait *w, svc_tile **out, char *err)
+{
+    *out = NULL;
+    svc_cache_entry *e = NULL;
+    svc_status st = svc__gen_outcome(s, w, &e, err);
+    if (st != SVC_OK)
+        return st;
+    if (!(*out = handle_of(e))) {
+        svc_cache_release(s->cache, e);
+        ug_errf(err, "out of memory");
+        return SVC_NOMEM;
+    }
+    return SVC_OK;
+}
+
+void svc_tile_leave(svc *s, svc_tile_wait *w, svc_waiter *waiter)
+{
+    svc__gen_leave(s, w, waiter);
+}
+
+svc_status svc_tile_acquire(svc *s, const svc_tile_ref *ref, svc_tile **out, char *err)
+{
+    svc_blocking b;
+    svc__blocking_init(&b);
+    svc_tile_wait *wait = NULL;
+    svc_status st = svc_tile_start(s, ref, &b.w, out, &wait, err);
+    if (st == SVC_PENDING) {
+        svc__blocking_wait(&b);
+        st = svc_tile_outcome(s, wait, out, err);
+        svc_tile_leave(s, wait, &b.w);
+    }
+    svc__blocking_destroy(&b);
+    return st;
 }
 
 const ug_tile *svc_tile_get(const svc_tile *h)
