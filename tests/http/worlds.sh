@@ -24,7 +24,7 @@ cp "$BODY" "$TEST_TMP/m000.json"
 python3 - "$BODY" <<'PY' && pass || fail "tile manifest fields"
 import json, sys
 m = json.load(open(sys.argv[1]))
-assert m["generator"] == "understory-gen/3" and m["world"].startswith("understory-world/"), m
+assert m["generator"] == "understory-gen/4" and m["world"].startswith("understory-world/"), m
 assert (m["seed"], m["map"], m["recipe"]) == (13, "default", "default")
 assert (m["level"], m["tx"], m["ty"]) == (0, 0, 0)
 assert m["tile_size"] == 15 and m["extent"] == [15, 15]
