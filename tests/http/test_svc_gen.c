@@ -112,7 +112,7 @@ static void test_cost_figures(void)
     ug_recipe d;
     ug_recipe_default(&d);
     double c = svc_scene_cost(&d);
-    CHECK_MSG(c > 6.15e6 && c < 6.25e6, "default recipe: %.3f M (docs: 6.2 M)", c / 1e6);
+    CHECK_MSG(c > 5.9e6 && c < 6.0e6, "default recipe: %.3f M (docs: 5.95 M)", c / 1e6);
     ug_recipe h = heavy();
     c = svc_scene_cost(&h);
     CHECK_MSG(c > 355e6 && c < 356e6, "heavy recipe: %.3f M (docs: 356 M)", c / 1e6);

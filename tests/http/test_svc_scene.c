@@ -2,7 +2,9 @@
  * blocking svc_scene_acquire and the non-blocking svc_scene_start go
  * through the same generation pool; concurrent requests for one scene make
  * one generation; a full queue refuses (SVC_GEN_BUSY) and a recipe over the
- * cost ceiling is refused (SVC_TOO_COSTLY) before anything runs. */
+ * cost ceiling is refused (SVC_TOO_COSTLY) before anything runs. World
+ * tiles (svc_tile_start / svc_tile_acquire) go through the same pool, with
+ * the same rules. */
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdlib.h>
@@ -126,9 +128,9 @@ static void test_queue_full_and_cost_ceiling(const char *dir)
         svc_scene_ref ref = {.seed = 100u + (uint32_t)i};
         svc_resolve(s, &ref, err);
         svc_scene *sc = NULL;
-        /* the default recipe costs 6.2 M: over this server's 5 M ceiling */
+        /* the default recipe costs 5.95 M: over this server's 5 M ceiling */
         CHECK(svc_scene_start(s, &ref, &n[i].w, &sc, &w[i], err) == SVC_TOO_COSTLY);
-        CHECK_MSG(strstr(err, "6.2 M") && strstr(err, "5.0 M"), "%s", err);
+        CHECK_MSG(strstr(err, "6.0 M") && strstr(err, "5.0 M"), "%s", err);
         CHECK(!w[i] && atomic_load(&n[i].called) == 0);
     }
     svc_stop(s);
@@ -166,6 +168,134 @@ static void test_queue_full_and_cost_ceiling(const char *dir)
     svc_destroy(s);
 }
 
+typedef struct tacq {
+    svc *s;
+    svc_tile_ref ref;
+    svc_status st;
+    int count;
+} tacq;
+
+static void *tile_acquirer(void *arg)
+{
+    tacq *a = arg;
+    char err[UG_ERR_SIZE];
+    a->st = svc_resolve(a->s, &a->ref.scene, err);
+    svc_tile *t = NULL;
+    if (a->st == SVC_OK)
+        a->st = svc_tile_acquire(a->s, &a->ref, &t, err);
+    if (a->st == SVC_OK)
+        a->count = svc_tile_get(t)->scene.width;
+    svc_tile_release(a->s, t);
+    return NULL;
+}
+
+static void test_tile_single_flight(const char *dir)
+{
+    svc *s = make(dir, 2, 8, 0);
+    if (!s)
+        return;
+    pthread_t t[6];
+    tacq a[6];
+    for (int i = 0; i < 6; i++) {
+        a[i] = (tacq){.s = s, .ref = {.scene = {.seed = 31}, .level = 1, .tx = -3, .ty = 7}};
+        pthread_create(&t[i], NULL, tile_acquirer, &a[i]);
+    }
+    for (int i = 0; i < 6; i++) {
+        pthread_join(t[i], NULL);
+        CHECK_MSG(a[i].st == SVC_OK && a[i].count == 257, "tile acquirer %d: status %d", i, a[i].st);
+    }
+    CHECK_MSG(metric(s, "understory_tile_generations_total") == 1, "tile generations %d",
+              metric(s, "understory_tile_generations_total"));
+    CHECK_MSG(metric(s, "understory_scene_generations_total") == 0, "scene generations %d",
+              metric(s, "understory_scene_generations_total"));
+    /* cached now: the non-blocking form answers at once */
+    svc_tile_ref ref = {.scene = {.seed = 31}, .level = 1, .tx = -3, .ty = 7};
+    char err[UG_ERR_SIZE];
+    svc_resolve(s, &ref.scene, err);
+    svc_tile *tile = NULL;
+    svc_tile_wait *w = NULL;
+    svc_waiter never = {0};
+    CHECK(svc_tile_start(s, &ref, &never, &tile, &w, err) == SVC_OK && tile && !w);
+    svc_tile_release(s, tile);
+    svc_stop(s);
+    svc_destroy(s);
+}
+
+static void test_tile_queue_full_and_cost_ceiling(const char *dir)
+{
+    ug_recipe d;
+    ug_recipe_default(&d);
+    double c0 = svc_tile_cost(&d, 0), c1 = svc_tile_cost(&d, 1), c4 = svc_tile_cost(&d, 4);
+    /* docs/api.md, Generation cost: the default recipe's tiles */
+    CHECK_MSG(c0 > 5.7e6 && c0 < 5.8e6, "level-0 tile: %.3f M (docs: 5.77 M)", c0 / 1e6);
+    CHECK_MSG(c1 > c0 && c1 < 10e6, "level-1 tile: %.3f M", c1 / 1e6);
+    CHECK_MSG(c4 < c1, "level-4 tile: %.3f M (only trees)", c4 / 1e6);
+    uint64_t b0 = svc_tile_scratch(&d, 0, 1);
+    CHECK_MSG(b0 > (9u << 20) && b0 < (16u << 20), "level-0 tile scratch %.1f MiB", (double)b0 / 1048576.0);
+    CHECK(svc_tile_scratch(&d, 0, 0) == b0 + 4ull * 4096 * 4096);
+    /* a ceiling under the tile's cost: refused before anything runs */
+    svc *s = make(dir, 1, 2, 0.9 * c0);
+    if (!s)
+        return;
+    note n = {.w = {.fn = noted, .user = &n}};
+    atomic_init(&n.called, 0);
+    char err[UG_ERR_SIZE];
+    svc_tile_ref ref = {.scene = {.seed = 5}, .level = 0, .tx = 1, .ty = 2};
+    svc_resolve(s, &ref.scene, err);
+    svc_tile *t = NULL;
+    svc_tile_wait *w = NULL;
+    CHECK(svc_tile_start(s, &ref, &n.w, &t, &w, err) == SVC_TOO_COSTLY && !w && !t);
+    CHECK_MSG(strstr(err, "level-0 tile") && strstr(err, "--max-scene-cost"), "%s", err);
+    CHECK(atomic_load(&n.called) == 0);
+    CHECK(metric(s, "understory_tile_generation_refused_total") == 1);
+    CHECK(metric(s, "understory_tile_generations_total") == 0);
+    svc_stop(s);
+    svc_destroy(s);
+
+    /* one worker, a queue of 2, tiles that take a while (1024 cells a
+     * side): of 6 distinct new tiles the first two are taken, the others
+     * refused at once (SVC_GEN_BUSY), counted as rejected tiles */
+    s = make(dir, 1, 2, 0);
+    svc_upload up;
+    static const char slow_tiles[] = "{\"grid\": [1024, 1024], \"world\": {\"lod\": {\"min_samples\": 16}}}";
+    CHECK_MSG(svc_recipe_put(s, slow_tiles, sizeof slow_tiles - 1, &up, err) >= 0, "%s", err);
+    note nn[6];
+    svc_tile_wait *ww[6] = {0};
+    for (int i = 0; i < 6; i++) {
+        nn[i].w.fn = noted;
+        nn[i].w.user = &nn[i];
+        atomic_init(&nn[i].called, 0);
+        svc_tile_ref r = {.scene = {.seed = 9, .recipe = up.id}, .level = 0, .tx = i, .ty = 0};
+        svc_resolve(s, &r.scene, err);
+        CHECK_MSG(svc_tile_start(s, &r, &nn[i].w, &t, &ww[i], err) == SVC_PENDING && ww[i], "%s", err);
+    }
+    int busy = 0, made = 0;
+    for (int i = 0; i < 6; i++) {
+        if (!ww[i])
+            continue;
+        for (int k = 0; k < 1200 && !atomic_load(&nn[i].called); k++)
+            usleep(50 * 1000);
+        CHECK(atomic_load(&nn[i].called) == 1);
+        svc_status st = svc_tile_outcome(s, ww[i], &t, err);
+        if (st == SVC_GEN_BUSY) {
+            busy++;
+            CHECK_MSG(strstr(err, "tile generation is saturated") != NULL, "%s", err);
+        } else if (st == SVC_OK) {
+            made++;
+            CHECK(svc_tile_get(t)->scene.width == 1025);
+        }
+        svc_tile_release(s, t);
+        t = NULL;
+        svc_tile_leave(s, ww[i], &nn[i].w);
+    }
+    CHECK_MSG(made == 2 && busy == 4, "made %d, refused %d", made, busy);
+    CHECK(metric(s, "understory_tile_generation_rejected_total") == busy);
+    CHECK(metric(s, "understory_scene_generation_rejected_total") == 0);
+    CHECK(metric(s, "understory_tile_generations_total") == made);
+    svc_stop(s);
+    svc_destroy(s);
+}
+
 int main(void)
 {
     char dir[] = "/tmp/understory-svc-scene.XXXXXX";
@@ -173,6 +303,8 @@ int main(void)
         return 1;
     RUN_ARG(test_blocking_acquire_single_flight, dir);
     RUN_ARG(test_queue_full_and_cost_ceiling, dir);
+    RUN_ARG(test_tile_single_flight, dir);
+    RUN_ARG(test_tile_queue_full_and_cost_ceiling, dir);
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)
