@@ -4,8 +4,12 @@
 # (tests/golden/world_digests.txt), heights bit-equal along the shared
 # edges of neighbouring tiles and between levels (read through the HTTP
 # blobs), instances inside their tile, ETag/304, Cache-Control, gzip,
-# HEAD, CORS, and bad input as 4xx JSON errors. No rendering (the world
-# render.png is tests/render/world_endpoint.sh).
+# HEAD, CORS, and bad input as 4xx JSON errors. Then tiles under the
+# generation admission (docs/api.md, "Worlds", Generation): with
+# --gen-workers 1 --gen-queue 2 a burst of new tiles gets 503
+# generation_queue_full with Retry-After while /healthz answers, a tile over
+# --max-scene-cost is 422, and one tile asked for concurrently is generated
+# once. No rendering (the world render.png is tests/render/world_endpoint.sh).
 . "$(dirname "$0")/../lib/server.sh"
 . "$(dirname "$0")/common.sh"
 
@@ -269,4 +273,83 @@ check "metrics: tile_blob route label" grep -q 'route="tile_blob"' "$BODY"
 expect_healthy "after the world tests"
 stop_server
 check "clean shutdown" [ "$SERVER_RC" = 0 ]
+
+# ---- tiles under the generation admission: one generation thread, a queue
+# of 2, two HTTP threads, a ceiling of 240 M units: the slow recipe's
+# level-0 tiles (224.6 M) pass, the same with 12 detail octaves (249.7 M)
+# do not
+SERVER_DATA=
+start_server --render-backend none --threads 2 --gen-workers 1 --gen-queue 2 --max-scene-cost 240 || exit 1
+metric() {   # metric NAME -> its value in /metrics (0 when absent)
+    curl -s "$URL/metrics" | sed -n "s/^$1 \([0-9]*\)\$/\1/p" | grep . || echo 0
+}
+# tiles of 2047 cells a side (the most a world allows) take a while each
+# (thinning kept near the default levels: min_samples scaled with the grid)
+SLOW=$(curl -s -X POST --data-binary '{"grid":[2047,2047],"world":{"lod":{"min_samples":32}}}' "$URL/v1/recipes" |
+       python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
+N=10
+PIDS=()
+for i in $(seq 1 $N); do
+    curl -s -o "$TEST_TMP/b$i.json" -D "$TEST_TMP/b$i.h" -w '%{http_code} %{time_total}\n' \
+        "$URL/v1/worlds/21/tiles/0/$i/0/height.f32?recipe=$SLOW" > "$TEST_TMP/b$i.code" &
+    PIDS+=($!)
+done
+sleep 0.1
+# the HTTP threads are free while the generation thread works
+HZ=""
+for i in 1 2 3 4 5; do
+    HZ="$HZ $(curl -s -o /dev/null -w '%{http_code}:%{time_total}' --max-time 10 "$URL/healthz")"
+done
+RUNNING=$(metric understory_generations_running)
+wait "${PIDS[@]}"
+echo "healthz during the burst (code:seconds):$HZ; generations running after them: $RUNNING"
+check "/healthz answers 200 during the burst" sh -c "! echo '$HZ' | tr ' ' '\n' | grep -v '^$' | grep -qv '^200:'"
+check "/healthz answered while a tile was still generating" [ "$RUNNING" -ge 1 ]
+ok=0; busy=0; retry=1; other=0
+for i in $(seq 1 $N); do
+    c=$(cut -d' ' -f1 "$TEST_TMP/b$i.code")
+    if [ "$c" = 200 ]; then ok=$((ok + 1))
+    elif [ "$c" = 503 ]; then
+        busy=$((busy + 1))
+        grep -q generation_queue_full "$TEST_TMP/b$i.json" || other=$((other + 1))
+        grep -qi '^Retry-After: [0-9]' "$TEST_TMP/b$i.h" || retry=0
+    else other=$((other + 1)); fi
+done
+echo "burst of $N new tiles: $ok made, $busy refused with 503"
+check "some tiles of the burst made ($ok)" [ "$ok" -ge 2 ]
+check "some tiles of the burst refused 503 ($busy)" [ "$busy" -ge 1 ]
+check "every refusal is generation_queue_full, nothing else ($other)" [ "$other" = 0 ]
+check "every 503 has Retry-After" [ "$retry" = 1 ]
+check "metrics: tile refusals counted" [ "$(metric understory_tile_generation_rejected_total)" = "$busy" ]
+check "metrics: tiles made counted" [ "$(metric understory_tile_generations_total)" = "$ok" ]
+check "metrics: no scene counted" [ "$(metric understory_scene_generations_total)" = 0 ]
+# one tile asked for by 6 requests at once: one generation, six answers
+BEFORE=$(metric understory_tile_generations_total)
+PIDS=()
+for i in 1 2 3 4 5 6; do
+    curl -s -o "$TEST_TMP/s$i.bin" -w '%{http_code}\n' "$URL/v1/worlds/21/tiles/0/5/5/height.f32?recipe=$SLOW" > "$TEST_TMP/s$i.code" &
+    PIDS+=($!)
+done
+wait "${PIDS[@]}"
+same=1
+for i in 1 2 3 4 5 6; do
+    [ "$(cat "$TEST_TMP/s$i.code")" = 200 ] && cmp -s "$TEST_TMP/s1.bin" "$TEST_TMP/s$i.bin" || same=0
+done
+check "one tile, 6 concurrent requests: all 200, same bytes" [ "$same" = 1 ]
+check "one tile, 6 concurrent requests: generated once" [ "$(metric understory_tile_generations_total)" = $((BEFORE + 1)) ]
+# over the ceiling: refused before anything runs
+HUGE=$(curl -s -X POST --data-binary '{"grid":[2047,2047],"height":{"detail":{"noise":{"octaves":12}}},"world":{"lod":{"min_samples":32}}}' "$URL/v1/recipes" |
+       python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
+BEFORE=$(metric understory_tile_generations_total)
+req GET "/v1/worlds/21/tiles/0/0/0?recipe=$HUGE"
+expect_error 422 "a tile over --max-scene-cost"
+check "422 is scene_too_costly naming the level and the ceiling" sh -c \
+    "grep -q scene_too_costly '$BODY' && grep -q 'level-0 tile' '$BODY' && grep -q '240.0 M' '$BODY'"
+check "metrics: the 422 counted" [ "$(metric understory_tile_generation_refused_total)" = 1 ]
+check "nothing generated for the 422" [ "$(metric understory_tile_generations_total)" = "$BEFORE" ]
+req GET "/v1/worlds/21/tiles/0/0/0/height.f32?recipe=$SLOW"
+expect_code 200 "a tile of the slow recipe once the queue is free"
+expect_healthy "after the admission tests"
+stop_server
+check "clean shutdown after the admission tests" [ "$SERVER_RC" = 0 ]
 finish
