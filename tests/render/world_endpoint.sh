@@ -4,7 +4,11 @@
 # below the horizon (no sky through cracks), continuous across a tile edge,
 # the same picture kind at tile (1000000, -1000000), cached (same bytes,
 # ETag, 304), parameters changing the ETag, an uploaded map renders, and
-# the 400 / 422 paths. Small images: llvmpipe is slow.
+# the 400 / 422 paths; then under the generation admission (one generation
+# thread, a queue of 2): a world render whose new tiles find the queue full
+# is 503 generation_queue_full with Retry-After, one whose tiles are over
+# --max-scene-cost is 422, and the tiles a render made are the tile routes'
+# cache entries. Small images: llvmpipe is slow.
 set -u
 HERE=$(cd "$(dirname "$0")" && pwd)
 . "$HERE/../lib/server.sh"
@@ -130,5 +134,46 @@ NSQ=$(curl -s -X POST --data-binary '{"extent":[15,20]}' "$URL/v1/recipes" | pyt
 req GET "$R?recipe=$NSQ&width=32&height=32"
 expect_error 422 "a recipe that cannot make a world"
 expect_healthy "after bad world renders"
+stop_server
+
+SERVER_DATA=
+start_server --threads 4 --render-threads 1 --gen-workers 1 --gen-queue 2 --max-scene-cost 240 || exit 1
+wait_readyz 120 || fail "readyz never 200 (admission server)"
+metric() {   # metric NAME -> its value in /metrics (0 when absent)
+    curl -s "$URL/metrics" | sed -n "s/^$1 \([0-9]*\)\$/\1/p" | grep . || echo 0
+}
+# slow tiles (2047 cells a side, 224.6 M units) fill the queue
+SLOW=$(curl -s -X POST --data-binary '{"grid":[2047,2047],"world":{"lod":{"min_samples":32}}}' "$URL/v1/recipes" |
+       python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
+PIDS=()
+for i in 1 2 3 4; do
+    curl -s -o /dev/null "$URL/v1/worlds/5/tiles/0/$i/9/height.f32?recipe=$SLOW" &
+    PIDS+=($!)
+done
+sleep 0.05
+req GET "$R?width=64&height=36&view=150&lod=20&eye=7,2,2.5&target=7,40,0.5"
+expect_error 503 "a world render while the generation queue is full"
+check "world render 503: generation_queue_full" grep -q generation_queue_full "$BODY"
+expect_header Retry-After '^[0-9]+$' "world render 503: Retry-After"
+wait "${PIDS[@]}"
+check "metrics: the world render's refusal counted with the tiles'" [ "$(metric understory_tile_generation_rejected_total)" -ge 3 ]
+# over the ceiling: 422 before anything runs
+HUGE=$(curl -s -X POST --data-binary '{"grid":[2047,2047],"height":{"detail":{"noise":{"octaves":12}}},"world":{"lod":{"min_samples":32}}}' "$URL/v1/recipes" |
+       python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
+req GET "$R?width=64&height=36&recipe=$HUGE"
+expect_error 422 "a world render whose tiles are over --max-scene-cost"
+check "world render 422: scene_too_costly" grep -q scene_too_costly "$BODY"
+# the queue free again: the render makes its tiles on the generation thread,
+# into the cache entries the tile routes serve
+BEFORE=$(metric understory_tile_generations_total)
+req GET "$R?width=64&height=36&view=150&lod=20&eye=7,2,2.5&target=7,40,0.5"
+expect_code 200 "a world render once the queue is free"
+MADE=$(( $(metric understory_tile_generations_total) - BEFORE ))
+echo "the world render generated $MADE tiles in one generation job"
+check "the world render generated its tiles ($MADE)" [ "$MADE" -ge 2 ]
+req GET "/v1/worlds/13/tiles/0/0/0/height.f32"
+expect_code 200 "a tile the render used"
+check "that tile came from the cache" [ "$(metric understory_tile_generations_total)" = $((BEFORE + MADE)) ]
+expect_healthy "after the admission renders"
 stop_server
 finish
