@@ -156,15 +156,15 @@ static int serve_options(serve_opts *o, int argc, char **argv, int *exit_status)
         {.name = "gen-threads", .type = CLI_INT, .out = &o->gen_threads, .arg = "N",
          .help = "threads per scene generation [1]", .lo = 1, .hi = 64},
         {.name = "gen-workers", .type = CLI_INT, .out = &o->gen_workers, .arg = "N",
-         .help = "scene generations running at once, each on its own thread [2]", .lo = 1, .hi = 64},
+         .help = "generations (scenes, world tiles) running at once, each on its own thread [2]", .lo = 1, .hi = 64},
         {.name = "gen-queue", .type = CLI_INT, .out = &o->gen_queue, .arg = "N",
-         .help = "scene generations queued or running before 503 [8]", .lo = 1, .hi = 4096},
+         .help = "generations (scenes, world tiles) queued or running before 503 [8]", .lo = 1, .hi = 4096},
         {.name = "gen-memory-mb", .type = CLI_INT, .out = &o->gen_memory_mb, .arg = "N",
          .help = "MiB of working memory of the generations running at once (and of maps being "
                  "decoded) [256]", .lo = 16, .hi = 1 << 20},
         {.name = "max-scene-cost", .type = CLI_FLOAT, .out = &o->max_scene_cost, .arg = "M",
-         .help = "ceiling of a scene's generation cost, millions of units (docs/api.md), 0 = none "
-                 "[400]"},
+         .help = "ceiling of a scene's or a world tile's generation cost, millions of units "
+                 "(docs/api.md), 0 = none [400]"},
         {.name = "max-render-pixels", .type = CLI_SIZE, .out = &o->max_render_pixels, .arg = "N",
          .help = "width x height of one render at most (K/M suffix) [16M]", .lo = 1,
          .hi = 4096ll * 4096ll},

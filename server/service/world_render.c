@@ -155,8 +155,11 @@ svc_status svc__world_plan(svc *s, const svc_world_render_req *q, svc_world_hold
     for (int i = 0; i < n; i++) {
         svc_tile_ref tr = {.scene = h->ref, .level = h->ids[i].level, .tx = h->ids[i].tx, .ty = h->ids[i].ty};
         h->keys[i] = tile_key(&q->ref, h->ids[i]);
-        if ((h->tiles[i] = svc__tile_cached(s, &tr)))
+        if ((h->tiles[i] = svc__tile_cached(s, &tr))) {
+            svc_metrics_cache_hit(s->metrics);
             continue;
+        }
+        svc_metrics_cache_miss(s->metrics);
         h->missing++;
         double cost = svc_tile_cost(recipe, tr.level);
         if (s->desc.max_scene_cost > 0 && cost > s->desc.max_scene_cost) {
