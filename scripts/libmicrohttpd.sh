@@ -14,7 +14,16 @@ sha=a89e09fc9b4de34dde19f4fcb4faaa1ce10299b9908db1132bbfa1de47882b94
 url=http://deb.debian.org/debian/pool/main/libm/libmicrohttpd/libmicrohttpd_${ver}.orig.tar.gz
 prefix=$here/.deps/mhd
 stamp=$prefix/.built-$ver
-[ -f "$stamp" ] && exit 0
+# The .pc file names its prefix relative to itself (pkg-config's pcfiledir),
+# so .deps/mhd works wherever the tree is: a clone elsewhere, the image's
+# build stage (which reuses the host's .deps/mhd from its context).
+relocate() {
+    sed -i 's|^prefix=.*|prefix=${pcfiledir}/../..|' "$prefix/lib/pkgconfig/libmicrohttpd.pc"
+}
+if [ -f "$stamp" ]; then
+    relocate
+    exit 0
+fi
 work=$here/.deps/src
 mkdir -p "$work"
 tarball=$work/libmicrohttpd_${ver}.orig.tar.gz
@@ -37,6 +46,7 @@ make install-pkgconfigDATA > /dev/null 2>&1 || true
 mkdir -p "$prefix/include" "$prefix/lib/pkgconfig"
 cp -f src/include/microhttpd.h "$prefix/include/"
 [ -f "$prefix/lib/pkgconfig/libmicrohttpd.pc" ] || cp -f libmicrohttpd.pc "$prefix/lib/pkgconfig/"
+relocate
 touch "$stamp"
 rm -rf "$work/libmicrohttpd-$ver"
 echo "libmicrohttpd: $ver ready"
