@@ -281,6 +281,7 @@ int cmd_generate(int argc, char **argv)
     rc = 0;
 done:
     free(manifest);
+    ur_assetset_release(pack);   /* after write_glb: its renderer is gone */
     ug_scene_destroy(scene);
     cli_scene_free(&in);
     return rc;
