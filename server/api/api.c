@@ -150,3 +150,44 @@ http_outcome api_after_start(http_req *r, http_handler resume)
         http_resume(r);   /* became ready meanwhile */
     return o;
 }
+
+static const char *part_type(int part)
+{
+    if (part == SVC_PART_MANIFEST)
+        return "application/json";
+    if (part == UG_BLOB_HEIGHT_PNG)
+        return "image/png";
+    return "application/octet-stream";
+}
+
+void api_part_init(api_part *p, int part, const char *inputs, size_t len, int immutable)
+{
+    p->part = part;
+    char t[40];
+    http_etag_of(inputs, len, t);
+    memcpy(p->plain, t, 40);
+    http_etag_gz(t, p->gz);
+    p->cache_control = immutable ? API_CC_IMMUTABLE : API_CC_SHORT;
+}
+
+int api_part_not_modified(http_req *r, const api_part *p, http_outcome *out)
+{
+    const char *inm = http_header(r, "If-None-Match");
+    if (!inm || strchr(inm, '*') || !(http_etag_matches(r, p->plain) || http_etag_matches(r, p->gz)))
+        return 0;
+    int compressible = svc_part_compressible(p->part);
+    *out = http_reply_not_modified(r, http_accepts_gzip(r) && compressible ? p->gz : p->plain, p->cache_control,
+                                   compressible);
+    return 1;
+}
+
+http_outcome api_part_reply(http_req *r, const api_part *p, svc_blob *blob, int is_gz)
+{
+    int compressible = svc_part_compressible(p->part);
+    return http_reply(r, 200, &(http_body){
+        .type = part_type(p->part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
+        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
+        .etag = is_gz ? p->gz : p->plain, .cache_control = p->cache_control,
+        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
+        .encoding = is_gz ? "gzip" : NULL});
+}

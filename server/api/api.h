@@ -97,6 +97,23 @@ api_static *api_static_create(const char *web_root, const char *vendor_root);
 void api_static_destroy(api_static *st);
 api_static *api_statics(const http_req *r);
 
+/* A scene's or a world tile's part (a ug_blob or SVC_PART_MANIFEST) as an
+ * answer (scenes.c, worlds.c): its two validators (plain and gzip), made
+ * from the text of its inputs, and its Cache-Control (immutable when both
+ * map and recipe are named by content id). */
+typedef struct api_part {
+    int part;
+    char plain[48], gz[48];
+    const char *cache_control;
+} api_part;
+void api_part_init(api_part *p, int part, const char *inputs, size_t len, int immutable);
+/* 304 when If-None-Match names one of p's validators: 1 with *out answered
+ * (a "*" proves nothing about whether the scene exists: 0). */
+int api_part_not_modified(http_req *r, const api_part *p, http_outcome *out);
+/* 200 with the part's bytes (blob shared with the cache, released by the
+ * reply; is_gz: they are the gzip representation). */
+http_outcome api_part_reply(http_req *r, const api_part *p, svc_blob *blob, int is_gz);
+
 /* Park a request until the service's background start has ended (assets,
  * render threads); resume is called then. Returns HTTP_SUSPENDED, or
  * HTTP_DONE after calling resume at once when already ready. */

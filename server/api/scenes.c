@@ -35,7 +35,8 @@ int api_scene_ref(http_req *r, svc_scene_ref *ref, http_outcome *out)
     return 0;
 }
 
-static void part_etag(const svc_scene_ref *ref, int part, int gz, char out[48])
+/* The part's validators and Cache-Control, from its inputs. */
+static void part_of(const svc_scene_ref *ref, int part, api_part *p)
 {
     char in[400];
     int n;
@@ -46,21 +47,7 @@ static void part_etag(const svc_scene_ref *ref, int part, int gz, char out[48])
     else
         n = snprintf(in, sizeof in, "%s|seed=%u|map=%s|recipe=%s|blob=%s", UG_GENERATOR_VERSION,
                      (unsigned)ref->seed, ref->map_id, ref->recipe_id, ug_blob_name((ug_blob)part));
-    char t[40];
-    http_etag_of(in, (size_t)n, t);
-    if (gz)
-        http_etag_gz(t, out);
-    else
-        memcpy(out, t, 40);
-}
-
-static const char *part_type(int part)
-{
-    if (part == SVC_PART_MANIFEST)
-        return "application/json";
-    if (part == UG_BLOB_HEIGHT_PNG)
-        return "image/png";
-    return "application/octet-stream";
+    api_part_init(p, part, in, n > 0 ? (size_t)n : 0, ref->variant == 0);
 }
 
 /* A scene request waiting for its generation (suspended: no worker
@@ -95,26 +82,17 @@ static void part_ready(void *user)
 static http_outcome send_part(http_req *r, const svc_scene_ref *ref, int part, svc_scene *sc)
 {
     svc *s = api_svc(r);
-    char plain[48], gzt[48];
-    part_etag(ref, part, 0, plain);
-    part_etag(ref, part, 1, gzt);
-    int gz = http_accepts_gzip(r);
-    int compressible = svc_part_compressible(part);
-    const char *cc = ref->variant == 0 ? API_CC_IMMUTABLE : API_CC_SHORT;
+    api_part p;
+    part_of(ref, part, &p);
     char prefix[64], suffix[200], err[UG_ERR_SIZE] = "";
     snprintf(prefix, sizeof prefix, "/v1/scenes/%u/", (unsigned)ref->seed);
     snprintf(suffix, sizeof suffix, "?map=%s&recipe=%s", ref->map, ref->recipe);
     svc_blob *blob = NULL;
     int is_gz = 0;
-    svc_status st = svc_scene_part(s, sc, ref, part, gz, prefix, suffix, &blob, &is_gz, err);
+    svc_status st = svc_scene_part(s, sc, ref, part, http_accepts_gzip(r), prefix, suffix, &blob, &is_gz, err);
     if (st != SVC_OK)
         return api_fail(r, st, err);
-    return http_reply(r, 200, &(http_body){
-        .type = part_type(part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
-        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
-        .etag = is_gz ? gzt : plain, .cache_control = cc,
-        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
-        .encoding = is_gz ? "gzip" : NULL});
+    return api_part_reply(r, &p, blob, is_gz);
 }
 
 static http_outcome part_resumed(http_req *r)
@@ -137,17 +115,12 @@ static http_outcome serve_part(http_req *r, int part)
     http_outcome out;
     if (api_scene_ref(r, &ref, &out))
         return out;
-    char plain[48], gzt[48];
-    part_etag(&ref, part, 0, plain);
-    part_etag(&ref, part, 1, gzt);
-    int gz = http_accepts_gzip(r);
-    int compressible = svc_part_compressible(part);
-    const char *cc = ref.variant == 0 ? API_CC_IMMUTABLE : API_CC_SHORT;
     /* A validator we gave out: no need to touch the scene. "*" proves
      * nothing about this scene (its map may not exist): look it up. */
-    const char *inm = http_header(r, "If-None-Match");
-    if (inm && !strchr(inm, '*') && (http_etag_matches(r, plain) || http_etag_matches(r, gzt)))
-        return http_reply_not_modified(r, gz && compressible ? gzt : plain, cc, compressible);
+    api_part p;
+    part_of(&ref, part, &p);
+    if (api_part_not_modified(r, &p, &out))
+        return out;
     svc_scene *sc = NULL;
     if (svc_scene_lookup(s, &ref, &sc) == SVC_OK) {
         http_outcome sent = send_part(r, &ref, part, sc);   /* cached: at once, no suspension */

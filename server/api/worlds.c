@@ -49,7 +49,8 @@ static int tile_ref(http_req *r, svc_tile_ref *ref, http_outcome *out)
     return 0;
 }
 
-static void tile_etag(const svc_tile_ref *ref, int part, int gz, char out[48])
+/* The part's validators and Cache-Control, from its inputs. */
+static void part_of(const svc_tile_ref *ref, int part, api_part *p)
 {
     const svc_scene_ref *s = &ref->scene;
     char in[400], what[64];
@@ -60,21 +61,7 @@ static void tile_etag(const svc_tile_ref *ref, int part, int gz, char out[48])
     int n = snprintf(in, sizeof in, "%s|%s|seed=%u|map=%s|recipe=%s|level=%d|tx=%d|ty=%d|%s",
                      UG_GENERATOR_VERSION, UG_WORLD_VERSION, (unsigned)s->seed, s->map_id, s->recipe_id,
                      ref->level, (int)ref->tx, (int)ref->ty, what);
-    char t[40];
-    http_etag_of(in, (size_t)n, t);
-    if (gz)
-        http_etag_gz(t, out);
-    else
-        memcpy(out, t, 40);
-}
-
-static const char *part_type(int part)
-{
-    if (part == SVC_PART_MANIFEST)
-        return "application/json";
-    if (part == UG_BLOB_HEIGHT_PNG)
-        return "image/png";
-    return "application/octet-stream";
+    api_part_init(p, part, in, n > 0 ? (size_t)n : 0, s->variant == 0);
 }
 
 /* A tile request waiting for its generation (suspended: no worker thread
@@ -109,27 +96,18 @@ static void tile_ready(void *user)
 static http_outcome send_part(http_req *r, const svc_tile_ref *ref, int part, svc_tile *t)
 {
     svc *s = api_svc(r);
-    char plain[48], gzt[48];
-    tile_etag(ref, part, 0, plain);
-    tile_etag(ref, part, 1, gzt);
-    int gz = http_accepts_gzip(r);
-    int compressible = svc_part_compressible(part);
-    const char *cc = ref->scene.variant == 0 ? API_CC_IMMUTABLE : API_CC_SHORT;
+    api_part p;
+    part_of(ref, part, &p);
     char prefix[128], suffix[200], err[UG_ERR_SIZE] = "";
     snprintf(prefix, sizeof prefix, "/v1/worlds/%u/tiles/%d/%d/%d/", (unsigned)ref->scene.seed, ref->level,
              (int)ref->tx, (int)ref->ty);
     snprintf(suffix, sizeof suffix, "?map=%s&recipe=%s", ref->scene.map, ref->scene.recipe);
     svc_blob *blob = NULL;
     int is_gz = 0;
-    svc_status st = svc_tile_part(s, t, ref, part, gz, prefix, suffix, &blob, &is_gz, err);
+    svc_status st = svc_tile_part(s, t, ref, part, http_accepts_gzip(r), prefix, suffix, &blob, &is_gz, err);
     if (st != SVC_OK)
         return api_fail(r, st, err);
-    return http_reply(r, 200, &(http_body){
-        .type = part_type(part), .data = svc_blob_data(blob), .len = svc_blob_len(blob),
-        .mem = HTTP_MEM_SHARED, .release = svc_blob_unref, .release_cls = blob,
-        .etag = is_gz ? gzt : plain, .cache_control = cc,
-        .vary = compressible && (is_gz || svc_blob_len(blob) >= HTTP_GZIP_MIN),
-        .encoding = is_gz ? "gzip" : NULL});
+    return api_part_reply(r, &p, blob, is_gz);
 }
 
 static http_outcome tile_resumed(http_req *r)
@@ -152,17 +130,12 @@ static http_outcome serve_part(http_req *r, int part)
     http_outcome out;
     if (tile_ref(r, &ref, &out))
         return out;
-    char plain[48], gzt[48];
-    tile_etag(&ref, part, 0, plain);
-    tile_etag(&ref, part, 1, gzt);
-    int gz = http_accepts_gzip(r);
-    int compressible = svc_part_compressible(part);
-    const char *cc = ref.scene.variant == 0 ? API_CC_IMMUTABLE : API_CC_SHORT;
     /* a validator we gave out: no need to touch the tile ("*" proves
      * nothing about it: look it up) */
-    const char *inm = http_header(r, "If-None-Match");
-    if (inm && !strchr(inm, '*') && (http_etag_matches(r, plain) || http_etag_matches(r, gzt)))
-        return http_reply_not_modified(r, gz && compressible ? gzt : plain, cc, compressible);
+    api_part p;
+    part_of(&ref, part, &p);
+    if (api_part_not_modified(r, &p, &out))
+        return out;
     svc_tile *cached = NULL;
     if (svc_tile_lookup(s, &ref, &cached) == SVC_OK) {
         http_outcome sent = send_part(r, &ref, part, cached);   /* cached: at once, no suspension */
