@@ -60,7 +60,10 @@ check "understory image: entrypoint tini -- understory" \
 podman run --rm "${CT_ULIMITS[@]}" --network=none --entrypoint /usr/bin/ldd "$CT_IMAGE" /usr/local/bin/understory \
     > "$T/ldd" 2>&1 || true
 check "understory image: every library of the server resolves ($(grep -c 'not found' "$T/ldd" || true) missing)" \
-    bash -c "grep -q libmicrohttpd '$T/ldd' && ! grep -q 'not found' '$T/ldd'"
+    bash -c "grep -q 'libc.so' '$T/ldd' && ! grep -q 'not found' '$T/ldd'"
+# libmicrohttpd 1.0.1 is linked statically when the build stage had it
+# (scripts/libmicrohttpd.sh: .deps/mhd), else Debian's shared 0.9.75
+if grep -q libmicrohttpd "$T/ldd"; then echo "     (libmicrohttpd: Debian's shared library)"; else echo "     (libmicrohttpd: linked statically)"; fi
 podman run --rm "${CT_ULIMITS[@]}" --network=none "$CT_IMAGE" serve --help > "$T/help" 2>&1 || true
 check "understory image: the program runs (serve --help)" grep -q -- '--store SPEC' "$T/help"
 check "redis image: user 999, redis-server and redis-cli" bash -c \
